@@ -1,0 +1,688 @@
+//! Implicit incompressible SPH on the CPU (Ihmsen et al. 2014, "Implicit Incompressible SPH";
+//! notation of Teschner's lecture "Incompressibility — Pressure Computation").
+//!
+//! One step reads like the paper:
+//! sort → density → CFL → v* (gravity, viscosity) → source s_i and diagonal a_ii →
+//! relaxed Jacobi on A p = s → integrate. Walls are static samples with Ψ_b = m whose pressure is
+//! extrapolated from the fluid (see `boundary.rs`). All per-particle arrays are kept in the
+//! grid's (cell, id) order; sums run over the neighbour lists in that order, so a run is
+//! deterministic.
+
+use glam::Vec3;
+use rayon::prelude::*;
+
+use super::boundary::ActiveBoundary;
+use super::grid::{permute, Grid};
+use super::neighbours::Csr;
+use crate::error::{Error, Result};
+use crate::kernel::CubicSpline;
+use crate::params::Params;
+use crate::sampling::Sampled;
+use crate::scene::TimeSettings;
+use crate::solver::{Snapshot, Solver, StepStats};
+
+/// Fraction of an interior particle's |a_ii| below which a particle counts as isolated and gets
+/// p = 0 (a particle with a single neighbour at half the support still has ~4 % of it).
+const ISOLATED_DIAGONAL: f32 = 1e-4;
+
+/// Viscosity's discrete Laplacian factor 2(d + 2) in three dimensions.
+const LAPLACIAN_FACTOR: f32 = 10.0;
+
+/// Halvings of Δt tried when a step would move a particle more than one spacing.
+const MAX_RETRIES: u32 = 10;
+
+/// The CPU IISPH solver: owns all particle data and scratch, allocates nothing per step once
+/// the buffers have grown.
+pub struct CpuIisph {
+    params: Params,
+    kernel: CubicSpline,
+    time_settings: TimeSettings,
+    time: f64,
+    steps: u64,
+    dt_prev: f32,
+    /// |a_ii| of an interior lattice particle per unit Δt².
+    diagonal_scale: f32,
+
+    // Fluid state in sorted order.
+    x: Vec<Vec3>,
+    v: Vec<Vec3>,
+    id: Vec<u32>,
+    p: Vec<f32>,
+
+    // Per-step data.
+    grid: Grid,
+    ff: Csr,
+    fb: Csr,
+    rho: Vec<f32>,
+    /// Gershgorin bound of the viscosity operator's row: Σ_k c_ik (1/s² per unit ν).
+    visc_rate: Vec<f32>,
+    v_star: Vec<Vec3>,
+    grad_sum: Vec<Vec3>,
+    s: Vec<f32>,
+    aii: Vec<f32>,
+    a_p: Vec<Vec3>,
+    err: Vec<f32>,
+    x_new: Vec<Vec3>,
+    v_new: Vec<Vec3>,
+    scratch_v3: Vec<Vec3>,
+    scratch_f: Vec<f32>,
+    scratch_u: Vec<u32>,
+    ap_buf: Vec<f32>,
+    p_start: Vec<f32>,
+
+    // Boundary: static samples, their grid, and the per-step active set.
+    xb: Vec<Vec3>,
+    psi: f32,
+    bgrid: Grid,
+    active: ActiveBoundary,
+}
+
+impl CpuIisph {
+    pub fn new(params: Params, time_settings: TimeSettings, sampled: &Sampled) -> CpuIisph {
+        let kernel = params.kernel();
+        let n = sampled.fluid_positions.len();
+        // Boundary samples are static: sort them into their own grid once.
+        let mut bgrid = Grid::new(&params);
+        let nb = sampled.boundary_positions.len();
+        let bid: Vec<u32> = (0..nb as u32).collect();
+        bgrid.build(&sampled.boundary_positions, &bid);
+        let mut xb = Vec::new();
+        permute(&bgrid.order, &sampled.boundary_positions, &mut xb);
+        bgrid
+            .order
+            .iter_mut()
+            .enumerate()
+            .for_each(|(k, o)| *o = k as u32);
+
+        let m = params.particle_mass;
+        let d = params.spacing();
+        let mut grad2 = 0.0f32;
+        for z in -2i32..=2 {
+            for y in -2i32..=2 {
+                for x in -2i32..=2 {
+                    let g = kernel.grad_w(Vec3::new(x as f32, y as f32, z as f32) * d);
+                    grad2 += g.length_squared();
+                }
+            }
+        }
+        let rho0 = params.rest_density;
+        let diagonal_scale = (m / rho0).powi(2) * grad2;
+        let mut solver = CpuIisph {
+            params,
+            kernel,
+            time_settings,
+            time: 0.0,
+            steps: 0,
+            dt_prev: 0.0,
+            diagonal_scale,
+            x: sampled.fluid_positions.clone(),
+            v: sampled.fluid_velocities.clone(),
+            id: (0..n as u32).collect(),
+            p: vec![0.0; n],
+            grid: Grid::new(&params),
+            ff: Csr::default(),
+            fb: Csr::default(),
+            rho: Vec::new(),
+            visc_rate: Vec::new(),
+            v_star: Vec::new(),
+            grad_sum: Vec::new(),
+            s: Vec::new(),
+            aii: Vec::new(),
+            a_p: vec![Vec3::ZERO; n],
+            err: Vec::new(),
+            x_new: Vec::new(),
+            v_new: Vec::new(),
+            scratch_v3: Vec::new(),
+            scratch_f: Vec::new(),
+            scratch_u: Vec::new(),
+            ap_buf: Vec::new(),
+            p_start: Vec::new(),
+            xb,
+            psi: m,
+            bgrid,
+            active: ActiveBoundary::default(),
+        };
+        solver.dt_prev = solver
+            .time_settings
+            .dt
+            .unwrap_or(solver.time_settings.dt_max) as f32;
+        solver.prepare();
+        solver
+    }
+
+    pub fn params(&self) -> &Params {
+        &self.params
+    }
+
+    /// Sort, neighbour lists, density, active boundary: everything that depends on positions.
+    fn prepare(&mut self) {
+        self.grid.build(&self.x, &self.id);
+        let order = &self.grid.order;
+        permute(order, &self.x, &mut self.scratch_v3);
+        std::mem::swap(&mut self.x, &mut self.scratch_v3);
+        permute(order, &self.v, &mut self.scratch_v3);
+        std::mem::swap(&mut self.v, &mut self.scratch_v3);
+        permute(order, &self.p, &mut self.scratch_f);
+        std::mem::swap(&mut self.p, &mut self.scratch_f);
+        permute(order, &self.id, &mut self.scratch_u);
+        std::mem::swap(&mut self.id, &mut self.scratch_u);
+        // After the reorder the grid's slots are the array indices.
+        self.grid
+            .order
+            .iter_mut()
+            .enumerate()
+            .for_each(|(k, o)| *o = k as u32);
+
+        self.ff
+            .build(&self.kernel, &self.x, &self.grid, &self.x, true);
+        self.fb
+            .build(&self.kernel, &self.x, &self.bgrid, &self.xb, false);
+
+        let m = self.params.particle_mass;
+        let w0 = self.kernel.w_zero();
+        let psi = self.psi;
+        let (ff, fb) = (&self.ff, &self.fb);
+        self.rho.clear();
+        self.rho
+            .par_extend((0..self.x.len()).into_par_iter().map(|i| {
+                let fluid: f32 = ff.of(i).iter().map(|p| p.w).sum();
+                let boundary: f32 = fb.of(i).iter().map(|p| p.w).sum();
+                m * (w0 + fluid) + psi * boundary
+            }));
+        self.active.rebuild(
+            &self.kernel,
+            &self.xb,
+            &mut self.fb,
+            &self.grid,
+            &self.x,
+            &self.rho,
+            self.params.gravity(),
+        );
+    }
+
+    /// Each particle's Gershgorin bound D_i of the viscosity operator (standard SPH
+    /// Laplacian, no-slip against the static walls); zero work when ν = 0.
+    fn viscosity_rate(&mut self) {
+        self.visc_rate.clear();
+        if self.params.viscosity == 0.0 {
+            return;
+        }
+        let m = self.params.particle_mass;
+        let rho0 = self.params.rest_density;
+        let eps = 0.01 * self.kernel.h * self.kernel.h;
+        let (x, rho, ff, fb) = (&self.x, &self.rho, &self.ff, &self.fb);
+        let xb = &self.active.positions;
+        let psi = self.psi;
+        self.visc_rate
+            .par_extend((0..x.len()).into_par_iter().map(|i| {
+                let mut rate = 0.0f32;
+                for pair in ff.of(i) {
+                    let r2 = (x[i] - x[pair.k as usize]).length_squared();
+                    rate += m / rho[pair.k as usize] / (r2 + eps) * pair.grad.length() * r2.sqrt();
+                }
+                for pair in fb.of(i) {
+                    let r2 = (x[i] - xb[pair.k as usize]).length_squared();
+                    rate += psi / rho0 / (r2 + eps) * pair.grad.length() * r2.sqrt();
+                }
+                LAPLACIAN_FACTOR * rate
+            }));
+    }
+
+    /// The largest Δt for which one explicit viscosity step is stable: 1 / (ν max_i D_i)
+    /// (the operator's eigenvalues lie in [−2 max D_i, 0] by Gershgorin's theorem).
+    fn viscous_step_limit(&self) -> f32 {
+        let dmax = self
+            .visc_rate
+            .par_iter()
+            .copied()
+            .reduce(|| 0.0f32, f32::max);
+        if self.params.viscosity > 0.0 && dmax > 0.0 {
+            1.0 / (self.params.viscosity * dmax)
+        } else {
+            f32::INFINITY
+        }
+    }
+
+    /// v* = v + Δt g, then viscosity ν Σ_j 10 (m/ρ_j) (v_ij·x_ij)/(|x_ij|² + 0.01h²) ∇W_ij
+    /// (plus the no-slip wall term) applied explicitly in as many equal substeps as its
+    /// stability limit needs, so the viscosity never limits Δt.
+    fn predict_velocity(&mut self, dt: f32) {
+        let g = self.params.gravity();
+        self.v_star.clear();
+        self.v_star
+            .par_extend(self.v.par_iter().map(|&v| v + dt * g));
+        let nu = self.params.viscosity;
+        if nu == 0.0 {
+            return;
+        }
+        let substeps = (dt / self.viscous_step_limit()).ceil().max(1.0) as u32;
+        let h = dt / substeps as f32;
+        let m = self.params.particle_mass;
+        let rho0 = self.params.rest_density;
+        let eps = 0.01 * self.kernel.h * self.kernel.h;
+        let psi = self.psi;
+        for _ in 0..substeps {
+            let (x, rho, ff, fb, vs) = (&self.x, &self.rho, &self.ff, &self.fb, &self.v_star);
+            let xb = &self.active.positions;
+            self.scratch_v3.clear();
+            self.scratch_v3
+                .par_extend((0..x.len()).into_par_iter().map(|i| {
+                    let mut acc = Vec3::ZERO;
+                    for pair in ff.of(i) {
+                        let j = pair.k as usize;
+                        let xij = x[i] - x[j];
+                        acc += m / rho[j] / (xij.length_squared() + eps)
+                            * (vs[i] - vs[j]).dot(xij)
+                            * pair.grad;
+                    }
+                    for pair in fb.of(i) {
+                        let xib = x[i] - xb[pair.k as usize];
+                        acc +=
+                            psi / rho0 / (xib.length_squared() + eps) * vs[i].dot(xib) * pair.grad;
+                    }
+                    vs[i] + h * LAPLACIAN_FACTOR * nu * acc
+                }));
+            std::mem::swap(&mut self.v_star, &mut self.scratch_v3);
+        }
+    }
+
+    /// Δt from CFL (λ d / max|v + Δt g|, with the previous Δt), the clamps, and the caller's
+    /// bound.
+    fn choose_dt(&self, dt_limit: f64) -> (f32, bool) {
+        let ts = &self.time_settings;
+        let mut clamped = false;
+        let mut dt = if let Some(fixed) = ts.dt {
+            fixed as f32
+        } else {
+            let dt_prev = self.dt_prev;
+            let g = self.params.gravity();
+            let vmax = self
+                .v
+                .par_iter()
+                .map(|&v| (v + dt_prev * g).length())
+                .reduce(|| 0.0f32, f32::max);
+            let dt = if vmax > 0.0 {
+                ts.cfl as f32 * self.params.spacing() / vmax
+            } else {
+                ts.dt_max as f32
+            };
+            if dt < ts.dt_min as f32 {
+                clamped = true;
+            }
+            dt.clamp(ts.dt_min as f32, ts.dt_max as f32)
+        };
+        // Land exactly on the caller's bound (a frame time) without a sliver of a last step:
+        // when the bound is less than two steps away, take it in one or two equal steps.
+        let limit = dt_limit as f32;
+        if limit <= dt {
+            dt = limit;
+        } else if limit < 2.0 * dt {
+            dt = 0.5 * limit;
+        }
+        (dt, clamped)
+    }
+
+    /// v*, the source term s_i, G_i + B_i and the diagonal a_ii for a step of `dt`.
+    fn predict(&mut self, dt: f32) {
+        let n = self.x.len();
+        self.predict_velocity(dt);
+        let m = self.params.particle_mass;
+        let rho0 = self.params.rest_density;
+        let psi = self.psi;
+        let (ff, fb, vs, rho) = (&self.ff, &self.fb, &self.v_star, &self.rho);
+        let src: Vec<(f32, Vec3)> = (0..n)
+            .into_par_iter()
+            .map(|i| {
+                let mut g = Vec3::ZERO;
+                let mut flux = 0.0f32;
+                for pair in ff.of(i) {
+                    g += m * pair.grad;
+                    flux += m * (vs[i] - vs[pair.k as usize]).dot(pair.grad);
+                }
+                for pair in fb.of(i) {
+                    g += psi * pair.grad;
+                    flux += psi * vs[i].dot(pair.grad);
+                }
+                (rho0 - rho[i] - dt * flux, g)
+            })
+            .collect();
+        self.s.clear();
+        self.s.extend(src.iter().map(|o| o.0));
+        self.grad_sum.clear();
+        self.grad_sum.extend(src.iter().map(|o| o.1));
+        self.compute_diagonal(dt);
+    }
+
+    /// a_ii: the exact coefficient of p_i in (Ap)_i, including how p_i reaches the wall samples
+    /// it is extrapolated to (a wall sample's p_b depends on p_i with weight W_bi / Σ_f W_bf).
+    /// With a^p_i = −Σ_j m (p_i/ρ_i² + p_j/ρ_j²)∇W_ij − Σ_b Ψ_b (p_i/ρ_i² + p_b/ρ0²)∇W_ib and
+    /// (Ap)_i = Δt² [a^p_i·(G_i + B_i) − Σ_j m a^p_j·∇W_ij]:
+    ///   ∂a_i/∂p_i = −(G_i + B_i)/ρ_i² − Σ_{b∈N(i)} Ψ_b w_bi ∇W_ib / ρ0²,
+    ///   ∂a_j/∂p_i = m ∇W_ij/ρ_i² − Σ_{b∈N(j)} Ψ_b w_bi ∇W_jb / ρ0²,
+    ///   a_ii = Δt² [(G_i + B_i)·∂a_i/∂p_i − Σ_j m ∇W_ij·∂a_j/∂p_i],
+    /// linearised with every wall sample unclamped.
+    fn compute_diagonal(&mut self, dt: f32) {
+        let n = self.x.len();
+        let m = self.params.particle_mass;
+        let inv_rho0_2 = 1.0 / (self.params.rest_density * self.params.rest_density);
+        let psi = self.psi;
+        let h2 = self.kernel.h * self.kernel.h;
+        let kernel = self.kernel;
+        let (ff, fb, rho, gs, x) = (&self.ff, &self.fb, &self.rho, &self.grad_sum, &self.x);
+        let (xb, wb) = (&self.active.positions, &self.active.weight);
+        let dt2 = dt * dt;
+        self.aii.clear();
+        self.aii.par_extend((0..n).into_par_iter().map(|i| {
+            let inv_rho2 = 1.0 / (rho[i] * rho[i]);
+            let mut da_i = -gs[i] * inv_rho2;
+            for pair in fb.of(i) {
+                da_i -= psi * inv_rho0_2 * (pair.w / wb[pair.k as usize]) * pair.grad;
+            }
+            let mut sum = gs[i].dot(da_i);
+            for pair in ff.of(i) {
+                let j = pair.k as usize;
+                let mut da_j = m * inv_rho2 * pair.grad;
+                for bp in fb.of(j) {
+                    let s = bp.k as usize;
+                    let r2 = (xb[s] - x[i]).length_squared();
+                    if r2 < h2 {
+                        let w_bi = kernel.w(r2.sqrt()) / wb[s];
+                        da_j -= psi * inv_rho0_2 * w_bi * bp.grad;
+                    }
+                }
+                sum -= m * pair.grad.dot(da_j);
+            }
+            dt2 * sum
+        }));
+    }
+
+    /// For tests of the diagonal: with the current positions and a step of `dt`, returns
+    /// (a_ii, (A e_i)_i − (A 0)_i) for the particle with id `particle`, where e_i is a unit
+    /// pressure on that particle alone, evaluated with the matrix-free operator the solver uses.
+    /// Restores the solver's pressures afterwards.
+    pub fn diagonal_probe(&mut self, dt: f32, particle: u32) -> (f32, f32) {
+        let i = self
+            .id
+            .iter()
+            .position(|&id| id == particle)
+            .expect("particle id exists");
+        self.viscosity_rate();
+        self.predict(dt);
+        let saved = self.p.clone();
+        let mut ap = Vec::new();
+        let mut column = [0.0f32; 2];
+        for (k, unit) in [0.0f32, 1.0].into_iter().enumerate() {
+            self.p.iter_mut().for_each(|p| *p = 0.0);
+            self.p[i] = unit;
+            self.active.update_pressure(&self.p);
+            self.pressure_accel();
+            self.apply_operator(dt, &mut ap);
+            column[k] = ap[i];
+        }
+        self.p = saved;
+        (self.aii[i], column[1] - column[0])
+    }
+
+    /// a^p_i from the current p and p_b.
+    fn pressure_accel(&mut self) {
+        let m = self.params.particle_mass;
+        let inv_rho0_2 = 1.0 / (self.params.rest_density * self.params.rest_density);
+        let psi = self.psi;
+        let (ff, fb, rho, p, pb) = (
+            &self.ff,
+            &self.fb,
+            &self.rho,
+            &self.p,
+            &self.active.pressure,
+        );
+        self.a_p.par_iter_mut().enumerate().for_each(|(i, a)| {
+            let pi = p[i] / (rho[i] * rho[i]);
+            let mut acc = Vec3::ZERO;
+            for pair in ff.of(i) {
+                let j = pair.k as usize;
+                acc -= m * (pi + p[j] / (rho[j] * rho[j])) * pair.grad;
+            }
+            for pair in fb.of(i) {
+                acc -= psi * (pi + pb[pair.k as usize] * inv_rho0_2) * pair.grad;
+            }
+            *a = acc;
+        });
+    }
+
+    /// (Ap)_i into `out` for the current a^p.
+    fn apply_operator(&self, dt: f32, out: &mut Vec<f32>) {
+        let m = self.params.particle_mass;
+        let (ff, gs, ap) = (&self.ff, &self.grad_sum, &self.a_p);
+        out.clear();
+        out.par_extend((0..self.x.len()).into_par_iter().map(|i| {
+            let mut sum = ap[i].dot(gs[i]);
+            for pair in ff.of(i) {
+                sum -= m * ap[pair.k as usize].dot(pair.grad);
+            }
+            dt * dt * sum
+        }));
+    }
+
+    /// The relaxed Jacobi solve. Returns (iterations, mean compression, max compression).
+    fn solve_pressure(&mut self, dt: f32) -> (u32, f64, f64, bool) {
+        let warm = self.params.warm_start;
+        self.p.par_iter_mut().for_each(|p| *p *= warm);
+        let omega = self.params.omega;
+        let rho0 = self.params.rest_density;
+        let tiny = ISOLATED_DIAGONAL * self.diagonal_scale * dt * dt;
+        let eta = self.params.max_density_error as f64;
+        let n = self.x.len();
+        let mut iterations = 0;
+        let mut mean = 0.0;
+        let mut max = 0.0;
+        let mut ap = std::mem::take(&mut self.ap_buf);
+        let mut converged = false;
+        while iterations < self.params.max_iterations {
+            self.active.update_pressure(&self.p);
+            self.pressure_accel();
+            self.apply_operator(dt, &mut ap);
+            let (s, aii) = (&self.s, &self.aii);
+            self.err.clear();
+            self.err
+                .par_extend(self.p.par_iter_mut().enumerate().map(|(i, p)| {
+                    let residual = s[i] - ap[i];
+                    *p = if aii[i].abs() > tiny {
+                        (*p + omega * residual / aii[i]).max(0.0)
+                    } else {
+                        0.0
+                    };
+                    -residual / rho0
+                }));
+            iterations += 1;
+            (mean, max) = compression(&self.err, n);
+            if iterations >= self.params.min_iterations && mean <= eta {
+                converged = true;
+                break;
+            }
+        }
+        self.ap_buf = ap;
+        self.active.update_pressure(&self.p);
+        self.pressure_accel();
+        (iterations, mean, max, !converged)
+    }
+
+    /// Symplectic Euler into x_new / v_new; returns the largest displacement.
+    fn integrate(&mut self, dt: f32) -> f32 {
+        self.v_new.clear();
+        self.v_new.par_extend(
+            self.v_star
+                .par_iter()
+                .zip(self.a_p.par_iter())
+                .map(|(&vs, &a)| vs + dt * a),
+        );
+        self.x_new.clear();
+        self.x_new.par_extend(
+            self.x
+                .par_iter()
+                .zip(self.v_new.par_iter())
+                .map(|(&x, &v)| x + dt * v),
+        );
+        self.v_new
+            .par_iter()
+            .map(|v| v.length())
+            .reduce(|| 0.0f32, f32::max)
+            * dt
+    }
+
+    /// The first non-finite value after integration, as (particle id, quantity).
+    fn find_non_finite(&self) -> Option<(u32, &'static str)> {
+        (0..self.x.len()).find_map(|i| {
+            if !self.x_new[i].is_finite() {
+                Some((self.id[i], "position"))
+            } else if !self.v_new[i].is_finite() {
+                Some((self.id[i], "velocity"))
+            } else if !self.p[i].is_finite() {
+                Some((self.id[i], "pressure"))
+            } else if !self.rho[i].is_finite() {
+                Some((self.id[i], "density"))
+            } else {
+                None
+            }
+        })
+    }
+
+    /// Puts particles that left the domain back ½ spacing inside it, removing the velocity
+    /// component that carried them out. Returns how many.
+    fn confine(&mut self) -> u32 {
+        let lo = Vec3::from_slice(&self.params.domain_min[..3]);
+        let hi = Vec3::from_slice(&self.params.domain_max[..3]);
+        let inset = self.params.particle_radius;
+        self.x_new
+            .par_iter_mut()
+            .zip(self.v_new.par_iter_mut())
+            .map(|(x, v)| {
+                let mut out = false;
+                for a in 0..3 {
+                    if x[a] < lo[a] {
+                        x[a] = lo[a] + inset;
+                        v[a] = v[a].max(0.0);
+                        out = true;
+                    } else if x[a] > hi[a] {
+                        x[a] = hi[a] - inset;
+                        v[a] = v[a].min(0.0);
+                        out = true;
+                    }
+                }
+                out as u32
+            })
+            .sum()
+    }
+}
+
+/// Mean and max of max(e_i, 0), summed in fixed chunks so the result does not depend on how
+/// rayon split the work.
+fn compression(err: &[f32], n: usize) -> (f64, f64) {
+    if n == 0 {
+        return (0.0, 0.0);
+    }
+    let partial: Vec<(f64, f32)> = err
+        .par_chunks(4096)
+        .map(|c| {
+            c.iter().fold((0.0f64, 0.0f32), |(s, m), &e| {
+                (s + e.max(0.0) as f64, m.max(e))
+            })
+        })
+        .collect();
+    let sum: f64 = partial.iter().map(|p| p.0).sum();
+    let max = partial.iter().map(|p| p.1).fold(0.0f32, f32::max);
+    (sum / n as f64, max as f64)
+}
+
+impl Solver for CpuIisph {
+    fn step(&mut self, dt_limit: f64) -> Result<StepStats> {
+        self.viscosity_rate();
+        let (mut dt, clamped) = self.choose_dt(dt_limit);
+        let dt_min = self.time_settings.dt_min as f32;
+        let mut retries = 0;
+        let spacing = self.params.spacing();
+        let mut p_start = std::mem::take(&mut self.p_start);
+        p_start.clone_from(&self.p);
+        let (iterations, mean, max, capped) = loop {
+            self.predict(dt);
+            let solve = self.solve_pressure(dt);
+            let moved = self.integrate(dt);
+            let ok = moved.is_finite() && moved <= spacing;
+            if ok || dt <= dt_min || retries >= MAX_RETRIES {
+                break solve;
+            }
+            // A particle would jump more than one spacing: redo the step with half the Δt.
+            retries += 1;
+            dt = (dt * 0.5).max(dt_min);
+            self.p.copy_from_slice(&p_start);
+        };
+        self.p_start = p_start;
+        if let Some((id, quantity)) = self.find_non_finite() {
+            return Err(Error::Numerical {
+                step: self.steps + 1,
+                time: self.time,
+                message: format!(
+                    "particle {id} got a non-finite {quantity} (Δt = {dt:.3e} s); the last good state is kept"
+                ),
+            });
+        }
+        let escaped = self.confine();
+        std::mem::swap(&mut self.x, &mut self.x_new);
+        std::mem::swap(&mut self.v, &mut self.v_new);
+        // Keep the state prepared (sorted, neighbour lists, density at the new positions) so a
+        // snapshot's densities belong to its positions and the next step starts from them.
+        self.prepare();
+        let max_speed = self
+            .v
+            .par_iter()
+            .map(|v| v.length())
+            .reduce(|| 0.0f32, f32::max);
+        self.time += dt as f64;
+        self.steps += 1;
+        self.dt_prev = dt;
+        Ok(StepStats {
+            dt: dt as f64,
+            iterations,
+            density_error_mean: mean,
+            density_error_max: max,
+            max_speed: max_speed as f64,
+            escaped,
+            retries,
+            hit_iteration_cap: capped,
+            clamped_at_dt_min: clamped,
+        })
+    }
+
+    fn snapshot(&self) -> Snapshot {
+        let n = self.x.len();
+        let mut s = Snapshot {
+            positions: vec![Vec3::ZERO; n],
+            velocities: vec![Vec3::ZERO; n],
+            densities: vec![0.0; n],
+            pressures: vec![0.0; n],
+        };
+        for k in 0..n {
+            let i = self.id[k] as usize;
+            s.positions[i] = self.x[k];
+            s.velocities[i] = self.v[k];
+            s.densities[i] = self.rho[k];
+            s.pressures[i] = self.p[k];
+        }
+        s
+    }
+
+    fn time(&self) -> f64 {
+        self.time
+    }
+    fn steps(&self) -> u64 {
+        self.steps
+    }
+    fn fluid_count(&self) -> usize {
+        self.x.len()
+    }
+    fn boundary_count(&self) -> usize {
+        self.xb.len()
+    }
+    fn backend(&self) -> &'static str {
+        "cpu"
+    }
+}

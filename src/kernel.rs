@@ -1,0 +1,72 @@
+//! The cubic spline kernel in the normalisation SPlisHSPlasH uses: support radius h (W = 0 for
+//! r ≥ h), q = r / h,
+//!   W(q) = k (6q³ − 6q² + 1)   for q ≤ ½,
+//!   W(q) = 2k (1 − q)³         for ½ < q ≤ 1,   with k = 8 / (π h³).
+//! The WGSL twin lives in `shaders/common.wgsl` once the GPU path exists; keep both in step.
+
+use glam::Vec3;
+
+/// Cubic spline kernel with precomputed constants for one support radius.
+#[derive(Clone, Copy, Debug)]
+pub struct CubicSpline {
+    /// Support radius h (m).
+    pub h: f32,
+    k: f32,
+    l: f32,
+}
+
+impl CubicSpline {
+    pub fn new(support_radius: f32) -> Self {
+        let h = support_radius;
+        let h3 = h * h * h;
+        CubicSpline {
+            h,
+            k: 8.0 / (std::f32::consts::PI * h3),
+            l: 48.0 / (std::f32::consts::PI * h3),
+        }
+    }
+
+    /// W(r) for a distance r (1/m³).
+    #[inline]
+    pub fn w(&self, r: f32) -> f32 {
+        let q = r / self.h;
+        if q <= 0.5 {
+            let q2 = q * q;
+            self.k * (6.0 * q2 * q - 6.0 * q2 + 1.0)
+        } else if q <= 1.0 {
+            let f = 1.0 - q;
+            self.k * 2.0 * f * f * f
+        } else {
+            0.0
+        }
+    }
+
+    /// W(0): the self contribution.
+    #[inline]
+    pub fn w_zero(&self) -> f32 {
+        self.k
+    }
+
+    /// ∇W evaluated at the offset x = x_i − x_j (1/m⁴); zero at r = 0 and beyond the support.
+    #[inline]
+    pub fn grad_w(&self, x: Vec3) -> Vec3 {
+        let r = x.length();
+        x * self.grad_factor(r)
+    }
+
+    /// The scalar F(r) with ∇W(x) = F(r) x. F ≤ 0 everywhere.
+    #[inline]
+    pub fn grad_factor(&self, r: f32) -> f32 {
+        let q = r / self.h;
+        if r <= 1.0e-9 || q > 1.0 {
+            return 0.0;
+        }
+        let per_x = self.l / (r * self.h);
+        if q <= 0.5 {
+            per_x * q * (3.0 * q - 2.0)
+        } else {
+            let f = 1.0 - q;
+            -per_x * f * f
+        }
+    }
+}

@@ -1,0 +1,26 @@
+//! wgsph: incompressible SPH with the IISPH pressure solver, on the CPU (the reference and
+//! fallback) and — in a later step — on any GPU through wgpu.
+//!
+//! ```no_run
+//! use wgsph::{Backend, Scene, Simulation};
+//! let scene = Scene::load("dam-break").unwrap();
+//! let mut sim = Simulation::new(scene, Backend::Cpu).unwrap();
+//! let summary = sim.run(None, &mut |_| {}).unwrap();
+//! println!("{} steps, {:.2} iterations per step", summary.steps, summary.iterations_mean);
+//! ```
+
+pub mod cpu;
+pub mod error;
+pub mod export;
+pub mod kernel;
+pub mod params;
+pub mod sampling;
+pub mod scene;
+pub mod simulation;
+pub mod solver;
+
+pub use error::{Error, Result};
+pub use params::Params;
+pub use scene::Scene;
+pub use simulation::{Backend, Progress, Simulation};
+pub use solver::{Snapshot, Solver, StepStats};

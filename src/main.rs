@@ -1,0 +1,191 @@
+//! The `wgsph` command line: `run` a scene headless and export frames, list the built-in
+//! `scenes`. Errors become one line on stderr and a non-zero exit.
+
+use std::io::IsTerminal;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand, ValueEnum};
+
+use wgsph::export::RunFolder;
+use wgsph::scene::PRESETS;
+use wgsph::{Backend, Scene, Simulation};
+
+#[derive(Parser)]
+#[command(
+    name = "wgsph",
+    version,
+    about = "Incompressible SPH (IISPH) fluid simulator"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Option<Command>,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Simulate a scene headless and write frames, stats.csv and summary.json.
+    Run(RunArgs),
+    /// List the built-in scenes.
+    Scenes,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum BackendArg {
+    /// The CPU path (rayon).
+    Cpu,
+}
+
+#[derive(clap::Args)]
+struct RunArgs {
+    /// A preset name (see `wgsph scenes`) or a path to a scene TOML file.
+    #[arg(default_value = "dam-break")]
+    scene: String,
+    /// Which path runs the step.
+    #[arg(long, value_enum, default_value = "cpu")]
+    backend: BackendArg,
+    /// Output folder (default: out/<scene name>).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Replace an earlier run in a non-empty output folder.
+    #[arg(long)]
+    overwrite: bool,
+    /// Simulated end time (s), overriding time.end.
+    #[arg(long)]
+    end_time: Option<f64>,
+    /// Particle radius (m), overriding physics.particle_radius.
+    #[arg(long)]
+    particle_radius: Option<f64>,
+    /// η, the target mean compression as a fraction (e.g. 0.001), overriding solver.max_density_error.
+    #[arg(long)]
+    eta: Option<f64>,
+    /// CFL number, overriding time.cfl.
+    #[arg(long)]
+    cfl: Option<f64>,
+    /// Frames per simulated second, overriding output.fps.
+    #[arg(long)]
+    fps: Option<f64>,
+    /// No progress lines and no summary paragraph.
+    #[arg(long)]
+    quiet: bool,
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    // With no subcommand, `wgsph` runs the default scene with default options.
+    let command = cli.command.unwrap_or_else(|| {
+        Cli::parse_from(["wgsph", "run"])
+            .command
+            .expect("`run` parses")
+    });
+    let result = match command {
+        Command::Run(args) => run(args),
+        Command::Scenes => {
+            for p in PRESETS {
+                println!("{:<18} {}", p.name, p.description);
+            }
+            Ok(())
+        }
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn run(args: RunArgs) -> wgsph::Result<()> {
+    let mut scene = Scene::load(&args.scene)?;
+    if let Some(t) = args.end_time {
+        scene.time.end = t;
+    }
+    if let Some(r) = args.particle_radius {
+        scene.physics.particle_radius = r;
+    }
+    if let Some(eta) = args.eta {
+        scene.solver.max_density_error = eta;
+    }
+    if let Some(c) = args.cfl {
+        scene.time.cfl = c;
+    }
+    if let Some(f) = args.fps {
+        scene.output.fps = f;
+    }
+    let origin = format!("{} (with command-line overrides)", scene.name);
+    scene.validate(&origin)?;
+    let backend = match args.backend {
+        BackendArg::Cpu => Backend::Cpu,
+    };
+    // Build everything that can fail on bad input before touching the output folder.
+    let mut sim = Simulation::new(scene, backend)?;
+    let out = args
+        .out
+        .unwrap_or_else(|| PathBuf::from("out").join(&sim.scene.name));
+    let folder = RunFolder::create(&out, args.overwrite)?;
+    let quiet = args.quiet;
+    for w in &sim.warnings {
+        eprintln!("warning: {w}");
+    }
+    if !quiet {
+        eprintln!(
+            "wgsph: scene '{}', {} fluid + {} boundary particles, r = {} m, backend {}, writing to {}",
+            sim.scene.name,
+            sim.solver.fluid_count(),
+            sim.solver.boundary_count(),
+            sim.scene.physics.particle_radius,
+            sim.solver.backend(),
+            out.display()
+        );
+    }
+    let terminal = std::io::stderr().is_terminal();
+    let mut last_print = std::time::Instant::now();
+    let mut progress = |p: &wgsph::Progress| {
+        if quiet || (last_print.elapsed().as_secs_f64() < 1.0 && p.time < p.end) {
+            return;
+        }
+        last_print = std::time::Instant::now();
+        let line = format!(
+            "t {:.3}/{:.3} s | {} steps | {:.1} iterations/step | density error {:.3} % | {:.0} s left",
+            p.time,
+            p.end,
+            p.steps,
+            p.iterations,
+            100.0 * p.density_error,
+            p.eta_seconds
+        );
+        if terminal {
+            eprint!("\r{line}   ");
+        } else {
+            eprintln!("{line}");
+        }
+    };
+    let summary = sim.run(Some(&folder), &mut progress)?;
+    if !quiet {
+        if terminal {
+            eprintln!();
+        }
+        println!(
+            "Simulated {:.3} s of '{}' in {:.1} s of wall time on the {} path: {} steps (mean Δt {:.2} ms), \
+             {:.2} Jacobi iterations per step on average (max {}), mean density error {:.4} % (largest single \
+             particle {:.2} %), {} escaped particles, {} steps at the iteration cap. {} frames, stats.csv and \
+             summary.json are in {}.",
+            summary.sim_time,
+            summary.scene,
+            summary.wall_seconds,
+            summary.backend,
+            summary.steps,
+            1e3 * summary.dt_mean,
+            summary.iterations_mean,
+            summary.iterations_max,
+            100.0 * summary.density_error_mean,
+            100.0 * summary.density_error_max,
+            summary.escaped_particles,
+            summary.iteration_cap_hits,
+            summary.frames,
+            out.display()
+        );
+    }
+    Ok(())
+}

@@ -1,0 +1,108 @@
+//! `Params`: the constants of one run, laid out `#[repr(C)]` with 16-byte rows so the same bytes
+//! can serve as the GPU uniform (its WGSL twin will live in `shaders/common.wgsl`).
+
+use crate::kernel::CubicSpline;
+use crate::sampling::lattice_mass;
+use crate::scene::Scene;
+
+/// Run constants shared by both paths. Vectors are padded to four components.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Params {
+    /// Gravity (m/s²), w unused.
+    pub gravity: [f32; 4],
+    /// Lower corner of the neighbour grid (m), w = cell size (m, equal to the support radius).
+    pub grid_origin: [f32; 4],
+    /// Cells along x, y, z; w = total cells.
+    pub grid_dims: [u32; 4],
+    /// Domain box (m): a particle that leaves it is put back inside and counted as escaped.
+    pub domain_min: [f32; 4],
+    pub domain_max: [f32; 4],
+    /// Particle radius r (m).
+    pub particle_radius: f32,
+    /// Support radius h = 4r (m).
+    pub support_radius: f32,
+    /// Particle mass m (kg), chosen so an interior lattice particle has ρ = ρ0.
+    pub particle_mass: f32,
+    /// Rest density ρ0 (kg/m³).
+    pub rest_density: f32,
+    /// Kinematic viscosity ν (m²/s); 0 switches the viscosity pass off.
+    pub viscosity: f32,
+    /// Jacobi relaxation ω.
+    pub omega: f32,
+    /// η: target mean compression (fraction of ρ0).
+    pub max_density_error: f32,
+    /// Factor on the previous pressure used as initial guess.
+    pub warm_start: f32,
+    pub min_iterations: u32,
+    pub max_iterations: u32,
+    pub fluid_count: u32,
+    pub boundary_count: u32,
+}
+
+impl Params {
+    /// Builds the constants for a scene with the given particle counts.
+    pub fn new(scene: &Scene, fluid_count: usize, boundary_count: usize) -> Params {
+        let r = scene.physics.particle_radius as f32;
+        let d = 2.0 * r;
+        let h = 4.0 * r;
+        let kernel = CubicSpline::new(h);
+        let rho0 = scene.physics.rest_density as f32;
+        // The grid covers the domain plus the wall layers plus one cell of slack.
+        let pad = crate::sampling::WALL_LAYERS as f64 * d as f64 + h as f64;
+        let mut origin = [0.0f32; 4];
+        let mut dims = [0u32; 4];
+        for a in 0..3 {
+            let lo = scene.domain.min[a] - pad;
+            let hi = scene.domain.max[a] + pad;
+            origin[a] = lo as f32;
+            dims[a] = (((hi - lo) / h as f64).ceil() as u32).max(1);
+        }
+        origin[3] = h;
+        dims[3] = dims[0] * dims[1] * dims[2];
+        let g = scene.physics.gravity;
+        let s = &scene.solver;
+        Params {
+            gravity: [g[0] as f32, g[1] as f32, g[2] as f32, 0.0],
+            grid_origin: origin,
+            grid_dims: dims,
+            domain_min: [
+                scene.domain.min[0] as f32,
+                scene.domain.min[1] as f32,
+                scene.domain.min[2] as f32,
+                0.0,
+            ],
+            domain_max: [
+                scene.domain.max[0] as f32,
+                scene.domain.max[1] as f32,
+                scene.domain.max[2] as f32,
+                0.0,
+            ],
+            particle_radius: r,
+            support_radius: h,
+            particle_mass: lattice_mass(&kernel, d, rho0),
+            rest_density: rho0,
+            viscosity: scene.physics.viscosity as f32,
+            omega: s.omega as f32,
+            max_density_error: s.max_density_error as f32,
+            warm_start: s.warm_start as f32,
+            min_iterations: s.min_iterations,
+            max_iterations: s.max_iterations,
+            fluid_count: fluid_count as u32,
+            boundary_count: boundary_count as u32,
+        }
+    }
+
+    /// Particle spacing d = 2r (m).
+    pub fn spacing(&self) -> f32 {
+        2.0 * self.particle_radius
+    }
+
+    pub fn kernel(&self) -> CubicSpline {
+        CubicSpline::new(self.support_radius)
+    }
+
+    pub fn gravity(&self) -> glam::Vec3 {
+        glam::Vec3::new(self.gravity[0], self.gravity[1], self.gravity[2])
+    }
+}

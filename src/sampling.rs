@@ -1,0 +1,182 @@
+//! From a scene to particles: fluid blocks on a lattice of spacing d = 2r, domain walls and
+//! obstacles as static boundary samples (Akinci et al. 2012) that continue the fluid lattice
+//! beyond each wall plane, and the particle mass that makes an interior lattice particle exactly
+//! as dense as the rest density.
+//!
+//! Boundary samples sit at −½d, −3⁄2d, −5⁄2d beyond a wall plane, never on it: a sample on the
+//! plane would sit d/2 from the first fluid row and start the fluid 50–80 % over-dense.
+//! Each sample gets the pseudo-mass Ψ_b = m, i.e. the wall is frozen fluid: the lattice
+//! continues through it, so a fluid particle at a face, an edge or a corner sees exactly the
+//! neighbourhood of an interior particle and starts at ρ0 (tested in `tests/sampling.rs`).
+//! Akinci's Ψ_b = ρ0 / Σ_b' W_bb' over-weights the inner layer of a multi-layer wall (its samples
+//! lack neighbours on the fluid side) and starts the fluid 2.6–4.7 % over-dense.
+
+use glam::Vec3;
+
+use crate::kernel::CubicSpline;
+use crate::scene::{Aabb, Scene};
+
+/// Layers of boundary samples behind each wall plane. The support radius is 2d, so a fluid
+/// particle on its lattice site (½d from the wall) reaches 1.5d behind the plane; the third
+/// layer covers particles pressed closer to the wall.
+pub const WALL_LAYERS: usize = 3;
+
+/// Particles of a scene before any step.
+#[derive(Clone, Debug)]
+pub struct Sampled {
+    pub fluid_positions: Vec<Vec3>,
+    pub fluid_velocities: Vec<Vec3>,
+    pub boundary_positions: Vec<Vec3>,
+    /// Fluid particles dropped because they were seeded inside an obstacle.
+    pub removed_in_obstacles: usize,
+    /// Fluid particles dropped because another block already had a particle there.
+    pub removed_overlaps: usize,
+}
+
+/// Lattice coordinates along one axis for a block [lo, hi]: lo + (k + ½) d, as many as fit.
+fn lattice_1d(lo: f64, hi: f64, d: f64) -> Vec<f64> {
+    let n = ((hi - lo) / d + 1e-6).floor().max(0.0) as usize;
+    (0..n).map(|k| lo + (k as f64 + 0.5) * d).collect()
+}
+
+/// Samples the fluid blocks; particles inside obstacles are removed and counted, and where
+/// blocks overlap the later block's coincident particles are dropped.
+pub fn sample_fluid(scene: &Scene) -> (Vec<Vec3>, Vec<Vec3>, usize, usize) {
+    let d = scene.spacing();
+    let mut positions = Vec::new();
+    let mut velocities = Vec::new();
+    let mut in_obstacles = 0;
+    let mut overlaps = 0;
+    // Particles closer than half a spacing to an earlier block's particle count as duplicates.
+    let mut seen = std::collections::HashSet::new();
+    let key = |p: [f64; 3]| [0, 1, 2].map(|a| (p[a] / (0.5 * d)).round() as i64);
+    for block in &scene.fluid {
+        let xs = lattice_1d(block.min[0], block.max[0], d);
+        let ys = lattice_1d(block.min[1], block.max[1], d);
+        let zs = lattice_1d(block.min[2], block.max[2], d);
+        let v = Vec3::new(
+            block.velocity[0] as f32,
+            block.velocity[1] as f32,
+            block.velocity[2] as f32,
+        );
+        for &z in &zs {
+            for &y in &ys {
+                for &x in &xs {
+                    let p = [x, y, z];
+                    if scene.obstacle.iter().any(|o| inside_solid(o, p, 0.5 * d)) {
+                        in_obstacles += 1;
+                        continue;
+                    }
+                    if !seen.insert(key(p)) {
+                        overlaps += 1;
+                        continue;
+                    }
+                    positions.push(Vec3::new(x as f32, y as f32, z as f32));
+                    velocities.push(v);
+                }
+            }
+        }
+    }
+    (positions, velocities, in_obstacles, overlaps)
+}
+
+/// A point is inside an obstacle when it lies less than `clearance` outside its box: a fluid
+/// particle must keep half a spacing from the obstacle surface, like from a wall.
+fn inside_solid(o: &Aabb, p: [f64; 3], clearance: f64) -> bool {
+    (0..3).all(|a| p[a] > o.min[a] - clearance + 1e-9 && p[a] < o.max[a] + clearance - 1e-9)
+}
+
+/// Wall-aligned coordinates along one axis: `WALL_LAYERS` below lo, the interior sites, and
+/// `WALL_LAYERS` above hi. The interior spacing is stretched to len / round(len / d) so the far
+/// wall is also exactly ½ spacing from the last site (exact when len is a multiple of d).
+fn wall_axis(lo: f64, hi: f64, d: f64) -> (Vec<f64>, usize) {
+    let n = ((hi - lo) / d).round().max(1.0) as usize;
+    let di = (hi - lo) / n as f64;
+    let mut c = Vec::with_capacity(n + 2 * WALL_LAYERS);
+    for k in (0..WALL_LAYERS).rev() {
+        c.push(lo - (k as f64 + 0.5) * d);
+    }
+    for k in 0..n {
+        c.push(lo + (k as f64 + 0.5) * di);
+    }
+    for k in 0..WALL_LAYERS {
+        c.push(hi + (k as f64 + 0.5) * d);
+    }
+    (c, n)
+}
+
+/// Samples the six domain walls (a shell `WALL_LAYERS` deep, every point once) and the
+/// obstacles (solid boxes, their outer `WALL_LAYERS` layers).
+pub fn sample_boundary(scene: &Scene) -> Vec<Vec3> {
+    let d = scene.spacing();
+    let dom = &scene.domain;
+    let axes: Vec<(Vec<f64>, usize)> = (0..3)
+        .map(|a| wall_axis(dom.min[a], dom.max[a], d))
+        .collect();
+    let mut out = Vec::new();
+    let interior = |k: usize, n: usize| k >= WALL_LAYERS && k < WALL_LAYERS + n;
+    for (kz, &z) in axes[2].0.iter().enumerate() {
+        for (ky, &y) in axes[1].0.iter().enumerate() {
+            for (kx, &x) in axes[0].0.iter().enumerate() {
+                let inside =
+                    interior(kx, axes[0].1) && interior(ky, axes[1].1) && interior(kz, axes[2].1);
+                if !inside {
+                    out.push(Vec3::new(x as f32, y as f32, z as f32));
+                }
+            }
+        }
+    }
+    for o in &scene.obstacle {
+        let cs: Vec<Vec<f64>> = (0..3)
+            .map(|a| {
+                let n = ((o.max[a] - o.min[a]) / d).round().max(1.0) as usize;
+                let di = (o.max[a] - o.min[a]) / n as f64;
+                (0..n).map(|k| o.min[a] + (k as f64 + 0.5) * di).collect()
+            })
+            .collect();
+        let n = [cs[0].len(), cs[1].len(), cs[2].len()];
+        let depth = |k: usize, n: usize| k.min(n - 1 - k);
+        for (kz, &z) in cs[2].iter().enumerate() {
+            for (ky, &y) in cs[1].iter().enumerate() {
+                for (kx, &x) in cs[0].iter().enumerate() {
+                    let shell = depth(kx, n[0]).min(depth(ky, n[1])).min(depth(kz, n[2]));
+                    // Samples outside the domain walls' interior would duplicate wall samples.
+                    let p = [x, y, z];
+                    if shell < WALL_LAYERS && dom.contains(p) {
+                        out.push(Vec3::new(x as f32, y as f32, z as f32));
+                    }
+                }
+            }
+        }
+    }
+    out
+}
+
+/// Samples a whole scene.
+pub fn sample(scene: &Scene) -> Sampled {
+    let (fluid_positions, fluid_velocities, removed_in_obstacles, removed_overlaps) =
+        sample_fluid(scene);
+    Sampled {
+        fluid_positions,
+        fluid_velocities,
+        boundary_positions: sample_boundary(scene),
+        removed_in_obstacles,
+        removed_overlaps,
+    }
+}
+
+/// The particle mass m for which an interior particle of a lattice with spacing d has ρ = ρ0:
+/// m = ρ0 / Σ_k W(k d) over the lattice sites within the support.
+pub fn lattice_mass(kernel: &CubicSpline, spacing: f32, rest_density: f32) -> f32 {
+    let reach = (kernel.h / spacing).ceil() as i32 + 1;
+    let mut sum = 0.0f64;
+    for z in -reach..=reach {
+        for y in -reach..=reach {
+            for x in -reach..=reach {
+                let r = Vec3::new(x as f32, y as f32, z as f32).length() * spacing;
+                sum += kernel.w(r) as f64;
+            }
+        }
+    }
+    (rest_density as f64 / sum) as f32
+}

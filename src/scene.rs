@@ -1,0 +1,451 @@
+//! Scene files (TOML) and the built-in presets.
+//!
+//! Every section but `domain`, `fluid` and `physics.particle_radius` has defaults; unknown keys
+//! are an error that names them. `Scene::validate` turns a parsed file into errors that say
+//! which field holds which bad value and what would work.
+
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+use crate::error::{Error, Result};
+
+/// An axis-aligned box (m).
+#[derive(Clone, Copy, Debug, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct Aabb {
+    pub min: [f64; 3],
+    pub max: [f64; 3],
+}
+
+impl Aabb {
+    pub fn extent(&self) -> [f64; 3] {
+        [0, 1, 2].map(|a| self.max[a] - self.min[a])
+    }
+
+    pub fn contains(&self, p: [f64; 3]) -> bool {
+        (0..3).all(|a| p[a] >= self.min[a] && p[a] <= self.max[a])
+    }
+}
+
+/// A block of fluid filled on a lattice of spacing 2r.
+#[derive(Clone, Debug, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct FluidBlock {
+    pub min: [f64; 3],
+    pub max: [f64; 3],
+    /// Initial velocity (m/s, default 0).
+    #[serde(default)]
+    pub velocity: [f64; 3],
+}
+
+#[derive(Clone, Debug, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct Physics {
+    /// Particle radius r (m); spacing is 2r, support radius 4r. Required.
+    pub particle_radius: f64,
+    /// Rest density ρ0 (kg/m³, default 1000).
+    #[serde(default = "default_rest_density")]
+    pub rest_density: f64,
+    /// Gravity (m/s², default [0, −9.81, 0]).
+    #[serde(default = "default_gravity")]
+    pub gravity: [f64; 3],
+    /// Kinematic viscosity ν (m²/s, default 0: the viscosity pass is off).
+    #[serde(default)]
+    pub viscosity: f64,
+}
+
+/// Pressure solver settings.
+#[derive(Clone, Debug, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SolverSettings {
+    /// "iisph" (the only method so far).
+    pub method: String,
+    /// η: stop when the mean compression over all fluid particles is at most this fraction of
+    /// the rest density (default 0.001 = 0.1 %).
+    pub max_density_error: f64,
+    /// Iterations always done per step (default 2).
+    pub min_iterations: u32,
+    /// Iteration cap per step (default 100).
+    pub max_iterations: u32,
+    /// Jacobi relaxation ω (default 0.5).
+    pub omega: f64,
+    /// Factor on the previous step's pressure used as the initial guess (default 0.5, as
+    /// Ihmsen et al.). Measured on the 30-layer column: 1.0 carries last step's compression
+    /// correction into the next step and the pressure field oscillates between 0 and 3 ρ0 g H;
+    /// 0.5 comes to rest.
+    pub warm_start: f64,
+}
+
+impl Default for SolverSettings {
+    fn default() -> Self {
+        SolverSettings {
+            method: "iisph".into(),
+            max_density_error: 0.001,
+            min_iterations: 2,
+            max_iterations: 100,
+            omega: 0.5,
+            warm_start: 0.5,
+        }
+    }
+}
+
+#[derive(Clone, Debug, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct TimeSettings {
+    /// Simulated end time (s, default 2).
+    pub end: f64,
+    /// CFL number λ in Δt = λ · 2r / max|v| (default 0.4).
+    pub cfl: f64,
+    /// Smallest time step (s, default 1e-5).
+    pub dt_min: f64,
+    /// Largest time step (s, default 0.005).
+    pub dt_max: f64,
+    /// Fixed time step (s); when set, CFL is not used (default: unset).
+    pub dt: Option<f64>,
+}
+
+impl Default for TimeSettings {
+    fn default() -> Self {
+        TimeSettings {
+            end: 2.0,
+            cfl: 0.4,
+            dt_min: 1e-5,
+            dt_max: 0.005,
+            dt: None,
+        }
+    }
+}
+
+#[derive(Clone, Debug, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct OutputSettings {
+    /// Frames per simulated second (default 30).
+    pub fps: f64,
+    /// Frame formats (default ["ply"]).
+    pub formats: Vec<String>,
+}
+
+impl Default for OutputSettings {
+    fn default() -> Self {
+        OutputSettings {
+            fps: 30.0,
+            formats: vec!["ply".into()],
+        }
+    }
+}
+
+/// A whole scene as read from TOML.
+#[derive(Clone, Debug, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scene {
+    #[serde(default = "default_name")]
+    pub name: String,
+    /// The closed box; its six walls are sampled with boundary particles.
+    pub domain: Aabb,
+    pub fluid: Vec<FluidBlock>,
+    /// Static boxes inside the domain, sampled like the walls.
+    #[serde(default)]
+    pub obstacle: Vec<Aabb>,
+    pub physics: Physics,
+    #[serde(default)]
+    pub solver: SolverSettings,
+    #[serde(default)]
+    pub time: TimeSettings,
+    #[serde(default)]
+    pub output: OutputSettings,
+}
+
+fn default_name() -> String {
+    "scene".into()
+}
+fn default_rest_density() -> f64 {
+    1000.0
+}
+fn default_gravity() -> [f64; 3] {
+    [0.0, -9.81, 0.0]
+}
+
+/// A built-in scene: name, one-line description, TOML text.
+pub struct Preset {
+    pub name: &'static str,
+    pub description: &'static str,
+    pub toml: &'static str,
+}
+
+/// The built-in presets, embedded from `scenes/*.toml`. The first is the default.
+pub const PRESETS: &[Preset] = &[
+    Preset {
+        name: "dam-break",
+        description: "Lobovsky et al. 2014: a 0.3 m x 0.6 m water column collapsing in a 1.61 m tank (slab)",
+        toml: include_str!("../scenes/dam-break.toml"),
+    },
+    Preset {
+        name: "hydrostatic",
+        description: "a 0.3 m deep water column (30 layers) settling to rest in a narrow tank",
+        toml: include_str!("../scenes/hydrostatic.toml"),
+    },
+    Preset {
+        name: "double-dam-break",
+        description: "two columns at opposite ends of a tank colliding head-on (SPlisHSPlasH's DoubleDamBreak settings)",
+        toml: include_str!("../scenes/double-dam-break.toml"),
+    },
+    Preset {
+        name: "drop",
+        description: "a cube of water falling into a shallow pool",
+        toml: include_str!("../scenes/drop.toml"),
+    },
+];
+
+/// The largest number of particles (fluid + boundary) a scene may ask for on the CPU path;
+/// beyond it the neighbour lists alone pass ~10 GiB.
+pub const MAX_PARTICLES: usize = 20_000_000;
+
+impl Scene {
+    /// Parses TOML text; `origin` names the file or preset in errors.
+    pub fn from_toml(text: &str, origin: &str) -> Result<Scene> {
+        let scene: Scene = toml::from_str(text).map_err(|e| Error::Scene {
+            origin: origin.to_string(),
+            message: describe_toml_error(text, &e),
+        })?;
+        scene.validate(origin)?;
+        Ok(scene)
+    }
+
+    /// Reads a scene file.
+    pub fn from_file(path: &Path) -> Result<Scene> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| Error::io("cannot read scene file", path, e))?;
+        Scene::from_toml(&text, &path.display().to_string())
+    }
+
+    /// A preset by name.
+    pub fn preset(name: &str) -> Option<Scene> {
+        PRESETS
+            .iter()
+            .find(|p| p.name == name)
+            .map(|p| Scene::from_toml(p.toml, p.name).expect("built-in presets are valid"))
+    }
+
+    /// A preset name or a path to a TOML file.
+    pub fn load(spec: &str) -> Result<Scene> {
+        if let Some(scene) = Scene::preset(spec) {
+            return Ok(scene);
+        }
+        let path = Path::new(spec);
+        if path.exists() {
+            return Scene::from_file(path);
+        }
+        let names: Vec<&str> = PRESETS.iter().map(|p| p.name).collect();
+        Err(Error::Scene {
+            origin: spec.to_string(),
+            message: format!(
+                "no such preset or file; presets are {} (or give a path to a .toml file)",
+                names.join(", ")
+            ),
+        })
+    }
+
+    /// Lattice spacing d = 2r (m).
+    pub fn spacing(&self) -> f64 {
+        2.0 * self.physics.particle_radius
+    }
+
+    /// Checks every value a run depends on; the message names the field, the value and what
+    /// would work.
+    pub fn validate(&self, origin: &str) -> Result<()> {
+        let fail = |message: String| {
+            Err(Error::Scene {
+                origin: origin.to_string(),
+                message,
+            })
+        };
+        let finite3 = |v: &[f64; 3]| v.iter().all(|x| x.is_finite());
+        let p = &self.physics;
+        if !(p.particle_radius.is_finite() && p.particle_radius > 0.0) {
+            return fail(format!(
+                "physics.particle_radius = {} must be a positive length in metres (e.g. 0.005)",
+                p.particle_radius
+            ));
+        }
+        if !(p.rest_density.is_finite() && p.rest_density > 0.0) {
+            return fail(format!(
+                "physics.rest_density = {} must be positive (kg/m³, water is 1000)",
+                p.rest_density
+            ));
+        }
+        if !finite3(&p.gravity) {
+            return fail(format!("physics.gravity = {:?} must be finite", p.gravity));
+        }
+        if !(p.viscosity.is_finite() && p.viscosity >= 0.0) {
+            return fail(format!(
+                "physics.viscosity = {} must be zero or positive (m²/s)",
+                p.viscosity
+            ));
+        }
+        let d = self.spacing();
+        let dom = &self.domain;
+        if !finite3(&dom.min) || !finite3(&dom.max) {
+            return fail("domain.min and domain.max must be finite".into());
+        }
+        for a in 0..3 {
+            if dom.max[a] - dom.min[a] < d {
+                return fail(format!(
+                    "domain is {:.4} m along axis {} but must be at least one particle spacing (2r = {d} m) and max > min",
+                    dom.max[a] - dom.min[a],
+                    "xyz".as_bytes()[a] as char
+                ));
+            }
+        }
+        if self.fluid.is_empty() {
+            return fail("no [[fluid]] block: add at least one".into());
+        }
+        let eps = 1e-9 * (1.0 + dom.extent().iter().fold(0.0f64, |m, &x| m.max(x.abs())));
+        for (k, f) in self.fluid.iter().enumerate() {
+            if !finite3(&f.min) || !finite3(&f.max) || !finite3(&f.velocity) {
+                return fail(format!("fluid[{k}]: min, max and velocity must be finite"));
+            }
+            for a in 0..3 {
+                let axis = "xyz".as_bytes()[a] as char;
+                if f.min[a] < dom.min[a] - eps || f.max[a] > dom.max[a] + eps {
+                    return fail(format!(
+                        "fluid[{k}] spans {axis} = [{}, {}] but the domain is [{}, {}]: keep fluid blocks inside the domain",
+                        f.min[a], f.max[a], dom.min[a], dom.max[a]
+                    ));
+                }
+                if f.max[a] - f.min[a] < d * (1.0 - 1e-6) {
+                    return fail(format!(
+                        "fluid[{k}] is {:.4} m thick along {axis}, thinner than one particle spacing (2r = {d} m): it holds no particle",
+                        f.max[a] - f.min[a]
+                    ));
+                }
+            }
+        }
+        for (k, o) in self.obstacle.iter().enumerate() {
+            if !finite3(&o.min) || !finite3(&o.max) {
+                return fail(format!("obstacle[{k}]: min and max must be finite"));
+            }
+            for a in 0..3 {
+                if o.max[a] <= o.min[a] {
+                    return fail(format!("obstacle[{k}]: max must exceed min on every axis"));
+                }
+                if o.min[a] < dom.min[a] - eps || o.max[a] > dom.max[a] + eps {
+                    return fail(format!(
+                        "obstacle[{k}] reaches outside the domain: keep obstacles inside it"
+                    ));
+                }
+            }
+        }
+        let s = &self.solver;
+        if s.method != "iisph" {
+            return fail(format!(
+                "solver.method = \"{}\" is unknown; use \"iisph\"",
+                s.method
+            ));
+        }
+        if !(s.max_density_error.is_finite()
+            && s.max_density_error > 0.0
+            && s.max_density_error < 1.0)
+        {
+            return fail(format!(
+                "solver.max_density_error = {} must be a fraction in (0, 1), e.g. 0.001 for 0.1 %",
+                s.max_density_error
+            ));
+        }
+        if s.max_iterations == 0 || s.min_iterations > s.max_iterations {
+            return fail(format!(
+                "solver.min_iterations = {} and max_iterations = {} need 1 ≤ max and min ≤ max",
+                s.min_iterations, s.max_iterations
+            ));
+        }
+        if !(s.omega.is_finite() && s.omega > 0.0 && s.omega <= 1.0) {
+            return fail(format!(
+                "solver.omega = {} must lie in (0, 1] (0.5 is the usual)",
+                s.omega
+            ));
+        }
+        if !(s.warm_start.is_finite() && (0.0..=1.0).contains(&s.warm_start)) {
+            return fail(format!(
+                "solver.warm_start = {} must lie in [0, 1]",
+                s.warm_start
+            ));
+        }
+        let t = &self.time;
+        if !(t.end.is_finite() && t.end > 0.0) {
+            return fail(format!(
+                "time.end = {} must be a positive time in seconds",
+                t.end
+            ));
+        }
+        if !(t.cfl.is_finite() && t.cfl > 0.0 && t.cfl <= 1.0) {
+            return fail(format!(
+                "time.cfl = {} must lie in (0, 1] (0.4 is the default)",
+                t.cfl
+            ));
+        }
+        if !(t.dt_min.is_finite() && t.dt_min > 0.0 && t.dt_max.is_finite() && t.dt_min <= t.dt_max)
+        {
+            return fail(format!(
+                "time.dt_min = {} and time.dt_max = {} need 0 < dt_min ≤ dt_max",
+                t.dt_min, t.dt_max
+            ));
+        }
+        if let Some(dt) = t.dt {
+            if !(dt.is_finite() && dt > 0.0) {
+                return fail(format!(
+                    "time.dt = {dt} must be a positive time step in seconds"
+                ));
+            }
+        }
+        let o = &self.output;
+        if !(o.fps.is_finite() && o.fps > 0.0) {
+            return fail(format!("output.fps = {} must be positive", o.fps));
+        }
+        for f in &o.formats {
+            if f != "ply" {
+                return fail(format!(
+                    "output.formats has \"{f}\"; supported formats: \"ply\""
+                ));
+            }
+        }
+        let estimate = self.estimated_particles();
+        if estimate > MAX_PARTICLES as f64 {
+            return fail(format!(
+                "about {:.0} particles at particle_radius = {} m exceeds the limit of {MAX_PARTICLES}: use a larger radius or a smaller domain",
+                estimate, p.particle_radius
+            ));
+        }
+        Ok(())
+    }
+
+    /// Fluid plus boundary particle count estimated from volumes, before sampling.
+    pub fn estimated_particles(&self) -> f64 {
+        let d = self.spacing();
+        let fluid: f64 = self
+            .fluid
+            .iter()
+            .map(|f| {
+                (0..3)
+                    .map(|a| ((f.max[a] - f.min[a]) / d).max(0.0))
+                    .product::<f64>()
+            })
+            .sum();
+        let e = self.domain.extent();
+        let layers = crate::sampling::WALL_LAYERS as f64;
+        let outer: f64 = (0..3).map(|a| e[a] / d + 2.0 * layers).product();
+        let inner: f64 = (0..3).map(|a| e[a] / d).product();
+        fluid + (outer - inner)
+    }
+}
+
+/// toml's message already says line and column; keep it on one line.
+fn describe_toml_error(_text: &str, e: &toml::de::Error) -> String {
+    let msg = e.to_string();
+    let mut lines = msg.lines().filter(|l| !l.trim().is_empty());
+    let head = lines.next().unwrap_or("invalid TOML").trim().to_string();
+    let detail = msg.lines().last().unwrap_or("").trim().to_string();
+    if detail.is_empty() || head.contains(&detail) {
+        head
+    } else {
+        format!("{head}: {detail}")
+    }
+}

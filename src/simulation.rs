@@ -1,0 +1,290 @@
+//! A run: a scene sampled into particles, a backend stepping it, frames at k / fps, and the
+//! statistics of every step folded into `stats.csv` rows and `summary.json`.
+
+use std::time::Instant;
+
+use crate::cpu::CpuIisph;
+use crate::error::Result;
+use crate::export::stats::{FrameRow, StatsWriter, Summary};
+use crate::export::{ply, stats, RunFolder};
+use crate::params::Params;
+use crate::sampling::{sample, Sampled};
+use crate::scene::Scene;
+use crate::solver::{Snapshot, Solver, StepStats};
+
+/// Which path runs the step.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Backend {
+    Cpu,
+}
+
+/// Where a run stands, for progress lines.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Progress {
+    pub time: f64,
+    pub end: f64,
+    pub steps: u64,
+    /// Mean iterations per step over the last frame interval.
+    pub iterations: f64,
+    /// Mean density error over the last frame interval (fraction).
+    pub density_error: f64,
+    pub wall_seconds: f64,
+    /// Estimated wall seconds left.
+    pub eta_seconds: f64,
+}
+
+/// A scene ready to run.
+pub struct Simulation {
+    pub scene: Scene,
+    pub params: Params,
+    pub solver: Box<dyn Solver>,
+    /// Set-up notes a user should see (e.g. fluid removed from obstacles).
+    pub warnings: Vec<String>,
+    pub removed_in_obstacles: usize,
+}
+
+impl Simulation {
+    pub fn new(scene: Scene, backend: Backend) -> Result<Simulation> {
+        scene.validate(&scene.name)?;
+        let sampled: Sampled = sample(&scene);
+        let mut warnings = Vec::new();
+        if sampled.removed_in_obstacles > 0 {
+            warnings.push(format!(
+                "removed {} fluid particles seeded inside obstacles",
+                sampled.removed_in_obstacles
+            ));
+        }
+        if sampled.removed_overlaps > 0 {
+            warnings.push(format!(
+                "removed {} fluid particles where fluid blocks overlap",
+                sampled.removed_overlaps
+            ));
+        }
+        if sampled.fluid_positions.is_empty() {
+            return Err(crate::Error::Scene {
+                origin: scene.name.clone(),
+                message: "no fluid particle is left after removing those inside obstacles: move the fluid blocks or the obstacles".into(),
+            });
+        }
+        let params = Params::new(
+            &scene,
+            sampled.fluid_positions.len(),
+            sampled.boundary_positions.len(),
+        );
+        let solver: Box<dyn Solver> = match backend {
+            Backend::Cpu => Box::new(CpuIisph::new(params, scene.time.clone(), &sampled)),
+        };
+        Ok(Simulation {
+            scene,
+            params,
+            solver,
+            warnings,
+            removed_in_obstacles: sampled.removed_in_obstacles,
+        })
+    }
+
+    /// Kinetic and potential energy of a snapshot (J).
+    pub fn energies(&self, s: &Snapshot) -> (f64, f64) {
+        let m = self.params.particle_mass as f64;
+        let g = self.params.gravity();
+        let ke: f64 = s
+            .velocities
+            .iter()
+            .map(|v| 0.5 * m * v.length_squared() as f64)
+            .sum();
+        let pe: f64 = s.positions.iter().map(|x| -m * g.dot(*x) as f64).sum();
+        (ke, pe)
+    }
+
+    /// Runs to the scene's end time, writing frames and stats into `folder` when given, and
+    /// calling `progress` after each frame.
+    pub fn run(
+        &mut self,
+        folder: Option<&RunFolder>,
+        progress: &mut dyn FnMut(&Progress),
+    ) -> Result<Summary> {
+        let start = Instant::now();
+        let end = self.scene.time.end;
+        let fps = self.scene.output.fps;
+        let last_frame = (end * fps + 1e-9).floor() as usize;
+        let mut stats_writer = match folder {
+            Some(f) => Some(StatsWriter::create(&f.root.join("stats.csv"))?),
+            None => None,
+        };
+        let mut acc = Accumulator::default();
+        let mut interval = Accumulator::default();
+        let mut escaped = 0u64;
+        // Frame 0: the initial state, with its actual density error.
+        let snap = self.solver.snapshot();
+        let (e_mean, e_max) = initial_density_error(&snap, self.params.rest_density);
+        self.frame(
+            folder,
+            stats_writer.as_mut(),
+            0,
+            &snap,
+            &interval,
+            (e_mean, e_max),
+            escaped,
+        )?;
+        let mut frame = 1usize;
+        while self.solver.time() < end * (1.0 - 1e-12) {
+            let next_frame_time = if frame <= last_frame {
+                frame as f64 / fps
+            } else {
+                end
+            };
+            let target = next_frame_time.min(end);
+            let st = self.solver.step(target - self.solver.time())?;
+            escaped += st.escaped as u64;
+            acc.add(&st);
+            interval.add(&st);
+            let t = self.solver.time();
+            if frame <= last_frame && t >= next_frame_time - 1e-9 {
+                let snap = self.solver.snapshot();
+                let errs = (interval.error_mean(), interval.error_max);
+                self.frame(
+                    folder,
+                    stats_writer.as_mut(),
+                    frame,
+                    &snap,
+                    &interval,
+                    errs,
+                    escaped,
+                )?;
+                let wall = start.elapsed().as_secs_f64();
+                progress(&Progress {
+                    time: t,
+                    end,
+                    steps: self.solver.steps(),
+                    iterations: interval.iterations_mean(),
+                    density_error: interval.error_mean(),
+                    wall_seconds: wall,
+                    eta_seconds: if t > 0.0 { wall * (end - t) / t } else { 0.0 },
+                });
+                interval = Accumulator::default();
+                frame += 1;
+            }
+        }
+        let summary = Summary {
+            scene: self.scene.name.clone(),
+            backend: self.solver.backend().into(),
+            solver: self.scene.solver.method.clone(),
+            fluid_particles: self.solver.fluid_count(),
+            boundary_particles: self.solver.boundary_count(),
+            steps: self.solver.steps(),
+            sim_time: self.solver.time(),
+            wall_seconds: start.elapsed().as_secs_f64(),
+            dt_mean: acc.dt_mean(),
+            iterations_mean: acc.iterations_mean(),
+            iterations_max: acc.iterations_max,
+            density_error_mean: acc.error_mean(),
+            density_error_max: acc.error_max,
+            frames: frame,
+            escaped_particles: escaped,
+            iteration_cap_hits: acc.cap_hits,
+            dt_min_clamps: acc.dt_min_clamps,
+            step_retries: acc.retries,
+            removed_in_obstacles: self.removed_in_obstacles,
+            particle_radius: self.scene.physics.particle_radius,
+            max_density_error_target: self.scene.solver.max_density_error,
+            cfl: self.scene.time.cfl,
+        };
+        if let Some(f) = folder {
+            stats::write_summary(&f.root.join("summary.json"), &summary)?;
+        }
+        Ok(summary)
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn frame(
+        &self,
+        folder: Option<&RunFolder>,
+        writer: Option<&mut StatsWriter>,
+        frame: usize,
+        snap: &Snapshot,
+        interval: &Accumulator,
+        errors: (f64, f64),
+        escaped: u64,
+    ) -> Result<()> {
+        let (Some(folder), Some(writer)) = (folder, writer) else {
+            return Ok(());
+        };
+        for format in &self.scene.output.formats {
+            if format == "ply" {
+                ply::write(&folder.frame_path(frame, "ply"), snap)?;
+            }
+        }
+        let (ke, pe) = self.energies(snap);
+        let max_speed = snap
+            .velocities
+            .iter()
+            .map(|v| v.length())
+            .fold(0.0f32, f32::max);
+        writer.write(&FrameRow {
+            frame,
+            time: self.solver.time(),
+            steps: self.solver.steps(),
+            dt: interval.dt_mean(),
+            iterations: interval.iterations_mean(),
+            density_error_mean: errors.0,
+            density_error_max: errors.1,
+            kinetic_energy: ke,
+            potential_energy: pe,
+            max_speed: max_speed as f64,
+            escaped,
+        })
+    }
+}
+
+/// Mean and max compression (ρ/ρ0 − 1, positive part) of actual densities.
+pub fn initial_density_error(s: &Snapshot, rest_density: f32) -> (f64, f64) {
+    let n = s.densities.len().max(1) as f64;
+    let mut sum = 0.0f64;
+    let mut max = 0.0f64;
+    for &rho in &s.densities {
+        let e = (rho / rest_density - 1.0) as f64;
+        sum += e.max(0.0);
+        max = max.max(e);
+    }
+    (sum / n, max)
+}
+
+/// Sums of step statistics over an interval.
+#[derive(Clone, Copy, Debug, Default)]
+struct Accumulator {
+    steps: u64,
+    dt: f64,
+    iterations: u64,
+    iterations_max: u32,
+    error_sum: f64,
+    error_max: f64,
+    cap_hits: u64,
+    dt_min_clamps: u64,
+    retries: u64,
+}
+
+impl Accumulator {
+    fn add(&mut self, s: &StepStats) {
+        self.steps += 1;
+        self.dt += s.dt;
+        self.iterations += s.iterations as u64;
+        self.iterations_max = self.iterations_max.max(s.iterations);
+        self.error_sum += s.density_error_mean;
+        self.error_max = self.error_max.max(s.density_error_max);
+        self.cap_hits += s.hit_iteration_cap as u64;
+        self.dt_min_clamps += s.clamped_at_dt_min as u64;
+        self.retries += s.retries as u64;
+    }
+    fn n(&self) -> f64 {
+        self.steps.max(1) as f64
+    }
+    fn dt_mean(&self) -> f64 {
+        self.dt / self.n()
+    }
+    fn iterations_mean(&self) -> f64 {
+        self.iterations as f64 / self.n()
+    }
+    fn error_mean(&self) -> f64 {
+        self.error_sum / self.n()
+    }
+}

@@ -1,0 +1,55 @@
+//! What every backend provides: one step at a time, statistics per step, and a snapshot of the
+//! fluid in id order for export.
+
+use glam::Vec3;
+
+use crate::error::Result;
+
+/// What one step did.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct StepStats {
+    /// Time step taken (s).
+    pub dt: f64,
+    /// Jacobi iterations of the pressure solve.
+    pub iterations: u32,
+    /// Mean predicted compression over all fluid particles at exit, (1/N) Σ max(e_i, 0).
+    pub density_error_mean: f64,
+    /// Largest predicted compression of a single particle at exit.
+    pub density_error_max: f64,
+    /// Largest particle speed after the step (m/s).
+    pub max_speed: f64,
+    /// Particles that left the domain in this step and were put back inside.
+    pub escaped: u32,
+    /// Times the step was redone with half the time step because a particle would have moved
+    /// more than one spacing.
+    pub retries: u32,
+    /// The solve stopped at `max_iterations` without meeting η.
+    pub hit_iteration_cap: bool,
+    /// The CFL step was clamped at `dt_min`.
+    pub clamped_at_dt_min: bool,
+}
+
+/// The fluid in id order.
+#[derive(Clone, Debug, Default)]
+pub struct Snapshot {
+    pub positions: Vec<Vec3>,
+    pub velocities: Vec<Vec3>,
+    pub densities: Vec<f32>,
+    pub pressures: Vec<f32>,
+}
+
+/// A simulation backend: the CPU reference path, later the GPU path.
+pub trait Solver: Send {
+    /// Advances by one step of at most `dt_limit` seconds (the frame scheduler's bound).
+    fn step(&mut self, dt_limit: f64) -> Result<StepStats>;
+    /// The fluid state, in particle id order.
+    fn snapshot(&self) -> Snapshot;
+    /// Simulated time (s).
+    fn time(&self) -> f64;
+    /// Steps taken.
+    fn steps(&self) -> u64;
+    fn fluid_count(&self) -> usize;
+    fn boundary_count(&self) -> usize;
+    /// "cpu" or "gpu".
+    fn backend(&self) -> &'static str;
+}

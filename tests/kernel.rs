@@ -1,0 +1,105 @@
+//! Invariants of the cubic spline kernel.
+
+use glam::Vec3;
+use wgsph::kernel::CubicSpline;
+
+/// Lattice sums over the sites within the support of the origin, at spacing d and h = 2d.
+fn lattice(d: f32) -> Vec<Vec3> {
+    let mut v = Vec::new();
+    for z in -3i32..=3 {
+        for y in -3i32..=3 {
+            for x in -3i32..=3 {
+                v.push(Vec3::new(x as f32, y as f32, z as f32) * d);
+            }
+        }
+    }
+    v
+}
+
+#[test]
+fn partition_of_unity_on_the_lattice() {
+    let d = 0.01f32;
+    let k = CubicSpline::new(2.0 * d);
+    let sum: f64 = lattice(d)
+        .iter()
+        .map(|x| (d * d * d * k.w(x.length())) as f64)
+        .sum();
+    // At h = 2d the cubic spline's lattice quadrature is exact to ~1e-5 (computed in f64:
+    // 1.000004); the rest is f32 rounding of 27 terms.
+    assert!((sum - 1.0).abs() < 1e-4, "Σ V W = {sum}");
+}
+
+#[test]
+fn gradients_cancel_on_the_lattice() {
+    let d = 0.01f32;
+    let k = CubicSpline::new(2.0 * d);
+    let mut sum = Vec3::ZERO;
+    let mut scale = 0.0f32;
+    for x in lattice(d) {
+        let g = k.grad_w(x);
+        sum += g;
+        scale += g.length();
+    }
+    // Exact cancellation by symmetry; f32 rounding of terms of size `scale` remains.
+    assert!(
+        sum.length() <= 1e-6 * scale,
+        "Σ ∇W = {sum:?} against Σ|∇W| = {scale}"
+    );
+    assert!(scale > 0.0);
+}
+
+#[test]
+fn kernel_is_nonnegative_compact_and_normalised() {
+    let h = 0.02f32;
+    let k = CubicSpline::new(h);
+    let n = 20_000;
+    let mut integral = 0.0f64;
+    for s in 0..n {
+        let r = (s as f32 + 0.5) / n as f32 * 1.2 * h;
+        let w = k.w(r);
+        assert!(w >= 0.0, "W({r}) = {w}");
+        if r >= h {
+            assert_eq!(w, 0.0, "W must vanish beyond the support");
+            assert_eq!(k.grad_factor(r), 0.0);
+        }
+        integral += 4.0
+            * std::f64::consts::PI
+            * (r as f64).powi(2)
+            * w as f64
+            * (1.2 * h as f64 / n as f64);
+    }
+    // Midpoint quadrature with 20k radial cells: error far below 1e-4.
+    assert!((integral - 1.0).abs() < 1e-4, "∫ W dV = {integral}");
+    // Continuous at q = ½.
+    let a = k.w(0.5 * h * (1.0 - 1e-6));
+    let b = k.w(0.5 * h * (1.0 + 1e-6));
+    assert!((a - b).abs() <= 1e-4 * a);
+}
+
+#[test]
+fn gradient_matches_finite_differences() {
+    let h = 0.02f32;
+    let k = CubicSpline::new(h);
+    for &(x, y, z) in &[
+        (0.003, 0.001, -0.002),
+        (0.008, -0.006, 0.004),
+        (0.012, 0.004, 0.001),
+        (-0.002, 0.015, 0.003),
+    ] {
+        let p = Vec3::new(x, y, z);
+        let g = k.grad_w(p);
+        let e = 1e-5f32;
+        for a in 0..3 {
+            let mut dp = Vec3::ZERO;
+            dp[a] = e;
+            let fd = (k.w((p + dp).length()) - k.w((p - dp).length())) / (2.0 * e);
+            // Central differences in f32 with step 1e-5 m: relative error ~1e-3 of the
+            // gradient's magnitude (W ~ 1e5, so rounding of W alone is ~1e-2 / 2e-5).
+            assert!(
+                (fd - g[a]).abs() <= 2e-3 * g.length(),
+                "axis {a}: fd {fd} vs {}",
+                g[a]
+            );
+        }
+    }
+}

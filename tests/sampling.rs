@@ -1,0 +1,98 @@
+//! Sampling: fluid lattice, boundary shell and the initial density at faces, edges, corners.
+
+mod common;
+
+use std::collections::HashSet;
+use wgsph::sampling::{sample, WALL_LAYERS};
+use wgsph::Solver;
+
+const BOX: &str = r#"
+    [domain]
+    min = [0.0, 0.0, 0.0]
+    max = [0.08, 0.06, 0.05]
+    [[fluid]]
+    min = [0.0, 0.0, 0.0]
+    max = [0.08, 0.06, 0.05]
+    [physics]
+    particle_radius = 0.005
+"#;
+
+#[test]
+fn a_full_box_starts_at_rest_density_everywhere() {
+    let scene = common::scene(BOX);
+    let (solver, params) = common::cpu_solver(&scene);
+    let snap = solver.snapshot();
+    assert_eq!(snap.densities.len(), 8 * 6 * 5);
+    let rho0 = params.rest_density;
+    let mut worst = 0.0f32;
+    for (i, &rho) in snap.densities.iter().enumerate() {
+        let dev = (rho / rho0 - 1.0).abs();
+        worst = worst.max(dev);
+        // Walls continue the lattice with Ψ = m: every particle, at a face, an edge or a
+        // corner, sees an interior neighbourhood. Left over is f32 rounding of ~60 terms.
+        assert!(
+            dev < 1e-5,
+            "particle {i} at {:?}: ρ/ρ0 − 1 = {dev}",
+            snap.positions[i]
+        );
+    }
+    assert!(worst < 1e-5);
+}
+
+#[test]
+fn an_aligned_obstacle_keeps_the_density_exact_and_removes_fluid_inside() {
+    let scene = common::scene(&format!(
+        "{BOX}\n[[obstacle]]\nmin = [0.03, 0.0, 0.0]\nmax = [0.05, 0.02, 0.05]\n"
+    ));
+    let sampled = sample(&scene);
+    // The obstacle covers 2 × 2 × 5 lattice sites.
+    assert_eq!(sampled.removed_in_obstacles, 20);
+    assert_eq!(sampled.fluid_positions.len(), 8 * 6 * 5 - 20);
+    let (solver, params) = common::cpu_solver(&scene);
+    for (i, &rho) in solver.snapshot().densities.iter().enumerate() {
+        assert!(
+            (rho / params.rest_density - 1.0).abs() < 1e-5,
+            "particle {i}: ρ = {rho}"
+        );
+    }
+}
+
+#[test]
+fn boundary_samples_are_unique_and_never_on_or_inside_the_walls() {
+    let scene = common::scene(BOX);
+    let sampled = sample(&scene);
+    let d = scene.spacing() as f32;
+    let mut seen = HashSet::new();
+    for b in &sampled.boundary_positions {
+        let key = [b.x, b.y, b.z].map(|c| (c / (0.5 * d)).round() as i64);
+        assert!(seen.insert(key), "duplicate boundary sample at {b:?}");
+        let outside =
+            (0..3).any(|a| b[a] < scene.domain.min[a] as f32 || b[a] > scene.domain.max[a] as f32);
+        assert!(outside, "sample {b:?} lies inside the domain");
+        for a in 0..3 {
+            for plane in [scene.domain.min[a] as f32, scene.domain.max[a] as f32] {
+                assert!(
+                    (b[a] - plane).abs() >= 0.5 * d - 1e-6,
+                    "sample {b:?} closer than d/2 to a wall plane"
+                );
+            }
+        }
+    }
+    // A shell WALL_LAYERS deep around an 8 × 6 × 5 box of sites.
+    let l = 2 * WALL_LAYERS;
+    assert_eq!(
+        sampled.boundary_positions.len(),
+        (8 + l) * (6 + l) * (5 + l) - 8 * 6 * 5
+    );
+}
+
+#[test]
+fn fluid_fully_inside_an_obstacle_is_an_error() {
+    let text = format!("{BOX}\n[[obstacle]]\nmin = [0.0, 0.0, 0.0]\nmax = [0.08, 0.06, 0.05]\n");
+    let scene = common::scene(&text);
+    let err = match wgsph::Simulation::new(scene, wgsph::Backend::Cpu) {
+        Err(e) => e.to_string(),
+        Ok(_) => panic!("a scene whose fluid lies inside an obstacle must be refused"),
+    };
+    assert!(err.contains("no fluid particle is left"), "{err}");
+}

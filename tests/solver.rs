@@ -1,0 +1,139 @@
+//! The IISPH operator and simple exact cases.
+
+mod common;
+
+use wgsph::Solver;
+
+/// A small tank with no gravity (so the wall pressure extrapolation has no hydrostatic
+/// offset and the operator is linear), fluid touching floor, walls and corners.
+const TANK_NO_GRAVITY: &str = r#"
+    [domain]
+    min = [0.0, 0.0, 0.0]
+    max = [0.08, 0.1, 0.06]
+    [[fluid]]
+    min = [0.0, 0.0, 0.0]
+    max = [0.08, 0.06, 0.06]
+    [physics]
+    particle_radius = 0.005
+    gravity = [0.0, 0.0, 0.0]
+"#;
+
+#[test]
+fn diagonal_equals_the_operator_column() {
+    let scene = common::scene(TANK_NO_GRAVITY);
+    let (mut solver, _) = common::cpu_solver(&scene);
+    let n = solver.fluid_count() as u32;
+    // Ids run x fastest, then y, then z: id 0 is the corner, others sit at faces and inside.
+    let probes = [
+        0,
+        1,
+        3,
+        8 * 2 + 3,
+        8 * 6 * 2 + 8 * 3 + 4,
+        8 * 6 * 3 + 8 * 5 + 7,
+        n - 1,
+    ];
+    for dt in [1e-3f32, 4e-3] {
+        for &id in &probes {
+            let (aii, column) = solver.diagonal_probe(dt, id);
+            assert!(aii < 0.0, "particle {id}: a_ii = {aii} must be negative");
+            // Same sums in a different grouping: f32 rounding only.
+            let rel = ((aii - column) / column).abs();
+            assert!(
+                rel < 1e-4,
+                "particle {id}, dt {dt}: a_ii = {aii}, (A e_i)_i = {column}"
+            );
+        }
+    }
+}
+
+#[test]
+fn a_free_falling_block_has_no_pressure() {
+    let scene = common::scene(
+        r#"
+        [domain]
+        min = [0.0, 0.0, 0.0]
+        max = [0.3, 0.3, 0.3]
+        [[fluid]]
+        min = [0.1, 0.15, 0.1]
+        max = [0.2, 0.25, 0.2]
+        [physics]
+        particle_radius = 0.005
+        [time]
+        dt = 0.002
+        "#,
+    );
+    let (mut solver, params) = common::cpu_solver(&scene);
+    let g = params.gravity();
+    let mut t = 0.0f32;
+    for _ in 0..25 {
+        let st = solver.step(1.0).unwrap();
+        t += st.dt as f32;
+        let snap = solver.snapshot();
+        let pmax = snap.pressures.iter().copied().fold(0.0f32, f32::max);
+        // The block's interior sits at ρ0 up to f32 rounding (~1e-6 relative), which may
+        // ask for a pressure of order 1e-3 Pa; a real contact would need ρ0 g d ≈ 100 Pa.
+        let noise = 1e-3 * params.rest_density * g.length() * params.spacing();
+        assert!(pmax <= noise, "step {}: max p = {pmax} Pa", solver.steps());
+        for v in &snap.velocities {
+            // A pressure below `noise` accelerates by at most noise / (ρ0 d) = 1e-3 g.
+            assert!(
+                (*v - g * t).length() <= 1e-3 * (g * t).length(),
+                "v = {v:?} after {t} s"
+            );
+        }
+    }
+    // 50 ms of fall: 12 mm, and no wall is within reach yet.
+    assert!(solver.snapshot().positions.iter().all(|x| x.y > 0.1));
+}
+
+#[test]
+fn an_isolated_particle_gets_zero_pressure_and_falls_freely() {
+    let scene = common::scene(
+        r#"
+        [domain]
+        min = [0.0, 0.0, 0.0]
+        max = [0.2, 0.2, 0.2]
+        [[fluid]]
+        min = [0.1, 0.1, 0.1]
+        max = [0.11, 0.11, 0.11]
+        [physics]
+        particle_radius = 0.005
+        [time]
+        dt = 0.002
+        "#,
+    );
+    let (mut solver, params) = common::cpu_solver(&scene);
+    assert_eq!(solver.fluid_count(), 1);
+    for _ in 0..10 {
+        solver.step(1.0).unwrap();
+        let s = solver.snapshot();
+        assert_eq!(s.pressures[0], 0.0);
+        assert!((s.velocities[0] - params.gravity() * solver.time() as f32).length() < 1e-5);
+    }
+}
+
+#[test]
+fn runs_are_deterministic() {
+    let text = r#"
+        [domain]
+        min = [0.0, 0.0, 0.0]
+        max = [0.2, 0.15, 0.03]
+        [[fluid]]
+        min = [0.0, 0.0, 0.0]
+        max = [0.06, 0.1, 0.03]
+        [physics]
+        particle_radius = 0.005
+    "#;
+    let run = || {
+        let (mut s, _) = common::cpu_solver(&common::scene(text));
+        for _ in 0..40 {
+            s.step(1.0).unwrap();
+        }
+        wgsph::export::ply::encode(&s.snapshot())
+    };
+    assert!(
+        run() == run(),
+        "two runs of the same scene must give identical frames"
+    );
+}
