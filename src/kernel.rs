@@ -16,6 +16,13 @@ pub struct CubicSpline {
 }
 
 impl CubicSpline {
+    /// The same kernel with ∇W multiplied by `scale` (a constant kernel-gradient correction,
+    /// see `lattice_gradient_correction`).
+    pub fn with_gradient_scale(mut self, scale: f32) -> Self {
+        self.l *= scale;
+        self
+    }
+
     pub fn new(support_radius: f32) -> Self {
         let h = support_radius;
         let h3 = h * h * h;
@@ -69,4 +76,26 @@ impl CubicSpline {
             -per_x * f * f
         }
     }
+}
+
+/// The constant that makes the SPH gradient exact for linear fields on the particle lattice:
+/// c = Σ_k W(x_k) / Σ_k (−x_k,x ∂W/∂x(x_k)), summed over a cubic lattice of spacing d.
+/// The discrete operators −Σ_j V_j (x_j − x_i) ⊗ ∇W_ij equal c⁻¹ I there instead of I; for the
+/// cubic spline at h = 2d, c⁻¹ = 1.0201, so an uncorrected hydrostatic column settles with
+/// pressures 2 % low. Scaling ∇W by c (Bonet and Lok's gradient correction with the matrix of
+/// the ideal lattice, a scalar by symmetry) keeps ∇W antisymmetric, so momentum is conserved
+/// and the PPE keeps its structure.
+pub fn lattice_gradient_correction(kernel: &CubicSpline, spacing: f32) -> f32 {
+    let reach = (kernel.h / spacing).ceil() as i32 + 1;
+    let (mut w, mut xg) = (0.0f64, 0.0f64);
+    for z in -reach..=reach {
+        for y in -reach..=reach {
+            for x in -reach..=reach {
+                let p = Vec3::new(x as f32, y as f32, z as f32) * spacing;
+                w += kernel.w(p.length()) as f64;
+                xg -= (p.x * kernel.grad_w(p).x) as f64;
+            }
+        }
+    }
+    (w / xg) as f32
 }

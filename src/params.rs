@@ -34,6 +34,8 @@ pub struct Params {
     pub max_density_error: f32,
     /// Factor on the previous pressure used as initial guess.
     pub warm_start: f32,
+    /// Constant kernel-gradient correction c (see `kernel::lattice_gradient_correction`).
+    pub gradient_correction: f32,
     pub min_iterations: u32,
     pub max_iterations: u32,
     pub fluid_count: u32,
@@ -86,6 +88,7 @@ impl Params {
             omega: s.omega as f32,
             max_density_error: s.max_density_error as f32,
             warm_start: s.warm_start as f32,
+            gradient_correction: crate::kernel::lattice_gradient_correction(&kernel, d),
             min_iterations: s.min_iterations,
             max_iterations: s.max_iterations,
             fluid_count: fluid_count as u32,
@@ -98,8 +101,9 @@ impl Params {
         2.0 * self.particle_radius
     }
 
+    /// The kernel the solver uses: the cubic spline with the lattice gradient correction.
     pub fn kernel(&self) -> CubicSpline {
-        CubicSpline::new(self.support_radius)
+        CubicSpline::new(self.support_radius).with_gradient_scale(self.gradient_correction)
     }
 
     pub fn gravity(&self) -> glam::Vec3 {

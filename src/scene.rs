@@ -437,15 +437,37 @@ impl Scene {
     }
 }
 
-/// toml's message already says line and column; keep it on one line.
-fn describe_toml_error(_text: &str, e: &toml::de::Error) -> String {
+/// toml's message says line and column over several lines; fold it into one line that also
+/// quotes the offending source line.
+fn describe_toml_error(text: &str, e: &toml::de::Error) -> String {
     let msg = e.to_string();
-    let mut lines = msg.lines().filter(|l| !l.trim().is_empty());
-    let head = lines.next().unwrap_or("invalid TOML").trim().to_string();
-    let detail = msg.lines().last().unwrap_or("").trim().to_string();
-    if detail.is_empty() || head.contains(&detail) {
-        head
+    let head = msg
+        .lines()
+        .next()
+        .unwrap_or("invalid TOML")
+        .trim()
+        .to_string();
+    let detail = msg
+        .lines()
+        .rev()
+        .find(|l| !l.trim().is_empty())
+        .unwrap_or("")
+        .trim()
+        .to_string();
+    let quoted = e
+        .span()
+        .and_then(|span| {
+            let start = text[..span.start.min(text.len())]
+                .rfind('\n')
+                .map_or(0, |i| i + 1);
+            text[start..].lines().next().map(|l| l.trim().to_string())
+        })
+        .filter(|l| !l.is_empty())
+        .map(|l| format!(" (`{l}`)"))
+        .unwrap_or_default();
+    if detail.is_empty() || head == detail {
+        format!("{head}{quoted}")
     } else {
-        format!("{head}: {detail}")
+        format!("{head}{quoted}: {detail}")
     }
 }

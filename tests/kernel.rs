@@ -103,3 +103,20 @@ fn gradient_matches_finite_differences() {
         }
     }
 }
+
+#[test]
+fn corrected_gradient_is_exact_for_linear_fields_on_the_lattice() {
+    let d = 0.01f32;
+    let raw = CubicSpline::new(2.0 * d);
+    let c = wgsph::kernel::lattice_gradient_correction(&raw, d);
+    // The uncorrected cubic spline at h = 2d over-estimates gradients by 2.0 % (f64: 1.0201).
+    assert!((1.0 / c - 1.0201).abs() < 1e-3, "1/c = {}", 1.0 / c);
+    let k = raw.with_gradient_scale(c);
+    // Gradient of the linear field f = x from the standard SPH difference form, V = 1/Σ W.
+    let v = 1.0 / lattice(d).iter().map(|x| k.w(x.length())).sum::<f32>();
+    let g: f32 = lattice(d)
+        .iter()
+        .map(|x| v * (x.x - 0.0) * -k.grad_w(*x).x)
+        .sum();
+    assert!((g - 1.0).abs() < 1e-5, "∂x/∂x = {g}");
+}

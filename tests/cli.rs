@@ -1,0 +1,264 @@
+//! The `wgsph` command: outputs, refusals and error messages.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use wgsph::export::ply::decode;
+use wgsph::export::stats::Summary;
+
+fn wgsph() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_wgsph"))
+}
+
+fn temp_dir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("wgsph-cli-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+const TINY: &str = r#"
+name = "tiny"
+[domain]
+min = [0.0, 0.0, 0.0]
+max = [0.12, 0.1, 0.03]
+[[fluid]]
+min = [0.0, 0.0, 0.0]
+max = [0.05, 0.06, 0.03]
+[physics]
+particle_radius = 0.005
+[time]
+end = 0.1
+[output]
+fps = 50
+"#;
+
+fn write_scene(dir: &Path, text: &str) -> PathBuf {
+    std::fs::create_dir_all(dir).unwrap();
+    let p = dir.join("scene.toml");
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+#[test]
+fn run_writes_frames_stats_and_summary() {
+    let dir = temp_dir("run");
+    let scene = write_scene(&dir, TINY);
+    let out = dir.join("out");
+    let o = wgsph()
+        .args([
+            "run",
+            scene.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    // Frames at k / fps for k = 0 ..= 5.
+    for k in 0..=5 {
+        let bytes = std::fs::read(out.join(format!("frames/frame_{k:05}.ply"))).unwrap();
+        let frame = decode(&bytes).expect("a PLY frame as specified");
+        assert_eq!(frame.rows.len(), 5 * 6 * 3);
+        assert!(
+            frame.rows.iter().enumerate().all(|(i, r)| r.1 == i as u32),
+            "frames are in id order"
+        );
+        if k == 0 {
+            // Frame 0 is the initial lattice at rest.
+            assert!(frame.rows.iter().all(|r| r.0[3..6] == [0.0, 0.0, 0.0]));
+            assert_eq!(frame.rows[0].0[..3], [0.005, 0.005, 0.005]);
+        }
+    }
+    assert!(!out.join("frames/frame_00006.ply").exists());
+    let stats = std::fs::read_to_string(out.join("stats.csv")).unwrap();
+    let mut lines = stats.lines();
+    assert_eq!(lines.next().unwrap(), wgsph::export::stats::CSV_HEADER);
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
+        .collect();
+    assert_eq!(rows.len(), 6);
+    for (k, r) in rows.iter().enumerate() {
+        assert_eq!(r.len(), 11);
+        assert_eq!(r[0] as usize, k);
+        assert!(
+            (r[1] - k as f64 / 50.0).abs() < 1e-6,
+            "frame {k} at t = {}",
+            r[1]
+        );
+    }
+    let summary: Summary =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary.scene, "tiny");
+    assert_eq!(summary.backend, "cpu");
+    assert_eq!(summary.solver, "iisph");
+    assert_eq!(summary.fluid_particles, 90);
+    assert_eq!(summary.frames, 6);
+    assert!((summary.sim_time - 0.1).abs() < 1e-9);
+    assert_eq!(summary.steps, rows[5][2] as u64);
+    // No temporary file is left behind.
+    assert!(std::fs::read_dir(out.join("frames")).unwrap().all(|e| !e
+        .unwrap()
+        .file_name()
+        .to_string_lossy()
+        .ends_with(".tmp")));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_non_empty_output_folder_is_refused_and_left_alone() {
+    let dir = temp_dir("refuse");
+    let scene = write_scene(&dir, TINY);
+    let out = dir.join("out");
+    std::fs::create_dir_all(&out).unwrap();
+    std::fs::write(out.join("keep.txt"), b"earlier work").unwrap();
+    let o = wgsph()
+        .args([
+            "run",
+            scene.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--quiet",
+        ])
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("is not empty") && err.contains("--overwrite"),
+        "{err}"
+    );
+    assert_eq!(
+        std::fs::read(out.join("keep.txt")).unwrap(),
+        b"earlier work"
+    );
+    assert!(!out.join("frames").exists());
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Runs `wgsph run` on a scene text and returns (success, stderr).
+fn run_scene(name: &str, text: &str) -> (bool, String) {
+    let dir = temp_dir(name);
+    let scene = write_scene(&dir, text);
+    let out = dir.join("out");
+    let o = wgsph()
+        .args([
+            "run",
+            scene.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--quiet",
+        ])
+        .output()
+        .unwrap();
+    let created = out.exists();
+    let _ = std::fs::remove_dir_all(&dir);
+    assert!(
+        o.status.success() || !created,
+        "a refused scene must not create its output folder"
+    );
+    (
+        o.status.success(),
+        String::from_utf8_lossy(&o.stderr).into_owned(),
+    )
+}
+
+#[test]
+fn bad_scenes_get_one_clear_line() {
+    let cases: &[(&str, String, &[&str])] = &[
+        (
+            "unknown-key",
+            TINY.replace("[physics]", "[physics]\nparticle_radiuss = 1.0"),
+            &["unknown field", "particle_radiuss"],
+        ),
+        (
+            "malformed",
+            TINY.replace("fps = 50", "fps = = 50"),
+            &["line", "column"],
+        ),
+        (
+            "wrong-type",
+            TINY.replace("fps = 50", "fps = \"fast\""),
+            &["fps"],
+        ),
+        (
+            "negative-radius",
+            TINY.replace("particle_radius = 0.005", "particle_radius = -0.005"),
+            &["particle_radius", "-0.005"],
+        ),
+        (
+            "zero-density",
+            TINY.replace("[physics]", "[physics]\nrest_density = 0.0"),
+            &["rest_density"],
+        ),
+        (
+            "zero-fps",
+            TINY.replace("fps = 50", "fps = 0"),
+            &["output.fps"],
+        ),
+        (
+            "negative-end",
+            TINY.replace("end = 0.1", "end = -1.0"),
+            &["time.end"],
+        ),
+        (
+            "outside",
+            TINY.replace("max = [0.05, 0.06, 0.03]", "max = [0.5, 0.06, 0.03]"),
+            &["fluid[0]", "inside the domain"],
+        ),
+        (
+            "empty-block",
+            TINY.replace("max = [0.05, 0.06, 0.03]", "max = [0.05, 0.06, 0.001]"),
+            &["fluid[0]", "no particle"],
+        ),
+        (
+            "no-fluid",
+            TINY.replace(
+                "[[fluid]]\nmin = [0.0, 0.0, 0.0]\nmax = [0.05, 0.06, 0.03]\n",
+                "",
+            ),
+            &["fluid"],
+        ),
+    ];
+    for (name, text, needles) in cases {
+        let (ok, err) = run_scene(name, text);
+        assert!(!ok, "{name}: must fail");
+        let first = err.lines().next().unwrap_or("");
+        assert!(first.starts_with("error: "), "{name}: {err}");
+        assert!(!err.contains("panicked"), "{name}: {err}");
+        for n in needles.iter() {
+            assert!(
+                err.contains(n),
+                "{name}: message should mention '{n}': {err}"
+            );
+        }
+    }
+}
+
+#[test]
+fn a_missing_scene_names_the_presets() {
+    let o = wgsph()
+        .args(["run", "no-such-scene.toml", "--quiet"])
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("no-such-scene.toml") && err.contains("dam-break"),
+        "{err}"
+    );
+}
+
+#[test]
+fn scenes_lists_the_presets() {
+    let o = wgsph().arg("scenes").output().unwrap();
+    assert!(o.status.success());
+    let text = String::from_utf8_lossy(&o.stdout);
+    for name in ["dam-break", "hydrostatic", "double-dam-break", "drop"] {
+        assert!(
+            text.lines().any(|l| l.starts_with(name)),
+            "{name} missing from:\n{text}"
+        );
+        // Every preset parses and validates.
+        assert!(wgsph::Scene::preset(name).is_some());
+    }
+}
