@@ -322,7 +322,8 @@ impl CpuIisph {
         (dt, clamped)
     }
 
-    /// v*, the source term s_i, G_i + B_i and the diagonal a_ii for a step of `dt`.
+    /// v*, the source term s_i = min(ρ0 − ρ_i, 0) − Δt Σ_j m (v*_i − v*_j)·∇W_ij
+    /// − Δt Σ_b Ψ_b v*_i·∇W_ib, G_i + B_i and the diagonal a_ii for a step of `dt`.
     fn predict(&mut self, dt: f32) {
         let n = self.x.len();
         self.predict_velocity(dt);
@@ -343,7 +344,7 @@ impl CpuIisph {
                     g += psi * pair.grad;
                     flux += psi * vs[i].dot(pair.grad);
                 }
-                (rho0 - rho[i] - dt * flux, g)
+                ((rho0 - rho[i]).min(0.0) - dt * flux, g)
             })
             .collect();
         self.s.clear();
