@@ -75,24 +75,22 @@ impl ActiveBoundary {
         let n = self.sample.len();
         let fluid = &self.fluid;
         let positions = &self.positions;
-        self.weight.clear();
-        self.hydrostatic.clear();
-        let sums: Vec<(f32, f32)> = (0..n)
-            .into_par_iter()
-            .map(|s| {
+        self.weight.resize(n, 0.0);
+        self.hydrostatic.resize(n, 0.0);
+        self.weight
+            .par_iter_mut()
+            .zip(self.hydrostatic.par_iter_mut())
+            .enumerate()
+            .for_each(|(s, (w, hydro))| {
                 let xb = positions[s];
-                let mut w = 0.0f32;
-                let mut hydro = 0.0f32;
+                *w = 0.0;
+                *hydro = 0.0;
                 for pair in fluid.of(s) {
                     let f = pair.k as usize;
-                    w += pair.w;
-                    hydro += fluid_density[f] * gravity.dot(xb - fluid_positions[f]) * pair.w;
+                    *w += pair.w;
+                    *hydro += fluid_density[f] * gravity.dot(xb - fluid_positions[f]) * pair.w;
                 }
-                (w, hydro)
-            })
-            .collect();
-        self.weight.extend(sums.iter().map(|s| s.0));
-        self.hydrostatic.extend(sums.iter().map(|s| s.1));
+            });
         self.pressure.clear();
         self.pressure.resize(n, 0.0);
     }

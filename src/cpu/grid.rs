@@ -25,6 +25,7 @@ pub struct Grid {
     pub order: Vec<u32>,
     cell_of: Vec<u32>,
     index_of_id: Vec<u32>,
+    cursor: Vec<u32>,
 }
 
 impl Grid {
@@ -39,6 +40,7 @@ impl Grid {
             order: Vec::new(),
             cell_of: Vec::new(),
             index_of_id: Vec::new(),
+            cursor: Vec::new(),
         }
     }
 
@@ -102,11 +104,12 @@ impl Grid {
             self.index_of_id[id as usize] = i as u32;
         }
         self.order.resize(n, 0);
-        let mut cursor: Vec<u32> = self.cell_start[..cells].to_vec();
+        self.cursor.clear();
+        self.cursor.extend_from_slice(&self.cell_start[..cells]);
         for &i in &self.index_of_id {
             let c = cell_of[i as usize] as usize;
-            self.order[cursor[c] as usize] = i;
-            cursor[c] += 1;
+            self.order[self.cursor[c] as usize] = i;
+            self.cursor[c] += 1;
         }
         self.cell_of = cell_of;
     }

@@ -54,7 +54,7 @@ pub struct CpuIisph {
     ff: Csr,
     fb: Csr,
     rho: Vec<f32>,
-    /// Gershgorin bound of the viscosity operator's row: Σ_k c_ik (1/s² per unit ν).
+    /// Gershgorin bound D_i of the viscosity operator's row, Σ_k c_ik (1/m²; ν D_i is a rate).
     visc_rate: Vec<f32>,
     v_star: Vec<Vec3>,
     grad_sum: Vec<Vec3>,
@@ -69,6 +69,8 @@ pub struct CpuIisph {
     scratch_u: Vec<u32>,
     ap_buf: Vec<f32>,
     p_start: Vec<f32>,
+    /// Per-chunk (sum, max) of the compression, reused by every iteration.
+    partial: Vec<(f64, f32)>,
 
     // Boundary: static samples, their grid, and the per-step active set.
     xb: Vec<Vec3>,
@@ -137,6 +139,7 @@ impl CpuIisph {
             scratch_u: Vec::new(),
             ap_buf: Vec::new(),
             p_start: Vec::new(),
+            partial: Vec::new(),
             xb,
             psi: m,
             bgrid,
@@ -331,26 +334,31 @@ impl CpuIisph {
         let rho0 = self.params.rest_density;
         let psi = self.psi;
         let (ff, fb, vs, rho) = (&self.ff, &self.fb, &self.v_star, &self.rho);
-        let src: Vec<(f32, Vec3)> = (0..n)
-            .into_par_iter()
-            .map(|i| {
-                let mut g = Vec3::ZERO;
+        self.s.resize(n, 0.0);
+        self.grad_sum.resize(n, Vec3::ZERO);
+        self.s
+            .par_iter_mut()
+            .zip(self.grad_sum.par_iter_mut())
+            .enumerate()
+            .for_each(|(i, (s, g))| {
+                let mut grad = Vec3::ZERO;
                 let mut flux = 0.0f32;
                 for pair in ff.of(i) {
-                    g += m * pair.grad;
+                    grad += m * pair.grad;
                     flux += m * (vs[i] - vs[pair.k as usize]).dot(pair.grad);
                 }
                 for pair in fb.of(i) {
-                    g += psi * pair.grad;
+                    grad += psi * pair.grad;
                     flux += psi * vs[i].dot(pair.grad);
                 }
-                ((rho0 - rho[i]).min(0.0) - dt * flux, g)
-            })
-            .collect();
-        self.s.clear();
-        self.s.extend(src.iter().map(|o| o.0));
-        self.grad_sum.clear();
-        self.grad_sum.extend(src.iter().map(|o| o.1));
+                // The density deficiency of free-surface particles is left out (ρ_i is taken
+                // as at least ρ0): a splash approaching a wall or other fluid must still not
+                // compress it. With the full ρ0 − ρ_i, a particle at 0.6 ρ0 could close in by
+                // 40 % before any pressure appeared; the double dam break then put 2,105
+                // particles through the walls in 3 s, with the clamp 130.
+                *s = (rho0 - rho[i]).min(0.0) - dt * flux;
+                *g = grad;
+            });
         self.compute_diagonal(dt);
     }
 
@@ -495,7 +503,7 @@ impl CpuIisph {
                     -residual / rho0
                 }));
             iterations += 1;
-            (mean, max) = compression(&self.err, n);
+            (mean, max) = compression(&self.err, n, &mut self.partial);
             if iterations >= self.params.min_iterations && mean <= eta {
                 converged = true;
                 break;
@@ -577,18 +585,17 @@ impl CpuIisph {
 
 /// Mean and max of max(e_i, 0), summed in fixed chunks so the result does not depend on how
 /// rayon split the work.
-fn compression(err: &[f32], n: usize) -> (f64, f64) {
+fn compression(err: &[f32], n: usize, partial: &mut Vec<(f64, f32)>) -> (f64, f64) {
     if n == 0 {
         return (0.0, 0.0);
     }
-    let partial: Vec<(f64, f32)> = err
-        .par_chunks(4096)
+    err.par_chunks(4096)
         .map(|c| {
             c.iter().fold((0.0f64, 0.0f32), |(s, m), &e| {
                 (s + e.max(0.0) as f64, m.max(e))
             })
         })
-        .collect();
+        .collect_into_vec(partial);
     let sum: f64 = partial.iter().map(|p| p.0).sum();
     let max = partial.iter().map(|p| p.1).fold(0.0f32, f32::max);
     (sum / n as f64, max as f64)
