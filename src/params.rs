@@ -36,10 +36,14 @@ pub struct Params {
     pub warm_start: f32,
     /// Constant kernel-gradient correction c (see `kernel::lattice_gradient_correction`).
     pub gradient_correction: f32,
+    /// `ErrorMeasure` as u32 (0 compression, 1 signed).
+    pub error_measure: u32,
     pub min_iterations: u32,
     pub max_iterations: u32,
     pub fluid_count: u32,
     pub boundary_count: u32,
+    /// Pads the struct to a multiple of 16 bytes, as a WGSL uniform needs.
+    pub _pad: [u32; 2],
 }
 
 impl Params {
@@ -89,10 +93,12 @@ impl Params {
             max_density_error: s.max_density_error as f32,
             warm_start: s.warm_start as f32,
             gradient_correction: crate::kernel::lattice_gradient_correction(&kernel, d),
+            error_measure: s.error_measure as u32,
             min_iterations: s.min_iterations,
             max_iterations: s.max_iterations,
             fluid_count: fluid_count as u32,
             boundary_count: boundary_count as u32,
+            _pad: [0; 2],
         }
     }
 

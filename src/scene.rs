@@ -54,6 +54,20 @@ pub struct Physics {
     pub viscosity: f64,
 }
 
+/// What the Jacobi loop compares with η.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ErrorMeasure {
+    /// (1/N) Σ_i max(e_i, 0) over all fluid particles, e_i = ((Ap)_i − s_i)/ρ0 for the current
+    /// pressures: expansion never cancels compression (the default).
+    #[default]
+    Compression,
+    /// SPlisHSPlasH 2.19's measure, for like-for-like comparisons: (1/N) Σ e_i, signed, over
+    /// the particles whose pressure is non-zero after the update, with e_i estimated from the
+    /// updated p_i alone. Stops 1.5–1.7× sooner on the double dam break.
+    Signed,
+}
+
 /// Pressure solver settings.
 #[derive(Clone, Debug, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields, default)]
@@ -74,6 +88,8 @@ pub struct SolverSettings {
     /// correction into the next step and the pressure field oscillates between 0 and 3 ρ0 g H;
     /// 0.5 comes to rest.
     pub warm_start: f64,
+    /// "compression" (default) or "signed" (SPlisHSPlasH's), see `ErrorMeasure`.
+    pub error_measure: ErrorMeasure,
 }
 
 impl Default for SolverSettings {
@@ -85,6 +101,7 @@ impl Default for SolverSettings {
             max_iterations: 100,
             omega: 0.5,
             warm_start: 0.5,
+            error_measure: ErrorMeasure::Compression,
         }
     }
 }

@@ -191,6 +191,11 @@ fn bad_scenes_get_one_clear_line() {
             &["rest_density"],
         ),
         (
+            "unknown-measure",
+            TINY.replace("[physics]", "[solver]\nerror_measure = \"rms\"\n[physics]"),
+            &["unknown variant", "rms"],
+        ),
+        (
             "zero-fps",
             TINY.replace("fps = 50", "fps = 0"),
             &["output.fps"],

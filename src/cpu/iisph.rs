@@ -18,7 +18,7 @@ use crate::error::{Error, Result};
 use crate::kernel::CubicSpline;
 use crate::params::Params;
 use crate::sampling::Sampled;
-use crate::scene::TimeSettings;
+use crate::scene::{ErrorMeasure, TimeSettings};
 use crate::solver::{Snapshot, Solver, StepStats};
 
 /// Fraction of an interior particle's |a_ii| below which a particle counts as isolated and gets
@@ -69,7 +69,7 @@ pub struct CpuIisph {
     scratch_u: Vec<u32>,
     ap_buf: Vec<f32>,
     p_start: Vec<f32>,
-    /// Per-chunk (sum, max) of the compression, reused by every iteration.
+    /// Per-chunk (sum, max) of the density error, reused by every iteration.
     partial: Vec<(f64, f32)>,
 
     // Boundary: static samples, their grid, and the per-step active set.
@@ -486,6 +486,7 @@ impl CpuIisph {
         let mut max = 0.0;
         let mut ap = std::mem::take(&mut self.ap_buf);
         let mut converged = false;
+        let signed = self.params.error_measure == ErrorMeasure::Signed as u32;
         while iterations < self.params.max_iterations {
             self.active.update_pressure(&self.p);
             self.pressure_accel();
@@ -495,15 +496,22 @@ impl CpuIisph {
             self.err
                 .par_extend(self.p.par_iter_mut().enumerate().map(|(i, p)| {
                     let residual = s[i] - ap[i];
+                    let before = *p;
                     *p = if aii[i].abs() > tiny {
                         (*p + omega * residual / aii[i]).max(0.0)
                     } else {
                         0.0
                     };
-                    -residual / rho0
+                    if !signed {
+                        -residual / rho0
+                    } else if *p != 0.0 {
+                        (aii[i] * (*p - before) - residual) / rho0
+                    } else {
+                        0.0
+                    }
                 }));
             iterations += 1;
-            (mean, max) = compression(&self.err, n, &mut self.partial);
+            (mean, max) = density_error(&self.err, n, signed, &mut self.partial);
             if iterations >= self.params.min_iterations && mean <= eta {
                 converged = true;
                 break;
@@ -583,16 +591,18 @@ impl CpuIisph {
     }
 }
 
-/// Mean and max of max(e_i, 0), summed in fixed chunks so the result does not depend on how
-/// rayon split the work.
-fn compression(err: &[f32], n: usize, partial: &mut Vec<(f64, f32)>) -> (f64, f64) {
+/// The stopping quantity and the largest single-particle error, summed in fixed chunks so the
+/// result does not depend on how rayon split the work. `compression`: (1/N) Σ max(e_i, 0).
+/// `signed`: (1/N) Σ e_i over the entries given (zero for particles without pressure).
+fn density_error(err: &[f32], n: usize, signed: bool, partial: &mut Vec<(f64, f32)>) -> (f64, f64) {
     if n == 0 {
         return (0.0, 0.0);
     }
     err.par_chunks(4096)
         .map(|c| {
             c.iter().fold((0.0f64, 0.0f32), |(s, m), &e| {
-                (s + e.max(0.0) as f64, m.max(e))
+                let term = if signed { e } else { e.max(0.0) };
+                (s + term as f64, m.max(e))
             })
         })
         .collect_into_vec(partial);
@@ -692,5 +702,24 @@ impl Solver for CpuIisph {
     }
     fn backend(&self) -> &'static str {
         "cpu"
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::density_error;
+
+    #[test]
+    fn error_measures_on_a_hand_made_field() {
+        // Two compressed, one expanded, one without pressure (its entry is 0 for `signed`).
+        let err = [0.004f32, 0.002, -0.003, 0.0];
+        let mut partial = Vec::new();
+        let (mean, max) = density_error(&err, 4, false, &mut partial);
+        assert!((mean - 0.0015).abs() < 1e-9 && (max - 0.004).abs() < 1e-9);
+        let (mean, _) = density_error(&err, 4, true, &mut partial);
+        assert!(
+            (mean - 0.00075).abs() < 1e-9,
+            "signed errors cancel: {mean}"
+        );
     }
 }
