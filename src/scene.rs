@@ -203,7 +203,7 @@ pub const PRESETS: &[Preset] = &[
     },
     Preset {
         name: "double-dam-break",
-        description: "two columns at opposite ends of a tank colliding head-on (SPlisHSPlasH's DoubleDamBreak settings)",
+        description: "SPlisHSPlasH's DoubleDamBreak: two blocks in opposite corners of a 3.1 m box colliding (r = 0.025 m)",
         toml: include_str!("../scenes/double-dam-break.toml"),
     },
     Preset {
