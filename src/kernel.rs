@@ -2,7 +2,7 @@
 //! r ≥ h), q = r / h,
 //!   W(q) = k (6q³ − 6q² + 1)   for q ≤ ½,
 //!   W(q) = 2k (1 − q)³         for ½ < q ≤ 1,   with k = 8 / (π h³).
-//! The WGSL twin lives in `shaders/common.wgsl` once the GPU path exists; keep both in step.
+//! The WGSL twin lives in `shaders/common.wgsl`; keep both in step.
 
 use glam::Vec3;
 
@@ -21,6 +21,11 @@ impl CubicSpline {
     pub fn with_gradient_scale(mut self, scale: f32) -> Self {
         self.l *= scale;
         self
+    }
+
+    /// (k, l): W = k·w(q) and ∇W = l·g(q) x / (r h), as the GPU twin takes them.
+    pub fn constants(&self) -> (f32, f32) {
+        (self.k, self.l)
     }
 
     pub fn new(support_radius: f32) -> Self {

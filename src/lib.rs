@@ -1,5 +1,5 @@
 //! wgsph: incompressible SPH with the IISPH pressure solver, on the CPU (the reference and
-//! fallback) and — in a later step — on any GPU through wgpu.
+//! fallback) and on any GPU through wgpu (WGSL compute shaders).
 //!
 //! ```no_run
 //! use wgsph::{Backend, Scene, Simulation};
@@ -12,6 +12,7 @@
 pub mod cpu;
 pub mod error;
 pub mod export;
+pub mod gpu;
 pub mod kernel;
 pub mod params;
 pub mod sampling;
@@ -23,4 +24,4 @@ pub use error::{Error, Result};
 pub use params::Params;
 pub use scene::Scene;
 pub use simulation::{Backend, Progress, Simulation};
-pub use solver::{Snapshot, Solver, StepStats};
+pub use solver::{Snapshot, Solver, StageData, StepStats};

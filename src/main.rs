@@ -32,6 +32,10 @@ enum Command {
 
 #[derive(Clone, Copy, ValueEnum)]
 enum BackendArg {
+    /// A hardware GPU when one exists, else the CPU path (says which).
+    Auto,
+    /// The GPU path (WGSL on wgpu); an error when no adapter exists.
+    Gpu,
     /// The CPU path (rayon).
     Cpu,
 }
@@ -42,7 +46,7 @@ struct RunArgs {
     #[arg(default_value = "dam-break")]
     scene: String,
     /// Which path runs the step.
-    #[arg(long, value_enum, default_value = "cpu")]
+    #[arg(long, value_enum, default_value = "auto")]
     backend: BackendArg,
     /// Output folder (default: out/<scene name>).
     #[arg(long)]
@@ -117,6 +121,8 @@ fn run(args: RunArgs) -> wgsph::Result<()> {
     scene.validate(&origin)?;
     let backend = match args.backend {
         BackendArg::Cpu => Backend::Cpu,
+        BackendArg::Gpu => Backend::Gpu,
+        BackendArg::Auto => Backend::Auto,
     };
     // Build everything that can fail on bad input before touching the output folder.
     let mut sim = Simulation::new(scene, backend)?;
@@ -128,6 +134,9 @@ fn run(args: RunArgs) -> wgsph::Result<()> {
     for w in &sim.warnings {
         eprintln!("warning: {w}");
     }
+    if let (Some(note), false) = (&sim.backend_note, quiet) {
+        eprintln!("note: {note}");
+    }
     if !quiet {
         eprintln!(
             "wgsph: scene '{}', {} fluid + {} boundary particles, r = {} m, backend {}, writing to {}",
@@ -135,7 +144,10 @@ fn run(args: RunArgs) -> wgsph::Result<()> {
             sim.solver.fluid_count(),
             sim.solver.boundary_count(),
             sim.scene.physics.particle_radius,
-            sim.solver.backend(),
+            match &sim.adapter {
+                Some(a) => format!("gpu on {a}"),
+                None => sim.solver.backend().to_string(),
+            },
             out.display()
         );
     }

@@ -7,7 +7,7 @@ use crate::scene::Scene;
 
 /// Run constants shared by both paths. Vectors are padded to four components.
 #[repr(C)]
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct Params {
     /// Gravity (m/s²), w unused.
     pub gravity: [f32; 4],
@@ -42,8 +42,15 @@ pub struct Params {
     pub max_iterations: u32,
     pub fluid_count: u32,
     pub boundary_count: u32,
+    /// 1 / cell size: both paths find a cell by multiplying with it (a correctly rounded
+    /// product on every device), so they put each particle in the same cell.
+    pub inv_cell_size: f32,
+    /// The kernel's constants as the CPU computed them (W and ∇W scale, gradient correction
+    /// included), so the GPU does not recompute them with its own rounding.
+    pub kernel_k: f32,
+    pub kernel_l: f32,
     /// Pads the struct to a multiple of 16 bytes, as a WGSL uniform needs.
-    pub _pad: [u32; 2],
+    pub _pad: [u32; 3],
 }
 
 impl Params {
@@ -98,8 +105,17 @@ impl Params {
             max_iterations: s.max_iterations,
             fluid_count: fluid_count as u32,
             boundary_count: boundary_count as u32,
-            _pad: [0; 2],
+            inv_cell_size: 1.0 / h,
+            kernel_k: 0.0,
+            kernel_l: 0.0,
+            _pad: [0; 3],
         }
+        .with_kernel_constants()
+    }
+
+    fn with_kernel_constants(mut self) -> Params {
+        (self.kernel_k, self.kernel_l) = self.kernel().constants();
+        self
     }
 
     /// Particle spacing d = 2r (m).

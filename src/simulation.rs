@@ -4,6 +4,7 @@
 use std::time::Instant;
 
 use crate::cpu::CpuIisph;
+use crate::gpu::{AdapterInfo, GpuContext, GpuIisph};
 use crate::error::Result;
 use crate::export::stats::{FrameRow, StatsWriter, Summary};
 use crate::export::{ply, stats, RunFolder};
@@ -15,7 +16,14 @@ use crate::solver::{Snapshot, Solver, StepStats};
 /// Which path runs the step.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Backend {
+    /// The CPU path (rayon).
     Cpu,
+    /// The GPU path on the adapter the environment picks (see `gpu::context`); an error when
+    /// there is none.
+    Gpu,
+    /// A hardware GPU adapter when one exists, else the CPU path (a software adapter such as
+    /// lavapipe is slower than the CPU path on the same cores, so `auto` passes it over).
+    Auto,
 }
 
 /// Where a run stands, for progress lines.
@@ -41,6 +49,38 @@ pub struct Simulation {
     /// Set-up notes a user should see (e.g. fluid removed from obstacles).
     pub warnings: Vec<String>,
     pub removed_in_obstacles: usize,
+    /// The GPU adapter the run uses, if it runs on the GPU path.
+    pub adapter: Option<AdapterInfo>,
+    /// How the backend was chosen, for the user (e.g. why `auto` ran on the CPU).
+    pub backend_note: Option<String>,
+}
+
+/// Opens the GPU for `backend`, or says why the CPU path runs instead.
+fn choose_gpu(backend: Backend) -> Result<(Option<GpuContext>, Option<String>)> {
+    match backend {
+        Backend::Cpu => Ok((None, None)),
+        Backend::Gpu => match GpuContext::new()? {
+            Some(ctx) => Ok((Some(ctx), None)),
+            None => Err(crate::Error::Unsupported(
+                "--backend gpu: no GPU adapter was found (wgpu saw no Vulkan, Metal or DX12 device). \
+                 Install a GPU driver, or Mesa's software Vulkan driver (Debian: mesa-vulkan-drivers), \
+                 or run with --backend cpu"
+                    .into(),
+            )),
+        },
+        Backend::Auto => match GpuContext::new() {
+            Ok(Some(ctx)) if ctx.info.device_type != "Cpu" => Ok((Some(ctx), None)),
+            Ok(Some(ctx)) => Ok((
+                None,
+                Some(format!(
+                    "only a software GPU adapter exists ({}); running on the CPU path, which is faster here (--backend gpu forces the adapter)",
+                    ctx.info
+                )),
+            )),
+            Ok(None) => Ok((None, Some("no GPU adapter found; running on the CPU path".into()))),
+            Err(e) => Ok((None, Some(format!("the GPU could not be used ({e}); running on the CPU path")))),
+        },
+    }
 }
 
 impl Simulation {
@@ -71,8 +111,11 @@ impl Simulation {
             sampled.fluid_positions.len(),
             sampled.boundary_positions.len(),
         );
-        let solver: Box<dyn Solver> = match backend {
-            Backend::Cpu => Box::new(CpuIisph::new(params, scene.time.clone(), &sampled)),
+        let (gpu, backend_note) = choose_gpu(backend)?;
+        let adapter = gpu.as_ref().map(|c| c.info.clone());
+        let solver: Box<dyn Solver> = match gpu {
+            None => Box::new(CpuIisph::new(params, scene.time.clone(), &sampled)),
+            Some(ctx) => Box::new(GpuIisph::new(ctx, params, scene.time.clone(), &sampled)?),
         };
         Ok(Simulation {
             scene,
@@ -80,6 +123,8 @@ impl Simulation {
             solver,
             warnings,
             removed_in_obstacles: sampled.removed_in_obstacles,
+            adapter,
+            backend_note,
         })
     }
 
@@ -115,7 +160,7 @@ impl Simulation {
         let mut interval = Accumulator::default();
         let mut escaped = 0u64;
         // Frame 0: the initial state, with its actual density error.
-        let snap = self.solver.snapshot();
+        let snap = self.solver.snapshot()?;
         let (e_mean, e_max) = initial_density_error(&snap, self.params.rest_density);
         self.frame(
             folder,
@@ -140,7 +185,7 @@ impl Simulation {
             interval.add(&st);
             let t = self.solver.time();
             if frame <= last_frame && t >= next_frame_time - 1e-9 {
-                let snap = self.solver.snapshot();
+                let snap = self.solver.snapshot()?;
                 let errs = (interval.error_mean(), interval.error_max);
                 self.frame(
                     folder,
@@ -168,6 +213,7 @@ impl Simulation {
         let summary = Summary {
             scene: self.scene.name.clone(),
             backend: self.solver.backend().into(),
+            adapter: self.adapter.clone(),
             solver: self.scene.solver.method.clone(),
             fluid_particles: self.solver.fluid_count(),
             boundary_particles: self.solver.boundary_count(),

@@ -38,12 +38,12 @@ pub struct Snapshot {
     pub pressures: Vec<f32>,
 }
 
-/// A simulation backend: the CPU reference path, later the GPU path.
+/// A simulation backend: the CPU reference path or the GPU path.
 pub trait Solver: Send {
     /// Advances by one step of at most `dt_limit` seconds (the frame scheduler's bound).
     fn step(&mut self, dt_limit: f64) -> Result<StepStats>;
-    /// The fluid state, in particle id order.
-    fn snapshot(&self) -> Snapshot;
+    /// The fluid state, in particle id order (read back from the device on the GPU path).
+    fn snapshot(&self) -> Result<Snapshot>;
     /// Simulated time (s).
     fn time(&self) -> f64;
     /// Steps taken.
@@ -52,4 +52,23 @@ pub trait Solver: Send {
     fn boundary_count(&self) -> usize;
     /// "cpu" or "gpu".
     fn backend(&self) -> &'static str;
+}
+
+/// The per-stage arrays of one solve in sorted order, for parity tests between the paths.
+#[derive(Clone, Debug, Default)]
+pub struct StageData {
+    /// Particle id of each sorted slot.
+    pub ids: Vec<u32>,
+    /// First sorted slot of each cell (cells + 1 entries).
+    pub cell_start: Vec<u32>,
+    pub positions: Vec<Vec3>,
+    pub density: Vec<f32>,
+    /// s_i.
+    pub source: Vec<f32>,
+    /// a_ii.
+    pub diagonal: Vec<f32>,
+    pub pressure: Vec<f32>,
+    /// a^p_i after the solve.
+    pub pressure_accel: Vec<Vec3>,
+    pub iterations: u32,
 }

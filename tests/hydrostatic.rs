@@ -15,7 +15,7 @@ fn a_deep_column_comes_to_rest_with_hydrostatic_pressure() {
     let rho0 = params.rest_density;
     let g = params.gravity().length();
     let height = 0.3f32;
-    let start = solver.snapshot();
+    let start = solver.snapshot().unwrap();
     let top: Vec<usize> = (0..start.positions.len())
         .filter(|&i| start.positions[i].y > height - d)
         .collect();
@@ -52,7 +52,7 @@ fn a_deep_column_comes_to_rest_with_hydrostatic_pressure() {
         }
         if t >= next_check - 1e-9 {
             next_check += 0.1;
-            let e = energy(&solver.snapshot());
+            let e = energy(&solver.snapshot().unwrap());
             // After 1 s the column only dissipates (viscosity) apart from particles settling
             // into place: measured, the centre of mass then moves by about a micrometre
             // between checks (9e-6 J). The bound is a rise of the centre of mass by 1/1000
@@ -73,7 +73,7 @@ fn a_deep_column_comes_to_rest_with_hydrostatic_pressure() {
         last_energy < energy_at_1s.unwrap(),
         "energy must fall from 1 s to the end"
     );
-    let end = solver.snapshot();
+    let end = solver.snapshot().unwrap();
     let vmax = end
         .velocities
         .iter()

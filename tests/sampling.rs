@@ -21,7 +21,7 @@ const BOX: &str = r#"
 fn a_full_box_starts_at_rest_density_everywhere() {
     let scene = common::scene(BOX);
     let (solver, params) = common::cpu_solver(&scene);
-    let snap = solver.snapshot();
+    let snap = solver.snapshot().unwrap();
     assert_eq!(snap.densities.len(), 8 * 6 * 5);
     let rho0 = params.rest_density;
     let mut worst = 0.0f32;
@@ -49,7 +49,7 @@ fn an_aligned_obstacle_keeps_the_density_exact_and_removes_fluid_inside() {
     assert_eq!(sampled.removed_in_obstacles, 20);
     assert_eq!(sampled.fluid_positions.len(), 8 * 6 * 5 - 20);
     let (solver, params) = common::cpu_solver(&scene);
-    for (i, &rho) in solver.snapshot().densities.iter().enumerate() {
+    for (i, &rho) in solver.snapshot().unwrap().densities.iter().enumerate() {
         assert!(
             (rho / params.rest_density - 1.0).abs() < 1e-5,
             "particle {i}: ρ = {rho}"

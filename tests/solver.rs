@@ -69,7 +69,7 @@ fn a_free_falling_block_has_no_pressure() {
     for _ in 0..25 {
         let st = solver.step(1.0).unwrap();
         t += st.dt as f32;
-        let snap = solver.snapshot();
+        let snap = solver.snapshot().unwrap();
         let pmax = snap.pressures.iter().copied().fold(0.0f32, f32::max);
         // The block's interior sits at ρ0 up to f32 rounding (~1e-6 relative), which may
         // ask for a pressure of order 1e-3 Pa; a real contact would need ρ0 g d ≈ 100 Pa.
@@ -84,7 +84,7 @@ fn a_free_falling_block_has_no_pressure() {
         }
     }
     // 50 ms of fall: 12 mm, and no wall is within reach yet.
-    assert!(solver.snapshot().positions.iter().all(|x| x.y > 0.1));
+    assert!(solver.snapshot().unwrap().positions.iter().all(|x| x.y > 0.1));
 }
 
 #[test]
@@ -107,7 +107,7 @@ fn an_isolated_particle_gets_zero_pressure_and_falls_freely() {
     assert_eq!(solver.fluid_count(), 1);
     for _ in 0..10 {
         solver.step(1.0).unwrap();
-        let s = solver.snapshot();
+        let s = solver.snapshot().unwrap();
         assert_eq!(s.pressures[0], 0.0);
         assert!((s.velocities[0] - params.gravity() * solver.time() as f32).length() < 1e-5);
     }
@@ -130,7 +130,7 @@ fn runs_are_deterministic() {
         for _ in 0..40 {
             s.step(1.0).unwrap();
         }
-        wgsph::export::ply::encode(&s.snapshot())
+        wgsph::export::ply::encode(&s.snapshot().unwrap())
     };
     assert!(
         run() == run(),

@@ -17,7 +17,7 @@ use crate::params::Params;
 #[derive(Clone, Debug)]
 pub struct Grid {
     origin: Vec3,
-    cell_size: f32,
+    inv_cell_size: f32,
     dims: [u32; 3],
     /// Sorted slots of cell c are `cell_start[c] .. cell_start[c + 1]` (length cells + 1).
     pub cell_start: Vec<u32>,
@@ -34,7 +34,7 @@ impl Grid {
         let d = params.grid_dims;
         Grid {
             origin: Vec3::new(o[0], o[1], o[2]),
-            cell_size: o[3],
+            inv_cell_size: params.inv_cell_size,
             dims: [d[0], d[1], d[2]],
             cell_start: vec![0; d[3] as usize + 1],
             order: Vec::new(),
@@ -51,7 +51,7 @@ impl Grid {
     /// Integer cell coordinates of a position, clamped into the grid.
     #[inline]
     pub fn cell_coords(&self, p: Vec3) -> [u32; 3] {
-        let q = (p - self.origin) / self.cell_size;
+        let q = (p - self.origin) * self.inv_cell_size;
         let c = |v: f32, n: u32| -> u32 {
             if v.is_nan() || v <= 0.0 {
                 0

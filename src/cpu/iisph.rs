@@ -19,7 +19,7 @@ use crate::kernel::CubicSpline;
 use crate::params::Params;
 use crate::sampling::Sampled;
 use crate::scene::{ErrorMeasure, TimeSettings};
-use crate::solver::{Snapshot, Solver, StepStats};
+use crate::solver::{Snapshot, Solver, StageData, StepStats};
 
 /// Fraction of an interior particle's |a_ii| below which a particle counts as isolated and gets
 /// p = 0 (a particle with a single neighbour at half the support still has ~4 % of it).
@@ -432,6 +432,29 @@ impl CpuIisph {
         (self.aii[i], column[1] - column[0])
     }
 
+    /// Runs v*, source, a_ii and the pressure solve for a step of `dt` from the current state
+    /// without integrating; returns the stage data in sorted order (the twin of
+    /// `GpuIisph::probe_solve`) and leaves the pressures as they were.
+    pub fn probe_solve(&mut self, dt: f32) -> StageData {
+        self.viscosity_rate();
+        self.predict(dt);
+        let saved = self.p.clone();
+        let (iterations, ..) = self.solve_pressure(dt);
+        let data = StageData {
+            ids: self.id.clone(),
+            cell_start: self.grid.cell_start.clone(),
+            positions: self.x.clone(),
+            density: self.rho.clone(),
+            source: self.s.clone(),
+            diagonal: self.aii.clone(),
+            pressure: self.p.clone(),
+            pressure_accel: self.a_p.clone(),
+            iterations,
+        };
+        self.p = saved;
+        data
+    }
+
     /// a^p_i from the current p and p_b.
     fn pressure_accel(&mut self) {
         let m = self.params.particle_mass;
@@ -670,7 +693,7 @@ impl Solver for CpuIisph {
         })
     }
 
-    fn snapshot(&self) -> Snapshot {
+    fn snapshot(&self) -> Result<Snapshot> {
         let n = self.x.len();
         let mut s = Snapshot {
             positions: vec![Vec3::ZERO; n],
@@ -685,7 +708,7 @@ impl Solver for CpuIisph {
             s.densities[i] = self.rho[k];
             s.pressures[i] = self.p[k];
         }
-        s
+        Ok(s)
     }
 
     fn time(&self) -> f64 {

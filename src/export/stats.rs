@@ -82,6 +82,9 @@ impl StatsWriter {
 pub struct Summary {
     pub scene: String,
     pub backend: String,
+    /// The GPU adapter (name, backend, device type) on the GPU path; null on the CPU path.
+    #[serde(default)]
+    pub adapter: Option<crate::gpu::AdapterInfo>,
     pub solver: String,
     pub fluid_particles: usize,
     pub boundary_particles: usize,

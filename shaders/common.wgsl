@@ -1,0 +1,143 @@
+// Shared by every family: the uniform structs (twins of Rust's `Params`, `StepUniform` and
+// `ScanLevel`), the cubic spline, cell maths and dispatch indexing. No bindings here.
+
+struct Params {
+    gravity: vec4<f32>,
+    grid_origin: vec4<f32>,   // w = cell size
+    grid_dims: vec4<u32>,     // w = total cells
+    domain_min: vec4<f32>,
+    domain_max: vec4<f32>,
+    particle_radius: f32,
+    support_radius: f32,
+    particle_mass: f32,
+    rest_density: f32,
+    viscosity: f32,
+    omega: f32,
+    max_density_error: f32,
+    warm_start: f32,
+    gradient_correction: f32,
+    error_measure: u32,       // 0 compression, 1 signed
+    min_iterations: u32,
+    max_iterations: u32,
+    fluid_count: u32,
+    boundary_count: u32,
+    inv_cell_size: f32,
+    kernel_k: f32,
+    kernel_l: f32,
+    _pad0: u32,
+    _pad1: u32,
+    _pad2: u32,
+}
+
+// What changes from step to step (written by the host before a submission).
+struct StepUniform {
+    dt: f32,
+    // Δt of one explicit viscosity substep.
+    sub_dt: f32,
+    // |a_ii| below which a particle counts as isolated.
+    tiny: f32,
+    // 1 when this is the last Jacobi batch the host will issue: the final passes run even
+    // without convergence.
+    finish: u32,
+}
+
+// One level of the multi-level exclusive scan.
+struct ScanLevel {
+    count: u32,
+    offset: u32,
+    sums: u32,
+    _pad: u32,
+}
+
+// Slots of the `info` buffer (u32 each; maxima of non-negative floats as their bit patterns,
+// which order like the floats, so atomicMax gives a deterministic float maximum).
+const INFO_CFL_SPEED: u32 = 0u;     // max |v + Δt g| after the sort
+const INFO_SPEED: u32 = 1u;         // max |v|
+const INFO_VISC_RATE: u32 = 2u;     // max Gershgorin bound of the viscosity operator
+const INFO_NEW_SPEED: u32 = 3u;     // max |v_new| after integration
+const INFO_BAD: u32 = 4u;           // min (id << 2 | quantity) of a non-finite value, or !0
+const INFO_ESCAPED: u32 = 5u;
+const INFO_ITERATIONS: u32 = 6u;
+const INFO_CONVERGED: u32 = 7u;
+const INFO_ERR_MEAN: u32 = 8u;
+const INFO_ERR_MAX: u32 = 9u;
+
+// Reductions and the scan run in workgroups of this fixed size; particle passes use WG.
+const RED_WG: u32 = 256u;
+override WG: u32 = 64u;
+
+// Viscosity's discrete Laplacian factor 2(d + 2) in three dimensions.
+const LAPLACIAN_FACTOR: f32 = 10.0;
+
+struct Kernel {
+    h: f32,
+    k: f32,
+    l: f32,
+}
+
+fn kernel_of(p: Params) -> Kernel {
+    return Kernel(p.support_radius, p.kernel_k, p.kernel_l);
+}
+
+// Cubic spline W(r), support h (the twin of `CubicSpline::w`).
+fn kernel_w(kn: Kernel, r: f32) -> f32 {
+    let q = r / kn.h;
+    if q <= 0.5 {
+        let q2 = q * q;
+        return kn.k * (6.0 * q2 * q - 6.0 * q2 + 1.0);
+    } else if q <= 1.0 {
+        let f = 1.0 - q;
+        return kn.k * 2.0 * f * f * f;
+    }
+    return 0.0;
+}
+
+// F(r) with ∇W(x) = F(r) x (the twin of `CubicSpline::grad_factor`).
+fn kernel_grad_factor(kn: Kernel, r: f32) -> f32 {
+    let q = r / kn.h;
+    if r <= 1.0e-9 || q > 1.0 {
+        return 0.0;
+    }
+    let per_x = kn.l / (r * kn.h);
+    if q <= 0.5 {
+        return per_x * q * (3.0 * q - 2.0);
+    }
+    let f = 1.0 - q;
+    return -per_x * f * f;
+}
+
+// Cell of a position, clamped into the grid (the twin of `Grid::cell_coords`).
+fn cell_coords(p: Params, x: vec3<f32>) -> vec3<u32> {
+    let q = (x - p.grid_origin.xyz) * p.inv_cell_size;
+    let top = vec3<f32>(p.grid_dims.xyz - vec3<u32>(1u));
+    let c = vec3<u32>(min(q, top));
+    // NaN and negative coordinates go to cell 0, as on the CPU.
+    return select(vec3<u32>(0u), c, q > vec3<f32>(0.0));
+}
+
+fn cell_linear(p: Params, c: vec3<u32>) -> u32 {
+    return c.x + p.grid_dims.x * (c.y + p.grid_dims.y * c.z);
+}
+
+// The 3 × 3 × 3 block of cells around c, clamped into the grid: x from lo.x to hi.x is one
+// contiguous span of sorted slots per (y, z).
+struct Block {
+    lo: vec3<u32>,
+    hi: vec3<u32>,
+}
+
+fn block_around(p: Params, c: vec3<u32>) -> Block {
+    let lo = select(c - vec3<u32>(1u), vec3<u32>(0u), c == vec3<u32>(0u));
+    let hi = min(c + vec3<u32>(1u), p.grid_dims.xyz - vec3<u32>(1u));
+    return Block(lo, hi);
+}
+
+// Linear invocation index of a dispatch that may be split over x and y (more than 65,535
+// workgroups).
+fn invocation(wid: vec3<u32>, nwg: vec3<u32>, lid: vec3<u32>, size: u32) -> u32 {
+    return (wid.x + wid.y * nwg.x) * size + lid.x;
+}
+
+fn group_index(wid: vec3<u32>, nwg: vec3<u32>) -> u32 {
+    return wid.x + wid.y * nwg.x;
+}

@@ -1,0 +1,120 @@
+// Density ρ_i = m (W(0) + Σ_j W_ij) + Ψ Σ_b W_ib; the boundary samples' constant sums for the
+// pressure extrapolation; the viscosity operator's Gershgorin bound.
+// Loops visit the 3 × 3 × 3 cells z outermost, one x-span per (y, z), slots in sorted order:
+// the order of the CPU's neighbour lists, so sums are added in the same order.
+
+@compute @workgroup_size(WG)
+fn density(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
+           @builtin(local_invocation_id) lid: vec3<u32>) {
+    let i = invocation(wid, nwg, lid, WG);
+    if i >= params.fluid_count { return; }
+    let kn = kernel_of(params);
+    let h2 = kn.h * kn.h;
+    let xi = x[i].xyz;
+    let blk = block_around(params, cell_coords(params, xi));
+    var fluid = 0.0;
+    var boundary = 0.0;
+    for (var z = blk.lo.z; z <= blk.hi.z; z++) {
+        for (var y = blk.lo.y; y <= blk.hi.y; y++) {
+            let a = scan[cell_linear(params, vec3<u32>(blk.lo.x, y, z))];
+            let b = scan[cell_linear(params, vec3<u32>(blk.hi.x, y, z)) + 1u];
+            for (var k = a; k < b; k++) {
+                let d = xi - x[k].xyz;
+                let r2 = dot(d, d);
+                if r2 < h2 && k != i { fluid += kernel_w(kn, sqrt(r2)); }
+            }
+        }
+    }
+    for (var z = blk.lo.z; z <= blk.hi.z; z++) {
+        for (var y = blk.lo.y; y <= blk.hi.y; y++) {
+            let a = b_start[cell_linear(params, vec3<u32>(blk.lo.x, y, z))];
+            let b = b_start[cell_linear(params, vec3<u32>(blk.hi.x, y, z)) + 1u];
+            for (var k = a; k < b; k++) {
+                let d = xi - b_x[k].xyz;
+                let r2 = dot(d, d);
+                if r2 < h2 { boundary += kernel_w(kn, sqrt(r2)); }
+            }
+        }
+    }
+    let m = params.particle_mass;
+    rho[i] = vec2<f32>(m * (kn.k + fluid) + m * boundary, 0.0);
+}
+
+// Per boundary sample: Σ_f W_bf and Σ_f ρ_f g·(x_b − x_f) W_bf (constant within a step).
+@compute @workgroup_size(WG)
+fn boundary_weights(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
+                    @builtin(local_invocation_id) lid: vec3<u32>) {
+    let s = invocation(wid, nwg, lid, WG);
+    if s >= params.boundary_count { return; }
+    let kn = kernel_of(params);
+    let h2 = kn.h * kn.h;
+    let xb = b_x[s].xyz;
+    let g = params.gravity.xyz;
+    let blk = block_around(params, cell_coords(params, xb));
+    var weight = 0.0;
+    var hydro = 0.0;
+    for (var z = blk.lo.z; z <= blk.hi.z; z++) {
+        for (var y = blk.lo.y; y <= blk.hi.y; y++) {
+            let a = scan[cell_linear(params, vec3<u32>(blk.lo.x, y, z))];
+            let b = scan[cell_linear(params, vec3<u32>(blk.hi.x, y, z)) + 1u];
+            for (var k = a; k < b; k++) {
+                let d = xb - x[k].xyz;
+                let r2 = dot(d, d);
+                if r2 < h2 {
+                    let w = kernel_w(kn, sqrt(r2));
+                    weight += w;
+                    hydro += rho[k].x * dot(g, d) * w;
+                }
+            }
+        }
+    }
+    b_state[s] = vec4<f32>(weight, hydro, 0.0, 0.0);
+}
+
+// D_i = 10 Σ_j (m/ρ_j) |∇W_ij| r_ij / (r_ij² + 0.01 h²) + the wall term (1/s per unit ν).
+@compute @workgroup_size(WG)
+fn viscosity_rate(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
+                  @builtin(local_invocation_id) lid: vec3<u32>) {
+    let i = invocation(wid, nwg, lid, WG);
+    if i >= params.fluid_count { return; }
+    let kn = kernel_of(params);
+    let h2 = kn.h * kn.h;
+    let eps = 0.01 * kn.h * kn.h;
+    let m = params.particle_mass;
+    let xi = x[i].xyz;
+    let blk = block_around(params, cell_coords(params, xi));
+    var rate = 0.0;
+    for (var z = blk.lo.z; z <= blk.hi.z; z++) {
+        for (var y = blk.lo.y; y <= blk.hi.y; y++) {
+            let a = scan[cell_linear(params, vec3<u32>(blk.lo.x, y, z))];
+            let b = scan[cell_linear(params, vec3<u32>(blk.hi.x, y, z)) + 1u];
+            for (var k = a; k < b; k++) {
+                let d = xi - x[k].xyz;
+                let r2 = dot(d, d);
+                if r2 < h2 && k != i {
+                    let r = sqrt(r2);
+                    let grad = d * kernel_grad_factor(kn, r);
+                    rate += m / rho[k].x / (r2 + eps) * length(grad) * r;
+                }
+            }
+        }
+    }
+    for (var z = blk.lo.z; z <= blk.hi.z; z++) {
+        for (var y = blk.lo.y; y <= blk.hi.y; y++) {
+            let a = b_start[cell_linear(params, vec3<u32>(blk.lo.x, y, z))];
+            let b = b_start[cell_linear(params, vec3<u32>(blk.hi.x, y, z)) + 1u];
+            for (var k = a; k < b; k++) {
+                let d = xi - b_x[k].xyz;
+                let r2 = dot(d, d);
+                if r2 < h2 {
+                    let r = sqrt(r2);
+                    let grad = d * kernel_grad_factor(kn, r);
+                    rate += m / params.rest_density / (r2 + eps) * length(grad) * r;
+                }
+            }
+        }
+    }
+    let d_i = LAPLACIAN_FACTOR * rate;
+    rho[i].y = d_i;
+    atomicMax(&info[INFO_VISC_RATE], bitcast<u32>(d_i));
+}

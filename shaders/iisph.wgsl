@@ -1,0 +1,209 @@
+// The relaxed Jacobi iteration of the pressure Poisson equation, one pass per stage:
+// wall pressures p_b → pressure acceleration a^p → (Ap), update p, density error → reduction.
+// The host records iterations in batches; each pass returns at once when the reduction has
+// marked the solve converged, so iterations after convergence are empty and the result is the
+// CPU's, without a host round trip per iteration.
+
+// p_b = max(0, [Σ_f p_f W_bf + Σ_f ρ_f g·(x_b − x_f) W_bf] / Σ_f W_bf) for samples near fluid.
+fn update_boundary_pressure(s: u32) {
+    let state = b_state[s];
+    if state.x <= 0.0 { return; }
+    let kn = kernel_of(params);
+    let h2 = kn.h * kn.h;
+    let xb = b_x[s].xyz;
+    let blk = block_around(params, cell_coords(params, xb));
+    var sum = state.y;
+    for (var z = blk.lo.z; z <= blk.hi.z; z++) {
+        for (var y = blk.lo.y; y <= blk.hi.y; y++) {
+            let a = scan[cell_linear(params, vec3<u32>(blk.lo.x, y, z))];
+            let b = scan[cell_linear(params, vec3<u32>(blk.hi.x, y, z)) + 1u];
+            for (var k = a; k < b; k++) {
+                let d = xb - x[k].xyz;
+                let r2 = dot(d, d);
+                if r2 < h2 { sum += p[k] * kernel_w(kn, sqrt(r2)); }
+            }
+        }
+    }
+    b_state[s].z = max(sum / state.x, 0.0);
+}
+
+// a^p_i = −Σ_j m (p_i/ρ_i² + p_j/ρ_j²) ∇W_ij − Σ_b Ψ (p_i/ρ_i² + p_b/ρ0²) ∇W_ib.
+fn update_pressure_accel(i: u32) {
+    let kn = kernel_of(params);
+    let h2 = kn.h * kn.h;
+    let m = params.particle_mass;
+    let inv_rho0_2 = 1.0 / (params.rest_density * params.rest_density);
+    let xi = x[i].xyz;
+    let rho_i = rho[i].x;
+    let pi = p[i] / (rho_i * rho_i);
+    let blk = block_around(params, cell_coords(params, xi));
+    var acc = vec3<f32>(0.0);
+    for (var z = blk.lo.z; z <= blk.hi.z; z++) {
+        for (var y = blk.lo.y; y <= blk.hi.y; y++) {
+            let a = scan[cell_linear(params, vec3<u32>(blk.lo.x, y, z))];
+            let b = scan[cell_linear(params, vec3<u32>(blk.hi.x, y, z)) + 1u];
+            for (var k = a; k < b; k++) {
+                let d = xi - x[k].xyz;
+                let r2 = dot(d, d);
+                if r2 < h2 && k != i {
+                    let gw = d * kernel_grad_factor(kn, sqrt(r2));
+                    let rho_k = rho[k].x;
+                    acc -= m * (pi + p[k] / (rho_k * rho_k)) * gw;
+                }
+            }
+        }
+    }
+    for (var z = blk.lo.z; z <= blk.hi.z; z++) {
+        for (var y = blk.lo.y; y <= blk.hi.y; y++) {
+            let a = b_start[cell_linear(params, vec3<u32>(blk.lo.x, y, z))];
+            let b = b_start[cell_linear(params, vec3<u32>(blk.hi.x, y, z)) + 1u];
+            for (var k = a; k < b; k++) {
+                let d = xi - b_x[k].xyz;
+                let r2 = dot(d, d);
+                if r2 < h2 {
+                    let gw = d * kernel_grad_factor(kn, sqrt(r2));
+                    acc -= m * (pi + b_state[k].z * inv_rho0_2) * gw;
+                }
+            }
+        }
+    }
+    a_p[i] = vec4<f32>(acc, 0.0);
+}
+
+@compute @workgroup_size(WG)
+fn boundary_pressure(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
+                     @builtin(local_invocation_id) lid: vec3<u32>) {
+    let s = invocation(wid, nwg, lid, WG);
+    if s >= params.boundary_count || !solving() { return; }
+    update_boundary_pressure(s);
+}
+
+@compute @workgroup_size(WG)
+fn pressure_accel(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
+                  @builtin(local_invocation_id) lid: vec3<u32>) {
+    let i = invocation(wid, nwg, lid, WG);
+    if i >= params.fluid_count || !solving() { return; }
+    update_pressure_accel(i);
+}
+
+@compute @workgroup_size(WG)
+fn boundary_pressure_final(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
+                           @builtin(local_invocation_id) lid: vec3<u32>) {
+    let s = invocation(wid, nwg, lid, WG);
+    if s >= params.boundary_count || !finishing() { return; }
+    update_boundary_pressure(s);
+}
+
+@compute @workgroup_size(WG)
+fn pressure_accel_final(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
+                        @builtin(local_invocation_id) lid: vec3<u32>) {
+    let i = invocation(wid, nwg, lid, WG);
+    if i >= params.fluid_count || !finishing() { return; }
+    update_pressure_accel(i);
+}
+
+var<workgroup> red_sum: array<f32, RED_WG>;
+var<workgroup> red_max: array<f32, RED_WG>;
+var<workgroup> red_flag: u32;
+
+// Tree reduction of (sum, max) over the workgroup; the result is in slot 0.
+fn reduce_workgroup(t: u32) {
+    for (var stride = RED_WG / 2u; stride > 0u; stride = stride >> 1u) {
+        workgroupBarrier();
+        if t < stride {
+            red_sum[t] = red_sum[t] + red_sum[t + stride];
+            red_max[t] = max(red_max[t], red_max[t + stride]);
+        }
+    }
+    workgroupBarrier();
+}
+
+// (Ap)_i = Δt² [a^p_i·(G_i + B_i) − Σ_j m a^p_j·∇W_ij]; p_i ← max(p_i + ω (s_i − (Ap)_i)/a_ii, 0)
+// (0 for an isolated particle); the density error e_i into this workgroup's partial.
+@compute @workgroup_size(RED_WG)
+fn jacobi(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
+          @builtin(local_invocation_id) lid: vec3<u32>) {
+    let t = lid.x;
+    if t == 0u { red_flag = atomicLoad(&info[INFO_CONVERGED]); }
+    if workgroupUniformLoad(&red_flag) != 0u { return; }
+    let i = invocation(wid, nwg, lid, RED_WG);
+    var term = 0.0;
+    var e = 0.0;
+    if i < params.fluid_count {
+        let kn = kernel_of(params);
+        let h2 = kn.h * kn.h;
+        let m = params.particle_mass;
+        let xi = x[i].xyz;
+        let ai = a_p[i].xyz;
+        let blk = block_around(params, cell_coords(params, xi));
+        var sum = dot(ai, grad_sum[i].xyz);
+        for (var z = blk.lo.z; z <= blk.hi.z; z++) {
+            for (var y = blk.lo.y; y <= blk.hi.y; y++) {
+                let a = scan[cell_linear(params, vec3<u32>(blk.lo.x, y, z))];
+                let b = scan[cell_linear(params, vec3<u32>(blk.hi.x, y, z)) + 1u];
+                for (var k = a; k < b; k++) {
+                    let d = xi - x[k].xyz;
+                    let r2 = dot(d, d);
+                    if r2 < h2 && k != i {
+                        let gw = d * kernel_grad_factor(kn, sqrt(r2));
+                        sum -= m * dot(a_p[k].xyz, gw);
+                    }
+                }
+            }
+        }
+        let ap = step_u.dt * step_u.dt * sum;
+        let coeff = sa[i];
+        let residual = coeff.x - ap;
+        let before = p[i];
+        var after = 0.0;
+        if abs(coeff.y) > step_u.tiny {
+            after = max(before + params.omega * residual / coeff.y, 0.0);
+        }
+        p[i] = after;
+        let rho0 = params.rest_density;
+        if params.error_measure == 0u {
+            e = -residual / rho0;
+            term = max(e, 0.0);
+        } else if after != 0.0 {
+            e = (coeff.y * (after - before) - residual) / rho0;
+            term = e;
+        }
+    }
+    red_sum[t] = term;
+    red_max[t] = max(e, 0.0);
+    reduce_workgroup(t);
+    let g = group_index(wid, nwg);
+    if t == 0u && g < (params.fluid_count + RED_WG - 1u) / RED_WG {
+        partials[g] = vec2<f32>(red_sum[0], red_max[0]);
+    }
+}
+
+// One workgroup folds the partials in a fixed order, counts the iteration and decides
+// convergence: at least min_iterations and a mean error ≤ η.
+@compute @workgroup_size(RED_WG)
+fn reduce_error(@builtin(local_invocation_id) lid: vec3<u32>) {
+    let t = lid.x;
+    if t == 0u { red_flag = atomicLoad(&info[INFO_CONVERGED]); }
+    if workgroupUniformLoad(&red_flag) != 0u { return; }
+    let groups = (params.fluid_count + RED_WG - 1u) / RED_WG;
+    var sum = 0.0;
+    var biggest = 0.0;
+    for (var g = t; g < groups; g += RED_WG) {
+        let part = partials[g];
+        sum += part.x;
+        biggest = max(biggest, part.y);
+    }
+    red_sum[t] = sum;
+    red_max[t] = biggest;
+    reduce_workgroup(t);
+    if t == 0u {
+        let iterations = atomicLoad(&info[INFO_ITERATIONS]) + 1u;
+        atomicStore(&info[INFO_ITERATIONS], iterations);
+        let mean = red_sum[0] / f32(params.fluid_count);
+        atomicStore(&info[INFO_ERR_MEAN], bitcast<u32>(mean));
+        atomicStore(&info[INFO_ERR_MAX], bitcast<u32>(red_max[0]));
+        if iterations >= params.min_iterations && mean <= params.max_density_error {
+            atomicStore(&info[INFO_CONVERGED], 1u);
+        }
+    }
+}

@@ -1,0 +1,63 @@
+// Symplectic Euler into x_new / v_new (the sort's input), with the checks the host reads
+// before accepting the step: the largest new speed (displacement bound) and the first
+// non-finite value. Then, once the step is accepted, confinement to the domain.
+
+fn non_finite(f: f32) -> bool {
+    return (bitcast<u32>(f) & 0x7f800000u) == 0x7f800000u;
+}
+
+fn non_finite3(a: vec3<f32>) -> bool {
+    return non_finite(a.x) || non_finite(a.y) || non_finite(a.z);
+}
+
+@compute @workgroup_size(WG)
+fn integrate(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
+             @builtin(local_invocation_id) lid: vec3<u32>) {
+    let i = invocation(wid, nwg, lid, WG);
+    if i >= params.fluid_count || !finishing() { return; }
+    let dt = step_u.dt;
+    let vn = v_star[i].xyz + dt * a_p[i].xyz;
+    let xn = x[i].xyz + dt * vn;
+    v_new[i] = vec4<f32>(vn, 0.0);
+    x_new[i] = vec4<f32>(xn, 0.0);
+    p_tmp[i] = p[i];
+    id_tmp[i] = id[i];
+    atomicMax(&info[INFO_NEW_SPEED], bitcast<u32>(length(vn)));
+    var quantity = 4u;
+    if non_finite3(xn) { quantity = 0u; }
+    else if non_finite3(vn) { quantity = 1u; }
+    else if non_finite(p[i]) { quantity = 2u; }
+    else if non_finite(rho[i].x) { quantity = 3u; }
+    if quantity < 4u { atomicMin(&info[INFO_BAD], (id[i] << 2u) | quantity); }
+}
+
+// Puts particles that left the domain back ½ spacing inside it, removing the velocity
+// component that carried them out (the twin of `CpuIisph::confine`).
+@compute @workgroup_size(WG)
+fn confine(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
+           @builtin(local_invocation_id) lid: vec3<u32>) {
+    let i = invocation(wid, nwg, lid, WG);
+    if i >= params.fluid_count { return; }
+    var xn = x_new[i].xyz;
+    var vn = v_new[i].xyz;
+    let lo = params.domain_min.xyz;
+    let hi = params.domain_max.xyz;
+    let inset = params.particle_radius;
+    var out = false;
+    for (var a = 0u; a < 3u; a++) {
+        if xn[a] < lo[a] {
+            xn[a] = lo[a] + inset;
+            vn[a] = max(vn[a], 0.0);
+            out = true;
+        } else if xn[a] > hi[a] {
+            xn[a] = hi[a] - inset;
+            vn[a] = min(vn[a], 0.0);
+            out = true;
+        }
+    }
+    if out {
+        x_new[i] = vec4<f32>(xn, 0.0);
+        v_new[i] = vec4<f32>(vn, 0.0);
+        atomicAdd(&info[INFO_ESCAPED], 1u);
+    }
+}

@@ -1,0 +1,118 @@
+//! A headless wgpu device. The adapter comes from `WGPU_BACKEND` (default: the primary native
+//! APIs, Vulkan/Metal/DX12; GL is left out because it lacks what the solver needs) and
+//! `WGPU_ADAPTER_NAME` (a case-insensitive part of the adapter's name); otherwise the
+//! high-performance adapter. Mesa's lavapipe appears as a `Cpu` adapter named `llvmpipe`.
+
+use serde::Serialize;
+
+use crate::error::{Error, Result};
+
+/// Storage buffers the solver binds in one stage.
+pub const STORAGE_BUFFERS: u32 = 22;
+
+/// Which adapter a run used, as `summary.json` reports it.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, serde::Deserialize)]
+pub struct AdapterInfo {
+    pub name: String,
+    pub backend: String,
+    pub device_type: String,
+}
+
+impl std::fmt::Display for AdapterInfo {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{} ({}, {})", self.name, self.backend, self.device_type)
+    }
+}
+
+/// Device, queue and what the adapter can hold.
+pub struct GpuContext {
+    pub device: wgpu::Device,
+    pub queue: wgpu::Queue,
+    pub info: AdapterInfo,
+    pub limits: wgpu::Limits,
+    pub timestamps: bool,
+}
+
+impl GpuContext {
+    /// Opens the adapter chosen by the environment, or the default one. `Ok(None)` when the
+    /// machine has no usable adapter.
+    pub fn new() -> Result<Option<GpuContext>> {
+        let backends = wgpu::Backends::from_env().unwrap_or(wgpu::Backends::PRIMARY);
+        let instance = wgpu::Instance::new(wgpu::InstanceDescriptor {
+            backends,
+            ..wgpu::InstanceDescriptor::new_without_display_handle()
+        });
+        let adapter = match std::env::var("WGPU_ADAPTER_NAME") {
+            Ok(wanted) if !wanted.is_empty() => {
+                let wanted_lower = wanted.to_lowercase();
+                let adapters = pollster::block_on(instance.enumerate_adapters(backends));
+                let names: Vec<String> = adapters.iter().map(|a| a.get_info().name).collect();
+                match adapters
+                    .into_iter()
+                    .find(|a| a.get_info().name.to_lowercase().contains(&wanted_lower))
+                {
+                    Some(a) => a,
+                    None => {
+                        return Err(Error::Unsupported(format!(
+                            "WGPU_ADAPTER_NAME={wanted} matches no adapter; found: {}",
+                            if names.is_empty() { "none".to_string() } else { names.join(", ") }
+                        )))
+                    }
+                }
+            }
+            _ => match pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions {
+                power_preference: wgpu::PowerPreference::HighPerformance,
+                force_fallback_adapter: false,
+                compatible_surface: None,
+                ..Default::default()
+            })) {
+                Ok(a) => a,
+                Err(_) => return Ok(None),
+            },
+        };
+        let raw = adapter.get_info();
+        let info = AdapterInfo {
+            name: raw.name.clone(),
+            backend: format!("{:?}", raw.backend),
+            device_type: format!("{:?}", raw.device_type),
+        };
+        let available = adapter.limits();
+        if available.max_storage_buffers_per_shader_stage < STORAGE_BUFFERS {
+            return Err(Error::Unsupported(format!(
+                "adapter {info} binds {} storage buffers per shader stage; the solver needs {STORAGE_BUFFERS}",
+                available.max_storage_buffers_per_shader_stage
+            )));
+        }
+        let limits = wgpu::Limits {
+            max_storage_buffers_per_shader_stage: STORAGE_BUFFERS,
+            max_storage_buffer_binding_size: available.max_storage_buffer_binding_size,
+            max_buffer_size: available.max_buffer_size,
+            max_compute_workgroups_per_dimension: available.max_compute_workgroups_per_dimension,
+            ..wgpu::Limits::default()
+        };
+        let timestamps = adapter.features().contains(wgpu::Features::TIMESTAMP_QUERY);
+        let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
+            label: Some("wgsph"),
+            required_features: if timestamps {
+                wgpu::Features::TIMESTAMP_QUERY
+            } else {
+                wgpu::Features::empty()
+            },
+            required_limits: limits.clone(),
+            ..Default::default()
+        }))
+        .map_err(|e| Error::Unsupported(format!("adapter {info} refused a device: {e}")))?;
+        Ok(Some(GpuContext {
+            device,
+            queue,
+            info,
+            limits,
+            timestamps,
+        }))
+    }
+
+    /// The largest storage binding (bytes).
+    pub fn max_binding(&self) -> u64 {
+        self.limits.max_storage_buffer_binding_size.min(self.limits.max_buffer_size)
+    }
+}

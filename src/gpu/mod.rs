@@ -1,0 +1,9 @@
+//! The GPU path: the whole IISPH step as WGSL compute passes on wgpu, the same algorithm and
+//! the same sorted order as the CPU path (`crate::cpu`), which tests hold it to.
+
+pub mod context;
+pub mod iisph;
+pub mod shaders;
+
+pub use context::{AdapterInfo, GpuContext};
+pub use iisph::GpuIisph;

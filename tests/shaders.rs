@@ -1,0 +1,93 @@
+//! Every composed shader parses and validates with naga, and each WGSL uniform struct has the
+//! size and member offsets of its Rust twin. Needs no adapter.
+
+use naga::valid::{Capabilities, ValidationFlags, Validator};
+use wgsph::gpu::shaders::{COMMON, FAMILIES};
+
+fn parse(source: &str, name: &str) -> naga::Module {
+    naga::front::wgsl::parse_str(source)
+        .unwrap_or_else(|e| panic!("{name}: {}", e.emit_to_string(source)))
+}
+
+#[test]
+fn every_family_parses_and_validates() {
+    for family in FAMILIES {
+        let module = parse(family.source, family.name);
+        Validator::new(ValidationFlags::all(), Capabilities::default())
+            .validate(&module)
+            .unwrap_or_else(|e| panic!("{}: {}", family.name, e.emit_to_string(family.source)));
+        for entry in family.entry_points {
+            assert!(
+                module.entry_points.iter().any(|e| e.name == *entry),
+                "{}: entry point {entry} missing",
+                family.name
+            );
+        }
+        assert_eq!(
+            module.entry_points.len(),
+            family.entry_points.len(),
+            "{}: the host must know every entry point",
+            family.name
+        );
+    }
+}
+
+/// (size, [(member, offset)]) of a struct in a module, from naga's layouter.
+fn layout(module: &naga::Module, name: &str) -> (u32, Vec<(String, u32)>) {
+    let mut layouter = naga::proc::Layouter::default();
+    layouter.update(module.to_ctx()).unwrap();
+    for (handle, ty) in module.types.iter() {
+        if ty.name.as_deref() == Some(name) {
+            if let naga::TypeInner::Struct { members, span } = &ty.inner {
+                assert_eq!(layouter[handle].size, *span);
+                let offsets = members
+                    .iter()
+                    .map(|m| (m.name.clone().unwrap_or_default(), m.offset))
+                    .collect();
+                return (*span, offsets);
+            }
+        }
+    }
+    panic!("struct {name} not found");
+}
+
+macro_rules! offset_of_all {
+    ($t:ty, [$($field:ident),*]) => {
+        vec![$((stringify!($field).to_string(), std::mem::offset_of!($t, $field) as u32)),*]
+    };
+}
+
+#[test]
+fn wgsl_structs_match_their_rust_twins() {
+    let module = parse(COMMON, "common");
+    let (size, members) = layout(&module, "Params");
+    assert_eq!(size as usize, std::mem::size_of::<wgsph::Params>());
+    let rust = offset_of_all!(
+        wgsph::Params,
+        [
+            gravity, grid_origin, grid_dims, domain_min, domain_max, particle_radius,
+            support_radius, particle_mass, rest_density, viscosity, omega, max_density_error,
+            warm_start, gradient_correction, error_measure, min_iterations, max_iterations,
+            fluid_count, boundary_count, inv_cell_size, kernel_k, kernel_l
+        ]
+    );
+    for (name, offset) in &rust {
+        let wgsl = members
+            .iter()
+            .find(|(n, _)| n == name)
+            .unwrap_or_else(|| panic!("Params.{name} missing in WGSL"));
+        assert_eq!(wgsl.1, *offset, "Params.{name}");
+    }
+    // The padding members are the only ones without a Rust name.
+    assert_eq!(members.len(), rust.len() + 3);
+
+    let (size, members) = layout(&module, "StepUniform");
+    assert_eq!(size as usize, std::mem::size_of::<wgsph::gpu::iisph::StepUniform>());
+    let rust = offset_of_all!(wgsph::gpu::iisph::StepUniform, [dt, sub_dt, tiny, finish]);
+    assert_eq!(members, rust);
+
+    let (size, members) = layout(&module, "ScanLevel");
+    assert_eq!(size as usize, std::mem::size_of::<wgsph::gpu::iisph::ScanLevel>());
+    let rust = offset_of_all!(wgsph::gpu::iisph::ScanLevel, [count, offset, sums, _pad]);
+    assert_eq!(members, rust);
+}
