@@ -20,3 +20,62 @@ pub fn cpu_solver(scene: &Scene) -> (CpuIisph, Params) {
     );
     (CpuIisph::new(params, scene.time.clone(), &sampled), params)
 }
+
+/// A GPU context for the parity tests, or `None` (with a message) where the machine has no
+/// adapter. With `WGSPH_REQUIRE_GPU=1` (as CI sets) a missing adapter is a failure instead.
+pub fn gpu() -> Option<wgsph::gpu::GpuContext> {
+    let required = std::env::var("WGSPH_REQUIRE_GPU").is_ok_and(|v| v == "1");
+    match wgsph::gpu::GpuContext::new() {
+        Ok(Some(ctx)) => {
+            eprintln!("GPU adapter: {}", ctx.info);
+            Some(ctx)
+        }
+        Ok(None) if required => {
+            panic!("WGSPH_REQUIRE_GPU=1 but no GPU adapter exists (install mesa-vulkan-drivers)")
+        }
+        Err(e) if required => panic!("WGSPH_REQUIRE_GPU=1 but the GPU failed: {e}"),
+        Ok(None) => {
+            eprintln!("skipped: no GPU adapter (set WGSPH_REQUIRE_GPU=1 to make this a failure)");
+            None
+        }
+        Err(e) => {
+            eprintln!("skipped: the GPU failed: {e}");
+            None
+        }
+    }
+}
+
+/// Scene, sampled particles and params, with positions jittered by up to `jitter` spacings
+/// and velocities up to `speed` m/s from a fixed hash, so a sort and every sum see an
+/// irregular field (identical input for both paths).
+pub fn disordered(
+    scene: &Scene,
+    jitter: f32,
+    speed: f32,
+) -> (wgsph::sampling::Sampled, Params) {
+    let mut sampled = sample(scene);
+    let d = 2.0 * scene.physics.particle_radius as f32;
+    let hash = |k: u32, salt: u32| -> f32 {
+        let mut h = k.wrapping_mul(0x9E37_79B9) ^ salt.wrapping_mul(0x85EB_CA6B);
+        h ^= h >> 15;
+        h = h.wrapping_mul(0x2C1B_3C6D);
+        h ^= h >> 12;
+        (h as f32 / u32::MAX as f32) * 2.0 - 1.0
+    };
+    for (k, (x, v)) in sampled
+        .fluid_positions
+        .iter_mut()
+        .zip(sampled.fluid_velocities.iter_mut())
+        .enumerate()
+    {
+        let k = k as u32;
+        *x += glam::Vec3::new(hash(k, 1), hash(k, 2), hash(k, 3)) * (jitter * d);
+        *v += glam::Vec3::new(hash(k, 4), hash(k, 5), hash(k, 6)) * speed;
+    }
+    let params = Params::new(
+        scene,
+        sampled.fluid_positions.len(),
+        sampled.boundary_positions.len(),
+    );
+    (sampled, params)
+}

@@ -1,0 +1,217 @@
+//! The GPU path computes what the CPU path computes: per stage on identical input (sort
+//! exactly; density, s_i, a_ii, p and a^p within f32 tolerances), one whole step, a short dam
+//! break by statistics, and two GPU runs bit for bit. Skips without an adapter unless
+//! `WGSPH_REQUIRE_GPU=1`.
+
+mod common;
+
+use common::{disordered, gpu, scene};
+use wgsph::cpu::CpuIisph;
+use wgsph::gpu::GpuIisph;
+use wgsph::{Solver, StageData};
+
+/// A small dam break with viscosity, so every pass runs: 1,800 particles.
+const SMALL: &str = r#"
+name = "parity"
+[domain]
+min = [0.0, 0.0, 0.0]
+max = [0.6, 0.3, 0.04]
+[[fluid]]
+min = [0.0, 0.0, 0.0]
+max = [0.3, 0.15, 0.04]
+[physics]
+particle_radius = 0.005
+viscosity = 0.01
+[solver]
+min_iterations = 5
+max_iterations = 5
+[time]
+end = 1.0
+"#;
+
+/// The same fluid in a large, mostly empty domain: 160,000 cells, a three-level scan.
+const SPARSE: &str = r#"
+name = "parity-sparse"
+[domain]
+min = [0.0, 0.0, 0.0]
+max = [1.0, 1.0, 1.0]
+[[fluid]]
+min = [0.4, 0.0, 0.4]
+max = [0.6, 0.1, 0.5]
+[physics]
+particle_radius = 0.005
+[solver]
+min_iterations = 5
+max_iterations = 5
+[time]
+end = 1.0
+"#;
+
+/// max_i |a_i − b_i| and max_i |b_i| over paired slots.
+fn worst(a: &[f32], b: &[f32]) -> (f32, f32) {
+    assert_eq!(a.len(), b.len());
+    a.iter().zip(b).fold((0.0f32, 0.0f32), |(d, m), (x, y)| {
+        (d.max((x - y).abs()), m.max(y.abs()))
+    })
+}
+
+fn compare_stages(label: &str, cpu: &StageData, gpu: &StageData, rho0: f32) {
+    // The sort is integer work: exactly equal.
+    assert_eq!(cpu.cell_start, gpu.cell_start, "{label}: cell offsets");
+    assert_eq!(cpu.ids, gpu.ids, "{label}: sorted order");
+    assert_eq!(cpu.positions, gpu.positions, "{label}: positions after reorder");
+
+    // Tolerances. f32 rounding is u = 6e-8; a sum of K ≈ 60 neighbour terms carries at most
+    // ~K u ≈ 4e-6 of the sum of |terms|, and the GPU's sqrt and division may be a few ulp off
+    // the CPU's (Vulkan allows 3 and 2.5 ulp) and may fuse multiply-adds. The bounds are that
+    // estimate with a small margin; on lavapipe the measured maxima (printed) are 5–40× lower.
+    let (d, _) = worst(&gpu.density, &cpu.density);
+    eprintln!("{label}: max |Δρ| = {d:.3e} kg/m³ (ρ0 = {rho0})");
+    assert!(d <= 5e-6 * rho0, "{label}: density differs by {d}");
+
+    // s_i = min(ρ0 − ρ, 0) − Δt ∇·v*: the density error plus the divergence term's rounding.
+    let (d, m) = worst(&gpu.source, &cpu.source);
+    eprintln!("{label}: max |Δs| = {d:.3e} (max |s| = {m:.3e})");
+    assert!(d <= 5e-6 * rho0 + 1e-5 * m, "{label}: source differs by {d}");
+
+    // a_ii: sums of products of such sums: relative 1e-5 of its largest magnitude.
+    let (d, m) = worst(&gpu.diagonal, &cpu.diagonal);
+    eprintln!("{label}: max |Δa_ii| = {d:.3e} (max |a_ii| = {m:.3e})");
+    assert!(d <= 1e-5 * m, "{label}: a_ii differs by {d}");
+
+    // After k Jacobi iterations the input differences are carried through p and a^p, each
+    // iteration adding its own rounding (relaxed Jacobi with ω = 0.5 contracts, so they do not
+    // grow): k × 4e-6 ≈ 2e-5 for k = 5, bound 1e-4 of the largest value.
+    assert_eq!(cpu.iterations, gpu.iterations, "{label}: iterations");
+    let (d, m) = worst(&gpu.pressure, &cpu.pressure);
+    eprintln!("{label}: max |Δp| = {d:.3e} Pa (max p = {m:.3e})");
+    assert!(m > 0.0, "{label}: the test needs pressure");
+    assert!(d <= 1e-4 * m, "{label}: pressure differs by {d}");
+    let ga: Vec<f32> = gpu.pressure_accel.iter().flat_map(|a| a.to_array()).collect();
+    let ca: Vec<f32> = cpu.pressure_accel.iter().flat_map(|a| a.to_array()).collect();
+    let (d, m) = worst(&ga, &ca);
+    eprintln!("{label}: max |Δa^p| = {d:.3e} m/s² (max {m:.3e})");
+    assert!(d <= 1e-4 * m, "{label}: pressure acceleration differs by {d}");
+}
+
+fn per_stage(text: &str, label: &str) {
+    let Some(ctx) = gpu() else { return };
+    let sc = scene(text);
+    let (sampled, params) = disordered(&sc, 0.2, 0.2);
+    let mut cpu = CpuIisph::new(params, sc.time.clone(), &sampled);
+    let mut gpu = GpuIisph::new(ctx, params, sc.time.clone(), &sampled).unwrap();
+    let dt = 2e-3;
+    let c = cpu.probe_solve(dt);
+    let g = gpu.probe_solve(dt).unwrap();
+    compare_stages(label, &c, &g, params.rest_density);
+}
+
+#[test]
+fn stages_match_the_cpu_on_a_disordered_dam_break() {
+    per_stage(SMALL, "small");
+}
+
+#[test]
+fn stages_match_the_cpu_with_a_three_level_scan() {
+    per_stage(SPARSE, "sparse");
+}
+
+#[test]
+fn one_whole_step_matches_the_cpu() {
+    let Some(ctx) = gpu() else { return };
+    let sc = scene(&SMALL.replace("min_iterations = 5\nmax_iterations = 5", ""));
+    let (sampled, params) = disordered(&sc, 0.1, 0.3);
+    let mut cpu = CpuIisph::new(params, sc.time.clone(), &sampled);
+    let mut gpu = GpuIisph::new(ctx, params, sc.time.clone(), &sampled).unwrap();
+    let a = cpu.step(1.0).unwrap();
+    let b = gpu.step(1.0).unwrap();
+    eprintln!("cpu {a:?}\ngpu {b:?}");
+    assert!((a.dt - b.dt).abs() <= 1e-6 * a.dt, "Δt {} vs {}", a.dt, b.dt);
+    assert_eq!(a.iterations, b.iterations);
+    assert_eq!(a.escaped, b.escaped);
+    assert_eq!(a.retries, b.retries);
+    assert!((a.density_error_mean - b.density_error_mean).abs() <= 0.05 * a.density_error_mean + 1e-7);
+    let (sa, sb) = (cpu.snapshot().unwrap(), gpu.snapshot().unwrap());
+    let dx = sa
+        .positions
+        .iter()
+        .zip(&sb.positions)
+        .map(|(p, q)| (*p - *q).length())
+        .fold(0.0f32, f32::max);
+    let dv = sa
+        .velocities
+        .iter()
+        .zip(&sb.velocities)
+        .map(|(p, q)| (*p - *q).length())
+        .fold(0.0f32, f32::max);
+    eprintln!("after one step: max |Δx| = {dx:.3e} m, max |Δv| = {dv:.3e} m/s");
+    // Δx = Δt Δv, and Δv comes from a^p's relative 1e-3 bound times Δt.
+    assert!(dx <= 1e-3 * params.spacing(), "positions differ by {dx}");
+    assert!(dv <= 1e-3 * b.max_speed as f32 + 1e-5, "velocities differ by {dv}");
+}
+
+/// The default solver settings on a small dam break (1,800 particles, ν = 0) in a domain
+/// long enough that the surge is still running after 200 steps of a fixed 2 ms (so both
+/// paths reach the same times).
+fn dam_break() -> wgsph::Scene {
+    scene(
+        &SMALL
+            .replace("min_iterations = 5\nmax_iterations = 5", "")
+            .replace("viscosity = 0.01", "")
+            .replace("max = [0.6, 0.3, 0.04]", "max = [1.2, 0.3, 0.04]")
+            .replace("end = 1.0", "end = 1.0\ndt = 0.002"),
+    )
+}
+
+/// Mean iterations, mean density error, and the surge front (largest x) after `steps`.
+fn run_steps(solver: &mut dyn Solver, steps: usize) -> (f64, f64, f32) {
+    let (mut it, mut err) = (0.0, 0.0);
+    for _ in 0..steps {
+        let s = solver.step(1.0).unwrap();
+        it += s.iterations as f64;
+        err += s.density_error_mean;
+    }
+    let snap = solver.snapshot().unwrap();
+    let front = snap.positions.iter().map(|x| x.x).fold(f32::MIN, f32::max);
+    (it / steps as f64, err / steps as f64, front)
+}
+
+#[test]
+fn a_200_step_dam_break_matches_the_cpu_by_statistics() {
+    let Some(ctx) = gpu() else { return };
+    let sc = dam_break();
+    let sampled = wgsph::sampling::sample(&sc);
+    let params = wgsph::Params::new(&sc, sampled.fluid_positions.len(), sampled.boundary_positions.len());
+    let mut cpu = CpuIisph::new(params, sc.time.clone(), &sampled);
+    let mut gpu = GpuIisph::new(ctx, params, sc.time.clone(), &sampled).unwrap();
+    let c = run_steps(&mut cpu, 200);
+    let g = run_steps(&mut gpu, 200);
+    eprintln!(
+        "200 steps to t = {:.3} s: iterations {:.2} / {:.2}, density error {:.4} % / {:.4} %, front {:.4} / {:.4} m (cpu / gpu)",
+        cpu.time(), c.0, g.0, 100.0 * c.1, 100.0 * g.1, c.2, g.2
+    );
+    assert_eq!(cpu.time(), gpu.time());
+    assert!((c.0 - g.0).abs() <= 1.0, "iterations {} vs {}", c.0, g.0);
+    assert!((c.1 - g.1).abs() <= 0.2 * c.1, "density error {} vs {}", c.1, g.1);
+    assert!((c.2 - g.2).abs() <= params.spacing(), "front {} vs {}", c.2, g.2);
+    // The front must have moved, or the comparison says nothing.
+    assert!(c.2 > 0.3 + 2.0 * params.spacing(), "the surge has not started: {}", c.2);
+}
+
+#[test]
+fn two_gpu_runs_are_bit_identical() {
+    let Some(ctx) = gpu() else { return };
+    let sc = dam_break();
+    let (sampled, params) = disordered(&sc, 0.1, 0.3);
+    let mut first = GpuIisph::new(ctx, params, sc.time.clone(), &sampled).unwrap();
+    let ctx = wgsph::gpu::GpuContext::new().unwrap().unwrap();
+    let mut second = GpuIisph::new(ctx, params, sc.time.clone(), &sampled).unwrap();
+    for _ in 0..40 {
+        let a = first.step(1.0).unwrap();
+        let b = second.step(1.0).unwrap();
+        assert_eq!(a, b, "step statistics differ");
+    }
+    let (a, b) = (first.snapshot().unwrap(), second.snapshot().unwrap());
+    let bytes = |s: &wgsph::Snapshot| wgsph::export::ply::encode(s);
+    assert!(bytes(&a) == bytes(&b), "frames differ");
+}
