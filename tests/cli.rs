@@ -48,6 +48,8 @@ fn run_writes_frames_stats_and_summary() {
         .args([
             "run",
             scene.to_str().unwrap(),
+            "--backend",
+            "cpu",
             "--out",
             out.to_str().unwrap(),
         ])
@@ -266,4 +268,70 @@ fn scenes_lists_the_presets() {
         // Every preset parses and validates.
         assert!(wgsph::Scene::preset(name).is_some());
     }
+}
+
+fn gpu_required() -> bool {
+    std::env::var("WGSPH_REQUIRE_GPU").is_ok_and(|v| v == "1")
+}
+
+#[test]
+fn backend_gpu_runs_and_names_the_adapter() {
+    if wgsph::gpu::GpuContext::new().ok().flatten().is_none() {
+        assert!(!gpu_required(), "WGSPH_REQUIRE_GPU=1 but no GPU adapter exists");
+        eprintln!("skipped: no GPU adapter");
+        return;
+    }
+    let dir = temp_dir("gpu");
+    let scene = write_scene(&dir, TINY);
+    let out = dir.join("out");
+    let o = wgsph()
+        .args(["run", scene.to_str().unwrap(), "--backend", "gpu", "--out", out.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let summary: Summary =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary.backend, "gpu");
+    let adapter = summary.adapter.expect("summary.json names the adapter");
+    assert!(!adapter.name.is_empty() && !adapter.backend.is_empty());
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(stderr.contains(&adapter.name), "the run says which adapter: {stderr}");
+    assert_eq!(summary.frames, 6);
+    let frame = decode(&std::fs::read(out.join("frames/frame_00005.ply")).unwrap()).unwrap();
+    assert_eq!(frame.rows.len(), 90);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// With no adapter (here: a backend this machine lacks), `--backend gpu` is a clear error
+/// that writes nothing, and `auto` falls back to the CPU path with a note.
+#[test]
+fn without_an_adapter_gpu_is_an_error_and_auto_falls_back() {
+    let dir = temp_dir("noadapter");
+    let scene = write_scene(&dir, TINY);
+    let out = dir.join("out");
+    let missing = if cfg!(target_os = "macos") { "dx12" } else { "metal" };
+    let o = wgsph()
+        .env("WGPU_BACKEND", missing)
+        .args(["run", scene.to_str().unwrap(), "--backend", "gpu", "--out", out.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(stderr.contains("no GPU adapter") && stderr.contains("--backend cpu"), "{stderr}");
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    assert!(!out.exists(), "nothing is written on a refused run");
+
+    let o = wgsph()
+        .env("WGPU_BACKEND", missing)
+        .args(["run", scene.to_str().unwrap(), "--out", out.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(stderr.contains("note: no GPU adapter found; running on the CPU path"), "{stderr}");
+    let summary: Summary =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary.backend, "cpu");
+    assert_eq!(summary.adapter, None);
+    let _ = std::fs::remove_dir_all(&dir);
 }
