@@ -9,6 +9,7 @@
 //! println!("{} steps, {:.2} iterations per step", summary.steps, summary.iterations_mean);
 //! ```
 
+pub mod bench;
 pub mod cpu;
 pub mod error;
 pub mod export;

@@ -28,6 +28,34 @@ enum Command {
     Run(RunArgs),
     /// List the built-in scenes.
     Scenes,
+    /// Time IISPH steps of a scene on one or more backends and print a table.
+    Bench(BenchArgs),
+}
+
+#[derive(clap::Args)]
+struct BenchArgs {
+    /// A preset name or a scene TOML file.
+    #[arg(default_value = "dam-break")]
+    scene: String,
+    /// Backends to time, comma-separated.
+    #[arg(long, value_enum, value_delimiter = ',', default_value = "auto")]
+    backend: Vec<BackendArg>,
+    /// Fluid particle counts to time, comma-separated (the radius is scaled to reach each);
+    /// default: the scene as it is.
+    #[arg(long, value_delimiter = ',')]
+    particles: Vec<usize>,
+    /// Timed steps per configuration.
+    #[arg(long, default_value_t = 20)]
+    steps: u64,
+    /// Untimed steps first (pipelines warm, the flow starts moving).
+    #[arg(long, default_value_t = 3)]
+    warmup: u64,
+    /// η, overriding solver.max_density_error.
+    #[arg(long)]
+    eta: Option<f64>,
+    /// Print JSON rows instead of the table.
+    #[arg(long)]
+    json: bool,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -84,6 +112,7 @@ fn main() -> ExitCode {
     });
     let result = match command {
         Command::Run(args) => run(args),
+        Command::Bench(args) => bench(args),
         Command::Scenes => {
             for p in PRESETS {
                 println!("{:<18} {}", p.name, p.description);
@@ -98,6 +127,57 @@ fn main() -> ExitCode {
             ExitCode::FAILURE
         }
     }
+}
+
+fn backend_of(b: BackendArg) -> Backend {
+    match b {
+        BackendArg::Cpu => Backend::Cpu,
+        BackendArg::Gpu => Backend::Gpu,
+        BackendArg::Auto => Backend::Auto,
+    }
+}
+
+fn bench(args: BenchArgs) -> wgsph::Result<()> {
+    let mut scene = Scene::load(&args.scene)?;
+    if let Some(eta) = args.eta {
+        scene.solver.max_density_error = eta;
+    }
+    scene.validate(&scene.name.clone())?;
+    let sizes: Vec<Option<usize>> = if args.particles.is_empty() {
+        vec![None]
+    } else {
+        args.particles.iter().map(|&n| Some(n)).collect()
+    };
+    let mut rows = Vec::new();
+    for size in sizes {
+        let mut s = scene.clone();
+        if let Some(n) = size {
+            s.physics.particle_radius = wgsph::bench::radius_for(&scene, n);
+        }
+        for &b in &args.backend {
+            let row = wgsph::bench::bench(&s, backend_of(b), args.warmup, args.steps)?;
+            if args.json {
+                println!("{}", serde_json::to_string(&row).expect("row serialises"));
+            } else {
+                eprintln!(
+                    "{} on {}: {} particles, {:.2} ms/step",
+                    row.backend, row.device, row.fluid_particles, row.ms_per_step
+                );
+            }
+            rows.push(row);
+        }
+    }
+    if !args.json {
+        println!(
+            "scene '{}', eta {} %, {} timed steps after {} warm-up steps\n",
+            scene.name,
+            100.0 * scene.solver.max_density_error,
+            args.steps,
+            args.warmup
+        );
+        print!("{}", wgsph::bench::table(&rows));
+    }
+    Ok(())
 }
 
 fn run(args: RunArgs) -> wgsph::Result<()> {
@@ -119,11 +199,7 @@ fn run(args: RunArgs) -> wgsph::Result<()> {
     }
     let origin = format!("{} (with command-line overrides)", scene.name);
     scene.validate(&origin)?;
-    let backend = match args.backend {
-        BackendArg::Cpu => Backend::Cpu,
-        BackendArg::Gpu => Backend::Gpu,
-        BackendArg::Auto => Backend::Auto,
-    };
+    let backend = backend_of(args.backend);
     // Build everything that can fail on bad input before touching the output folder.
     let mut sim = Simulation::new(scene, backend)?;
     let out = args

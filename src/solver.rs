@@ -27,6 +27,9 @@ pub struct StepStats {
     pub hit_iteration_cap: bool,
     /// The CFL step was clamped at `dt_min`.
     pub clamped_at_dt_min: bool,
+    /// Host–device round trips the step took (GPU path: one per Jacobi batch, one for the
+    /// commit; 0 on the CPU path).
+    pub round_trips: u32,
 }
 
 /// The fluid in id order.
@@ -52,6 +55,10 @@ pub trait Solver: Send {
     fn boundary_count(&self) -> usize;
     /// "cpu" or "gpu".
     fn backend(&self) -> &'static str;
+    /// Mean seconds of one host–device round trip, measured over `trips` (None on the CPU).
+    fn round_trip_seconds(&self, _trips: u32) -> Option<f64> {
+        None
+    }
 }
 
 /// The per-stage arrays of one solve in sorted order, for parity tests between the paths.

@@ -55,13 +55,13 @@ fn surge_front_follows_koshizuka_and_oka() {
     let front = |s: &wgsph::Snapshot| {
         (s.positions.iter().map(|x| x.x).fold(0.0f32, f32::max) as f64 + r) / l
     };
-    let mut sim = vec![(0.0, front(&solver.snapshot()))];
+    let mut sim = vec![(0.0, front(&solver.snapshot().unwrap()))];
     let frame = 1.0 / 400.0;
     while solver.time() < 3.2 / scale {
         let target = (sim.len() as f64) * frame;
         solver.step(target - solver.time()).unwrap();
         if solver.time() >= target - 1e-9 {
-            let z = front(&solver.snapshot());
+            let z = front(&solver.snapshot().unwrap());
             sim.push((solver.time() * scale, z));
         }
     }

@@ -690,6 +690,7 @@ impl Solver for CpuIisph {
             retries,
             hit_iteration_cap: capped,
             clamped_at_dt_min: clamped,
+            round_trips: 0,
         })
     }
 

@@ -130,8 +130,6 @@ pub struct GpuIisph {
     info: Info,
     /// Iterations of the previous solve: the size of the next first batch.
     last_iterations: u32,
-    /// Host round trips of the last step (solve batches + commit).
-    pub last_round_trips: u32,
 }
 
 /// Bytes of one f32 vec4 / vec2 / scalar.
@@ -161,7 +159,7 @@ impl GpuIisph {
         let n = sampled.fluid_positions.len() as u32;
         let nb = sampled.boundary_positions.len() as u32;
         let cells = params.grid_dims[3];
-        check_fits(&ctx, n as u64, nb as u64, cells as u64)?;
+        check_fits(ctx.max_binding(), &ctx.info.to_string(), n as u64, nb as u64, cells as u64)?;
         let device = &ctx.device;
 
         // The boundary is static: sort it once, on the CPU, exactly as the CPU path does.
@@ -397,7 +395,6 @@ impl GpuIisph {
             pipelines,
             info: Info::default(),
             last_iterations: 0,
-            last_round_trips: 0,
         };
         solver.write_step(StepUniform {
             dt: dt_prev,
@@ -412,6 +409,17 @@ impl GpuIisph {
 
     pub fn params(&self) -> &Params {
         &self.params
+    }
+
+    /// Mean wall seconds of one host round trip (an empty submission, then mapping the 64-byte
+    /// `info` block back): what each convergence check between Jacobi batches costs.
+    pub fn round_trip_seconds(&self, trips: u32) -> Result<f64> {
+        let start = std::time::Instant::now();
+        for _ in 0..trips {
+            let enc = self.encoder("wgsph.round_trip");
+            self.submit_and_read_info(enc)?;
+        }
+        Ok(start.elapsed().as_secs_f64() / trips.max(1) as f64)
     }
 
     /// The adapter this solver runs on.
@@ -723,9 +731,9 @@ fn create_module(device: &wgpu::Device, family: &Family) -> wgpu::ShaderModule {
     })
 }
 
-/// Refuses a scene whose largest buffer exceeds what the adapter binds, with the numbers.
-fn check_fits(ctx: &GpuContext, n: u64, nb: u64, cells: u64) -> Result<()> {
-    let max = ctx.max_binding();
+/// Refuses a scene whose largest buffer exceeds what the adapter binds (`max` bytes), with
+/// the numbers.
+fn check_fits(max: u64, adapter: &str, n: u64, nb: u64, cells: u64) -> Result<()> {
     let mib = |b: u64| b as f64 / (1024.0 * 1024.0);
     let need = [
         ("fluid particles", n, VEC4 * n),
@@ -741,7 +749,7 @@ fn check_fits(ctx: &GpuContext, n: u64, nb: u64, cells: u64) -> Result<()> {
             return Err(Error::Unsupported(format!(
                 "the scene has {count} {what}, which need {:.1} MiB in one buffer; adapter {} binds at most {:.1} MiB, so at most {fit} fit: use a larger particle_radius or a smaller domain",
                 mib(bytes),
-                ctx.info,
+                adapter,
                 mib(max)
             )));
         }
@@ -795,7 +803,6 @@ impl Solver for GpuIisph {
         }
         self.encode_prepare(&mut enc);
         let after = self.submit_and_read_info(enc)?;
-        self.last_round_trips = trips + 1;
         self.info = after;
         let iterations = info.words[INFO_ITERATIONS];
         self.last_iterations = iterations;
@@ -812,6 +819,7 @@ impl Solver for GpuIisph {
             retries,
             hit_iteration_cap: info.words[INFO_CONVERGED] == 0,
             clamped_at_dt_min: clamped,
+            round_trips: trips + 1,
         })
     }
 
@@ -855,5 +863,28 @@ impl Solver for GpuIisph {
     }
     fn backend(&self) -> &'static str {
         "gpu"
+    }
+    fn round_trip_seconds(&self, trips: u32) -> Option<f64> {
+        GpuIisph::round_trip_seconds(self, trips).ok()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::check_fits;
+
+    #[test]
+    fn a_scene_too_large_for_the_adapter_is_refused_with_the_numbers() {
+        let max = 128 << 20;
+        assert!(check_fits(max, "test adapter", 1_000_000, 500_000, 100_000).is_ok());
+        let e = check_fits(max, "test adapter", 9_000_000, 500_000, 100_000)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("9000000 fluid particles") && e.contains("128.0 MiB") && e.contains("at most 8388608 fit"),
+            "{e}"
+        );
+        let e = check_fits(max, "test adapter", 1000, 10_000_000, 100).unwrap_err().to_string();
+        assert!(e.contains("boundary samples"), "{e}");
     }
 }
