@@ -138,8 +138,62 @@ impl Default for TimeSettings {
 pub struct OutputSettings {
     /// Frames per simulated second (default 30).
     pub fps: f64,
-    /// Frame formats (default ["ply"]).
+    /// Frame formats: any of "ply", "vtk", "png" (default ["ply"]).
     pub formats: Vec<String>,
+    /// Point attributes written besides positions in PLY and VTK frames: any of "velocity",
+    /// "density", "pressure", "id" (default all four).
+    pub attributes: Vec<String>,
+}
+
+/// Frame formats a run can write.
+pub const FORMATS: [&str; 3] = ["ply", "vtk", "png"];
+/// Point attributes a frame can carry.
+pub const ATTRIBUTES: [&str; 4] = ["velocity", "density", "pressure", "id"];
+
+impl OutputSettings {
+    pub fn has_format(&self, f: &str) -> bool {
+        self.formats.iter().any(|x| x == f)
+    }
+    pub fn has_attribute(&self, a: &str) -> bool {
+        self.attributes.iter().any(|x| x == a)
+    }
+}
+
+/// `[render]`: the offline PNG renderer's camera and colouring. Unset camera fields frame the
+/// domain from the front (+z), slightly raised.
+#[derive(Clone, Debug, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RenderSettings {
+    /// Image size in pixels (default 960 × 540).
+    pub width: u32,
+    pub height: u32,
+    /// "speed" (default), "pressure" or "density".
+    pub color_by: String,
+    /// Colour scale [min, max] in the quantity's unit; default from the scene (speed: 0 to
+    /// √(2 g H) of the tallest fluid block; pressure: 0 to ρ0 g H; density: ±1 % of ρ0).
+    pub range: Option<[f64; 2]>,
+    /// Camera position and the point it looks at (m).
+    pub eye: Option<[f64; 3]>,
+    pub target: Option<[f64; 3]>,
+    /// Vertical field of view (degrees, default 35).
+    pub fov: f64,
+    /// Frames in the contact sheet (default 6; 0 for none).
+    pub contact_sheet: usize,
+}
+
+impl Default for RenderSettings {
+    fn default() -> Self {
+        RenderSettings {
+            width: 960,
+            height: 540,
+            color_by: "speed".into(),
+            range: None,
+            eye: None,
+            target: None,
+            fov: 35.0,
+            contact_sheet: 6,
+        }
+    }
 }
 
 impl Default for OutputSettings {
@@ -147,6 +201,7 @@ impl Default for OutputSettings {
         OutputSettings {
             fps: 30.0,
             formats: vec!["ply".into()],
+            attributes: ATTRIBUTES.iter().map(|a| a.to_string()).collect(),
         }
     }
 }
@@ -170,6 +225,8 @@ pub struct Scene {
     pub time: TimeSettings,
     #[serde(default)]
     pub output: OutputSettings,
+    #[serde(default)]
+    pub render: RenderSettings,
 }
 
 fn default_name() -> String {
@@ -418,10 +475,47 @@ impl Scene {
             return fail(format!("output.fps = {} must be positive", o.fps));
         }
         for f in &o.formats {
-            if f != "ply" {
+            if !FORMATS.contains(&f.as_str()) {
                 return fail(format!(
-                    "output.formats has \"{f}\"; supported formats: \"ply\""
+                    "output.formats has \"{f}\"; supported formats: \"ply\", \"vtk\", \"png\""
                 ));
+            }
+        }
+        for a in &o.attributes {
+            if !ATTRIBUTES.contains(&a.as_str()) {
+                return fail(format!(
+                    "output.attributes has \"{a}\"; supported attributes: \"velocity\", \"density\", \"pressure\", \"id\""
+                ));
+            }
+        }
+        let r = &self.render;
+        if !(16..=8192).contains(&r.width) || !(16..=8192).contains(&r.height) {
+            return fail(format!(
+                "render.width = {} and render.height = {} must be between 16 and 8192 pixels",
+                r.width, r.height
+            ));
+        }
+        if !["speed", "pressure", "density"].contains(&r.color_by.as_str()) {
+            return fail(format!(
+                "render.color_by = \"{}\"; use \"speed\", \"pressure\" or \"density\"",
+                r.color_by
+            ));
+        }
+        if let Some([lo, hi]) = r.range {
+            if !(lo.is_finite() && hi.is_finite() && lo < hi) {
+                return fail(format!("render.range = [{lo}, {hi}] needs finite min < max"));
+            }
+        }
+        if !(r.fov.is_finite() && r.fov > 1.0 && r.fov < 170.0) {
+            return fail(format!("render.fov = {} must be between 1 and 170 degrees", r.fov));
+        }
+        let finite3 = |v: &Option<[f64; 3]>| v.is_none_or(|v| v.iter().all(|c| c.is_finite()));
+        if !finite3(&r.eye) || !finite3(&r.target) {
+            return fail("render.eye and render.target must be finite".into());
+        }
+        if let (Some(e), Some(t)) = (r.eye, r.target) {
+            if e == t {
+                return fail("render.eye and render.target must differ".into());
             }
         }
         let estimate = self.estimated_particles();

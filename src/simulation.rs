@@ -1,13 +1,15 @@
 //! A run: a scene sampled into particles, a backend stepping it, frames at k / fps, and the
 //! statistics of every step folded into `stats.csv` rows and `summary.json`.
 
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
 use crate::cpu::CpuIisph;
 use crate::gpu::{AdapterInfo, GpuContext, GpuIisph};
 use crate::error::Result;
 use crate::export::stats::{FrameRow, StatsWriter, Summary};
-use crate::export::{ply, stats, RunFolder};
+use crate::export::checkpoint::{self, RunState};
+use crate::export::{plots, ply, png, stats, vtk, Attributes, RunFolder};
 use crate::params::Params;
 use crate::sampling::{sample, Sampled};
 use crate::scene::Scene;
@@ -148,30 +150,77 @@ impl Simulation {
         folder: Option<&RunFolder>,
         progress: &mut dyn FnMut(&Progress),
     ) -> Result<Summary> {
+        self.run_with(
+            RunOptions {
+                folder,
+                ..Default::default()
+            },
+            progress,
+        )
+    }
+
+    /// Reopens a run folder's checkpoint: the scene it ran (with `end_time` if given), the
+    /// solver state restored on `backend`, and the run-loop state to pass to `run_with`.
+    pub fn resume(
+        folder: &std::path::Path,
+        backend: Backend,
+        end_time: Option<f64>,
+    ) -> Result<(Simulation, RunState)> {
+        let ck = checkpoint::read(folder)?;
+        let origin = format!("the checkpoint in {}", folder.display());
+        let mut scene = Scene::from_toml(&ck.scene_toml, &origin)?;
+        if let Some(t) = end_time {
+            scene.time.end = t;
+        }
+        scene.validate(&origin)?;
+        if scene.time.end <= ck.solver.time {
+            return Err(crate::Error::Scene {
+                origin,
+                message: format!(
+                    "the run already reached t = {:.6} s; pass --end-time with a later time",
+                    ck.solver.time
+                ),
+            });
+        }
+        let mut sim = Simulation::new(scene, backend)?;
+        sim.solver.restore(&ck.solver)?;
+        Ok((sim, ck.run))
+    }
+
+    /// The run loop with every option: checkpoints, an interrupt flag, a resumed start.
+    pub fn run_with(
+        &mut self,
+        opts: RunOptions<'_>,
+        progress: &mut dyn FnMut(&Progress),
+    ) -> Result<Summary> {
         let start = Instant::now();
+        let folder = opts.folder;
         let end = self.scene.time.end;
         let fps = self.scene.output.fps;
         let last_frame = (end * fps + 1e-9).floor() as usize;
-        let mut stats_writer = match folder {
-            Some(f) => Some(StatsWriter::create(&f.root.join("stats.csv"))?),
+        let resumed = opts.resume.is_some();
+        let run0 = opts.resume.unwrap_or_default();
+        let wall0 = run0.wall_seconds;
+        let mut acc: Accumulator = serde_json::from_value(run0.totals.clone()).unwrap_or_default();
+        let mut interval: Accumulator =
+            serde_json::from_value(run0.interval.clone()).unwrap_or_default();
+        let mut escaped = run0.escaped;
+        let mut frame = run0.next_frame;
+        let mut out = match folder {
+            Some(f) => Some(Outputs::open(f, &self.scene, resumed, frame)?),
             None => None,
         };
-        let mut acc = Accumulator::default();
-        let mut interval = Accumulator::default();
-        let mut escaped = 0u64;
-        // Frame 0: the initial state, with its actual density error.
-        let snap = self.solver.snapshot()?;
-        let (e_mean, e_max) = initial_density_error(&snap, self.params.rest_density);
-        self.frame(
-            folder,
-            stats_writer.as_mut(),
-            0,
-            &snap,
-            &interval,
-            (e_mean, e_max),
-            escaped,
-        )?;
-        let mut frame = 1usize;
+        if !resumed {
+            // Frame 0: the initial state, with its actual density error.
+            let snap = self.solver.snapshot()?;
+            let errs = initial_density_error(&snap, self.params.rest_density);
+            self.frame(out.as_mut(), 0, &snap, &interval, errs, escaped)?;
+            frame = 1;
+        }
+        let mut next_checkpoint = opts
+            .checkpoint_every
+            .map(|every| ((self.solver.time() / every).floor() + 1.0) * every);
+        let mut interrupted = false;
         while self.solver.time() < end * (1.0 - 1e-12) {
             let next_frame_time = if frame <= last_frame {
                 frame as f64 / fps
@@ -187,16 +236,8 @@ impl Simulation {
             if frame <= last_frame && t >= next_frame_time - 1e-9 {
                 let snap = self.solver.snapshot()?;
                 let errs = (interval.error_mean(), interval.error_max);
-                self.frame(
-                    folder,
-                    stats_writer.as_mut(),
-                    frame,
-                    &snap,
-                    &interval,
-                    errs,
-                    escaped,
-                )?;
-                let wall = start.elapsed().as_secs_f64();
+                self.frame(out.as_mut(), frame, &snap, &interval, errs, escaped)?;
+                let wall = wall0 + start.elapsed().as_secs_f64();
                 progress(&Progress {
                     time: t,
                     end,
@@ -209,7 +250,22 @@ impl Simulation {
                 interval = Accumulator::default();
                 frame += 1;
             }
+            let stop = opts.interrupt.is_some_and(|f| f.load(Ordering::Relaxed));
+            let due = next_checkpoint.is_some_and(|c| t >= c - 1e-9);
+            if let (Some(f), true) = (folder, stop || due) {
+                self.write_checkpoint(f, frame, escaped, wall0 + start.elapsed().as_secs_f64(), &acc, &interval)?;
+                if let (Some(every), Some(c)) = (opts.checkpoint_every, next_checkpoint.as_mut()) {
+                    while *c <= t + 1e-9 {
+                        *c += every;
+                    }
+                }
+            }
+            if stop {
+                interrupted = true;
+                break;
+            }
         }
+        let wall = wall0 + start.elapsed().as_secs_f64();
         let summary = Summary {
             scene: self.scene.name.clone(),
             backend: self.solver.backend().into(),
@@ -219,7 +275,7 @@ impl Simulation {
             boundary_particles: self.solver.boundary_count(),
             steps: self.solver.steps(),
             sim_time: self.solver.time(),
-            wall_seconds: start.elapsed().as_secs_f64(),
+            wall_seconds: wall,
             dt_mean: acc.dt_mean(),
             iterations_mean: acc.iterations_mean(),
             iterations_max: acc.iterations_max,
@@ -234,31 +290,75 @@ impl Simulation {
             particle_radius: self.scene.physics.particle_radius,
             max_density_error_target: self.scene.solver.max_density_error,
             cfl: self.scene.time.cfl,
+            interrupted,
         };
-        if let Some(f) = folder {
+        if let (Some(f), Some(o)) = (folder, out.as_mut()) {
+            if !interrupted {
+                // A finished run can be extended later with --resume --end-time.
+                self.write_checkpoint(f, frame, escaped, wall, &acc, &interval)?;
+            }
+            o.finish(&self.scene, frame)?;
             stats::write_summary(&f.root.join("summary.json"), &summary)?;
         }
         Ok(summary)
     }
 
-    #[allow(clippy::too_many_arguments)]
+    fn write_checkpoint(
+        &self,
+        folder: &RunFolder,
+        next_frame: usize,
+        escaped: u64,
+        wall_seconds: f64,
+        acc: &Accumulator,
+        interval: &Accumulator,
+    ) -> Result<()> {
+        let scene_toml = toml::to_string(&self.scene).map_err(|e| crate::Error::Output {
+            path: folder.root.clone(),
+            message: format!("the scene could not be saved in the checkpoint: {e}"),
+        })?;
+        checkpoint::write(
+            &folder.root,
+            &checkpoint::Checkpoint {
+                scene_toml,
+                backend: self.solver.backend().into(),
+                solver: self.solver.state()?,
+                run: RunState {
+                    next_frame,
+                    escaped,
+                    wall_seconds,
+                    totals: serde_json::to_value(acc).expect("serialises"),
+                    interval: serde_json::to_value(interval).expect("serialises"),
+                },
+            },
+        )
+    }
+
     fn frame(
         &self,
-        folder: Option<&RunFolder>,
-        writer: Option<&mut StatsWriter>,
+        out: Option<&mut Outputs>,
         frame: usize,
         snap: &Snapshot,
         interval: &Accumulator,
         errors: (f64, f64),
         escaped: u64,
     ) -> Result<()> {
-        let (Some(folder), Some(writer)) = (folder, writer) else {
+        let Some(out) = out else {
             return Ok(());
         };
-        for format in &self.scene.output.formats {
-            if format == "ply" {
-                ply::write(&folder.frame_path(frame, "ply"), snap)?;
-            }
+        let time = self.solver.time();
+        let o = &self.scene.output;
+        if o.has_format("ply") {
+            ply::write(&out.folder.frame_path(frame, "ply"), snap, &out.attributes)?;
+        }
+        if o.has_format("vtk") {
+            let path = out.folder.frame_path(frame, "vtk");
+            vtk::write(&path, snap, time, &out.attributes)?;
+            let name = path.file_name().unwrap().to_string_lossy().to_string();
+            out.series.push(&out.folder.root.join("frames").join(SERIES), &name, time)?;
+        }
+        if let Some(r) = &out.renderer {
+            let rgb = r.render(snap, time);
+            png::write(&out.folder.frame_path(frame, "png"), &rgb, r.camera.width, r.camera.height)?;
         }
         let (ke, pe) = self.energies(snap);
         let max_speed = snap
@@ -266,9 +366,9 @@ impl Simulation {
             .iter()
             .map(|v| v.length())
             .fold(0.0f32, f32::max);
-        writer.write(&FrameRow {
+        let row = FrameRow {
             frame,
-            time: self.solver.time(),
+            time,
             steps: self.solver.steps(),
             dt: interval.dt_mean(),
             iterations: interval.iterations_mean(),
@@ -278,7 +378,87 @@ impl Simulation {
             potential_energy: pe,
             max_speed: max_speed as f64,
             escaped,
+        };
+        out.stats.write(&row)?;
+        out.rows.push(row);
+        Ok(())
+    }
+}
+
+/// Options of `Simulation::run_with`.
+#[derive(Default)]
+pub struct RunOptions<'a> {
+    pub folder: Option<&'a RunFolder>,
+    /// Simulated seconds between checkpoints (one is always written at the end of a run).
+    pub checkpoint_every: Option<f64>,
+    /// When set (e.g. by Ctrl-C), the run finishes its step, writes a checkpoint and returns
+    /// with `interrupted`.
+    pub interrupt: Option<&'a AtomicBool>,
+    /// The run-loop state of a resumed run (from `Simulation::resume`).
+    pub resume: Option<RunState>,
+}
+
+/// The VTK series file in `frames/`.
+pub const SERIES: &str = "frames.vtk.series";
+
+/// The writers of one run folder.
+struct Outputs {
+    folder: RunFolder,
+    attributes: Attributes,
+    stats: StatsWriter,
+    rows: Vec<FrameRow>,
+    series: vtk::Series,
+    renderer: Option<png::Renderer>,
+}
+
+impl Outputs {
+    fn open(folder: &RunFolder, scene: &Scene, resumed: bool, next_frame: usize) -> Result<Outputs> {
+        let stats_path = folder.root.join("stats.csv");
+        let (stats, rows) = if resumed {
+            StatsWriter::resume(&stats_path, next_frame)?
+        } else {
+            (StatsWriter::create(&stats_path)?, Vec::new())
+        };
+        let series_path = folder.root.join("frames").join(SERIES);
+        let series = if resumed { vtk::Series::load(&series_path) } else { vtk::Series::new() };
+        Ok(Outputs {
+            folder: RunFolder {
+                root: folder.root.clone(),
+            },
+            attributes: Attributes::of(&scene.output),
+            stats,
+            rows,
+            series,
+            renderer: scene.output.has_format("png").then(|| png::Renderer::new(scene)),
         })
+    }
+
+    /// `plots.png`, and the contact sheet from the PNG frames on disk.
+    fn finish(&mut self, scene: &Scene, frames: usize) -> Result<()> {
+        plots::write(
+            &self.folder.root.join("plots.png"),
+            &self.rows,
+            scene.solver.max_density_error,
+            &format!("wgsph run of '{}'", scene.name),
+        )?;
+        let n = scene.render.contact_sheet;
+        if self.renderer.is_some() && n > 0 && frames > 0 {
+            let last = frames - 1;
+            let picks: Vec<usize> = (0..n.min(frames))
+                .map(|k| if n > 1 { (k * last + (n - 1) / 2) / (n - 1).max(1) } else { last })
+                .collect();
+            let mut thumbs = Vec::new();
+            let (mut w, mut h) = (0, 0);
+            for k in picks {
+                let (rgb, fw, fh) = png::read(&self.folder.frame_path(k, "png"))?;
+                let (t, tw, th) = png::half(&rgb, fw, fh);
+                (w, h) = (tw, th);
+                thumbs.push(t);
+            }
+            let (sheet, sw, sh) = png::contact_sheet(&thumbs, w, h);
+            png::write(&self.folder.root.join("contact_sheet.png"), &sheet, sw, sh)?;
+        }
+        Ok(())
     }
 }
 
@@ -296,7 +476,7 @@ pub fn initial_density_error(s: &Snapshot, rest_density: f32) -> (f64, f64) {
 }
 
 /// Sums of step statistics over an interval.
-#[derive(Clone, Copy, Debug, Default)]
+#[derive(Clone, Copy, Debug, Default, serde::Serialize, serde::Deserialize)]
 struct Accumulator {
     steps: u64,
     dt: f64,

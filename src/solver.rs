@@ -55,6 +55,10 @@ pub trait Solver: Send {
     fn boundary_count(&self) -> usize;
     /// "cpu" or "gpu".
     fn backend(&self) -> &'static str;
+    /// Everything needed to continue the run exactly (for checkpoints).
+    fn state(&self) -> Result<SolverState>;
+    /// Replaces the state with a saved one (same particle count) and prepares the next step.
+    fn restore(&mut self, state: &SolverState) -> Result<()>;
     /// Mean seconds of one host–device round trip, measured over `trips` (None on the CPU).
     fn round_trip_seconds(&self, _trips: u32) -> Option<f64> {
         None
@@ -78,4 +82,17 @@ pub struct StageData {
     /// a^p_i after the solve.
     pub pressure_accel: Vec<Vec3>,
     pub iterations: u32,
+}
+
+/// The persistent state of a solver, in particle id order.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct SolverState {
+    pub time: f64,
+    pub steps: u64,
+    /// The last Δt (the CFL estimate of the next step uses it).
+    pub dt_prev: f32,
+    pub positions: Vec<Vec3>,
+    pub velocities: Vec<Vec3>,
+    /// Last pressures (the warm start of the next solve).
+    pub pressures: Vec<f32>,
 }

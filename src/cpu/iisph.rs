@@ -19,7 +19,7 @@ use crate::kernel::CubicSpline;
 use crate::params::Params;
 use crate::sampling::Sampled;
 use crate::scene::{ErrorMeasure, TimeSettings};
-use crate::solver::{Snapshot, Solver, StageData, StepStats};
+use crate::solver::{Snapshot, Solver, SolverState, StageData, StepStats};
 
 /// Fraction of an interior particle's |a_ii| below which a particle counts as isolated and gets
 /// p = 0 (a particle with a single neighbour at half the support still has ~4 % of it).
@@ -710,6 +710,37 @@ impl Solver for CpuIisph {
             s.pressures[i] = self.p[k];
         }
         Ok(s)
+    }
+
+    fn state(&self) -> Result<SolverState> {
+        let s = self.snapshot()?;
+        Ok(SolverState {
+            time: self.time,
+            steps: self.steps,
+            dt_prev: self.dt_prev,
+            positions: s.positions,
+            velocities: s.velocities,
+            pressures: s.pressures,
+        })
+    }
+
+    fn restore(&mut self, state: &SolverState) -> Result<()> {
+        let n = self.x.len();
+        if state.positions.len() != n {
+            return Err(Error::Unsupported(format!(
+                "the saved state has {} particles, the scene {n}",
+                state.positions.len()
+            )));
+        }
+        self.x.clone_from(&state.positions);
+        self.v.clone_from(&state.velocities);
+        self.p.clone_from(&state.pressures);
+        self.id = (0..n as u32).collect();
+        self.time = state.time;
+        self.steps = state.steps;
+        self.dt_prev = state.dt_prev;
+        self.prepare();
+        Ok(())
     }
 
     fn time(&self) -> f64 {

@@ -1,7 +1,39 @@
-//! What a run hands on: the run folder, PLY frames, `stats.csv` and `summary.json`.
+//! What a run hands on: the run folder, PLY / VTK / PNG frames, `stats.csv`, `plots.png`,
+//! `summary.json` and checkpoints.
 
+pub mod checkpoint;
+pub mod plots;
 pub mod ply;
+pub mod png;
 pub mod stats;
+pub mod vtk;
+
+/// Which point attributes a PLY or VTK frame carries besides positions.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Attributes {
+    pub velocity: bool,
+    pub density: bool,
+    pub pressure: bool,
+    pub id: bool,
+}
+
+impl Attributes {
+    pub const ALL: Attributes = Attributes {
+        velocity: true,
+        density: true,
+        pressure: true,
+        id: true,
+    };
+
+    pub fn of(output: &crate::scene::OutputSettings) -> Attributes {
+        Attributes {
+            velocity: output.has_attribute("velocity"),
+            density: output.has_attribute("density"),
+            pressure: output.has_attribute("pressure"),
+            id: output.has_attribute("id"),
+        }
+    }
+}
 
 use std::fs;
 use std::io::Write;

@@ -1,46 +1,66 @@
 //! Binary little-endian PLY frames: vertex properties `x y z vx vy vz density pressure` (float)
-//! and `id` (uint), fluid particles in id order.
+//! and `id` (uint), fluid particles in id order; `output.attributes` can leave out any but the
+//! positions.
 
 use std::path::Path;
 
-use super::write_atomic;
+use super::{write_atomic, Attributes};
 use crate::error::Result;
 use crate::solver::Snapshot;
 
-/// Encodes a snapshot as a PLY file.
+/// Encodes a snapshot as a PLY file with every attribute.
 pub fn encode(snapshot: &Snapshot) -> Vec<u8> {
+    encode_with(snapshot, &Attributes::ALL)
+}
+
+/// Encodes a snapshot as a PLY file with the chosen attributes.
+pub fn encode_with(snapshot: &Snapshot, a: &Attributes) -> Vec<u8> {
     let n = snapshot.positions.len();
-    let header = format!(
+    let mut header = format!(
         "ply\nformat binary_little_endian 1.0\ncomment wgsph frame\nelement vertex {n}\n\
-         property float x\nproperty float y\nproperty float z\n\
-         property float vx\nproperty float vy\nproperty float vz\n\
-         property float density\nproperty float pressure\nproperty uint id\nend_header\n"
+         property float x\nproperty float y\nproperty float z\n"
     );
+    if a.velocity {
+        header += "property float vx\nproperty float vy\nproperty float vz\n";
+    }
+    if a.density {
+        header += "property float density\n";
+    }
+    if a.pressure {
+        header += "property float pressure\n";
+    }
+    if a.id {
+        header += "property uint id\n";
+    }
+    header += "end_header\n";
     let mut out = Vec::with_capacity(header.len() + n * 36);
     out.extend_from_slice(header.as_bytes());
     for i in 0..n {
         let x = snapshot.positions[i];
-        let v = snapshot.velocities[i];
-        for f in [
-            x.x,
-            x.y,
-            x.z,
-            v.x,
-            v.y,
-            v.z,
-            snapshot.densities[i],
-            snapshot.pressures[i],
-        ] {
+        for f in x.to_array() {
             out.extend_from_slice(&f.to_le_bytes());
         }
-        out.extend_from_slice(&(i as u32).to_le_bytes());
+        if a.velocity {
+            for f in snapshot.velocities[i].to_array() {
+                out.extend_from_slice(&f.to_le_bytes());
+            }
+        }
+        if a.density {
+            out.extend_from_slice(&snapshot.densities[i].to_le_bytes());
+        }
+        if a.pressure {
+            out.extend_from_slice(&snapshot.pressures[i].to_le_bytes());
+        }
+        if a.id {
+            out.extend_from_slice(&(i as u32).to_le_bytes());
+        }
     }
     out
 }
 
 /// Writes a frame atomically.
-pub fn write(path: &Path, snapshot: &Snapshot) -> Result<()> {
-    write_atomic(path, &encode(snapshot))
+pub fn write(path: &Path, snapshot: &Snapshot, attributes: &Attributes) -> Result<()> {
+    write_atomic(path, &encode_with(snapshot, attributes))
 }
 
 /// A decoded frame (for tests and tools): per-vertex rows of the nine properties.

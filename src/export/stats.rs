@@ -33,6 +33,28 @@ pub struct FrameRow {
     pub escaped: u64,
 }
 
+/// Parses one data line of `stats.csv`.
+pub fn parse_row(line: &str) -> Option<FrameRow> {
+    let f: Vec<&str> = line.split(',').collect();
+    if f.len() != 11 {
+        return None;
+    }
+    let x = |k: usize| f[k].parse::<f64>().ok();
+    Some(FrameRow {
+        frame: f[0].parse().ok()?,
+        time: x(1)?,
+        steps: f[2].parse().ok()?,
+        dt: x(3)?,
+        iterations: x(4)?,
+        density_error_mean: x(5)?,
+        density_error_max: x(6)?,
+        kinetic_energy: x(7)?,
+        potential_energy: x(8)?,
+        max_speed: x(9)?,
+        escaped: f[10].parse().ok()?,
+    })
+}
+
 pub const CSV_HEADER: &str = "frame,time,steps,dt,iterations,density_error_mean,density_error_max,kinetic_energy,potential_energy,max_speed,escaped";
 
 /// Appends rows to `stats.csv`, flushing each one.
@@ -50,6 +72,23 @@ impl StatsWriter {
         };
         w.line(CSV_HEADER)?;
         Ok(w)
+    }
+
+    /// Continues an existing `stats.csv` (on resume): keeps the rows of frames before
+    /// `next_frame`, drops any written after the checkpoint, and returns them.
+    pub fn resume(path: &Path, next_frame: usize) -> Result<(StatsWriter, Vec<FrameRow>)> {
+        let text = std::fs::read_to_string(path).unwrap_or_default();
+        let rows: Vec<FrameRow> = text
+            .lines()
+            .skip(1)
+            .filter_map(parse_row)
+            .filter(|r| r.frame < next_frame)
+            .collect();
+        let mut w = StatsWriter::create(path)?;
+        for r in &rows {
+            w.write(r)?;
+        }
+        Ok((w, rows))
     }
 
     fn line(&mut self, s: &str) -> Result<()> {
@@ -112,6 +151,9 @@ pub struct Summary {
     pub particle_radius: f64,
     pub max_density_error_target: f64,
     pub cfl: f64,
+    /// The run stopped early on request (Ctrl-C) after writing a checkpoint.
+    #[serde(default)]
+    pub interrupted: bool,
 }
 
 pub fn write_summary(path: &Path, s: &Summary) -> Result<()> {

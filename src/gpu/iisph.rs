@@ -23,7 +23,7 @@ use crate::error::{Error, Result};
 use crate::params::Params;
 use crate::sampling::Sampled;
 use crate::scene::TimeSettings;
-use crate::solver::{Snapshot, Solver, StageData, StepStats};
+use crate::solver::{Snapshot, Solver, SolverState, StageData, StepStats};
 
 /// Must equal `RED_WG` in `common.wgsl`.
 const RED_WG: u32 = 256;
@@ -847,6 +847,47 @@ impl Solver for GpuIisph {
             }
             Ok(s)
         }
+    }
+
+    fn state(&self) -> Result<SolverState> {
+        let s = self.snapshot()?;
+        Ok(SolverState {
+            time: self.time,
+            steps: self.steps,
+            dt_prev: self.dt_prev,
+            positions: s.positions,
+            velocities: s.velocities,
+            pressures: s.pressures,
+        })
+    }
+
+    fn restore(&mut self, state: &SolverState) -> Result<()> {
+        let n = self.n as usize;
+        if state.positions.len() != n {
+            return Err(Error::Unsupported(format!(
+                "the saved state has {} particles, the scene {n}",
+                state.positions.len()
+            )));
+        }
+        let vec4s = |v: &[Vec3]| -> Vec<[f32; 4]> { v.iter().map(|p| [p.x, p.y, p.z, 0.0]).collect() };
+        let q = &self.ctx.queue;
+        q.write_buffer(&self.bufs.x_new, 0, bytemuck::cast_slice(&vec4s(&state.positions)));
+        q.write_buffer(&self.bufs.v_new, 0, bytemuck::cast_slice(&vec4s(&state.velocities)));
+        q.write_buffer(&self.bufs.p_tmp, 0, bytemuck::cast_slice(&state.pressures));
+        let ids: Vec<u32> = (0..n as u32).collect();
+        q.write_buffer(&self.bufs.id_tmp, 0, bytemuck::cast_slice(&ids));
+        self.time = state.time;
+        self.steps = state.steps;
+        self.dt_prev = state.dt_prev;
+        self.write_step(StepUniform {
+            dt: self.dt_prev,
+            ..Default::default()
+        });
+        self.reset_info();
+        let mut enc = self.encoder("wgsph.restore");
+        self.encode_prepare(&mut enc);
+        self.info = self.submit_and_read_info(enc)?;
+        Ok(())
     }
 
     fn time(&self) -> f64 {
