@@ -1,14 +1,16 @@
-//! The `wgsph` command line: `run` a scene headless and export frames, list the built-in
-//! `scenes`. Errors become one line on stderr and a non-zero exit.
+//! The `wgsph` command line: `run` (or resume) a scene headless and export frames, `bench` it,
+//! list the built-in `scenes`. Errors become one line on stderr and a non-zero exit.
 
 use std::io::IsTerminal;
 use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand, ValueEnum};
 
 use wgsph::export::RunFolder;
 use wgsph::scene::PRESETS;
+use wgsph::simulation::RunOptions;
 use wgsph::{Backend, Scene, Simulation};
 
 #[derive(Parser)]
@@ -70,9 +72,8 @@ enum BackendArg {
 
 #[derive(clap::Args)]
 struct RunArgs {
-    /// A preset name (see `wgsph scenes`) or a path to a scene TOML file.
-    #[arg(default_value = "dam-break")]
-    scene: String,
+    /// A preset name (see `wgsph scenes`) or a path to a scene TOML file (default: dam-break).
+    scene: Option<String>,
     /// Which path runs the step.
     #[arg(long, value_enum, default_value = "auto")]
     backend: BackendArg,
@@ -82,7 +83,7 @@ struct RunArgs {
     /// Replace an earlier run in a non-empty output folder.
     #[arg(long)]
     overwrite: bool,
-    /// Simulated end time (s), overriding time.end.
+    /// Simulated end time (s), overriding time.end (with --resume: how far to continue).
     #[arg(long)]
     end_time: Option<f64>,
     /// Particle radius (m), overriding physics.particle_radius.
@@ -97,7 +98,20 @@ struct RunArgs {
     /// Frames per simulated second, overriding output.fps.
     #[arg(long)]
     fps: Option<f64>,
-    /// No progress lines and no summary paragraph.
+    /// Frame formats, comma-separated: ply, vtk, png (overrides output.formats).
+    #[arg(long, value_delimiter = ',')]
+    format: Vec<String>,
+    /// Point attributes of PLY/VTK frames, comma-separated: velocity, density, pressure, id
+    /// (overrides output.attributes).
+    #[arg(long, value_delimiter = ',')]
+    attributes: Vec<String>,
+    /// Write a checkpoint every S simulated seconds (one is always written at the end and on Ctrl-C).
+    #[arg(long, value_name = "S")]
+    checkpoint_every: Option<f64>,
+    /// Continue the run in DIR from its checkpoint (to --end-time, or the scene's end).
+    #[arg(long, value_name = "DIR", conflicts_with_all = ["scene", "out", "overwrite", "particle_radius", "eta", "cfl", "fps", "format", "attributes"])]
+    resume: Option<PathBuf>,
+    /// No progress output and no summary paragraph.
     #[arg(long)]
     quiet: bool,
 }
@@ -111,7 +125,11 @@ fn main() -> ExitCode {
             .expect("`run` parses")
     });
     let result = match command {
-        Command::Run(args) => run(args),
+        Command::Run(args) => match run(args) {
+            Ok(true) => return ExitCode::from(130),
+            Ok(false) => Ok(()),
+            Err(e) => Err(e),
+        },
         Command::Bench(args) => bench(args),
         Command::Scenes => {
             for p in PRESETS {
@@ -180,33 +198,58 @@ fn bench(args: BenchArgs) -> wgsph::Result<()> {
     Ok(())
 }
 
-fn run(args: RunArgs) -> wgsph::Result<()> {
-    let mut scene = Scene::load(&args.scene)?;
-    if let Some(t) = args.end_time {
-        scene.time.end = t;
-    }
-    if let Some(r) = args.particle_radius {
-        scene.physics.particle_radius = r;
-    }
-    if let Some(eta) = args.eta {
-        scene.solver.max_density_error = eta;
-    }
-    if let Some(c) = args.cfl {
-        scene.time.cfl = c;
-    }
-    if let Some(f) = args.fps {
-        scene.output.fps = f;
-    }
-    let origin = format!("{} (with command-line overrides)", scene.name);
-    scene.validate(&origin)?;
+/// Set by Ctrl-C: the run finishes its step, writes a checkpoint and stops.
+static INTERRUPT: AtomicBool = AtomicBool::new(false);
+
+/// Runs or resumes a scene; Ok(true) when interrupted.
+fn run(args: RunArgs) -> wgsph::Result<bool> {
     let backend = backend_of(args.backend);
-    // Build everything that can fail on bad input before touching the output folder.
-    let mut sim = Simulation::new(scene, backend)?;
-    let out = args
-        .out
-        .unwrap_or_else(|| PathBuf::from("out").join(&sim.scene.name));
-    let folder = RunFolder::create(&out, args.overwrite)?;
     let quiet = args.quiet;
+    if let Some(every) = args.checkpoint_every {
+        if !(every.is_finite() && every > 0.0) {
+            return Err(wgsph::Error::Unsupported(format!(
+                "--checkpoint-every {every} must be a positive number of simulated seconds"
+            )));
+        }
+    }
+    // Build everything that can fail on bad input before touching the output folder.
+    let (mut sim, folder, resume) = if let Some(dir) = &args.resume {
+        let (sim, state) = Simulation::resume(dir, backend, args.end_time)?;
+        (sim, RunFolder::open_existing(dir)?, Some(state))
+    } else {
+        let mut scene = Scene::load(args.scene.as_deref().unwrap_or("dam-break"))?;
+        if let Some(t) = args.end_time {
+            scene.time.end = t;
+        }
+        if let Some(r) = args.particle_radius {
+            scene.physics.particle_radius = r;
+        }
+        if let Some(eta) = args.eta {
+            scene.solver.max_density_error = eta;
+        }
+        if let Some(c) = args.cfl {
+            scene.time.cfl = c;
+        }
+        if let Some(f) = args.fps {
+            scene.output.fps = f;
+        }
+        if !args.format.is_empty() {
+            scene.output.formats = args.format.clone();
+        }
+        if !args.attributes.is_empty() {
+            scene.output.attributes = args.attributes.clone();
+        }
+        let origin = format!("{} (with command-line overrides)", scene.name);
+        scene.validate(&origin)?;
+        let sim = Simulation::new(scene, backend)?;
+        let out = args
+            .out
+            .clone()
+            .unwrap_or_else(|| PathBuf::from("out").join(&sim.scene.name));
+        let folder = RunFolder::create(&out, args.overwrite)?;
+        (sim, folder, None)
+    };
+    let out = folder.root.clone();
     for w in &sim.warnings {
         eprintln!("warning: {w}");
     }
@@ -215,7 +258,8 @@ fn run(args: RunArgs) -> wgsph::Result<()> {
     }
     if !quiet {
         eprintln!(
-            "wgsph: scene '{}', {} fluid + {} boundary particles, r = {} m, backend {}, writing to {}",
+            "wgsph: {} scene '{}', {} fluid + {} boundary particles, r = {} m, backend {}, writing to {}",
+            if resume.is_some() { "resuming" } else { "running" },
             sim.scene.name,
             sim.solver.fluid_count(),
             sim.solver.boundary_count(),
@@ -227,33 +271,68 @@ fn run(args: RunArgs) -> wgsph::Result<()> {
             out.display()
         );
     }
+    let _ = ctrlc::set_handler(|| {
+        if INTERRUPT.swap(true, Ordering::SeqCst) {
+            std::process::exit(130);
+        }
+        eprintln!("\nwgsph: stopping after this step (Ctrl-C again to quit at once) ...");
+    });
     let terminal = std::io::stderr().is_terminal();
+    let bar = (terminal && !quiet).then(|| {
+        let bar = indicatif::ProgressBar::new(1000);
+        bar.set_style(
+            indicatif::ProgressStyle::with_template(
+                "{bar:30.cyan/blue} {percent:>3}% {msg} [{elapsed_precise}, ~{eta} left]",
+            )
+            .expect("valid template"),
+        );
+        bar
+    });
     let mut last_print = std::time::Instant::now();
     let mut progress = |p: &wgsph::Progress| {
-        if quiet || (last_print.elapsed().as_secs_f64() < 1.0 && p.time < p.end) {
+        if quiet {
             return;
         }
-        last_print = std::time::Instant::now();
         let line = format!(
-            "t {:.3}/{:.3} s | {} steps | {:.1} iterations/step | density error {:.3} % | {:.0} s left",
+            "t {:.3}/{:.3} s | {} steps | {:.1} iterations/step | density error {:.3} %",
             p.time,
             p.end,
             p.steps,
             p.iterations,
             100.0 * p.density_error,
-            p.eta_seconds
         );
-        if terminal {
-            eprint!("\r{line}   ");
-        } else {
-            eprintln!("{line}");
+        if let Some(bar) = &bar {
+            bar.set_position((1000.0 * p.time / p.end).round() as u64);
+            bar.set_message(line);
+        } else if last_print.elapsed().as_secs_f64() >= 1.0 || p.time >= p.end {
+            last_print = std::time::Instant::now();
+            eprintln!("{line} | {:.0} s left", p.eta_seconds);
         }
     };
-    let summary = sim.run(Some(&folder), &mut progress)?;
+    let summary = sim.run_with(
+        RunOptions {
+            folder: Some(&folder),
+            checkpoint_every: args.checkpoint_every,
+            interrupt: Some(&INTERRUPT),
+            resume,
+        },
+        &mut progress,
+    )?;
+    if let Some(bar) = bar {
+        bar.finish_and_clear();
+    }
+    if summary.interrupted {
+        eprintln!(
+            "wgsph: interrupted at t = {:.4} s after {} steps; frames so far, stats.csv and a checkpoint are in {}.\n\
+             Resume with: wgsph run --resume {}",
+            summary.sim_time,
+            summary.steps,
+            out.display(),
+            out.display()
+        );
+        return Ok(true);
+    }
     if !quiet {
-        if terminal {
-            eprintln!();
-        }
         println!(
             "Simulated {:.3} s of '{}' in {:.1} s of wall time on the {} path: {} steps (mean Δt {:.2} ms), \
              {:.2} Jacobi iterations per step on average (max {}), mean density error {:.4} % (largest single \
@@ -275,5 +354,5 @@ fn run(args: RunArgs) -> wgsph::Result<()> {
             out.display()
         );
     }
-    Ok(())
+    Ok(false)
 }

@@ -444,8 +444,10 @@ impl Outputs {
         let n = scene.render.contact_sheet;
         if self.renderer.is_some() && n > 0 && frames > 0 {
             let last = frames - 1;
-            let picks: Vec<usize> = (0..n.min(frames))
-                .map(|k| if n > 1 { (k * last + (n - 1) / 2) / (n - 1).max(1) } else { last })
+            // m frames evenly spread over the run, the first and the last included.
+            let m = n.min(frames);
+            let picks: Vec<usize> = (0..m)
+                .map(|k| if m > 1 { (k * last + (m - 1) / 2) / (m - 1) } else { last })
                 .collect();
             let mut thumbs = Vec::new();
             let (mut w, mut h) = (0, 0);

@@ -89,7 +89,7 @@ impl RunFolder {
                     fs::remove_dir_all(&frames)
                         .map_err(|e| Error::io("cannot clear", &frames, e))?;
                 }
-                for f in ["stats.csv", "summary.json"] {
+                for f in ["stats.csv", "summary.json", "plots.png", "contact_sheet.png", checkpoint::FILE] {
                     let p = root.join(f);
                     if p.exists() {
                         fs::remove_file(&p).map_err(|e| Error::io("cannot remove", &p, e))?;
@@ -107,6 +107,28 @@ impl RunFolder {
         fs::write(&probe, b"").map_err(|e| Error::Output {
             path: root.to_path_buf(),
             message: format!("is not writable ({e}): choose a writable --out"),
+        })?;
+        fs::remove_file(&probe).ok();
+        Ok(RunFolder {
+            root: root.to_path_buf(),
+        })
+    }
+
+    /// Reopens the folder of an earlier run to continue it (it must hold a checkpoint).
+    pub fn open_existing(root: &Path) -> Result<RunFolder> {
+        if !checkpoint::path_in(root).is_file() {
+            return Err(Error::Output {
+                path: root.to_path_buf(),
+                message: format!(
+                    "has no {}: --resume needs the folder of a run that wrote a checkpoint",
+                    checkpoint::FILE
+                ),
+            });
+        }
+        let probe = root.join(".wgsph-write-test");
+        fs::write(&probe, b"").map_err(|e| Error::Output {
+            path: root.to_path_buf(),
+            message: format!("is not writable ({e}): a resumed run writes into it"),
         })?;
         fs::remove_file(&probe).ok();
         Ok(RunFolder {

@@ -48,7 +48,11 @@ fn draw(rgb: &mut [u8], rows: &[FrameRow], eta: f64, title: &str) -> DrawResult 
             .x_label_area_size(30)
             .y_label_area_size(60)
             .build_cartesian_2d(0.0..t_end, (1e-7..hi).log_scale())?;
-        chart.configure_mesh().x_desc("t (s)").draw()?;
+        chart
+            .configure_mesh()
+            .x_desc("t (s)")
+            .y_label_formatter(&|v| format!("{v:.0e}"))
+            .draw()?;
         chart
             .draw_series(LineSeries::new(
                 steps.iter().map(|r| (r.time, pos(r.density_error_mean))),
@@ -64,9 +68,9 @@ fn draw(rgb: &mut [u8], rows: &[FrameRow], eta: f64, title: &str) -> DrawResult 
             .label("largest particle")
             .legend(|(x, y)| PathElement::new([(x, y), (x + 16, y)], RED));
         chart
-            .draw_series(LineSeries::new([(0.0, eta), (t_end, eta)], BLACK.stroke_width(1)))?
-            .label("η")
-            .legend(|(x, y)| PathElement::new([(x, y), (x + 16, y)], BLACK));
+            .draw_series(LineSeries::new([(0.0, eta), (t_end, eta)], RGBColor(150, 150, 150).stroke_width(2)))?
+            .label("target η")
+            .legend(|(x, y)| PathElement::new([(x, y), (x + 16, y)], RGBColor(150, 150, 150)));
         chart.configure_series_labels().border_style(BLACK).background_style(WHITE).draw()?;
     }
     // Iterations.

@@ -113,7 +113,8 @@ impl Renderer {
                 let dir = Vec3::new(0.25, 0.3, 1.0).normalize();
                 let probe = Camera::look_at(target + dir, target, fov, r.width, r.height);
                 let tv = (0.5 * fov.to_radians()).tan() * 0.9;
-                let th = tv * r.width as f32 / r.height as f32;
+                // Narrower horizontally: the colour bar takes the right edge.
+                let th = 0.8 * tv * r.width as f32 / r.height as f32;
                 let mut dist = 0.0f32;
                 for k in 0..8 {
                     let c = Vec3::new(
@@ -261,7 +262,7 @@ impl Renderer {
         let root = BitMapBackend::with_buffer(bytes, (w, h)).into_drawing_area();
         let bar_h = (h as f32 * 0.5) as i32;
         let bar_w = (w as f32 * 0.018).max(6.0) as i32;
-        let x0 = w as i32 - bar_w - (w as f32 * 0.09) as i32;
+        let x0 = w as i32 - bar_w - (w as f32 * 0.07) as i32;
         let y0 = (h as i32 - bar_h) / 2;
         for y in 0..bar_h {
             let c = colormap(1.0 - y as f32 / bar_h as f32) * 255.0;
