@@ -54,6 +54,10 @@ fn draw(rgb: &mut [u8], rows: &[FrameRow], eta: f64, title: &str) -> DrawResult 
             .y_label_formatter(&|v| format!("{v:.0e}"))
             .draw()?;
         chart
+            .draw_series(LineSeries::new([(0.0, eta), (t_end, eta)], RGBColor(150, 150, 150).stroke_width(3)))?
+            .label("target η")
+            .legend(|(x, y)| PathElement::new([(x, y), (x + 16, y)], RGBColor(150, 150, 150)));
+        chart
             .draw_series(LineSeries::new(
                 steps.iter().map(|r| (r.time, pos(r.density_error_mean))),
                 &BLUE,
@@ -67,10 +71,6 @@ fn draw(rgb: &mut [u8], rows: &[FrameRow], eta: f64, title: &str) -> DrawResult 
             ))?
             .label("largest particle")
             .legend(|(x, y)| PathElement::new([(x, y), (x + 16, y)], RED));
-        chart
-            .draw_series(LineSeries::new([(0.0, eta), (t_end, eta)], RGBColor(150, 150, 150).stroke_width(2)))?
-            .label("target η")
-            .legend(|(x, y)| PathElement::new([(x, y), (x + 16, y)], RGBColor(150, 150, 150)));
         chart.configure_series_labels().border_style(BLACK).background_style(WHITE).draw()?;
     }
     // Iterations.
