@@ -175,3 +175,12 @@ fn source_diagonal(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroup
     }
     sa[i] = vec2<f32>(s, dt * dt * sum);
 }
+
+// WCSPH: p_i = max(0, EOS(ρ_i)).
+@compute @workgroup_size(WG)
+fn state_equation(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
+                  @builtin(local_invocation_id) lid: vec3<u32>) {
+    let i = invocation(wid, nwg, lid, WG);
+    if i >= params.fluid_count { return; }
+    p[i] = eos(params, rho[i].x);
+}

@@ -24,6 +24,10 @@ struct Params {
     inv_cell_size: f32,
     kernel_k: f32,
     kernel_l: f32,
+    method: u32,              // 0 IISPH, 1 WCSPH
+    equation: u32,            // WCSPH: 0 Tait, 1 linear
+    stiffness: f32,
+    sound_speed: f32,
     _pad0: u32,
     _pad1: u32,
     _pad2: u32,
@@ -61,6 +65,8 @@ const INFO_ITERATIONS: u32 = 6u;
 const INFO_CONVERGED: u32 = 7u;
 const INFO_ERR_MEAN: u32 = 8u;
 const INFO_ERR_MAX: u32 = 9u;
+const INFO_COMPRESSION_MEAN: u32 = 10u; // actual compression after the sort
+const INFO_COMPRESSION_MAX: u32 = 11u;
 
 // Reductions and the scan run in workgroups of this fixed size; particle passes use WG.
 const RED_WG: u32 = 256u;
@@ -140,4 +146,18 @@ fn invocation(wid: vec3<u32>, nwg: vec3<u32>, lid: vec3<u32>, size: u32) -> u32 
 
 fn group_index(wid: vec3<u32>, nwg: vec3<u32>) -> u32 {
     return wid.x + wid.y * nwg.x;
+}
+
+// WCSPH: p = max(0, EOS(ρ)) (the twin of `Params::eos`).
+fn eos(p: Params, rho: f32) -> f32 {
+    let ratio = rho / p.rest_density;
+    var value = 0.0;
+    if p.equation == 1u {
+        value = p.stiffness * (ratio - 1.0);
+    } else {
+        let r2 = ratio * ratio;
+        let r7 = r2 * r2 * r2 * ratio;
+        value = p.stiffness * (r7 - 1.0);
+    }
+    return max(value, 0.0);
 }

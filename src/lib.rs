@@ -20,6 +20,7 @@ pub mod sampling;
 pub mod scene;
 pub mod simulation;
 pub mod solver;
+pub mod sweep;
 
 pub use error::{Error, Result};
 pub use params::Params;

@@ -32,6 +32,29 @@ enum Command {
     Scenes,
     /// Time IISPH steps of a scene on one or more backends and print a table.
     Bench(BenchArgs),
+    /// Local (WCSPH) against global (IISPH) pressure: a grid of runs, speed against error.
+    Sweep(SweepArgs),
+}
+
+#[derive(clap::Args)]
+struct SweepArgs {
+    /// A preset name or a scene TOML file.
+    #[arg(default_value = "dam-break")]
+    scene: String,
+    /// The small grid (3 η × 2 CFL for IISPH, 3 speeds of sound for WCSPH), to 0.3 s at most.
+    #[arg(long)]
+    quick: bool,
+    /// Simulated end time of every run (default: the scene's; with --quick at most 0.3 s).
+    #[arg(long)]
+    end_time: Option<f64>,
+    #[arg(long, value_enum, default_value = "cpu")]
+    backend: BackendArg,
+    /// Output folder (default: out/sweep-<scene>).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Replace an earlier sweep in a non-empty output folder.
+    #[arg(long)]
+    overwrite: bool,
 }
 
 #[derive(clap::Args)]
@@ -131,6 +154,7 @@ fn main() -> ExitCode {
             Err(e) => Err(e),
         },
         Command::Bench(args) => bench(args),
+        Command::Sweep(args) => sweep(args),
         Command::Scenes => {
             for p in PRESETS {
                 println!("{:<18} {}", p.name, p.description);
@@ -153,6 +177,44 @@ fn backend_of(b: BackendArg) -> Backend {
         BackendArg::Gpu => Backend::Gpu,
         BackendArg::Auto => Backend::Auto,
     }
+}
+
+fn sweep(args: SweepArgs) -> wgsph::Result<()> {
+    let mut scene = Scene::load(&args.scene)?;
+    if let Some(t) = args.end_time {
+        scene.time.end = t;
+    } else if args.quick {
+        scene.time.end = scene.time.end.min(0.3);
+    }
+    scene.validate(&scene.name.clone())?;
+    let out = args
+        .out
+        .unwrap_or_else(|| PathBuf::from("out").join(format!("sweep-{}", scene.name)));
+    wgsph::sweep::check_dir(&out, args.overwrite)?;
+    let backend = backend_of(args.backend);
+    let rows = wgsph::sweep::sweep(&scene, backend, args.quick, &mut |k, n, r| {
+        eprintln!(
+            "[{k}/{n}] {} {} cfl {}: {:.2} s per simulated s, max compression {:.3} %, {:.2} iterations/step",
+            r.solver,
+            r.setting,
+            r.cfl,
+            r.wall_per_sim_second,
+            100.0 * r.density_error_max,
+            r.iterations_mean
+        );
+    })?;
+    let machine = format!(
+        "Measured with `wgsph sweep {}{}` on {} ({} CPU threads{}).",
+        args.scene,
+        if args.quick { " --quick" } else { "" },
+        std::env::consts::ARCH,
+        rayon::current_num_threads(),
+        if backend == Backend::Cpu { ", CPU path" } else { "" }
+    );
+    wgsph::sweep::write(&out, &rows, &scene, &machine)?;
+    print!("{}", wgsph::sweep::markdown(&rows, 2.0 * scene.physics.particle_radius));
+    eprintln!("sweep.csv, sweep.md and speed_vs_error.png are in {}", out.display());
+    Ok(())
 }
 
 fn bench(args: BenchArgs) -> wgsph::Result<()> {
@@ -333,23 +395,27 @@ fn run(args: RunArgs) -> wgsph::Result<bool> {
         return Ok(true);
     }
     if !quiet {
+        let solver = if summary.solver == "wcsph" {
+            "WCSPH (state equation, no iterations)".to_string()
+        } else {
+            format!(
+                "{:.2} Jacobi iterations per step on average (max {}, {} steps at the cap)",
+                summary.iterations_mean, summary.iterations_max, summary.iteration_cap_hits
+            )
+        };
         println!(
             "Simulated {:.3} s of '{}' in {:.1} s of wall time on the {} path: {} steps (mean Δt {:.2} ms), \
-             {:.2} Jacobi iterations per step on average (max {}), mean density error {:.4} % (largest single \
-             particle {:.2} %), {} escaped particles, {} steps at the iteration cap. {} frames, stats.csv and \
-             summary.json are in {}.",
+             {solver}, mean density error {:.4} % (largest single particle {:.2} %), {} escaped particles. \
+             {} frames, stats.csv, plots.png and summary.json are in {}.",
             summary.sim_time,
             summary.scene,
             summary.wall_seconds,
             summary.backend,
             summary.steps,
             1e3 * summary.dt_mean,
-            summary.iterations_mean,
-            summary.iterations_max,
             100.0 * summary.density_error_mean,
             100.0 * summary.density_error_max,
             summary.escaped_particles,
-            summary.iteration_cap_hits,
             summary.frames,
             out.display()
         );

@@ -49,9 +49,20 @@ pub struct Params {
     /// included), so the GPU does not recompute them with its own rounding.
     pub kernel_k: f32,
     pub kernel_l: f32,
+    /// 0 IISPH, 1 WCSPH.
+    pub method: u32,
+    /// WCSPH state equation: 0 Tait (exponent 7), 1 linear.
+    pub equation: u32,
+    /// WCSPH stiffness (Pa): B for Tait, k for linear.
+    pub stiffness: f32,
+    /// WCSPH speed of sound c (m/s), for the time step.
+    pub sound_speed: f32,
     /// Pads the struct to a multiple of 16 bytes, as a WGSL uniform needs.
     pub _pad: [u32; 3],
 }
+
+pub const METHOD_IISPH: u32 = 0;
+pub const METHOD_WCSPH: u32 = 1;
 
 impl Params {
     /// Builds the constants for a scene with the given particle counts.
@@ -108,6 +119,10 @@ impl Params {
             inv_cell_size: 1.0 / h,
             kernel_k: 0.0,
             kernel_l: 0.0,
+            method: if s.method == "wcsph" { METHOD_WCSPH } else { METHOD_IISPH },
+            equation: (s.equation == "linear") as u32,
+            stiffness: s.eos_stiffness(scene) as f32,
+            sound_speed: s.sound_speed(scene) as f32,
             _pad: [0; 3],
         }
         .with_kernel_constants()
@@ -126,6 +141,23 @@ impl Params {
     /// The kernel the solver uses: the cubic spline with the lattice gradient correction.
     pub fn kernel(&self) -> CubicSpline {
         CubicSpline::new(self.support_radius).with_gradient_scale(self.gradient_correction)
+    }
+
+    pub fn is_wcsph(&self) -> bool {
+        self.method == METHOD_WCSPH
+    }
+
+    /// p = max(0, EOS(ρ)) for WCSPH.
+    pub fn eos(&self, rho: f32) -> f32 {
+        let ratio = rho / self.rest_density;
+        let p = if self.equation == 1 {
+            self.stiffness * (ratio - 1.0)
+        } else {
+            let r2 = ratio * ratio;
+            let r7 = r2 * r2 * r2 * ratio;
+            self.stiffness * (r7 - 1.0)
+        };
+        p.max(0.0)
     }
 
     pub fn gravity(&self) -> glam::Vec3 {

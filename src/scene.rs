@@ -72,7 +72,8 @@ pub enum ErrorMeasure {
 #[derive(Clone, Debug, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct SolverSettings {
-    /// "iisph" (the only method so far).
+    /// "iisph" (global pressure: the PPE by relaxed Jacobi, the default) or "wcsph" (local
+    /// pressure from a state equation).
     pub method: String,
     /// η: stop when the mean compression over all fluid particles is at most this fraction of
     /// the rest density (default 0.001 = 0.1 %).
@@ -90,6 +91,14 @@ pub struct SolverSettings {
     pub warm_start: f64,
     /// "compression" (default) or "signed" (SPlisHSPlasH's), see `ErrorMeasure`.
     pub error_measure: ErrorMeasure,
+    /// WCSPH: "tait" (p = B((ρ/ρ0)^7 − 1), B = ρ0 c²/7, the default) or "linear"
+    /// (p = k(ρ/ρ0 − 1), k = ρ0 c²); p is clamped at 0.
+    pub equation: String,
+    /// WCSPH: the numerical speed of sound c (m/s); default 10 √(2 g H) for the tallest fluid
+    /// block (the usual rule for ~1 % compression).
+    pub speed_of_sound: Option<f64>,
+    /// WCSPH: the stiffness (B for Tait, k for linear, in Pa) given directly instead of c.
+    pub stiffness: Option<f64>,
 }
 
 impl Default for SolverSettings {
@@ -102,6 +111,9 @@ impl Default for SolverSettings {
             omega: 0.5,
             warm_start: 0.5,
             error_measure: ErrorMeasure::Compression,
+            equation: "tait".into(),
+            speed_of_sound: None,
+            stiffness: None,
         }
     }
 }
@@ -193,6 +205,33 @@ impl Default for RenderSettings {
             fov: 35.0,
             contact_sheet: 6,
         }
+    }
+}
+
+impl SolverSettings {
+    /// The WCSPH speed of sound for a scene: given, from a given stiffness, or 10 √(2 g H).
+    pub fn sound_speed(&self, scene: &Scene) -> f64 {
+        let rho0 = scene.physics.rest_density;
+        let tait = self.equation != "linear";
+        if let Some(c) = self.speed_of_sound {
+            c
+        } else if let Some(k) = self.stiffness {
+            if tait { (7.0 * k / rho0).sqrt() } else { (k / rho0).sqrt() }
+        } else {
+            let g = scene.physics.gravity.iter().map(|v| v * v).sum::<f64>().sqrt();
+            let h = scene.fluid.iter().map(|b| b.max[1] - b.min[1]).fold(0.0, f64::max);
+            10.0 * (2.0 * g * h).sqrt().max(0.1)
+        }
+    }
+
+    /// B (Tait) or k (linear) in Pa.
+    pub fn eos_stiffness(&self, scene: &Scene) -> f64 {
+        if let Some(k) = self.stiffness {
+            return k;
+        }
+        let c = self.sound_speed(scene);
+        let rho0 = scene.physics.rest_density;
+        if self.equation == "linear" { rho0 * c * c } else { rho0 * c * c / 7.0 }
     }
 }
 
@@ -410,9 +449,27 @@ impl Scene {
             }
         }
         let s = &self.solver;
-        if s.method != "iisph" {
+        if s.method == "wcsph" {
+            if !["tait", "linear"].contains(&s.equation.as_str()) {
+                return fail(format!(
+                    "solver.equation = \"{}\" is unknown; use \"tait\" or \"linear\"",
+                    s.equation
+                ));
+            }
+            if s.speed_of_sound.is_some() && s.stiffness.is_some() {
+                return fail("give solver.speed_of_sound or solver.stiffness, not both".into());
+            }
+            for (name, v) in [("speed_of_sound", s.speed_of_sound), ("stiffness", s.stiffness)] {
+                if let Some(v) = v {
+                    if !(v.is_finite() && v > 0.0) {
+                        return fail(format!("solver.{name} = {v} must be positive"));
+                    }
+                }
+            }
+        }
+        if s.method != "iisph" && s.method != "wcsph" {
             return fail(format!(
-                "solver.method = \"{}\" is unknown; use \"iisph\"",
+                "solver.method = \"{}\" is unknown; use \"iisph\" or \"wcsph\"",
                 s.method
             ));
         }

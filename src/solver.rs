@@ -10,11 +10,12 @@ use crate::error::Result;
 pub struct StepStats {
     /// Time step taken (s).
     pub dt: f64,
-    /// Jacobi iterations of the pressure solve.
+    /// Jacobi iterations of the pressure solve (0 for WCSPH).
     pub iterations: u32,
-    /// Mean predicted compression over all fluid particles at exit, (1/N) Σ max(e_i, 0).
+    /// IISPH: mean predicted compression over all fluid particles at exit, (1/N) Σ max(e_i, 0).
+    /// WCSPH: the actual compression of the densities the state equation used.
     pub density_error_mean: f64,
-    /// Largest predicted compression of a single particle at exit.
+    /// Largest single-particle value of the same.
     pub density_error_max: f64,
     /// Largest particle speed after the step (m/s).
     pub max_speed: f64,
@@ -30,6 +31,10 @@ pub struct StepStats {
     /// Host–device round trips the step took (GPU path: one per Jacobi batch, one for the
     /// commit; 0 on the CPU path).
     pub round_trips: u32,
+    /// Actual compression after the step, from the densities at the new positions:
+    /// (1/N) Σ max(ρ_i/ρ0 − 1, 0) and the largest single particle's (fractions of ρ0).
+    pub compression_mean: f64,
+    pub compression_max: f64,
 }
 
 /// The fluid in id order.

@@ -215,3 +215,26 @@ fn two_gpu_runs_are_bit_identical() {
     let bytes = |s: &wgsph::Snapshot| wgsph::export::ply::encode(s);
     assert!(bytes(&a) == bytes(&b), "frames differ");
 }
+
+/// A GPU run restored from a saved state continues bit for bit (checkpoints on the GPU path).
+#[test]
+fn a_restored_gpu_run_continues_bit_for_bit() {
+    let Some(ctx) = gpu() else { return };
+    let sc = dam_break();
+    let (sampled, params) = disordered(&sc, 0.1, 0.3);
+    let mut first = GpuIisph::new(ctx, params, sc.time.clone(), &sampled).unwrap();
+    for _ in 0..10 {
+        first.step(1.0).unwrap();
+    }
+    let saved = first.state().unwrap();
+    let ctx = wgsph::gpu::GpuContext::new().unwrap().unwrap();
+    let mut second = GpuIisph::new(ctx, params, sc.time.clone(), &sampled).unwrap();
+    second.restore(&saved).unwrap();
+    for _ in 0..10 {
+        let (a, b) = (first.step(1.0).unwrap(), second.step(1.0).unwrap());
+        assert_eq!(a.dt, b.dt);
+        assert_eq!(a.iterations, b.iterations);
+    }
+    let bytes = |s: &wgsph::Snapshot| wgsph::export::ply::encode(s);
+    assert!(bytes(&first.snapshot().unwrap()) == bytes(&second.snapshot().unwrap()));
+}

@@ -68,7 +68,8 @@ fn wgsl_structs_match_their_rust_twins() {
             gravity, grid_origin, grid_dims, domain_min, domain_max, particle_radius,
             support_radius, particle_mass, rest_density, viscosity, omega, max_density_error,
             warm_start, gradient_correction, error_measure, min_iterations, max_iterations,
-            fluid_count, boundary_count, inv_cell_size, kernel_k, kernel_l
+            fluid_count, boundary_count, inv_cell_size, kernel_k, kernel_l, method, equation,
+            stiffness, sound_speed
         ]
     );
     for (name, offset) in &rust {

@@ -304,7 +304,10 @@ impl CpuIisph {
                 .par_iter()
                 .map(|&v| (v + dt_prev * g).length())
                 .reduce(|| 0.0f32, f32::max);
-            let dt = if vmax > 0.0 {
+            let dt = if self.params.is_wcsph() {
+                // Sound must not cross more than λ spacings per step.
+                ts.cfl as f32 * self.params.spacing() / (self.params.sound_speed + vmax)
+            } else if vmax > 0.0 {
                 ts.cfl as f32 * self.params.spacing() / vmax
             } else {
                 ts.dt_max as f32
@@ -495,6 +498,31 @@ impl CpuIisph {
         }));
     }
 
+    /// WCSPH: p_i = max(0, EOS(ρ_i)), wall pressures extrapolated from it, and a^p. Returns the
+    /// solve's tuple with no iterations and the current compression as its error.
+    fn state_equation_pressure(&mut self) -> (u32, f64, f64, bool) {
+        let params = self.params;
+        let rho = &self.rho;
+        self.p
+            .par_iter_mut()
+            .enumerate()
+            .for_each(|(i, p)| *p = params.eos(rho[i]));
+        self.active.update_pressure(&self.p);
+        self.pressure_accel();
+        let (mean, max) = self.compression();
+        (0, mean, max, false)
+    }
+
+    /// Mean and max of max(ρ_i/ρ0 − 1, 0) over the fluid: the actual compression of the
+    /// current state (deterministic chunked sums, as `density_error`).
+    fn compression(&mut self) -> (f64, f64) {
+        let rho0 = self.params.rest_density;
+        self.err.clear();
+        self.err
+            .par_extend(self.rho.par_iter().map(|&r| r / rho0 - 1.0));
+        density_error(&self.err, self.x.len(), false, &mut self.partial)
+    }
+
     /// The relaxed Jacobi solve. Returns (iterations, mean compression, max compression).
     fn solve_pressure(&mut self, dt: f32) -> (u32, f64, f64, bool) {
         let warm = self.params.warm_start;
@@ -643,9 +671,15 @@ impl Solver for CpuIisph {
         let spacing = self.params.spacing();
         let mut p_start = std::mem::take(&mut self.p_start);
         p_start.clone_from(&self.p);
+        let wcsph = self.params.is_wcsph();
         let (iterations, mean, max, capped) = loop {
-            self.predict(dt);
-            let solve = self.solve_pressure(dt);
+            let solve = if wcsph {
+                self.predict_velocity(dt);
+                self.state_equation_pressure()
+            } else {
+                self.predict(dt);
+                self.solve_pressure(dt)
+            };
             let moved = self.integrate(dt);
             let ok = moved.is_finite() && moved <= spacing;
             if ok || dt <= dt_min || retries >= MAX_RETRIES {
@@ -677,6 +711,7 @@ impl Solver for CpuIisph {
             .par_iter()
             .map(|v| v.length())
             .reduce(|| 0.0f32, f32::max);
+        let (compression_mean, compression_max) = self.compression();
         self.time += dt as f64;
         self.steps += 1;
         self.dt_prev = dt;
@@ -691,6 +726,8 @@ impl Solver for CpuIisph {
             hit_iteration_cap: capped,
             clamped_at_dt_min: clamped,
             round_trips: 0,
+            compression_mean,
+            compression_max,
         })
     }
 

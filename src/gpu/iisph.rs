@@ -44,6 +44,8 @@ const INFO_ITERATIONS: usize = 6;
 const INFO_CONVERGED: usize = 7;
 const INFO_ERR_MEAN: usize = 8;
 const INFO_ERR_MAX: usize = 9;
+const INFO_COMPRESSION_MEAN: usize = 10;
+const INFO_COMPRESSION_MAX: usize = 11;
 
 /// The per-submission uniform (twin of `StepUniform` in `common.wgsl`).
 #[repr(C)]
@@ -449,6 +451,18 @@ impl GpuIisph {
             .write_buffer(&self.bufs.info, 0, bytemuck::cast_slice(&words));
     }
 
+    /// Resets the solve's `info` slots (3–9) at the start of the next submission, keeping the
+    /// state's maxima and compression from the last commit.
+    fn reset_solve_info(&self) {
+        let mut words = [0u32; 7];
+        words[INFO_BAD - INFO_NEW_SPEED] = u32::MAX;
+        self.ctx.queue.write_buffer(
+            &self.bufs.info,
+            (INFO_NEW_SPEED * 4) as u64,
+            bytemuck::cast_slice(&words),
+        );
+    }
+
     fn pipeline(&self, entry: &str) -> &wgpu::ComputePipeline {
         &self.pipelines[entry]
     }
@@ -515,10 +529,22 @@ impl GpuIisph {
         if self.params.viscosity > 0.0 {
             self.particles(&mut pass, "viscosity_rate");
         }
+        self.dispatch(&mut pass, "compression", self.n, RED_WG, 0);
+        self.dispatch(&mut pass, "reduce_compression", 1, RED_WG, 0);
     }
 
     /// v*, source and diagonal for the step in the step uniform.
     fn encode_predict(&self, enc: &mut wgpu::CommandEncoder, substeps: u32) {
+        self.encode_predict_velocity(enc, substeps);
+        let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
+            label: Some("wgsph.advect.source"),
+            timestamp_writes: None,
+        });
+        self.particles(&mut pass, "source_diagonal");
+    }
+
+    /// v* = v + Δt g, then the viscosity substeps.
+    fn encode_predict_velocity(&self, enc: &mut wgpu::CommandEncoder, substeps: u32) {
         {
             let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
                 label: Some("wgsph.advect.predict"),
@@ -533,11 +559,6 @@ impl GpuIisph {
         if substeps % 2 == 1 {
             enc.copy_buffer_to_buffer(&self.bufs.v_tmp, 0, &self.bufs.v_star, 0, VEC4 * self.n as u64);
         }
-        let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
-            label: Some("wgsph.advect.source"),
-            timestamp_writes: None,
-        });
-        self.particles(&mut pass, "source_diagonal");
     }
 
     /// `iterations` Jacobi iterations, then the passes that end a solve (they run only if
@@ -575,7 +596,9 @@ impl GpuIisph {
             fixed as f32
         } else {
             let vmax = self.info.f(INFO_CFL_SPEED);
-            let dt = if vmax > 0.0 {
+            let dt = if self.params.is_wcsph() {
+                ts.cfl as f32 * self.params.spacing() / (self.params.sound_speed + vmax)
+            } else if vmax > 0.0 {
                 ts.cfl as f32 * self.params.spacing() / vmax
             } else {
                 ts.dt_max as f32
@@ -629,7 +652,28 @@ impl GpuIisph {
         } else {
             enc.copy_buffer_to_buffer(&self.bufs.p, 0, &self.bufs.p_start, 0, WORD * self.n as u64);
         }
-        self.reset_info();
+        self.reset_solve_info();
+        if self.params.is_wcsph() {
+            // Local pressure: the state equation, then the final passes and the integration.
+            self.encode_predict_velocity(&mut enc, substeps);
+            uniform.finish = 1;
+            self.write_step(uniform);
+            {
+                let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                    label: Some("wgsph.wcsph"),
+                    timestamp_writes: None,
+                });
+                self.particles(&mut pass, "state_equation");
+                self.samples(&mut pass, "boundary_pressure_final");
+                self.particles(&mut pass, "pressure_accel_final");
+                self.particles(&mut pass, "integrate");
+            }
+            let mut info = self.submit_and_read_info(enc)?;
+            // The error of a WCSPH step is the compression its state equation saw.
+            info.words[INFO_ERR_MEAN] = self.info.words[INFO_COMPRESSION_MEAN];
+            info.words[INFO_ERR_MAX] = self.info.words[INFO_COMPRESSION_MAX];
+            return Ok((info, 1));
+        }
         self.encode_predict(&mut enc, substeps);
         let mut batch = first;
         loop {
@@ -817,9 +861,11 @@ impl Solver for GpuIisph {
             max_speed: after.f(INFO_SPEED) as f64,
             escaped: after.words[INFO_ESCAPED],
             retries,
-            hit_iteration_cap: info.words[INFO_CONVERGED] == 0,
+            hit_iteration_cap: !self.params.is_wcsph() && info.words[INFO_CONVERGED] == 0,
             clamped_at_dt_min: clamped,
             round_trips: trips + 1,
+            compression_mean: after.f(INFO_COMPRESSION_MEAN) as f64,
+            compression_max: after.f(INFO_COMPRESSION_MAX) as f64,
         })
     }
 

@@ -28,11 +28,21 @@ macro_rules! family {
 pub const GRID: Family = family!("grid", "grid.wgsl", ["count_cells", "scatter", "sort_cells", "reorder"]);
 pub const SCAN: Family = family!("scan", "scan.wgsl", ["scan_counts", "scan_level", "scan_add"]);
 pub const DENSITY: Family =
-    family!("density", "density.wgsl", ["density", "boundary_weights", "viscosity_rate"]);
+    family!(
+        "density",
+        "density.wgsl",
+        ["density", "boundary_weights", "viscosity_rate", "compression", "reduce_compression"]
+    );
 pub const ADVECT: Family = family!(
     "advect",
     "advect.wgsl",
-    ["predict_gravity", "viscosity_to_tmp", "viscosity_to_star", "source_diagonal"]
+    [
+        "predict_gravity",
+        "viscosity_to_tmp",
+        "viscosity_to_star",
+        "source_diagonal",
+        "state_equation"
+    ]
 );
 pub const IISPH: Family = family!(
     "iisph",

@@ -1,0 +1,353 @@
+//! `wgsph sweep`: local against global pressure, by speed against error. Runs a scene over a
+//! grid of IISPH settings (η × CFL) and WCSPH settings (speed of sound × CFL), each run alone
+//! and timed, and records per run the cost (wall seconds per simulated second) and the error:
+//! the *actual* compression of the fluid after every step (from the densities at the new
+//! positions, the same measure for both methods), and the deviation of the surge front from the
+//! finest run. Writes `sweep.csv`, `sweep.md` and `speed_vs_error.png`.
+
+use std::path::Path;
+use std::time::Instant;
+
+use plotters::prelude::*;
+use serde::Serialize;
+
+use crate::error::{Error, Result};
+use crate::export::write_atomic;
+use crate::scene::Scene;
+use crate::simulation::{Backend, Simulation};
+
+/// One run of the sweep.
+#[derive(Clone, Debug, Serialize)]
+pub struct SweepRow {
+    /// "iisph" or "wcsph".
+    pub solver: String,
+    /// "eta=0.001" or "c=24.3" (m/s).
+    pub setting: String,
+    pub cfl: f64,
+    pub steps: u64,
+    pub dt_mean: f64,
+    pub iterations_mean: f64,
+    pub iterations_max: u32,
+    /// Mean over steps of (1/N) Σ max(ρ_i/ρ0 − 1, 0) after the step (fraction).
+    pub density_error_mean: f64,
+    /// Largest single-particle compression over all steps (fraction).
+    pub density_error_max: f64,
+    /// |front − front of the finest run| at the end (m).
+    pub deviation: f64,
+    pub wall_per_sim_second: f64,
+    pub escaped: u64,
+    /// The surge front at the end (m): the x below which all but 0.5 % of the fluid lies.
+    pub front: f64,
+}
+
+pub const CSV_HEADER: &str = "solver,setting,cfl,steps,dt_mean,iterations_mean,iterations_max,density_error_mean,density_error_max,deviation,wall_per_sim_second,escaped,front";
+
+/// One configuration to run.
+#[derive(Clone, Debug)]
+struct Config {
+    solver: &'static str,
+    /// η (IISPH) or the factor k in c = k √(2 g H) (WCSPH).
+    value: f64,
+    cfl: f64,
+}
+
+/// The grid. `quick` finishes in a few minutes on 2 cores for the default scene.
+fn grid(quick: bool) -> Vec<Config> {
+    let (etas, iisph_cfls, factors, wcsph_cfls): (&[f64], &[f64], &[f64], &[f64]) = if quick {
+        (&[1e-2, 1e-3, 1e-4], &[0.4, 0.8], &[5.0, 10.0, 20.0], &[0.4])
+    } else {
+        (
+            &[1e-2, 3e-3, 1e-3, 3e-4, 1e-4],
+            &[0.2, 0.4, 0.8],
+            &[5.0, 10.0, 20.0, 40.0],
+            &[0.2, 0.4],
+        )
+    };
+    let mut out = Vec::new();
+    for &cfl in iisph_cfls {
+        for &eta in etas {
+            out.push(Config {
+                solver: "iisph",
+                value: eta,
+                cfl,
+            });
+        }
+    }
+    for &cfl in wcsph_cfls {
+        for &k in factors {
+            out.push(Config {
+                solver: "wcsph",
+                value: k,
+                cfl,
+            });
+        }
+    }
+    out
+}
+
+/// The x below which all but 0.5 % of the particles lie (a front robust to single splashes).
+fn front(xs: &mut [f32]) -> f64 {
+    xs.sort_by(|a, b| a.total_cmp(b));
+    let k = xs.len() - 1 - xs.len() / 200;
+    xs[k] as f64
+}
+
+fn reference_speed(scene: &Scene) -> f64 {
+    let g = scene.physics.gravity.iter().map(|v| v * v).sum::<f64>().sqrt();
+    let h = scene.fluid.iter().map(|b| b.max[1] - b.min[1]).fold(0.0, f64::max);
+    (2.0 * g * h).sqrt().max(0.01)
+}
+
+/// Runs the grid on `scene` (to its end time) and returns one row per run, the finest IISPH
+/// run (smallest η, then smallest CFL) as the deviation's reference.
+pub fn sweep(
+    scene: &Scene,
+    backend: Backend,
+    quick: bool,
+    progress: &mut dyn FnMut(usize, usize, &SweepRow),
+) -> Result<Vec<SweepRow>> {
+    let configs = grid(quick);
+    let v_ref = reference_speed(scene);
+    let mut rows = Vec::new();
+    for (k, c) in configs.iter().enumerate() {
+        let mut s = scene.clone();
+        s.time.cfl = c.cfl;
+        let setting = if c.solver == "iisph" {
+            s.solver.method = "iisph".into();
+            s.solver.max_density_error = c.value;
+            format!("eta={}", c.value)
+        } else {
+            s.solver.method = "wcsph".into();
+            s.solver.speed_of_sound = Some(c.value * v_ref);
+            s.solver.stiffness = None;
+            format!("c={:.1}", c.value * v_ref)
+        };
+        s.validate(&s.name.clone())?;
+        let mut sim = Simulation::new(s, backend)?;
+        let end = scene.time.end;
+        let (mut steps, mut dt, mut it, mut it_max, mut e_sum, mut e_max, mut escaped) =
+            (0u64, 0.0, 0u64, 0u32, 0.0, 0.0f64, 0u64);
+        let start = Instant::now();
+        while sim.solver.time() < end * (1.0 - 1e-12) {
+            let st = sim.solver.step(end - sim.solver.time())?;
+            steps += 1;
+            dt += st.dt;
+            it += st.iterations as u64;
+            it_max = it_max.max(st.iterations);
+            e_sum += st.compression_mean;
+            e_max = e_max.max(st.compression_max);
+            escaped += st.escaped as u64;
+        }
+        let wall = start.elapsed().as_secs_f64();
+        let snap = sim.solver.snapshot()?;
+        let mut xs: Vec<f32> = snap.positions.iter().map(|p| p.x).collect();
+        let n = steps.max(1) as f64;
+        let row = SweepRow {
+            solver: c.solver.into(),
+            setting,
+            cfl: c.cfl,
+            steps,
+            dt_mean: dt / n,
+            iterations_mean: it as f64 / n,
+            iterations_max: it_max,
+            density_error_mean: e_sum / n,
+            density_error_max: e_max,
+            deviation: 0.0,
+            wall_per_sim_second: wall / sim.solver.time(),
+            escaped,
+            front: front(&mut xs),
+        };
+        progress(k + 1, configs.len(), &row);
+        rows.push(row);
+    }
+    // The finest run: IISPH with the smallest η, then the smallest CFL.
+    let reference = rows
+        .iter()
+        .filter(|r| r.solver == "iisph")
+        .min_by(|a, b| {
+            let eta = |r: &SweepRow| r.setting[4..].parse::<f64>().unwrap_or(f64::MAX);
+            eta(a).total_cmp(&eta(b)).then(a.cfl.total_cmp(&b.cfl))
+        })
+        .map(|r| r.front)
+        .unwrap_or(0.0);
+    for r in &mut rows {
+        r.deviation = (r.front - reference).abs();
+    }
+    Ok(rows)
+}
+
+/// Indices of the runs on the Pareto front (no other run is both cheaper and more accurate
+/// in `density_error_max`).
+pub fn pareto(rows: &[SweepRow]) -> Vec<usize> {
+    (0..rows.len())
+        .filter(|&i| {
+            !rows.iter().enumerate().any(|(j, o)| {
+                j != i
+                    && o.wall_per_sim_second <= rows[i].wall_per_sim_second
+                    && o.density_error_max <= rows[i].density_error_max
+                    && (o.wall_per_sim_second < rows[i].wall_per_sim_second
+                        || o.density_error_max < rows[i].density_error_max)
+            })
+        })
+        .collect()
+}
+
+pub fn csv(rows: &[SweepRow]) -> String {
+    let mut s = String::from(CSV_HEADER);
+    s.push('\n');
+    for r in rows {
+        s += &format!(
+            "{},{},{},{},{:.6e},{:.3},{},{:.6e},{:.6e},{:.6e},{:.4},{},{:.6}\n",
+            r.solver,
+            r.setting,
+            r.cfl,
+            r.steps,
+            r.dt_mean,
+            r.iterations_mean,
+            r.iterations_max,
+            r.density_error_mean,
+            r.density_error_max,
+            r.deviation,
+            r.wall_per_sim_second,
+            r.escaped,
+            r.front
+        );
+    }
+    s
+}
+
+pub fn markdown(rows: &[SweepRow], spacing: f64) -> String {
+    let front = pareto(rows);
+    let mut s = String::from(
+        "| solver | setting | CFL | steps | mean Δt (ms) | iterations mean / max | density error mean / max (%) | front deviation (spacings) | wall s per sim s | escaped | Pareto |\n|---|---|---:|---:|---:|---:|---:|---:|---:|---:|:---:|\n",
+    );
+    for (i, r) in rows.iter().enumerate() {
+        s += &format!(
+            "| {} | {} | {} | {} | {:.3} | {:.2} / {} | {:.3} / {:.2} | {:.2} | {:.2} | {} | {} |\n",
+            r.solver,
+            r.setting,
+            r.cfl,
+            r.steps,
+            1e3 * r.dt_mean,
+            r.iterations_mean,
+            r.iterations_max,
+            100.0 * r.density_error_mean,
+            100.0 * r.density_error_max,
+            r.deviation / spacing,
+            r.wall_per_sim_second,
+            r.escaped,
+            if front.contains(&i) { "●" } else { "" }
+        );
+    }
+    s
+}
+
+/// `speed_vs_error.png`: largest compression (log) against cost (log), one series per solver,
+/// the Pareto front joined.
+pub fn plot(path: &Path, rows: &[SweepRow], title: &str) -> Result<()> {
+    crate::export::png::register_font();
+    let (w, h) = (1000u32, 700u32);
+    let mut rgb = vec![255u8; (w * h * 3) as usize];
+    draw(&mut rgb, (w, h), rows, title).map_err(|e| Error::Output {
+        path: path.to_path_buf(),
+        message: format!("could not draw the sweep plot: {e}"),
+    })?;
+    crate::export::png::write(path, &rgb, w, h)
+}
+
+fn draw(
+    rgb: &mut [u8],
+    size: (u32, u32),
+    rows: &[SweepRow],
+    title: &str,
+) -> std::result::Result<(), Box<dyn std::error::Error>> {
+    let root = BitMapBackend::with_buffer(rgb, size).into_drawing_area();
+    root.fill(&WHITE)?;
+    let cost = |r: &SweepRow| r.wall_per_sim_second.max(1e-3);
+    let err = |r: &SweepRow| r.density_error_max.max(1e-6);
+    let (c0, c1) = rows.iter().fold((f64::MAX, 0.0f64), |(a, b), r| (a.min(cost(r)), b.max(cost(r))));
+    let (e0, e1) = rows.iter().fold((f64::MAX, 0.0f64), |(a, b), r| (a.min(err(r)), b.max(err(r))));
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, ("sans-serif", 22))
+        .margin(15)
+        .x_label_area_size(45)
+        .y_label_area_size(70)
+        .build_cartesian_2d((c0 / 1.5..c1 * 1.5).log_scale(), (e0 / 1.5..e1 * 1.5).log_scale())?;
+    chart
+        .configure_mesh()
+        .x_desc("cost: wall seconds per simulated second (log)")
+        .y_desc("largest particle compression (fraction, log)")
+        .y_label_formatter(&|v| format!("{v:.0e}"))
+        .x_label_formatter(&|v| format!("{v:.1}"))
+        .draw()?;
+    let mut front: Vec<(f64, f64)> = pareto(rows).iter().map(|&i| (cost(&rows[i]), err(&rows[i]))).collect();
+    front.sort_by(|a, b| a.0.total_cmp(&b.0));
+    chart
+        .draw_series(LineSeries::new(front.clone(), RGBColor(120, 120, 120).stroke_width(2)))?
+        .label("Pareto front")
+        .legend(|(x, y)| PathElement::new([(x, y), (x + 16, y)], RGBColor(120, 120, 120)));
+    for (solver, color) in [("iisph", BLUE), ("wcsph", RED)] {
+        let pts: Vec<(f64, f64)> = rows.iter().filter(|r| r.solver == solver).map(|r| (cost(r), err(r))).collect();
+        chart
+            .draw_series(pts.iter().map(|&p| Circle::new(p, 6, color.filled())))?
+            .label(if solver == "iisph" { "IISPH (η, CFL)" } else { "WCSPH (c, CFL)" })
+            .legend(move |(x, y)| Circle::new((x + 8, y), 5, color.filled()));
+        for r in rows.iter().filter(|r| r.solver == solver) {
+            chart.draw_series(std::iter::once(Text::new(
+                format!("{} λ{}", r.setting, r.cfl),
+                (cost(r) * 1.04, err(r) * 1.08),
+                ("sans-serif", 12).into_font().color(&color),
+            )))?;
+        }
+    }
+    chart
+        .draw_series(front.iter().map(|&p| Circle::new(p, 9, BLACK.stroke_width(1))))?;
+    chart.configure_series_labels().border_style(BLACK).background_style(WHITE).draw()?;
+    root.present()?;
+    Ok(())
+}
+
+/// Refuses a non-empty output folder unless `overwrite` (checked before the runs start).
+pub fn check_dir(dir: &Path, overwrite: bool) -> Result<()> {
+    if dir.exists() {
+        let non_empty = std::fs::read_dir(dir)
+            .map_err(|e| Error::io("cannot read", dir, e))?
+            .next()
+            .is_some();
+        if non_empty && !overwrite {
+            return Err(Error::Output {
+                path: dir.to_path_buf(),
+                message: "is not empty: pass --overwrite, or --out to choose another folder".into(),
+            });
+        }
+    }
+    std::fs::create_dir_all(dir).map_err(|e| Error::Output {
+        path: dir.to_path_buf(),
+        message: format!("cannot be created ({e}): choose a writable --out"),
+    })?;
+    let probe = dir.join(".wgsph-write-test");
+    std::fs::write(&probe, b"").map_err(|e| Error::Output {
+        path: dir.to_path_buf(),
+        message: format!("is not writable ({e}): choose a writable --out"),
+    })?;
+    std::fs::remove_file(&probe).ok();
+    Ok(())
+}
+
+/// Writes the three files into `dir` (see `check_dir`).
+pub fn write(dir: &Path, rows: &[SweepRow], scene: &Scene, machine: &str) -> Result<()> {
+    write_atomic(&dir.join("sweep.csv"), csv(rows).as_bytes())?;
+    let d = 2.0 * scene.physics.particle_radius;
+    let md = format!(
+        "# Sweep of '{}' to t = {} s\n\n{machine}\n\nErrors are the actual compression after each step; the front deviation is against the finest IISPH run.\n\n{}",
+        scene.name,
+        scene.time.end,
+        markdown(rows, d)
+    );
+    write_atomic(&dir.join("sweep.md"), md.as_bytes())?;
+    plot(
+        &dir.join("speed_vs_error.png"),
+        rows,
+        &format!("'{}': speed against error, IISPH and WCSPH", scene.name),
+    )
+}
