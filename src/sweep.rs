@@ -242,11 +242,11 @@ pub fn markdown(rows: &[SweepRow], spacing: f64) -> String {
     s
 }
 
-/// `speed_vs_error.png`: largest compression (log) against cost (log), one series per solver,
-/// the Pareto front joined.
+/// `speed_vs_error.png`: error (log) against cost (log), one series per solver, the Pareto
+/// front joined; left the largest particle compression over the run, right the mean.
 pub fn plot(path: &Path, rows: &[SweepRow], title: &str) -> Result<()> {
     crate::export::png::register_font();
-    let (w, h) = (1000u32, 700u32);
+    let (w, h) = (1400u32, 650u32);
     let mut rgb = vec![255u8; (w * h * 3) as usize];
     draw(&mut rgb, (w, h), rows, title).map_err(|e| Error::Output {
         path: path.to_path_buf(),
@@ -263,46 +263,63 @@ fn draw(
 ) -> std::result::Result<(), Box<dyn std::error::Error>> {
     let root = BitMapBackend::with_buffer(rgb, size).into_drawing_area();
     root.fill(&WHITE)?;
+    let root = root.titled(title, ("sans-serif", 22))?;
+    let panels = root.split_evenly((1, 2));
     let cost = |r: &SweepRow| r.wall_per_sim_second.max(1e-3);
-    let err = |r: &SweepRow| r.density_error_max.max(1e-6);
-    let (c0, c1) = rows.iter().fold((f64::MAX, 0.0f64), |(a, b), r| (a.min(cost(r)), b.max(cost(r))));
-    let (e0, e1) = rows.iter().fold((f64::MAX, 0.0f64), |(a, b), r| (a.min(err(r)), b.max(err(r))));
-    let mut chart = ChartBuilder::on(&root)
-        .caption(title, ("sans-serif", 22))
-        .margin(15)
-        .x_label_area_size(45)
-        .y_label_area_size(70)
-        .build_cartesian_2d((c0 / 1.5..c1 * 1.5).log_scale(), (e0 / 1.5..e1 * 1.5).log_scale())?;
-    chart
-        .configure_mesh()
-        .x_desc("cost: wall seconds per simulated second (log)")
-        .y_desc("largest particle compression (fraction, log)")
-        .y_label_formatter(&|v| format!("{v:.0e}"))
-        .x_label_formatter(&|v| format!("{v:.1}"))
-        .draw()?;
-    let mut front: Vec<(f64, f64)> = pareto(rows).iter().map(|&i| (cost(&rows[i]), err(&rows[i]))).collect();
-    front.sort_by(|a, b| a.0.total_cmp(&b.0));
-    chart
-        .draw_series(LineSeries::new(front.clone(), RGBColor(120, 120, 120).stroke_width(2)))?
-        .label("Pareto front")
-        .legend(|(x, y)| PathElement::new([(x, y), (x + 16, y)], RGBColor(120, 120, 120)));
-    for (solver, color) in [("iisph", BLUE), ("wcsph", RED)] {
-        let pts: Vec<(f64, f64)> = rows.iter().filter(|r| r.solver == solver).map(|r| (cost(r), err(r))).collect();
+    let measures: [(&str, fn(&SweepRow) -> f64); 2] = [
+        ("largest particle compression over the run", |r| r.density_error_max.max(1e-6)),
+        ("mean compression, averaged over steps", |r| r.density_error_mean.max(1e-6)),
+    ];
+    for (panel, (name, err)) in panels.iter().zip(measures) {
+        let (c0, c1) = rows.iter().fold((f64::MAX, 0.0f64), |(a, b), r| (a.min(cost(r)), b.max(cost(r))));
+        let (e0, e1) = rows.iter().fold((f64::MAX, 0.0f64), |(a, b), r| (a.min(err(r)), b.max(err(r))));
+        let mut chart = ChartBuilder::on(panel)
+            .caption(name, ("sans-serif", 16))
+            .margin(12)
+            .x_label_area_size(40)
+            .y_label_area_size(60)
+            .build_cartesian_2d((c0 / 1.5..c1 * 1.5).log_scale(), (e0 / 1.5..e1 * 1.5).log_scale())?;
         chart
-            .draw_series(pts.iter().map(|&p| Circle::new(p, 6, color.filled())))?
-            .label(if solver == "iisph" { "IISPH (η, CFL)" } else { "WCSPH (c, CFL)" })
-            .legend(move |(x, y)| Circle::new((x + 8, y), 5, color.filled()));
-        for r in rows.iter().filter(|r| r.solver == solver) {
-            chart.draw_series(std::iter::once(Text::new(
-                format!("{} λ{}", r.setting, r.cfl),
-                (cost(r) * 1.04, err(r) * 1.08),
-                ("sans-serif", 12).into_font().color(&color),
-            )))?;
+            .configure_mesh()
+            .x_desc("wall seconds per simulated second (log)")
+            .y_desc("fraction of ρ0 (log)")
+            .y_label_formatter(&|v| format!("{v:.0e}"))
+            .x_label_formatter(&|v| format!("{v:.0}"))
+            .draw()?;
+        // The Pareto front of this panel's measure.
+        let on_front = |i: usize| {
+            !rows.iter().enumerate().any(|(j, o)| {
+                j != i
+                    && cost(o) <= cost(&rows[i])
+                    && err(o) <= err(&rows[i])
+                    && (cost(o) < cost(&rows[i]) || err(o) < err(&rows[i]))
+            })
+        };
+        let mut front: Vec<(f64, f64)> =
+            (0..rows.len()).filter(|&i| on_front(i)).map(|i| (cost(&rows[i]), err(&rows[i]))).collect();
+        front.sort_by(|a, b| a.0.total_cmp(&b.0));
+        chart
+            .draw_series(LineSeries::new(front.clone(), RGBColor(120, 120, 120).stroke_width(2)))?
+            .label("Pareto front")
+            .legend(|(x, y)| PathElement::new([(x, y), (x + 16, y)], RGBColor(120, 120, 120)));
+        chart.draw_series(front.iter().map(|&p| Circle::new(p, 9, BLACK.stroke_width(1))))?;
+        for (solver, color) in [("iisph", BLUE), ("wcsph", RED)] {
+            let pts: Vec<(f64, f64)> =
+                rows.iter().filter(|r| r.solver == solver).map(|r| (cost(r), err(r))).collect();
+            chart
+                .draw_series(pts.iter().map(|&p| Circle::new(p, 5, color.filled())))?
+                .label(if solver == "iisph" { "IISPH (η, CFL λ)" } else { "WCSPH (c, CFL λ)" })
+                .legend(move |(x, y)| Circle::new((x + 8, y), 5, color.filled()));
+            for r in rows.iter().filter(|r| r.solver == solver) {
+                chart.draw_series(std::iter::once(Text::new(
+                    format!("{} λ{}", r.setting, r.cfl),
+                    (cost(r) * 1.05, err(r) * 1.1),
+                    ("sans-serif", 11).into_font().color(&color),
+                )))?;
+            }
         }
+        chart.configure_series_labels().border_style(BLACK).background_style(WHITE).draw()?;
     }
-    chart
-        .draw_series(front.iter().map(|&p| Circle::new(p, 9, BLACK.stroke_width(1))))?;
-    chart.configure_series_labels().border_style(BLACK).background_style(WHITE).draw()?;
     root.present()?;
     Ok(())
 }
