@@ -238,3 +238,31 @@ fn a_restored_gpu_run_continues_bit_for_bit() {
     let bytes = |s: &wgsph::Snapshot| wgsph::export::ply::encode(s);
     assert!(bytes(&first.snapshot().unwrap()) == bytes(&second.snapshot().unwrap()));
 }
+
+/// WCSPH runs the same state equation and passes on both paths.
+#[test]
+fn wcsph_matches_the_cpu() {
+    let Some(ctx) = gpu() else { return };
+    let sc = scene(&SMALL.replace("min_iterations = 5\nmax_iterations = 5", "method = \"wcsph\""));
+    let (sampled, params) = disordered(&sc, 0.05, 0.1);
+    assert!(params.is_wcsph());
+    let mut cpu = CpuIisph::new(params, sc.time.clone(), &sampled);
+    let mut gpu = GpuIisph::new(ctx, params, sc.time.clone(), &sampled).unwrap();
+    let (mut ec, mut eg) = (0.0, 0.0);
+    for _ in 0..30 {
+        let (a, b) = (cpu.step(1.0).unwrap(), gpu.step(1.0).unwrap());
+        assert_eq!((a.iterations, b.iterations), (0, 0));
+        assert!(!a.hit_iteration_cap && !b.hit_iteration_cap);
+        assert!((a.dt - b.dt).abs() <= 1e-5 * a.dt, "Δt {} vs {}", a.dt, b.dt);
+        ec += a.compression_mean;
+        eg += b.compression_mean;
+    }
+    let (sa, sb) = (cpu.snapshot().unwrap(), gpu.snapshot().unwrap());
+    let dx = sa.positions.iter().zip(&sb.positions).map(|(p, q)| (*p - *q).length()).fold(0.0f32, f32::max);
+    let dp = sa.pressures.iter().zip(&sb.pressures).map(|(p, q)| (p - q).abs()).fold(0.0f32, f32::max);
+    let pmax = sa.pressures.iter().copied().fold(0.0f32, f32::max);
+    eprintln!("WCSPH after 30 steps: max |Δx| = {dx:.3e} m, max |Δp| = {dp:.3e} Pa of {pmax:.3e}, compression {ec:.4e} / {eg:.4e}");
+    assert!(dx <= 1e-4 * params.spacing(), "positions differ by {dx}");
+    assert!(dp <= 1e-3 * pmax, "pressures differ by {dp}");
+    assert!((ec - eg).abs() <= 1e-3 * ec);
+}
