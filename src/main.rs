@@ -383,6 +383,25 @@ fn run(args: RunArgs) -> wgsph::Result<bool> {
     if let Some(bar) = bar {
         bar.finish_and_clear();
     }
+    if summary.dt_min_clamps > 0 {
+        eprintln!(
+            "warning: {} steps wanted a CFL time step below time.dt_min = {} s and were clamped to it; \
+             the flow is faster than the scene expects (lower time.dt_min or check for a blow-up)",
+            summary.dt_min_clamps, sim.scene.time.dt_min
+        );
+    }
+    if summary.iteration_cap_hits > 0 && summary.solver == "iisph" {
+        eprintln!(
+            "warning: {} steps stopped at solver.max_iterations = {} before meeting η (see stats.csv)",
+            summary.iteration_cap_hits, sim.scene.solver.max_iterations
+        );
+    }
+    if summary.escaped_particles > 0 {
+        eprintln!(
+            "warning: {} times a particle left the domain and was put back inside (counted in stats.csv `escaped`)",
+            summary.escaped_particles
+        );
+    }
     if summary.interrupted {
         eprintln!(
             "wgsph: interrupted at t = {:.4} s after {} steps; frames so far, stats.csv and a checkpoint are in {}.\n\

@@ -218,6 +218,31 @@ fn bad_scenes_get_one_clear_line() {
             &["fluid[0]", "no particle"],
         ),
         (
+            "too-large",
+            TINY.replace("particle_radius = 0.005", "particle_radius = 0.00001"),
+            &["particle_radius", "exceeds the limit", "larger radius"],
+        ),
+        (
+            "obstacle-covers-fluid",
+            TINY.replace("[physics]", "[[obstacle]]\nmin = [0.0, 0.0, 0.0]\nmax = [0.06, 0.07, 0.03]\n[physics]"),
+            &["no fluid particle is left", "obstacles"],
+        ),
+        (
+            "bad-format",
+            TINY.replace("fps = 50", "fps = 50\nformats = [\"gif\"]"),
+            &["output.formats", "gif", "vtk"],
+        ),
+        (
+            "bad-render",
+            TINY.replace("[physics]", "[render]\nwidth = 0\n[physics]"),
+            &["render.width"],
+        ),
+        (
+            "wcsph-negative-sound",
+            TINY.replace("[physics]", "[solver]\nmethod = \"wcsph\"\nspeed_of_sound = -3.0\n[physics]"),
+            &["speed_of_sound", "-3"],
+        ),
+        (
             "no-fluid",
             TINY.replace(
                 "[[fluid]]\nmin = [0.0, 0.0, 0.0]\nmax = [0.05, 0.06, 0.03]\n",
@@ -333,5 +358,25 @@ fn without_an_adapter_gpu_is_an_error_and_auto_falls_back() {
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     assert_eq!(summary.backend, "cpu");
     assert_eq!(summary.adapter, None);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// An output folder that cannot be created (its parent is a file) is a clear error before any
+/// simulation, and the file in the way is left alone.
+#[test]
+fn an_unwritable_output_folder_is_refused_before_running() {
+    let dir = temp_dir("unwritable");
+    let scene = write_scene(&dir, TINY);
+    let blocker = dir.join("a-file");
+    std::fs::write(&blocker, b"keep me").unwrap();
+    let out = blocker.join("run");
+    let o = wgsph()
+        .args(["run", scene.to_str().unwrap(), "--backend", "cpu", "--out", out.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.starts_with("error: ") && err.contains("--out") && !err.contains("panicked"), "{err}");
+    assert_eq!(std::fs::read(&blocker).unwrap(), b"keep me");
     let _ = std::fs::remove_dir_all(&dir);
 }
