@@ -281,6 +281,7 @@ impl Simulation {
             iterations_max: acc.iterations_max,
             density_error_mean: acc.error_mean(),
             density_error_max: acc.error_max,
+            compression_mean: acc.compression_sum / acc.n(),
             frames: frame,
             escaped_particles: escaped,
             iteration_cap_hits: acc.cap_hits,
@@ -489,6 +490,8 @@ struct Accumulator {
     cap_hits: u64,
     dt_min_clamps: u64,
     retries: u64,
+    #[serde(default)]
+    compression_sum: f64,
 }
 
 impl Accumulator {
@@ -498,6 +501,7 @@ impl Accumulator {
         self.iterations += s.iterations as u64;
         self.iterations_max = self.iterations_max.max(s.iterations);
         self.error_sum += s.density_error_mean;
+        self.compression_sum += s.compression_mean;
         self.error_max = self.error_max.max(s.density_error_max);
         self.cap_hits += s.hit_iteration_cap as u64;
         self.dt_min_clamps += s.clamped_at_dt_min as u64;

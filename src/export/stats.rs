@@ -138,6 +138,10 @@ pub struct Summary {
     pub density_error_mean: f64,
     /// Max over steps of the largest particle compression (fraction).
     pub density_error_max: f64,
+    /// Mean over steps of the actual compression after the step, (1/N) Σ max(ρ_i/ρ0 − 1, 0)
+    /// (fraction; the same measure for IISPH and WCSPH).
+    #[serde(default)]
+    pub compression_mean: f64,
     pub frames: usize,
     pub escaped_particles: u64,
     /// Steps whose solve stopped at max_iterations without meeting η.
