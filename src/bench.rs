@@ -31,6 +31,8 @@ pub struct BenchRow {
     /// GPU path: host round trips per step (Jacobi batches + commit) and what one costs.
     pub round_trips_per_step: f64,
     pub round_trip_ms: Option<f64>,
+    /// Share of the timed steps' wall time per stage (CPU path).
+    pub stages: Vec<(String, f64)>,
 }
 
 /// The particle radius that gives a scene about `target` fluid particles.
@@ -53,6 +55,7 @@ pub fn bench(scene: &Scene, backend: Backend, warmup: u64, steps: u64) -> Result
         sim.solver.step(f64::INFINITY)?;
     }
     let (mut iterations, mut dt, mut trips) = (0u64, 0.0, 0u64);
+    let before = sim.solver.stage_seconds();
     let start = Instant::now();
     for _ in 0..steps {
         let st = sim.solver.step(f64::INFINITY)?;
@@ -61,6 +64,13 @@ pub fn bench(scene: &Scene, backend: Backend, warmup: u64, steps: u64) -> Result
         trips += st.round_trips as u64;
     }
     let seconds = start.elapsed().as_secs_f64();
+    let stages = sim
+        .solver
+        .stage_seconds()
+        .iter()
+        .zip(&before)
+        .map(|((name, t), (_, t0))| (name.to_string(), (t - t0) / seconds))
+        .collect();
     let n = sim.solver.fluid_count();
     let steps_f = steps.max(1) as f64;
     let ms_per_step = 1e3 * seconds / steps_f;
@@ -83,7 +93,20 @@ pub fn bench(scene: &Scene, backend: Backend, warmup: u64, steps: u64) -> Result
         dt_mean: dt / steps_f,
         round_trips_per_step: trips as f64 / steps_f,
         round_trip_ms: sim.solver.round_trip_seconds(50).map(|s| 1e3 * s),
+        stages,
     })
+}
+
+/// The stage split of rows that have one, as Markdown lines.
+pub fn stage_table(rows: &[BenchRow]) -> String {
+    let mut s = String::new();
+    for r in rows.iter().filter(|r| !r.stages.is_empty()) {
+        s += &format!("\n{} path, {} particles: share of step time per stage\n\n| stage | share |\n|---|---:|\n", r.backend, r.fluid_particles);
+        for (name, share) in &r.stages {
+            s += &format!("| {name} | {:.1} % |\n", 100.0 * share);
+        }
+    }
+    s
 }
 
 /// A Markdown table of rows.

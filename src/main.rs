@@ -256,6 +256,7 @@ fn bench(args: BenchArgs) -> wgsph::Result<()> {
             args.warmup
         );
         print!("{}", wgsph::bench::table(&rows));
+        print!("{}", wgsph::bench::stage_table(&rows));
     }
     Ok(())
 }

@@ -64,6 +64,10 @@ pub trait Solver: Send {
     fn state(&self) -> Result<SolverState>;
     /// Replaces the state with a saved one (same particle count) and prepares the next step.
     fn restore(&mut self, state: &SolverState) -> Result<()>;
+    /// Wall seconds spent in each stage since construction (empty where not measured).
+    fn stage_seconds(&self) -> Vec<(&'static str, f64)> {
+        Vec::new()
+    }
     /// Mean seconds of one host–device round trip, measured over `trips` (None on the CPU).
     fn round_trip_seconds(&self, _trips: u32) -> Option<f64> {
         None

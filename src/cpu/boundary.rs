@@ -27,6 +27,8 @@ pub struct ActiveBoundary {
     pub positions: Vec<Vec3>,
     /// Fluid neighbours of each active sample.
     pub fluid: Csr,
+    /// Fill cursors of the transpose.
+    cursor: Vec<u32>,
     /// Σ_f W_bf.
     pub weight: Vec<f32>,
     /// Σ_f ρ_f g·(x_b − x_f) W_bf: the hydrostatic part, constant within a step.
@@ -70,8 +72,35 @@ impl ActiveBoundary {
         self.positions.clear();
         self.positions
             .extend(self.sample.iter().map(|&b| boundary_positions[b as usize]));
-        self.fluid
-            .build(kernel, &self.positions, fluid_grid, fluid_positions, false);
+        // The boundary → fluid lists are the transpose of the fluid → boundary ones: the same
+        // pairs (W depends on the distance only), each sample's fluid neighbours in ascending
+        // sorted slot, which is the order a search over the fluid grid finds them in.
+        let _ = (kernel, fluid_grid);
+        let slots = self.sample.len();
+        let t = &mut self.fluid;
+        t.start.clear();
+        t.start.resize(slots + 1, 0);
+        for pair in &fluid_to_boundary.pairs {
+            t.start[pair.k as usize + 1] += 1;
+        }
+        for s in 0..slots {
+            t.start[s + 1] += t.start[s];
+        }
+        t.pairs.clear();
+        t.pairs.resize(fluid_to_boundary.pairs.len(), Default::default());
+        self.cursor.clear();
+        self.cursor.extend_from_slice(&t.start[..slots]);
+        for f in 0..fluid_to_boundary.len() {
+            for pair in fluid_to_boundary.of(f) {
+                let c = &mut self.cursor[pair.k as usize];
+                t.pairs[*c as usize] = super::neighbours::Pair {
+                    k: f as u32,
+                    w: pair.w,
+                    grad: -pair.grad,
+                };
+                *c += 1;
+            }
+        }
         let n = self.sample.len();
         let fluid = &self.fluid;
         let positions = &self.positions;

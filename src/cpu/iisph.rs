@@ -72,6 +72,9 @@ pub struct CpuIisph {
     /// Per-chunk (sum, max) of the density error, reused by every iteration.
     partial: Vec<(f64, f32)>,
 
+    /// Wall seconds spent per stage since construction (for `bench`).
+    timers: StageTimers,
+
     // Boundary: static samples, their grid, and the per-step active set.
     xb: Vec<Vec3>,
     psi: f32,
@@ -144,6 +147,7 @@ impl CpuIisph {
             psi: m,
             bgrid,
             active: ActiveBoundary::default(),
+            timers: StageTimers::default(),
         };
         solver.dt_prev = solver
             .time_settings
@@ -159,6 +163,7 @@ impl CpuIisph {
 
     /// Sort, neighbour lists, density, active boundary: everything that depends on positions.
     fn prepare(&mut self) {
+        let t0 = std::time::Instant::now();
         self.grid.build(&self.x, &self.id);
         let order = &self.grid.order;
         permute(order, &self.x, &mut self.scratch_v3);
@@ -175,11 +180,15 @@ impl CpuIisph {
             .iter_mut()
             .enumerate()
             .for_each(|(k, o)| *o = k as u32);
+        let t1 = std::time::Instant::now();
+        self.timers.sort += (t1 - t0).as_secs_f64();
 
         self.ff
             .build(&self.kernel, &self.x, &self.grid, &self.x, true);
         self.fb
             .build(&self.kernel, &self.x, &self.bgrid, &self.xb, false);
+        let t2 = std::time::Instant::now();
+        self.timers.neighbours += (t2 - t1).as_secs_f64();
 
         let m = self.params.particle_mass;
         let w0 = self.kernel.w_zero();
@@ -192,6 +201,8 @@ impl CpuIisph {
                 let boundary: f32 = fb.of(i).iter().map(|p| p.w).sum();
                 m * (w0 + fluid) + psi * boundary
             }));
+        let t3 = std::time::Instant::now();
+        self.timers.density += (t3 - t2).as_secs_f64();
         self.active.rebuild(
             &self.kernel,
             &self.xb,
@@ -201,6 +212,7 @@ impl CpuIisph {
             &self.rho,
             self.params.gravity(),
         );
+        self.timers.boundary += t3.elapsed().as_secs_f64();
     }
 
     /// Each particle's Gershgorin bound D_i of the viscosity operator (standard SPH
@@ -642,6 +654,19 @@ impl CpuIisph {
     }
 }
 
+/// Wall seconds per stage of the step.
+#[derive(Clone, Copy, Debug, Default)]
+struct StageTimers {
+    sort: f64,
+    neighbours: f64,
+    density: f64,
+    boundary: f64,
+    viscosity: f64,
+    predict: f64,
+    solve: f64,
+    integrate: f64,
+}
+
 /// The stopping quantity and the largest single-particle error, summed in fixed chunks so the
 /// result does not depend on how rayon split the work. `compression`: (1/N) Σ max(e_i, 0).
 /// `signed`: (1/N) Σ e_i over the entries given (zero for particles without pressure).
@@ -664,7 +689,9 @@ fn density_error(err: &[f32], n: usize, signed: bool, partial: &mut Vec<(f64, f3
 
 impl Solver for CpuIisph {
     fn step(&mut self, dt_limit: f64) -> Result<StepStats> {
+        let t0 = std::time::Instant::now();
         self.viscosity_rate();
+        self.timers.viscosity += t0.elapsed().as_secs_f64();
         let (mut dt, clamped) = self.choose_dt(dt_limit);
         let dt_min = self.time_settings.dt_min as f32;
         let mut retries = 0;
@@ -673,14 +700,25 @@ impl Solver for CpuIisph {
         p_start.clone_from(&self.p);
         let wcsph = self.params.is_wcsph();
         let (iterations, mean, max, capped) = loop {
+            let t0 = std::time::Instant::now();
             let solve = if wcsph {
                 self.predict_velocity(dt);
-                self.state_equation_pressure()
+                let t1 = std::time::Instant::now();
+                self.timers.predict += (t1 - t0).as_secs_f64();
+                let r = self.state_equation_pressure();
+                self.timers.solve += t1.elapsed().as_secs_f64();
+                r
             } else {
                 self.predict(dt);
-                self.solve_pressure(dt)
+                let t1 = std::time::Instant::now();
+                self.timers.predict += (t1 - t0).as_secs_f64();
+                let r = self.solve_pressure(dt);
+                self.timers.solve += t1.elapsed().as_secs_f64();
+                r
             };
+            let t2 = std::time::Instant::now();
             let moved = self.integrate(dt);
+            self.timers.integrate += t2.elapsed().as_secs_f64();
             let ok = moved.is_finite() && moved <= spacing;
             if ok || dt <= dt_min || retries >= MAX_RETRIES {
                 break solve;
@@ -778,6 +816,20 @@ impl Solver for CpuIisph {
         self.dt_prev = state.dt_prev;
         self.prepare();
         Ok(())
+    }
+
+    fn stage_seconds(&self) -> Vec<(&'static str, f64)> {
+        let t = &self.timers;
+        vec![
+            ("sort", t.sort),
+            ("neighbour lists", t.neighbours),
+            ("density", t.density),
+            ("active boundary", t.boundary),
+            ("viscosity bound", t.viscosity),
+            ("v*, source, a_ii", t.predict),
+            ("Jacobi", t.solve),
+            ("integrate", t.integrate),
+        ]
     }
 
     fn time(&self) -> f64 {

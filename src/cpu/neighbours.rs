@@ -21,7 +21,12 @@ pub struct Pair {
 pub struct Csr {
     pub start: Vec<u32>,
     pub pairs: Vec<Pair>,
+    /// Per-chunk scratch of the single-pass build, kept between steps.
+    chunk_pairs: Vec<Vec<Pair>>,
 }
+
+/// Queries per parallel chunk of the build.
+const CHUNK: usize = 256;
 
 impl Csr {
     #[inline]
@@ -50,71 +55,68 @@ impl Csr {
     ) {
         let h2 = kernel.h * kernel.h;
         let n = queries.len();
-        // Pass 1: counts.
+        // One pass: each chunk of queries collects its pairs into its own buffer (in query
+        // order, each query's pairs in span order) and writes its counts; then a prefix sum
+        // and a parallel copy put the chunks end to end. Same lists as a count-then-fill
+        // build, with half the distance computations.
+        let chunks = n.div_ceil(CHUNK);
+        self.chunk_pairs.resize_with(chunks, Vec::new);
         self.start.clear();
-        self.start
-            .par_extend(queries.par_iter().enumerate().map(|(i, &xi)| {
-                let mut count = 0u32;
-                grid.for_each_span(xi, |span| {
-                    for k in span {
-                        let r2 = (xi - others[k]).length_squared();
-                        if r2 < h2 && !(exclude_self && k == i) {
-                            count += 1;
+        self.start.resize(n + 1, 0);
+        self.chunk_pairs
+            .par_iter_mut()
+            .zip(self.start[1..].par_chunks_mut(CHUNK))
+            .enumerate()
+            .for_each(|(c, (pairs, counts))| {
+                pairs.clear();
+                for (k, count) in counts.iter_mut().enumerate() {
+                    let i = c * CHUNK + k;
+                    let xi = queries[i];
+                    let before = pairs.len();
+                    grid.for_each_span(xi, |span| {
+                        for k in span {
+                            let x = xi - others[k];
+                            let r2 = x.length_squared();
+                            if r2 < h2 && !(exclude_self && k == i) {
+                                let r = r2.sqrt();
+                                pairs.push(Pair {
+                                    k: k as u32,
+                                    w: kernel.w(r),
+                                    grad: x * kernel.grad_factor(r),
+                                });
+                            }
                         }
-                    }
-                });
-                count
-            }));
-        self.start.push(0);
-        let mut sum = 0u32;
-        for s in self.start.iter_mut() {
-            let c = *s;
-            *s = sum;
-            sum += c;
-        }
-        // Pass 2: fill each particle's own range.
-        self.pairs.clear();
-        self.pairs.resize(sum as usize, Pair::default());
-        let out = SharedSlice(self.pairs.as_mut_ptr());
-        let start = &self.start;
-        (0..n).into_par_iter().for_each(|i| {
-            let xi = queries[i];
-            let mut slot = start[i] as usize;
-            let end = start[i + 1] as usize;
-            grid.for_each_span(xi, |span| {
-                for k in span {
-                    let x = xi - others[k];
-                    let r2 = x.length_squared();
-                    if r2 < h2 && !(exclude_self && k == i) {
-                        let r = r2.sqrt();
-                        let pair = Pair {
-                            k: k as u32,
-                            w: kernel.w(r),
-                            grad: x * kernel.grad_factor(r),
-                        };
-                        assert!(slot < end, "neighbour count changed between passes");
-                        // SAFETY: particle i writes only slots start[i]..start[i+1], which no
-                        // other particle touches, and the range lies inside `pairs`.
-                        unsafe { out.write(slot, pair) };
-                        slot += 1;
-                    }
+                    });
+                    *count = (pairs.len() - before) as u32;
                 }
             });
-            debug_assert_eq!(slot, end);
+        for i in 0..n {
+            self.start[i + 1] += self.start[i];
+        }
+        self.pairs.clear();
+        self.pairs.resize(self.start[n] as usize, Pair::default());
+        let out = SharedSlice(self.pairs.as_mut_ptr());
+        let start = &self.start;
+        self.chunk_pairs.par_iter().enumerate().for_each(|(c, src)| {
+            let at = start[c * CHUNK] as usize;
+            // SAFETY: chunk c owns pairs[start[c·CHUNK] .. start[c·CHUNK] + len], which no
+            // other chunk touches and which lies inside `pairs` (its length is the total).
+            unsafe { out.copy_from(at, src) };
         });
     }
 }
 
-/// A raw pointer that lets disjoint index ranges be written from several threads.
+/// A raw pointer that lets disjoint ranges be written from several threads.
 #[derive(Clone, Copy)]
 struct SharedSlice<T>(*mut T);
 unsafe impl<T: Send> Send for SharedSlice<T> {}
 unsafe impl<T: Send> Sync for SharedSlice<T> {}
-impl<T> SharedSlice<T> {
+impl<T: Copy> SharedSlice<T> {
     /// # Safety
-    /// `i` must be in bounds and written by one thread only.
+    /// `at..at + src.len()` must be in bounds and written by one thread only.
     #[inline]
-    unsafe fn write(&self, i: usize, v: T) {
-        unsafe { self.0.add(i).write(v) }
+    unsafe fn copy_from(&self, at: usize, src: &[T]) {
+        unsafe { std::ptr::copy_nonoverlapping(src.as_ptr(), self.0.add(at), src.len()) }
     }
 }
+
