@@ -390,14 +390,13 @@ impl CpuIisph {
         let m = self.params.particle_mass;
         let inv_rho0_2 = 1.0 / (self.params.rest_density * self.params.rest_density);
         let psi = self.psi;
-        let h2 = self.kernel.h * self.kernel.h;
-        let kernel = self.kernel;
-        let (ff, fb, rho, gs, x) = (&self.ff, &self.fb, &self.rho, &self.grad_sum, &self.x);
-        let (xb, wb) = (&self.active.positions, &self.active.weight);
+        let (ff, fb, rho, gs) = (&self.ff, &self.fb, &self.rho, &self.grad_sum);
+        let wb = &self.active.weight;
         let dt2 = dt * dt;
         self.aii.clear();
         self.aii.par_extend((0..n).into_par_iter().map(|i| {
             let inv_rho2 = 1.0 / (rho[i] * rho[i]);
+            let fi = fb.of(i);
             let mut da_i = -gs[i] * inv_rho2;
             for pair in fb.of(i) {
                 da_i -= psi * inv_rho0_2 * (pair.w / wb[pair.k as usize]) * pair.grad;
@@ -406,11 +405,16 @@ impl CpuIisph {
             for pair in ff.of(i) {
                 let j = pair.k as usize;
                 let mut da_j = m * inv_rho2 * pair.grad;
+                // The wall samples near both j and i: both lists are in ascending slot order,
+                // so a merge finds them, and i's own list already holds W_bi (the same value
+                // a search would compute: W depends on the distance only).
+                let mut q = 0;
                 for bp in fb.of(j) {
-                    let s = bp.k as usize;
-                    let r2 = (xb[s] - x[i]).length_squared();
-                    if r2 < h2 {
-                        let w_bi = kernel.w(r2.sqrt()) / wb[s];
+                    while q < fi.len() && fi[q].k < bp.k {
+                        q += 1;
+                    }
+                    if q < fi.len() && fi[q].k == bp.k {
+                        let w_bi = fi[q].w / wb[bp.k as usize];
                         da_j -= psi * inv_rho0_2 * w_bi * bp.grad;
                     }
                 }
