@@ -380,3 +380,24 @@ fn an_unwritable_output_folder_is_refused_before_running() {
     assert_eq!(std::fs::read(&blocker).unwrap(), b"keep me");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// `wgsph bench --json` prints one row per configuration with the cost and the stage split.
+#[test]
+fn bench_prints_rows_with_costs_and_stages() {
+    let dir = temp_dir("bench");
+    let scene = write_scene(&dir, TINY);
+    let o = wgsph()
+        .args(["bench", scene.to_str().unwrap(), "--backend", "cpu", "--steps", "3", "--warmup", "1", "--json"])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = String::from_utf8_lossy(&o.stdout);
+    let row: serde_json::Value = serde_json::from_str(text.lines().next().unwrap()).unwrap();
+    assert_eq!(row["backend"], "cpu");
+    assert_eq!(row["fluid_particles"], 90);
+    assert_eq!(row["steps"], 3);
+    assert!(row["ms_per_step"].as_f64().unwrap() > 0.0);
+    let shares: f64 = row["stages"].as_array().unwrap().iter().map(|s| s[1].as_f64().unwrap()).sum();
+    assert!(shares > 0.5 && shares <= 1.0 + 1e-6, "the stages cover the step time: {shares}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
