@@ -3,8 +3,8 @@
 
 use std::io::IsTerminal;
 use std::path::PathBuf;
-use std::sync::atomic::{AtomicBool, Ordering};
 use std::process::ExitCode;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 use clap::{Parser, Subcommand, ValueEnum};
 
@@ -78,6 +78,10 @@ struct BenchArgs {
     /// η, overriding solver.max_density_error.
     #[arg(long)]
     eta: Option<f64>,
+    /// Exactly N Jacobi iterations per step (min = max = N), to compare cost per particle at
+    /// equal work across sizes.
+    #[arg(long)]
+    iterations: Option<u32>,
     /// Print JSON rows instead of the table.
     #[arg(long)]
     json: bool,
@@ -209,11 +213,21 @@ fn sweep(args: SweepArgs) -> wgsph::Result<()> {
         if args.quick { " --quick" } else { "" },
         std::env::consts::ARCH,
         rayon::current_num_threads(),
-        if backend == Backend::Cpu { ", CPU path" } else { "" }
+        if backend == Backend::Cpu {
+            ", CPU path"
+        } else {
+            ""
+        }
     );
     wgsph::sweep::write(&out, &rows, &scene, &machine)?;
-    print!("{}", wgsph::sweep::markdown(&rows, 2.0 * scene.physics.particle_radius));
-    eprintln!("sweep.csv, sweep.md and speed_vs_error.png are in {}", out.display());
+    print!(
+        "{}",
+        wgsph::sweep::markdown(&rows, 2.0 * scene.physics.particle_radius)
+    );
+    eprintln!(
+        "sweep.csv, sweep.md and speed_vs_error.png are in {}",
+        out.display()
+    );
     Ok(())
 }
 
@@ -221,6 +235,10 @@ fn bench(args: BenchArgs) -> wgsph::Result<()> {
     let mut scene = Scene::load(&args.scene)?;
     if let Some(eta) = args.eta {
         scene.solver.max_density_error = eta;
+    }
+    if let Some(n) = args.iterations {
+        scene.solver.min_iterations = n;
+        scene.solver.max_iterations = n;
     }
     scene.validate(&scene.name.clone())?;
     let sizes: Vec<Option<usize>> = if args.particles.is_empty() {

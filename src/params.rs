@@ -119,7 +119,11 @@ impl Params {
             inv_cell_size: 1.0 / h,
             kernel_k: 0.0,
             kernel_l: 0.0,
-            method: if s.method == "wcsph" { METHOD_WCSPH } else { METHOD_IISPH },
+            method: if s.method == "wcsph" {
+                METHOD_WCSPH
+            } else {
+                METHOD_IISPH
+            },
             equation: (s.equation == "linear") as u32,
             stiffness: s.eos_stiffness(scene) as f32,
             sound_speed: s.sound_speed(scene) as f32,

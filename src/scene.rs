@@ -216,10 +216,24 @@ impl SolverSettings {
         if let Some(c) = self.speed_of_sound {
             c
         } else if let Some(k) = self.stiffness {
-            if tait { (7.0 * k / rho0).sqrt() } else { (k / rho0).sqrt() }
+            if tait {
+                (7.0 * k / rho0).sqrt()
+            } else {
+                (k / rho0).sqrt()
+            }
         } else {
-            let g = scene.physics.gravity.iter().map(|v| v * v).sum::<f64>().sqrt();
-            let h = scene.fluid.iter().map(|b| b.max[1] - b.min[1]).fold(0.0, f64::max);
+            let g = scene
+                .physics
+                .gravity
+                .iter()
+                .map(|v| v * v)
+                .sum::<f64>()
+                .sqrt();
+            let h = scene
+                .fluid
+                .iter()
+                .map(|b| b.max[1] - b.min[1])
+                .fold(0.0, f64::max);
             10.0 * (2.0 * g * h).sqrt().max(0.1)
         }
     }
@@ -231,7 +245,11 @@ impl SolverSettings {
         }
         let c = self.sound_speed(scene);
         let rho0 = scene.physics.rest_density;
-        if self.equation == "linear" { rho0 * c * c } else { rho0 * c * c / 7.0 }
+        if self.equation == "linear" {
+            rho0 * c * c
+        } else {
+            rho0 * c * c / 7.0
+        }
     }
 }
 
@@ -459,7 +477,10 @@ impl Scene {
             if s.speed_of_sound.is_some() && s.stiffness.is_some() {
                 return fail("give solver.speed_of_sound or solver.stiffness, not both".into());
             }
-            for (name, v) in [("speed_of_sound", s.speed_of_sound), ("stiffness", s.stiffness)] {
+            for (name, v) in [
+                ("speed_of_sound", s.speed_of_sound),
+                ("stiffness", s.stiffness),
+            ] {
                 if let Some(v) = v {
                     if !(v.is_finite() && v > 0.0) {
                         return fail(format!("solver.{name} = {v} must be positive"));
@@ -560,11 +581,16 @@ impl Scene {
         }
         if let Some([lo, hi]) = r.range {
             if !(lo.is_finite() && hi.is_finite() && lo < hi) {
-                return fail(format!("render.range = [{lo}, {hi}] needs finite min < max"));
+                return fail(format!(
+                    "render.range = [{lo}, {hi}] needs finite min < max"
+                ));
             }
         }
         if !(r.fov.is_finite() && r.fov > 1.0 && r.fov < 170.0) {
-            return fail(format!("render.fov = {} must be between 1 and 170 degrees", r.fov));
+            return fail(format!(
+                "render.fov = {} must be between 1 and 170 degrees",
+                r.fov
+            ));
         }
         let finite3 = |v: &Option<[f64; 3]>| v.is_none_or(|v| v.iter().all(|c| c.is_finite()));
         if !finite3(&r.eye) || !finite3(&r.target) {

@@ -5,11 +5,11 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
 use crate::cpu::CpuIisph;
-use crate::gpu::{AdapterInfo, GpuContext, GpuIisph};
 use crate::error::Result;
-use crate::export::stats::{FrameRow, StatsWriter, Summary};
 use crate::export::checkpoint::{self, RunState};
+use crate::export::stats::{FrameRow, StatsWriter, Summary};
 use crate::export::{plots, ply, png, stats, vtk, Attributes, RunFolder};
+use crate::gpu::{AdapterInfo, GpuContext, GpuIisph};
 use crate::params::Params;
 use crate::sampling::{sample, Sampled};
 use crate::scene::Scene;
@@ -253,7 +253,14 @@ impl Simulation {
             let stop = opts.interrupt.is_some_and(|f| f.load(Ordering::Relaxed));
             let due = next_checkpoint.is_some_and(|c| t >= c - 1e-9);
             if let (Some(f), true) = (folder, stop || due) {
-                self.write_checkpoint(f, frame, escaped, wall0 + start.elapsed().as_secs_f64(), &acc, &interval)?;
+                self.write_checkpoint(
+                    f,
+                    frame,
+                    escaped,
+                    wall0 + start.elapsed().as_secs_f64(),
+                    &acc,
+                    &interval,
+                )?;
                 if let (Some(every), Some(c)) = (opts.checkpoint_every, next_checkpoint.as_mut()) {
                     while *c <= t + 1e-9 {
                         *c += every;
@@ -355,11 +362,17 @@ impl Simulation {
             let path = out.folder.frame_path(frame, "vtk");
             vtk::write(&path, snap, time, &out.attributes)?;
             let name = path.file_name().unwrap().to_string_lossy().to_string();
-            out.series.push(&out.folder.root.join("frames").join(SERIES), &name, time)?;
+            out.series
+                .push(&out.folder.root.join("frames").join(SERIES), &name, time)?;
         }
         if let Some(r) = &out.renderer {
             let rgb = r.render(snap, time);
-            png::write(&out.folder.frame_path(frame, "png"), &rgb, r.camera.width, r.camera.height)?;
+            png::write(
+                &out.folder.frame_path(frame, "png"),
+                &rgb,
+                r.camera.width,
+                r.camera.height,
+            )?;
         }
         let (ke, pe) = self.energies(snap);
         let max_speed = snap
@@ -413,7 +426,12 @@ struct Outputs {
 }
 
 impl Outputs {
-    fn open(folder: &RunFolder, scene: &Scene, resumed: bool, next_frame: usize) -> Result<Outputs> {
+    fn open(
+        folder: &RunFolder,
+        scene: &Scene,
+        resumed: bool,
+        next_frame: usize,
+    ) -> Result<Outputs> {
         let stats_path = folder.root.join("stats.csv");
         let (stats, rows) = if resumed {
             StatsWriter::resume(&stats_path, next_frame)?
@@ -421,7 +439,11 @@ impl Outputs {
             (StatsWriter::create(&stats_path)?, Vec::new())
         };
         let series_path = folder.root.join("frames").join(SERIES);
-        let series = if resumed { vtk::Series::load(&series_path) } else { vtk::Series::new() };
+        let series = if resumed {
+            vtk::Series::load(&series_path)
+        } else {
+            vtk::Series::new()
+        };
         Ok(Outputs {
             folder: RunFolder {
                 root: folder.root.clone(),
@@ -430,7 +452,10 @@ impl Outputs {
             stats,
             rows,
             series,
-            renderer: scene.output.has_format("png").then(|| png::Renderer::new(scene)),
+            renderer: scene
+                .output
+                .has_format("png")
+                .then(|| png::Renderer::new(scene)),
         })
     }
 
@@ -448,7 +473,13 @@ impl Outputs {
             // m frames evenly spread over the run, the first and the last included.
             let m = n.min(frames);
             let picks: Vec<usize> = (0..m)
-                .map(|k| if m > 1 { (k * last + (m - 1) / 2) / (m - 1) } else { last })
+                .map(|k| {
+                    if m > 1 {
+                        (k * last + (m - 1) / 2) / (m - 1)
+                    } else {
+                        last
+                    }
+                })
                 .collect();
             let mut thumbs = Vec::new();
             let (mut w, mut h) = (0, 0);

@@ -93,8 +93,18 @@ fn front(xs: &mut [f32]) -> f64 {
 }
 
 fn reference_speed(scene: &Scene) -> f64 {
-    let g = scene.physics.gravity.iter().map(|v| v * v).sum::<f64>().sqrt();
-    let h = scene.fluid.iter().map(|b| b.max[1] - b.min[1]).fold(0.0, f64::max);
+    let g = scene
+        .physics
+        .gravity
+        .iter()
+        .map(|v| v * v)
+        .sum::<f64>()
+        .sqrt();
+    let h = scene
+        .fluid
+        .iter()
+        .map(|b| b.max[1] - b.min[1])
+        .fold(0.0, f64::max);
     (2.0 * g * h).sqrt().max(0.01)
 }
 
@@ -267,18 +277,29 @@ fn draw(
     let panels = root.split_evenly((1, 2));
     let cost = |r: &SweepRow| r.wall_per_sim_second.max(1e-3);
     let measures: [(&str, fn(&SweepRow) -> f64); 2] = [
-        ("largest particle compression over the run", |r| r.density_error_max.max(1e-6)),
-        ("mean compression, averaged over steps", |r| r.density_error_mean.max(1e-6)),
+        ("largest particle compression over the run", |r| {
+            r.density_error_max.max(1e-6)
+        }),
+        ("mean compression, averaged over steps", |r| {
+            r.density_error_mean.max(1e-6)
+        }),
     ];
     for (panel, (name, err)) in panels.iter().zip(measures) {
-        let (c0, c1) = rows.iter().fold((f64::MAX, 0.0f64), |(a, b), r| (a.min(cost(r)), b.max(cost(r))));
-        let (e0, e1) = rows.iter().fold((f64::MAX, 0.0f64), |(a, b), r| (a.min(err(r)), b.max(err(r))));
+        let (c0, c1) = rows.iter().fold((f64::MAX, 0.0f64), |(a, b), r| {
+            (a.min(cost(r)), b.max(cost(r)))
+        });
+        let (e0, e1) = rows.iter().fold((f64::MAX, 0.0f64), |(a, b), r| {
+            (a.min(err(r)), b.max(err(r)))
+        });
         let mut chart = ChartBuilder::on(panel)
             .caption(name, ("sans-serif", 16))
             .margin(12)
             .x_label_area_size(40)
             .y_label_area_size(60)
-            .build_cartesian_2d((c0 / 1.5..c1 * 1.5).log_scale(), (e0 / 1.5..e1 * 1.5).log_scale())?;
+            .build_cartesian_2d(
+                (c0 / 1.5..c1 * 1.5).log_scale(),
+                (e0 / 1.5..e1 * 1.5).log_scale(),
+            )?;
         chart
             .configure_mesh()
             .x_desc("wall seconds per simulated second (log)")
@@ -295,20 +316,36 @@ fn draw(
                     && (cost(o) < cost(&rows[i]) || err(o) < err(&rows[i]))
             })
         };
-        let mut front: Vec<(f64, f64)> =
-            (0..rows.len()).filter(|&i| on_front(i)).map(|i| (cost(&rows[i]), err(&rows[i]))).collect();
+        let mut front: Vec<(f64, f64)> = (0..rows.len())
+            .filter(|&i| on_front(i))
+            .map(|i| (cost(&rows[i]), err(&rows[i])))
+            .collect();
         front.sort_by(|a, b| a.0.total_cmp(&b.0));
         chart
-            .draw_series(LineSeries::new(front.clone(), RGBColor(120, 120, 120).stroke_width(2)))?
+            .draw_series(LineSeries::new(
+                front.clone(),
+                RGBColor(120, 120, 120).stroke_width(2),
+            ))?
             .label("Pareto front")
             .legend(|(x, y)| PathElement::new([(x, y), (x + 16, y)], RGBColor(120, 120, 120)));
-        chart.draw_series(front.iter().map(|&p| Circle::new(p, 9, BLACK.stroke_width(1))))?;
+        chart.draw_series(
+            front
+                .iter()
+                .map(|&p| Circle::new(p, 9, BLACK.stroke_width(1))),
+        )?;
         for (solver, color) in [("iisph", BLUE), ("wcsph", RED)] {
-            let pts: Vec<(f64, f64)> =
-                rows.iter().filter(|r| r.solver == solver).map(|r| (cost(r), err(r))).collect();
+            let pts: Vec<(f64, f64)> = rows
+                .iter()
+                .filter(|r| r.solver == solver)
+                .map(|r| (cost(r), err(r)))
+                .collect();
             chart
                 .draw_series(pts.iter().map(|&p| Circle::new(p, 5, color.filled())))?
-                .label(if solver == "iisph" { "IISPH (η, CFL λ)" } else { "WCSPH (c, CFL λ)" })
+                .label(if solver == "iisph" {
+                    "IISPH (η, CFL λ)"
+                } else {
+                    "WCSPH (c, CFL λ)"
+                })
                 .legend(move |(x, y)| Circle::new((x + 8, y), 5, color.filled()));
             for r in rows.iter().filter(|r| r.solver == solver) {
                 chart.draw_series(std::iter::once(Text::new(
@@ -318,7 +355,11 @@ fn draw(
                 )))?;
             }
         }
-        chart.configure_series_labels().border_style(BLACK).background_style(WHITE).draw()?;
+        chart
+            .configure_series_labels()
+            .border_style(BLACK)
+            .background_style(WHITE)
+            .draw()?;
     }
     root.present()?;
     Ok(())

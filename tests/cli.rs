@@ -224,7 +224,10 @@ fn bad_scenes_get_one_clear_line() {
         ),
         (
             "obstacle-covers-fluid",
-            TINY.replace("[physics]", "[[obstacle]]\nmin = [0.0, 0.0, 0.0]\nmax = [0.06, 0.07, 0.03]\n[physics]"),
+            TINY.replace(
+                "[physics]",
+                "[[obstacle]]\nmin = [0.0, 0.0, 0.0]\nmax = [0.06, 0.07, 0.03]\n[physics]",
+            ),
             &["no fluid particle is left", "obstacles"],
         ),
         (
@@ -239,7 +242,10 @@ fn bad_scenes_get_one_clear_line() {
         ),
         (
             "wcsph-negative-sound",
-            TINY.replace("[physics]", "[solver]\nmethod = \"wcsph\"\nspeed_of_sound = -3.0\n[physics]"),
+            TINY.replace(
+                "[physics]",
+                "[solver]\nmethod = \"wcsph\"\nspeed_of_sound = -3.0\n[physics]",
+            ),
             &["speed_of_sound", "-3"],
         ),
         (
@@ -302,7 +308,10 @@ fn gpu_required() -> bool {
 #[test]
 fn backend_gpu_runs_and_names_the_adapter() {
     if wgsph::gpu::GpuContext::new().ok().flatten().is_none() {
-        assert!(!gpu_required(), "WGSPH_REQUIRE_GPU=1 but no GPU adapter exists");
+        assert!(
+            !gpu_required(),
+            "WGSPH_REQUIRE_GPU=1 but no GPU adapter exists"
+        );
         eprintln!("skipped: no GPU adapter");
         return;
     }
@@ -310,7 +319,14 @@ fn backend_gpu_runs_and_names_the_adapter() {
     let scene = write_scene(&dir, TINY);
     let out = dir.join("out");
     let o = wgsph()
-        .args(["run", scene.to_str().unwrap(), "--backend", "gpu", "--out", out.to_str().unwrap()])
+        .args([
+            "run",
+            scene.to_str().unwrap(),
+            "--backend",
+            "gpu",
+            "--out",
+            out.to_str().unwrap(),
+        ])
         .output()
         .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
@@ -320,7 +336,10 @@ fn backend_gpu_runs_and_names_the_adapter() {
     let adapter = summary.adapter.expect("summary.json names the adapter");
     assert!(!adapter.name.is_empty() && !adapter.backend.is_empty());
     let stderr = String::from_utf8_lossy(&o.stderr);
-    assert!(stderr.contains(&adapter.name), "the run says which adapter: {stderr}");
+    assert!(
+        stderr.contains(&adapter.name),
+        "the run says which adapter: {stderr}"
+    );
     assert_eq!(summary.frames, 6);
     let frame = decode(&std::fs::read(out.join("frames/frame_00005.ply")).unwrap()).unwrap();
     assert_eq!(frame.rows.len(), 90);
@@ -334,26 +353,48 @@ fn without_an_adapter_gpu_is_an_error_and_auto_falls_back() {
     let dir = temp_dir("noadapter");
     let scene = write_scene(&dir, TINY);
     let out = dir.join("out");
-    let missing = if cfg!(target_os = "macos") { "dx12" } else { "metal" };
+    let missing = if cfg!(target_os = "macos") {
+        "dx12"
+    } else {
+        "metal"
+    };
     let o = wgsph()
         .env("WGPU_BACKEND", missing)
-        .args(["run", scene.to_str().unwrap(), "--backend", "gpu", "--out", out.to_str().unwrap()])
+        .args([
+            "run",
+            scene.to_str().unwrap(),
+            "--backend",
+            "gpu",
+            "--out",
+            out.to_str().unwrap(),
+        ])
         .output()
         .unwrap();
     assert!(!o.status.success());
     let stderr = String::from_utf8_lossy(&o.stderr);
-    assert!(stderr.contains("no GPU adapter") && stderr.contains("--backend cpu"), "{stderr}");
+    assert!(
+        stderr.contains("no GPU adapter") && stderr.contains("--backend cpu"),
+        "{stderr}"
+    );
     assert!(!stderr.contains("panicked"), "{stderr}");
     assert!(!out.exists(), "nothing is written on a refused run");
 
     let o = wgsph()
         .env("WGPU_BACKEND", missing)
-        .args(["run", scene.to_str().unwrap(), "--out", out.to_str().unwrap()])
+        .args([
+            "run",
+            scene.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ])
         .output()
         .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let stderr = String::from_utf8_lossy(&o.stderr);
-    assert!(stderr.contains("note: no GPU adapter found; running on the CPU path"), "{stderr}");
+    assert!(
+        stderr.contains("note: no GPU adapter found; running on the CPU path"),
+        "{stderr}"
+    );
     let summary: Summary =
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     assert_eq!(summary.backend, "cpu");
@@ -371,12 +412,22 @@ fn an_unwritable_output_folder_is_refused_before_running() {
     std::fs::write(&blocker, b"keep me").unwrap();
     let out = blocker.join("run");
     let o = wgsph()
-        .args(["run", scene.to_str().unwrap(), "--backend", "cpu", "--out", out.to_str().unwrap()])
+        .args([
+            "run",
+            scene.to_str().unwrap(),
+            "--backend",
+            "cpu",
+            "--out",
+            out.to_str().unwrap(),
+        ])
         .output()
         .unwrap();
     assert!(!o.status.success());
     let err = String::from_utf8_lossy(&o.stderr);
-    assert!(err.starts_with("error: ") && err.contains("--out") && !err.contains("panicked"), "{err}");
+    assert!(
+        err.starts_with("error: ") && err.contains("--out") && !err.contains("panicked"),
+        "{err}"
+    );
     assert_eq!(std::fs::read(&blocker).unwrap(), b"keep me");
     let _ = std::fs::remove_dir_all(&dir);
 }
@@ -387,7 +438,17 @@ fn bench_prints_rows_with_costs_and_stages() {
     let dir = temp_dir("bench");
     let scene = write_scene(&dir, TINY);
     let o = wgsph()
-        .args(["bench", scene.to_str().unwrap(), "--backend", "cpu", "--steps", "3", "--warmup", "1", "--json"])
+        .args([
+            "bench",
+            scene.to_str().unwrap(),
+            "--backend",
+            "cpu",
+            "--steps",
+            "3",
+            "--warmup",
+            "1",
+            "--json",
+        ])
         .output()
         .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
@@ -397,7 +458,15 @@ fn bench_prints_rows_with_costs_and_stages() {
     assert_eq!(row["fluid_particles"], 90);
     assert_eq!(row["steps"], 3);
     assert!(row["ms_per_step"].as_f64().unwrap() > 0.0);
-    let shares: f64 = row["stages"].as_array().unwrap().iter().map(|s| s[1].as_f64().unwrap()).sum();
-    assert!(shares > 0.5 && shares <= 1.0 + 1e-6, "the stages cover the step time: {shares}");
+    let shares: f64 = row["stages"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| s[1].as_f64().unwrap())
+        .sum();
+    assert!(
+        shares > 0.5 && shares <= 1.0 + 1e-6,
+        "the stages cover the step time: {shares}"
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }

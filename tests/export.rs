@@ -89,7 +89,16 @@ fn independent_readers_load_vtk_and_ply_frames_with_the_simulators_values() {
     let mut reference = Vec::with_capacity(n * 32);
     for i in 0..n {
         let (x, v) = (snap.positions[i], snap.velocities[i]);
-        for f in [x.x, x.y, x.z, v.x, v.y, v.z, snap.densities[i], snap.pressures[i]] {
+        for f in [
+            x.x,
+            x.y,
+            x.z,
+            v.x,
+            v.y,
+            v.z,
+            snap.densities[i],
+            snap.pressures[i],
+        ] {
             reference.extend_from_slice(&f.to_le_bytes());
         }
     }
@@ -103,7 +112,10 @@ fn independent_readers_load_vtk_and_ply_frames_with_the_simulators_values() {
         .output()
         .is_ok_and(|o| o.status.success());
     if !have {
-        assert!(!required, "WGSPH_REQUIRE_READERS=1 but {python} cannot import meshio, plyfile and numpy");
+        assert!(
+            !required,
+            "WGSPH_REQUIRE_READERS=1 but {python} cannot import meshio, plyfile and numpy"
+        );
         eprintln!("skipped: {python} lacks meshio/plyfile (pip install meshio plyfile; WGSPH_PYTHON selects the interpreter)");
         return;
     }
@@ -116,7 +128,11 @@ fn independent_readers_load_vtk_and_ply_frames_with_the_simulators_values() {
         .arg(n.to_string())
         .output()
         .unwrap();
-    let text = format!("{}{}", String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr));
+    let text = format!(
+        "{}{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    );
     assert!(o.status.success(), "third-party readers disagree:\n{text}");
     eprintln!("{text}");
     let _ = std::fs::remove_dir_all(&dir);
@@ -127,9 +143,18 @@ fn png_frames_have_the_size_asked_for_and_show_the_fluid() {
     let dir = temp_dir("png");
     let scene = write_scene(&dir, TINY);
     let out = dir.join("run");
-    run_ok(&["run", scene.to_str().unwrap(), "--backend", "cpu", "--out", out.to_str().unwrap(), "--quiet"]);
+    run_ok(&[
+        "run",
+        scene.to_str().unwrap(),
+        "--backend",
+        "cpu",
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+    ]);
     for k in [0, 5] {
-        let (rgb, w, h) = wgsph::export::png::read(&out.join(format!("frames/frame_{k:05}.png"))).unwrap();
+        let (rgb, w, h) =
+            wgsph::export::png::read(&out.join(format!("frames/frame_{k:05}.png"))).unwrap();
         assert_eq!((w, h), (320, 180));
         // The background and the box edges are grey; the fluid is coloured (viridis). Count
         // coloured pixels left of the colour bar.
@@ -157,15 +182,36 @@ fn attributes_can_be_left_out_of_frames() {
     let scene = write_scene(&dir, TINY);
     let out = dir.join("run");
     run_ok(&[
-        "run", scene.to_str().unwrap(), "--backend", "cpu", "--out", out.to_str().unwrap(),
-        "--format", "ply,vtk", "--attributes", "pressure", "--quiet", "--end-time", "0.02",
+        "run",
+        scene.to_str().unwrap(),
+        "--backend",
+        "cpu",
+        "--out",
+        out.to_str().unwrap(),
+        "--format",
+        "ply,vtk",
+        "--attributes",
+        "pressure",
+        "--quiet",
+        "--end-time",
+        "0.02",
     ]);
     let ply = std::fs::read(out.join("frames/frame_00001.ply")).unwrap();
-    let header = String::from_utf8_lossy(&ply[..ply.windows(10).position(|w| w == b"end_header").unwrap()]);
-    assert!(header.contains("property float pressure") && !header.contains("vx") && !header.contains(" id"), "{header}");
+    let header =
+        String::from_utf8_lossy(&ply[..ply.windows(10).position(|w| w == b"end_header").unwrap()]);
+    assert!(
+        header.contains("property float pressure")
+            && !header.contains("vx")
+            && !header.contains(" id"),
+        "{header}"
+    );
     let vtk = std::fs::read(out.join("frames/frame_00001.vtk")).unwrap();
     let text = String::from_utf8_lossy(&vtk);
-    assert!(text.contains("SCALARS pressure") && !text.contains("velocity") && !text.contains("SCALARS density"));
+    assert!(
+        text.contains("SCALARS pressure")
+            && !text.contains("velocity")
+            && !text.contains("SCALARS density")
+    );
     assert!(!out.join("frames/frame_00001.png").exists());
     let _ = std::fs::remove_dir_all(&dir);
 }
@@ -176,14 +222,51 @@ fn attributes_can_be_left_out_of_frames() {
 #[test]
 fn a_resumed_run_ends_with_the_bytes_of_an_uninterrupted_one() {
     let dir = temp_dir("resume");
-    let scene = write_scene(&dir, &TINY.replace("[\"ply\", \"vtk\", \"png\"]", "[\"ply\", \"vtk\"]"));
+    let scene = write_scene(
+        &dir,
+        &TINY.replace("[\"ply\", \"vtk\", \"png\"]", "[\"ply\", \"vtk\"]"),
+    );
     let (whole, half) = (dir.join("whole"), dir.join("half"));
-    run_ok(&["run", scene.to_str().unwrap(), "--backend", "cpu", "--out", whole.to_str().unwrap(), "--quiet", "--end-time", "0.12"]);
-    run_ok(&["run", scene.to_str().unwrap(), "--backend", "cpu", "--out", half.to_str().unwrap(), "--quiet", "--end-time", "0.06"]);
+    run_ok(&[
+        "run",
+        scene.to_str().unwrap(),
+        "--backend",
+        "cpu",
+        "--out",
+        whole.to_str().unwrap(),
+        "--quiet",
+        "--end-time",
+        "0.12",
+    ]);
+    run_ok(&[
+        "run",
+        scene.to_str().unwrap(),
+        "--backend",
+        "cpu",
+        "--out",
+        half.to_str().unwrap(),
+        "--quiet",
+        "--end-time",
+        "0.06",
+    ]);
     assert!(!half.join("frames/frame_00004.ply").exists());
-    let stderr = run_ok(&["run", "--resume", half.to_str().unwrap(), "--backend", "cpu", "--end-time", "0.12"]);
+    let stderr = run_ok(&[
+        "run",
+        "--resume",
+        half.to_str().unwrap(),
+        "--backend",
+        "cpu",
+        "--end-time",
+        "0.12",
+    ]);
     assert!(stderr.contains("resuming"), "{stderr}");
-    for f in ["frames/frame_00004.ply", "frames/frame_00006.ply", "frames/frame_00006.vtk", "frames/frames.vtk.series", "stats.csv"] {
+    for f in [
+        "frames/frame_00004.ply",
+        "frames/frame_00006.ply",
+        "frames/frame_00006.vtk",
+        "frames/frames.vtk.series",
+        "stats.csv",
+    ] {
         assert!(
             std::fs::read(whole.join(f)).unwrap() == std::fs::read(half.join(f)).unwrap(),
             "{f} differs after resume"
@@ -192,7 +275,16 @@ fn a_resumed_run_ends_with_the_bytes_of_an_uninterrupted_one() {
     no_temp_files(&half);
     // Resuming a finished run without a later end time is refused, and touches nothing.
     let before = std::fs::read(half.join("stats.csv")).unwrap();
-    let o = wgsph().args(["run", "--resume", half.to_str().unwrap(), "--backend", "cpu"]).output().unwrap();
+    let o = wgsph()
+        .args([
+            "run",
+            "--resume",
+            half.to_str().unwrap(),
+            "--backend",
+            "cpu",
+        ])
+        .output()
+        .unwrap();
     assert!(!o.status.success());
     assert!(String::from_utf8_lossy(&o.stderr).contains("already reached"));
     assert_eq!(before, std::fs::read(half.join("stats.csv")).unwrap());
@@ -210,9 +302,24 @@ fn ctrl_c_writes_a_checkpoint_and_the_run_resumes_exactly() {
         .replace("end = 0.1", "end = 0.6");
     let scene = write_scene(&dir, &text);
     let (whole, cut) = (dir.join("whole"), dir.join("cut"));
-    run_ok(&["run", scene.to_str().unwrap(), "--backend", "cpu", "--out", whole.to_str().unwrap(), "--quiet"]);
+    run_ok(&[
+        "run",
+        scene.to_str().unwrap(),
+        "--backend",
+        "cpu",
+        "--out",
+        whole.to_str().unwrap(),
+        "--quiet",
+    ]);
     let child = wgsph()
-        .args(["run", scene.to_str().unwrap(), "--backend", "cpu", "--out", cut.to_str().unwrap()])
+        .args([
+            "run",
+            scene.to_str().unwrap(),
+            "--backend",
+            "cpu",
+            "--out",
+            cut.to_str().unwrap(),
+        ])
         .stderr(std::process::Stdio::piped())
         .stdout(std::process::Stdio::null())
         .spawn()
@@ -223,7 +330,10 @@ fn ctrl_c_writes_a_checkpoint_and_the_run_resumes_exactly() {
         assert!(started.elapsed().as_secs() < 60, "the run never started");
         std::thread::sleep(std::time::Duration::from_millis(5));
     }
-    let kill = Command::new("kill").args(["-INT", &child.id().to_string()]).status().unwrap();
+    let kill = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
     assert!(kill.success());
     let o = child.wait_with_output().unwrap();
     let stderr = String::from_utf8_lossy(&o.stderr);
@@ -233,13 +343,23 @@ fn ctrl_c_writes_a_checkpoint_and_the_run_resumes_exactly() {
         return;
     }
     assert_eq!(o.status.code(), Some(130), "{stderr}");
-    assert!(stderr.contains("Resume with: wgsph run --resume"), "{stderr}");
+    assert!(
+        stderr.contains("Resume with: wgsph run --resume"),
+        "{stderr}"
+    );
     assert!(cut.join("checkpoint.bin").exists());
     no_temp_files(&cut);
     let summary: wgsph::export::stats::Summary =
         serde_json::from_str(&std::fs::read_to_string(cut.join("summary.json")).unwrap()).unwrap();
     assert!(summary.interrupted && summary.sim_time < 0.6);
-    run_ok(&["run", "--resume", cut.to_str().unwrap(), "--backend", "cpu", "--quiet"]);
+    run_ok(&[
+        "run",
+        "--resume",
+        cut.to_str().unwrap(),
+        "--backend",
+        "cpu",
+        "--quiet",
+    ]);
     for f in ["frames/frame_00030.ply", "stats.csv"] {
         assert!(
             std::fs::read(whole.join(f)).unwrap() == std::fs::read(cut.join(f)).unwrap(),

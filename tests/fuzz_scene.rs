@@ -7,7 +7,9 @@ use wgsph::scene::{Scene, PRESETS};
 
 /// Loads, validates and (when small) samples: anything but a panic is fine.
 fn exercise(text: &str) {
-    let Ok(scene) = Scene::from_toml(text, "fuzz") else { return };
+    let Ok(scene) = Scene::from_toml(text, "fuzz") else {
+        return;
+    };
     if scene.validate("fuzz").is_err() {
         return;
     }
@@ -17,9 +19,15 @@ fn exercise(text: &str) {
     let volume: f64 = scene
         .fluid
         .iter()
-        .map(|b| (0..3).map(|a| (b.max[a] - b.min[a]).max(0.0)).product::<f64>())
+        .map(|b| {
+            (0..3)
+                .map(|a| (b.max[a] - b.min[a]).max(0.0))
+                .product::<f64>()
+        })
         .sum();
-    let domain: f64 = (0..3).map(|a| scene.domain.max[a] - scene.domain.min[a]).product();
+    let domain: f64 = (0..3)
+        .map(|a| scene.domain.max[a] - scene.domain.min[a])
+        .product();
     let d3 = (2.0 * r).powi(3);
     if volume / d3 < 20_000.0 && domain / d3 < 400_000.0 {
         let s = wgsph::sampling::sample(&scene);

@@ -59,7 +59,10 @@ fn compare_stages(label: &str, cpu: &StageData, gpu: &StageData, rho0: f32) {
     // The sort is integer work: exactly equal.
     assert_eq!(cpu.cell_start, gpu.cell_start, "{label}: cell offsets");
     assert_eq!(cpu.ids, gpu.ids, "{label}: sorted order");
-    assert_eq!(cpu.positions, gpu.positions, "{label}: positions after reorder");
+    assert_eq!(
+        cpu.positions, gpu.positions,
+        "{label}: positions after reorder"
+    );
 
     // Tolerances. f32 rounding is u = 6e-8; a sum of K ≈ 60 neighbour terms carries at most
     // ~K u ≈ 4e-6 of the sum of |terms|, and the GPU's sqrt and division may be a few ulp off
@@ -72,7 +75,10 @@ fn compare_stages(label: &str, cpu: &StageData, gpu: &StageData, rho0: f32) {
     // s_i = min(ρ0 − ρ, 0) − Δt ∇·v*: the density error plus the divergence term's rounding.
     let (d, m) = worst(&gpu.source, &cpu.source);
     eprintln!("{label}: max |Δs| = {d:.3e} (max |s| = {m:.3e})");
-    assert!(d <= 5e-6 * rho0 + 1e-5 * m, "{label}: source differs by {d}");
+    assert!(
+        d <= 5e-6 * rho0 + 1e-5 * m,
+        "{label}: source differs by {d}"
+    );
 
     // a_ii: sums of products of such sums: relative 1e-5 of its largest magnitude.
     let (d, m) = worst(&gpu.diagonal, &cpu.diagonal);
@@ -87,11 +93,22 @@ fn compare_stages(label: &str, cpu: &StageData, gpu: &StageData, rho0: f32) {
     eprintln!("{label}: max |Δp| = {d:.3e} Pa (max p = {m:.3e})");
     assert!(m > 0.0, "{label}: the test needs pressure");
     assert!(d <= 1e-4 * m, "{label}: pressure differs by {d}");
-    let ga: Vec<f32> = gpu.pressure_accel.iter().flat_map(|a| a.to_array()).collect();
-    let ca: Vec<f32> = cpu.pressure_accel.iter().flat_map(|a| a.to_array()).collect();
+    let ga: Vec<f32> = gpu
+        .pressure_accel
+        .iter()
+        .flat_map(|a| a.to_array())
+        .collect();
+    let ca: Vec<f32> = cpu
+        .pressure_accel
+        .iter()
+        .flat_map(|a| a.to_array())
+        .collect();
     let (d, m) = worst(&ga, &ca);
     eprintln!("{label}: max |Δa^p| = {d:.3e} m/s² (max {m:.3e})");
-    assert!(d <= 1e-4 * m, "{label}: pressure acceleration differs by {d}");
+    assert!(
+        d <= 1e-4 * m,
+        "{label}: pressure acceleration differs by {d}"
+    );
 }
 
 fn per_stage(text: &str, label: &str) {
@@ -126,11 +143,18 @@ fn one_whole_step_matches_the_cpu() {
     let a = cpu.step(1.0).unwrap();
     let b = gpu.step(1.0).unwrap();
     eprintln!("cpu {a:?}\ngpu {b:?}");
-    assert!((a.dt - b.dt).abs() <= 1e-6 * a.dt, "Δt {} vs {}", a.dt, b.dt);
+    assert!(
+        (a.dt - b.dt).abs() <= 1e-6 * a.dt,
+        "Δt {} vs {}",
+        a.dt,
+        b.dt
+    );
     assert_eq!(a.iterations, b.iterations);
     assert_eq!(a.escaped, b.escaped);
     assert_eq!(a.retries, b.retries);
-    assert!((a.density_error_mean - b.density_error_mean).abs() <= 0.05 * a.density_error_mean + 1e-7);
+    assert!(
+        (a.density_error_mean - b.density_error_mean).abs() <= 0.05 * a.density_error_mean + 1e-7
+    );
     let (sa, sb) = (cpu.snapshot().unwrap(), gpu.snapshot().unwrap());
     let dx = sa
         .positions
@@ -147,7 +171,10 @@ fn one_whole_step_matches_the_cpu() {
     eprintln!("after one step: max |Δx| = {dx:.3e} m, max |Δv| = {dv:.3e} m/s");
     // Δx = Δt Δv, and Δv comes from a^p's relative 1e-3 bound times Δt.
     assert!(dx <= 1e-3 * params.spacing(), "positions differ by {dx}");
-    assert!(dv <= 1e-3 * b.max_speed as f32 + 1e-5, "velocities differ by {dv}");
+    assert!(
+        dv <= 1e-3 * b.max_speed as f32 + 1e-5,
+        "velocities differ by {dv}"
+    );
 }
 
 /// The default solver settings on a small dam break (1,800 particles, ν = 0) in a domain
@@ -181,7 +208,11 @@ fn a_200_step_dam_break_matches_the_cpu_by_statistics() {
     let Some(ctx) = gpu() else { return };
     let sc = dam_break();
     let sampled = wgsph::sampling::sample(&sc);
-    let params = wgsph::Params::new(&sc, sampled.fluid_positions.len(), sampled.boundary_positions.len());
+    let params = wgsph::Params::new(
+        &sc,
+        sampled.fluid_positions.len(),
+        sampled.boundary_positions.len(),
+    );
     let mut cpu = CpuIisph::new(params, sc.time.clone(), &sampled);
     let mut gpu = GpuIisph::new(ctx, params, sc.time.clone(), &sampled).unwrap();
     let c = run_steps(&mut cpu, 200);
@@ -192,10 +223,24 @@ fn a_200_step_dam_break_matches_the_cpu_by_statistics() {
     );
     assert_eq!(cpu.time(), gpu.time());
     assert!((c.0 - g.0).abs() <= 1.0, "iterations {} vs {}", c.0, g.0);
-    assert!((c.1 - g.1).abs() <= 0.2 * c.1, "density error {} vs {}", c.1, g.1);
-    assert!((c.2 - g.2).abs() <= params.spacing(), "front {} vs {}", c.2, g.2);
+    assert!(
+        (c.1 - g.1).abs() <= 0.2 * c.1,
+        "density error {} vs {}",
+        c.1,
+        g.1
+    );
+    assert!(
+        (c.2 - g.2).abs() <= params.spacing(),
+        "front {} vs {}",
+        c.2,
+        g.2
+    );
     // The front must have moved, or the comparison says nothing.
-    assert!(c.2 > 0.3 + 2.0 * params.spacing(), "the surge has not started: {}", c.2);
+    assert!(
+        c.2 > 0.3 + 2.0 * params.spacing(),
+        "the surge has not started: {}",
+        c.2
+    );
 }
 
 #[test]
@@ -243,7 +288,10 @@ fn a_restored_gpu_run_continues_bit_for_bit() {
 #[test]
 fn wcsph_matches_the_cpu() {
     let Some(ctx) = gpu() else { return };
-    let sc = scene(&SMALL.replace("min_iterations = 5\nmax_iterations = 5", "method = \"wcsph\""));
+    let sc = scene(&SMALL.replace(
+        "min_iterations = 5\nmax_iterations = 5",
+        "method = \"wcsph\"",
+    ));
     let (sampled, params) = disordered(&sc, 0.05, 0.1);
     assert!(params.is_wcsph());
     let mut cpu = CpuIisph::new(params, sc.time.clone(), &sampled);
@@ -253,13 +301,28 @@ fn wcsph_matches_the_cpu() {
         let (a, b) = (cpu.step(1.0).unwrap(), gpu.step(1.0).unwrap());
         assert_eq!((a.iterations, b.iterations), (0, 0));
         assert!(!a.hit_iteration_cap && !b.hit_iteration_cap);
-        assert!((a.dt - b.dt).abs() <= 1e-5 * a.dt, "Δt {} vs {}", a.dt, b.dt);
+        assert!(
+            (a.dt - b.dt).abs() <= 1e-5 * a.dt,
+            "Δt {} vs {}",
+            a.dt,
+            b.dt
+        );
         ec += a.compression_mean;
         eg += b.compression_mean;
     }
     let (sa, sb) = (cpu.snapshot().unwrap(), gpu.snapshot().unwrap());
-    let dx = sa.positions.iter().zip(&sb.positions).map(|(p, q)| (*p - *q).length()).fold(0.0f32, f32::max);
-    let dp = sa.pressures.iter().zip(&sb.pressures).map(|(p, q)| (p - q).abs()).fold(0.0f32, f32::max);
+    let dx = sa
+        .positions
+        .iter()
+        .zip(&sb.positions)
+        .map(|(p, q)| (*p - *q).length())
+        .fold(0.0f32, f32::max);
+    let dp = sa
+        .pressures
+        .iter()
+        .zip(&sb.pressures)
+        .map(|(p, q)| (p - q).abs())
+        .fold(0.0f32, f32::max);
     let pmax = sa.pressures.iter().copied().fold(0.0f32, f32::max);
     eprintln!("WCSPH after 30 steps: max |Δx| = {dx:.3e} m, max |Δp| = {dp:.3e} Pa of {pmax:.3e}, compression {ec:.4e} / {eg:.4e}");
     assert!(dx <= 1e-4 * params.spacing(), "positions differ by {dx}");

@@ -13,12 +13,22 @@ use wgsph::{Params, Snapshot, Solver};
 
 fn solver(sc: &wgsph::Scene, gpu: bool) -> Option<(Box<dyn Solver>, Params)> {
     let sampled = sample(sc);
-    let params = Params::new(sc, sampled.fluid_positions.len(), sampled.boundary_positions.len());
+    let params = Params::new(
+        sc,
+        sampled.fluid_positions.len(),
+        sampled.boundary_positions.len(),
+    );
     if gpu {
         let ctx = common::gpu()?;
-        Some((Box::new(GpuIisph::new(ctx, params, sc.time.clone(), &sampled).unwrap()), params))
+        Some((
+            Box::new(GpuIisph::new(ctx, params, sc.time.clone(), &sampled).unwrap()),
+            params,
+        ))
     } else {
-        Some((Box::new(CpuIisph::new(params, sc.time.clone(), &sampled)), params))
+        Some((
+            Box::new(CpuIisph::new(params, sc.time.clone(), &sampled)),
+            params,
+        ))
     }
 }
 
@@ -60,7 +70,8 @@ fn large_time_steps() -> Vec<(f64, f32, u32)> {
     for cfl in [0.1, 0.4, 1.0] {
         let sc = dam_break(cfl);
         let (mut s, _) = solver(&sc, false).unwrap();
-        let (mut steps, mut it, mut escaped, mut vmax, mut capped) = (0u32, 0u64, 0u32, 0.0f32, 0u32);
+        let (mut steps, mut it, mut escaped, mut vmax, mut capped) =
+            (0u32, 0u64, 0u32, 0.0f32, 0u32);
         while s.time() < sc.time.end - 1e-9 {
             let st = s.step(sc.time.end - s.time()).expect("no NaN");
             steps += 1;
@@ -100,7 +111,10 @@ fn large_time_steps_run_without_nan_and_lose_nothing() {
 fn large_time_steps_keep_speeds_below_the_ritter_bound_and_nothing_passes_walls() {
     let bound = 1.1 * 2.0 * (9.81f32 * 0.15).sqrt();
     for (cfl, vmax, escaped) in large_time_steps() {
-        assert!(vmax <= bound, "CFL {cfl}: max speed {vmax} exceeds 1.1 · 2√(g h0) = {bound}");
+        assert!(
+            vmax <= bound,
+            "CFL {cfl}: max speed {vmax} exceeds 1.1 · 2√(g h0) = {bound}"
+        );
         assert_eq!(escaped, 0, "CFL {cfl}: particles passed the walls");
     }
 }
@@ -152,7 +166,8 @@ dt_max = 0.0005
         }
         let p_ref = params.rest_density as f64 * 9.81 * h;
         // The bottom layer sits at y = d/2: its hydrostatic pressure is ρ0 g (H − d/2).
-        let ratio = bottom.iter().sum::<f64>() / bottom.len() as f64 / (p_ref * (1.0 - 0.5 * d / h));
+        let ratio =
+            bottom.iter().sum::<f64>() / bottom.len() as f64 / (p_ref * (1.0 - 0.5 * d / h));
         let iterations = it as f64 / steps as f64;
         eprintln!(
             "{layers} layers: {iterations:.1} iterations/step, bottom-layer pressure {ratio:.3} ρ0 g (H − d/2) over t ∈ [0.8, 1] s"
@@ -166,7 +181,10 @@ fn deep_columns_of_10_and_20_layers_hold_the_hydrostatic_bottom_pressure() {
     let (i10, r10) = column(10);
     let (i20, r20) = column(20);
     for (layers, r) in [(10, r10), (20, r20)] {
-        assert!((r - 1.0).abs() < 0.05, "{layers} layers: bottom pressure ratio {r}");
+        assert!(
+            (r - 1.0).abs() < 0.05,
+            "{layers} layers: bottom pressure ratio {r}"
+        );
     }
     // Jacobi's smooth mode: iterations grow with depth.
     assert!(i20 > 1.5 * i10, "iterations {i10} → {i20}");
@@ -178,7 +196,10 @@ fn deep_columns_of_10_and_20_layers_hold_the_hydrostatic_bottom_pressure() {
 #[ignore = "known problem, issue 6: a 40-layer column is 5.3 % low after 1 s of settling"]
 fn a_deep_column_of_40_layers_holds_the_hydrostatic_bottom_pressure() {
     let (_, r) = column(40);
-    assert!((r - 1.0).abs() < 0.05, "40 layers: bottom pressure ratio {r}");
+    assert!(
+        (r - 1.0).abs() < 0.05,
+        "40 layers: bottom pressure ratio {r}"
+    );
 }
 
 /// A block thrown at 4 m/s against a wall: (escapes, largest compression, front x).
@@ -239,7 +260,9 @@ fn double_dam_break_keeps_symmetry_and_loses_energy() {
     for gpu in [false, true] {
         let mut sc = wgsph::Scene::load("double-dam-break").unwrap();
         sc.time.end = if gpu { 0.3 } else { 1.0 };
-        let Some((mut s, params)) = solver(&sc, gpu) else { continue };
+        let Some((mut s, params)) = solver(&sc, gpu) else {
+            continue;
+        };
         let mut e_prev = energy(&s.snapshot().unwrap(), &params);
         let e0 = e_prev;
         let (mut worst_p, mut worst_rise) = (0.0f64, 0.0f64);
@@ -294,9 +317,16 @@ end = 0.2
         let snap = s.snapshot().unwrap();
         pmax = pmax.max(snap.pressures.iter().copied().fold(0.0, f32::max));
         let expected = 9.81 * s.time() as f32;
-        assert!((st.max_speed as f32 - expected).abs() <= 1e-3 * expected + 1e-4, "speed {} vs g t {expected}", st.max_speed);
+        assert!(
+            (st.max_speed as f32 - expected).abs() <= 1e-3 * expected + 1e-4,
+            "speed {} vs g t {expected}",
+            st.max_speed
+        );
     }
-    eprintln!("thin sheet of {} particles: max pressure {pmax:.3e} Pa over 0.2 s of free fall", s.fluid_count());
+    eprintln!(
+        "thin sheet of {} particles: max pressure {pmax:.3e} Pa over 0.2 s of free fall",
+        s.fluid_count()
+    );
     assert!(pmax < 1.0, "a sheet in free fall got pressure {pmax}");
 }
 
@@ -336,7 +366,10 @@ end = 0.3
         .min_by(|a, b| a.1.length().total_cmp(&b.1.length()))
         .unwrap();
     let err = (snap.densities[k] / rho0 - 1.0).abs();
-    eprintln!("corner particle after 0.3 s: ρ/ρ0 − 1 = {:+.3e}, {escaped} put back", snap.densities[k] / rho0 - 1.0);
+    eprintln!(
+        "corner particle after 0.3 s: ρ/ρ0 − 1 = {:+.3e}, {escaped} put back",
+        snap.densities[k] / rho0 - 1.0
+    );
     assert!(err < 0.01);
     assert_eq!(escaped, 0);
 }
@@ -384,7 +417,11 @@ dt = 0.001
         }
         let end = s.snapshot().unwrap();
         let drift = surface(&end) - top0;
-        let vmax = end.velocities.iter().map(|v| v.length()).fold(0.0f32, f32::max);
+        let vmax = end
+            .velocities
+            .iter()
+            .map(|v| v.length())
+            .fold(0.0f32, f32::max);
         eprintln!(
             "still water ({}), {steps} steps: surface drift {drift:+.2e} m (d = 0.01), largest energy change {worst_e:+.3e} J (E0 = {e0:.4} J), max |v| {vmax:.2e} m/s, worst mean density error {worst_err:.2e}, {escaped} put back",
             if gpu { "gpu" } else { "cpu" }
@@ -396,9 +433,14 @@ dt = 0.001
 #[test]
 fn still_water_does_not_drift_or_leak_for_ten_thousand_steps() {
     for gpu in [false, true] {
-        let Some((drift, _, worst_err, escaped, _)) = still_water(gpu) else { continue };
+        let Some((drift, _, worst_err, escaped, _)) = still_water(gpu) else {
+            continue;
+        };
         assert!(drift.abs() < 0.1 * 0.01, "surface drifted {drift}");
-        assert!(worst_err <= 1e-4 + 1e-9, "density error {worst_err} above η");
+        assert!(
+            worst_err <= 1e-4 + 1e-9,
+            "density error {worst_err} above η"
+        );
         assert_eq!(escaped, 0);
     }
 }

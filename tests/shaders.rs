@@ -65,11 +65,32 @@ fn wgsl_structs_match_their_rust_twins() {
     let rust = offset_of_all!(
         wgsph::Params,
         [
-            gravity, grid_origin, grid_dims, domain_min, domain_max, particle_radius,
-            support_radius, particle_mass, rest_density, viscosity, omega, max_density_error,
-            warm_start, gradient_correction, error_measure, min_iterations, max_iterations,
-            fluid_count, boundary_count, inv_cell_size, kernel_k, kernel_l, method, equation,
-            stiffness, sound_speed
+            gravity,
+            grid_origin,
+            grid_dims,
+            domain_min,
+            domain_max,
+            particle_radius,
+            support_radius,
+            particle_mass,
+            rest_density,
+            viscosity,
+            omega,
+            max_density_error,
+            warm_start,
+            gradient_correction,
+            error_measure,
+            min_iterations,
+            max_iterations,
+            fluid_count,
+            boundary_count,
+            inv_cell_size,
+            kernel_k,
+            kernel_l,
+            method,
+            equation,
+            stiffness,
+            sound_speed
         ]
     );
     for (name, offset) in &rust {
@@ -83,12 +104,18 @@ fn wgsl_structs_match_their_rust_twins() {
     assert_eq!(members.len(), rust.len() + 3);
 
     let (size, members) = layout(&module, "StepUniform");
-    assert_eq!(size as usize, std::mem::size_of::<wgsph::gpu::iisph::StepUniform>());
+    assert_eq!(
+        size as usize,
+        std::mem::size_of::<wgsph::gpu::iisph::StepUniform>()
+    );
     let rust = offset_of_all!(wgsph::gpu::iisph::StepUniform, [dt, sub_dt, tiny, finish]);
     assert_eq!(members, rust);
 
     let (size, members) = layout(&module, "ScanLevel");
-    assert_eq!(size as usize, std::mem::size_of::<wgsph::gpu::iisph::ScanLevel>());
+    assert_eq!(
+        size as usize,
+        std::mem::size_of::<wgsph::gpu::iisph::ScanLevel>()
+    );
     let rust = offset_of_all!(wgsph::gpu::iisph::ScanLevel, [count, offset, sums, _pad]);
     assert_eq!(members, rust);
 }

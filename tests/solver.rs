@@ -84,7 +84,12 @@ fn a_free_falling_block_has_no_pressure() {
         }
     }
     // 50 ms of fall: 12 mm, and no wall is within reach yet.
-    assert!(solver.snapshot().unwrap().positions.iter().all(|x| x.y > 0.1));
+    assert!(solver
+        .snapshot()
+        .unwrap()
+        .positions
+        .iter()
+        .all(|x| x.y > 0.1));
 }
 
 #[test]

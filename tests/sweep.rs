@@ -26,7 +26,13 @@ fn quick_sweep_writes_its_report_and_errors_fall_with_eta_and_c() {
     std::fs::write(&scene, TINY).unwrap();
     let out = dir.join("out");
     let o = Command::new(env!("CARGO_BIN_EXE_wgsph"))
-        .args(["sweep", scene.to_str().unwrap(), "--quick", "--out", out.to_str().unwrap()])
+        .args([
+            "sweep",
+            scene.to_str().unwrap(),
+            "--quick",
+            "--out",
+            out.to_str().unwrap(),
+        ])
         .output()
         .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
@@ -34,28 +40,50 @@ fn quick_sweep_writes_its_report_and_errors_fall_with_eta_and_c() {
     let mut lines = csv.lines();
     let header: Vec<&str> = lines.next().unwrap().split(',').collect();
     for col in [
-        "solver", "setting", "cfl", "steps", "dt_mean", "iterations_mean", "iterations_max",
-        "density_error_mean", "density_error_max", "deviation", "wall_per_sim_second",
+        "solver",
+        "setting",
+        "cfl",
+        "steps",
+        "dt_mean",
+        "iterations_mean",
+        "iterations_max",
+        "density_error_mean",
+        "density_error_max",
+        "deviation",
+        "wall_per_sim_second",
     ] {
         assert!(header.contains(&col), "column {col} missing");
     }
-    let rows: Vec<Vec<String>> = lines.map(|l| l.split(',').map(String::from).collect()).collect();
+    let rows: Vec<Vec<String>> = lines
+        .map(|l| l.split(',').map(String::from).collect())
+        .collect();
     assert_eq!(rows.len(), 9, "3 η × 2 CFL + 3 speeds of sound");
     let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
     let num = |r: &Vec<String>, name: &str| r[col(name)].parse::<f64>().unwrap();
     let pick = |solver: &str, cfl: f64| -> Vec<&Vec<String>> {
-        rows.iter().filter(|r| r[0] == solver && num(r, "cfl") == cfl).collect()
+        rows.iter()
+            .filter(|r| r[0] == solver && num(r, "cfl") == cfl)
+            .collect()
     };
     // IISPH at λ = 0.4, η = 1 %, 0.1 %, 0.01 %: mean compression falls, iterations rise.
     let iisph = pick("iisph", 0.4);
     for w in iisph.windows(2) {
-        assert!(num(w[1], "density_error_mean") < num(w[0], "density_error_mean"), "{w:?}");
-        assert!(num(w[1], "iterations_mean") > num(w[0], "iterations_mean"), "{w:?}");
+        assert!(
+            num(w[1], "density_error_mean") < num(w[0], "density_error_mean"),
+            "{w:?}"
+        );
+        assert!(
+            num(w[1], "iterations_mean") > num(w[0], "iterations_mean"),
+            "{w:?}"
+        );
     }
     // WCSPH, c = 5, 10, 20 √(2gH): compression falls, steps rise (Δt ∝ 1/c), no iterations.
     let wcsph = pick("wcsph", 0.4);
     for w in wcsph.windows(2) {
-        assert!(num(w[1], "density_error_mean") < num(w[0], "density_error_mean"), "{w:?}");
+        assert!(
+            num(w[1], "density_error_mean") < num(w[0], "density_error_mean"),
+            "{w:?}"
+        );
         assert!(num(w[1], "steps") > 1.5 * num(w[0], "steps"), "{w:?}");
     }
     assert!(wcsph.iter().all(|r| num(r, "iterations_max") == 0.0));
@@ -67,7 +95,13 @@ fn quick_sweep_writes_its_report_and_errors_fall_with_eta_and_c() {
     assert_eq!((w, h), (1400, 650));
     // A second sweep into the same folder is refused without --overwrite.
     let o = Command::new(env!("CARGO_BIN_EXE_wgsph"))
-        .args(["sweep", scene.to_str().unwrap(), "--quick", "--out", out.to_str().unwrap()])
+        .args([
+            "sweep",
+            scene.to_str().unwrap(),
+            "--quick",
+            "--out",
+            out.to_str().unwrap(),
+        ])
         .output()
         .unwrap();
     assert!(!o.status.success());

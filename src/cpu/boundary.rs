@@ -87,7 +87,8 @@ impl ActiveBoundary {
             t.start[s + 1] += t.start[s];
         }
         t.pairs.clear();
-        t.pairs.resize(fluid_to_boundary.pairs.len(), Default::default());
+        t.pairs
+            .resize(fluid_to_boundary.pairs.len(), Default::default());
         self.cursor.clear();
         self.cursor.extend_from_slice(&t.start[..slots]);
         for f in 0..fluid_to_boundary.len() {

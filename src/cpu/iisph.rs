@@ -474,6 +474,35 @@ impl CpuIisph {
         data
     }
 
+    /// For benchmarks: the viscosity bound, v*, source and a_ii of a step of `dt` (what a
+    /// solve starts from).
+    pub fn bench_predict(&mut self, dt: f32) {
+        self.viscosity_rate();
+        self.predict(dt);
+    }
+
+    /// For benchmarks: one relaxed Jacobi iteration on the system of the last `bench_predict`
+    /// (wall pressures, a^p, (Ap) and the update with its density error).
+    pub fn bench_jacobi_iteration(&mut self, dt: f32) -> f64 {
+        let mut ap = std::mem::take(&mut self.ap_buf);
+        self.active.update_pressure(&self.p);
+        self.pressure_accel();
+        self.apply_operator(dt, &mut ap);
+        let (s, aii, omega) = (&self.s, &self.aii, self.params.omega);
+        let rho0 = self.params.rest_density;
+        self.err.clear();
+        self.err
+            .par_extend(self.p.par_iter_mut().enumerate().map(|(i, p)| {
+                let residual = s[i] - ap[i];
+                if aii[i].abs() > 0.0 {
+                    *p = (*p + omega * residual / aii[i]).max(0.0);
+                }
+                -residual / rho0
+            }));
+        self.ap_buf = ap;
+        density_error(&self.err, self.x.len(), false, &mut self.partial).0
+    }
+
     /// a^p_i from the current p and p_b.
     fn pressure_accel(&mut self) {
         let m = self.params.particle_mass;

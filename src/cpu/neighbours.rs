@@ -97,12 +97,15 @@ impl Csr {
         self.pairs.resize(self.start[n] as usize, Pair::default());
         let out = SharedSlice(self.pairs.as_mut_ptr());
         let start = &self.start;
-        self.chunk_pairs.par_iter().enumerate().for_each(|(c, src)| {
-            let at = start[c * CHUNK] as usize;
-            // SAFETY: chunk c owns pairs[start[c·CHUNK] .. start[c·CHUNK] + len], which no
-            // other chunk touches and which lies inside `pairs` (its length is the total).
-            unsafe { out.copy_from(at, src) };
-        });
+        self.chunk_pairs
+            .par_iter()
+            .enumerate()
+            .for_each(|(c, src)| {
+                let at = start[c * CHUNK] as usize;
+                // SAFETY: chunk c owns pairs[start[c·CHUNK] .. start[c·CHUNK] + len], which no
+                // other chunk touches and which lies inside `pairs` (its length is the total).
+                unsafe { out.copy_from(at, src) };
+            });
     }
 }
 
@@ -119,4 +122,3 @@ impl<T: Copy> SharedSlice<T> {
         unsafe { std::ptr::copy_nonoverlapping(src.as_ptr(), self.0.add(at), src.len()) }
     }
 }
-

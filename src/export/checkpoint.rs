@@ -96,7 +96,9 @@ pub fn read(folder: &Path) -> Result<Checkpoint> {
         return Err(bad("wrong magic"));
     }
     let hlen = u64::from_le_bytes(bytes[8..16].try_into().unwrap()) as usize;
-    let body = bytes.get(16..16 + hlen).ok_or_else(|| bad("truncated header"))?;
+    let body = bytes
+        .get(16..16 + hlen)
+        .ok_or_else(|| bad("truncated header"))?;
     let h: Header = serde_json::from_slice(body).map_err(|e| bad(&format!("header: {e}")))?;
     let n = h.fluid_count;
     let data = &bytes[16 + hlen..];
@@ -104,7 +106,9 @@ pub fn read(folder: &Path) -> Result<Checkpoint> {
         return Err(bad(&format!("{} data bytes for {n} particles", data.len())));
     }
     let f = |k: usize| f32::from_le_bytes(data[4 * k..4 * k + 4].try_into().unwrap());
-    let vec = |base: usize, i: usize| Vec3::new(f(base + 3 * i), f(base + 3 * i + 1), f(base + 3 * i + 2));
+    let vec = |base: usize, i: usize| {
+        Vec3::new(f(base + 3 * i), f(base + 3 * i + 1), f(base + 3 * i + 2))
+    };
     Ok(Checkpoint {
         scene_toml: h.scene_toml,
         backend: h.backend,

@@ -89,7 +89,13 @@ impl RunFolder {
                     fs::remove_dir_all(&frames)
                         .map_err(|e| Error::io("cannot clear", &frames, e))?;
                 }
-                for f in ["stats.csv", "summary.json", "plots.png", "contact_sheet.png", checkpoint::FILE] {
+                for f in [
+                    "stats.csv",
+                    "summary.json",
+                    "plots.png",
+                    "contact_sheet.png",
+                    checkpoint::FILE,
+                ] {
                     let p = root.join(f);
                     if p.exists() {
                         fs::remove_file(&p).map_err(|e| Error::io("cannot remove", &p, e))?;

@@ -54,7 +54,10 @@ fn draw(rgb: &mut [u8], rows: &[FrameRow], eta: f64, title: &str) -> DrawResult 
             .y_label_formatter(&|v| format!("{v:.0e}"))
             .draw()?;
         chart
-            .draw_series(LineSeries::new([(0.0, eta), (t_end, eta)], RGBColor(150, 150, 150).stroke_width(3)))?
+            .draw_series(LineSeries::new(
+                [(0.0, eta), (t_end, eta)],
+                RGBColor(150, 150, 150).stroke_width(3),
+            ))?
             .label("target η")
             .legend(|(x, y)| PathElement::new([(x, y), (x + 16, y)], RGBColor(150, 150, 150)));
         chart
@@ -71,7 +74,11 @@ fn draw(rgb: &mut [u8], rows: &[FrameRow], eta: f64, title: &str) -> DrawResult 
             ))?
             .label("largest particle")
             .legend(|(x, y)| PathElement::new([(x, y), (x + 16, y)], RED));
-        chart.configure_series_labels().border_style(BLACK).background_style(WHITE).draw()?;
+        chart
+            .configure_series_labels()
+            .border_style(BLACK)
+            .background_style(WHITE)
+            .draw()?;
     }
     // Iterations.
     {
@@ -83,7 +90,10 @@ fn draw(rgb: &mut [u8], rows: &[FrameRow], eta: f64, title: &str) -> DrawResult 
             .y_label_area_size(60)
             .build_cartesian_2d(0.0..t_end, 0.0..hi)?;
         chart.configure_mesh().x_desc("t (s)").draw()?;
-        chart.draw_series(LineSeries::new(steps.iter().map(|r| (r.time, r.iterations)), &BLUE))?;
+        chart.draw_series(LineSeries::new(
+            steps.iter().map(|r| (r.time, r.iterations)),
+            &BLUE,
+        ))?;
     }
     // Δt.
     {
@@ -95,11 +105,16 @@ fn draw(rgb: &mut [u8], rows: &[FrameRow], eta: f64, title: &str) -> DrawResult 
             .y_label_area_size(60)
             .build_cartesian_2d(0.0..t_end, 0.0..hi)?;
         chart.configure_mesh().x_desc("t (s)").draw()?;
-        chart.draw_series(LineSeries::new(steps.iter().map(|r| (r.time, 1e3 * r.dt)), &BLUE))?;
+        chart.draw_series(LineSeries::new(
+            steps.iter().map(|r| (r.time, 1e3 * r.dt)),
+            &BLUE,
+        ))?;
     }
     // Energies, relative to the initial total.
     {
-        let e0 = rows.first().map_or(0.0, |r| r.kinetic_energy + r.potential_energy);
+        let e0 = rows
+            .first()
+            .map_or(0.0, |r| r.kinetic_energy + r.potential_energy);
         let series = |f: &dyn Fn(&FrameRow) -> f64| -> Vec<(f64, f64)> {
             rows.iter().map(|r| (r.time, f(r))).collect()
         };
@@ -110,19 +125,30 @@ fn draw(rgb: &mut [u8], rows: &[FrameRow], eta: f64, title: &str) -> DrawResult 
         let (lo, hi) = all.fold((0.0f64, 0.0f64), |(a, b), v| (a.min(v), b.max(v)));
         let pad = 0.05 * (hi - lo).max(1e-9);
         let mut chart = ChartBuilder::on(&panels[3])
-            .caption("energy (J, potential and total relative to the start)", ("sans-serif", 18))
+            .caption(
+                "energy (J, potential and total relative to the start)",
+                ("sans-serif", 18),
+            )
             .margin(10)
             .x_label_area_size(30)
             .y_label_area_size(60)
             .build_cartesian_2d(0.0..t_end, (lo - pad)..(hi + pad))?;
         chart.configure_mesh().x_desc("t (s)").draw()?;
-        for (data, color, name) in [(ke, RED, "kinetic"), (pe, BLUE, "potential"), (total, BLACK, "total")] {
+        for (data, color, name) in [
+            (ke, RED, "kinetic"),
+            (pe, BLUE, "potential"),
+            (total, BLACK, "total"),
+        ] {
             chart
                 .draw_series(LineSeries::new(data, &color))?
                 .label(name)
                 .legend(move |(x, y)| PathElement::new([(x, y), (x + 16, y)], color));
         }
-        chart.configure_series_labels().border_style(BLACK).background_style(WHITE).draw()?;
+        chart
+            .configure_series_labels()
+            .border_style(BLACK)
+            .background_style(WHITE)
+            .draw()?;
     }
     root.present()?;
     Ok(())

@@ -35,7 +35,11 @@ const VIRIDIS: [[f32; 3]; 5] = [
 ];
 
 fn colormap(t: f32) -> Vec3 {
-    let t = if t.is_finite() { t.clamp(0.0, 1.0) } else { 0.0 } * 4.0;
+    let t = if t.is_finite() {
+        t.clamp(0.0, 1.0)
+    } else {
+        0.0
+    } * 4.0;
     let k = (t as usize).min(3);
     let f = t - k as f32;
     let a = Vec3::from(VIRIDIS[k]);
@@ -59,7 +63,11 @@ pub struct Camera {
 impl Camera {
     pub fn look_at(eye: Vec3, target: Vec3, fov_deg: f32, width: u32, height: u32) -> Camera {
         let forward = (target - eye).normalize();
-        let world_up = if forward.y.abs() > 0.99 { Vec3::Z } else { Vec3::Y };
+        let world_up = if forward.y.abs() > 0.99 {
+            Vec3::Z
+        } else {
+            Vec3::Y
+        };
         let right = forward.cross(world_up).normalize();
         let up = right.cross(forward);
         let focal = 0.5 * height as f32 / (0.5 * fov_deg.to_radians()).tan();
@@ -103,7 +111,9 @@ impl Renderer {
         let lo = Vec3::from_array(scene.domain.min.map(|v| v as f32));
         let hi = Vec3::from_array(scene.domain.max.map(|v| v as f32));
         let center = 0.5 * (lo + hi);
-        let target = r.target.map_or(center, |t| Vec3::from_array(t.map(|v| v as f32)));
+        let target = r
+            .target
+            .map_or(center, |t| Vec3::from_array(t.map(|v| v as f32)));
         let fov = r.fov as f32;
         let eye = match r.eye {
             Some(e) => Vec3::from_array(e.map(|v| v as f32)),
@@ -179,7 +189,9 @@ impl Renderer {
         let half = (light + Vec3::Z).normalize();
         let span = (self.range[1] - self.range[0]).max(f32::MIN_POSITIVE);
         for (i, &p) in s.positions.iter().enumerate() {
-            let Some((sx, sy, z)) = cam.project(p) else { continue };
+            let Some((sx, sy, z)) = cam.project(p) else {
+                continue;
+            };
             let rad = (cam.focal * self.radius / z).max(0.7);
             let base = colormap((self.value(s, i) - self.range[0]) / span);
             let (x0, x1) = ((sx - rad).floor().max(0.0) as i64, (sx + rad).ceil() as i64);
@@ -236,11 +248,15 @@ impl Renderer {
                         continue;
                     }
                     let (p, q) = (corner(a), corner(a | bit));
-                    let (Some(sp), Some(sq)) = (cam.project(p), cam.project(q)) else { continue };
+                    let (Some(sp), Some(sq)) = (cam.project(p), cam.project(q)) else {
+                        continue;
+                    };
                     let len = ((sq.0 - sp.0).hypot(sq.1 - sp.1)).ceil().max(1.0) as usize * 2;
                     for t in 0..=len {
                         let f = t as f32 / len as f32;
-                        let Some((x, y, z)) = cam.project(p + (q - p) * f) else { continue };
+                        let Some((x, y, z)) = cam.project(p + (q - p) * f) else {
+                            continue;
+                        };
                         if x < 0.0 || y < 0.0 || x >= w as f32 || y >= h as f32 {
                             continue;
                         }
@@ -273,7 +289,9 @@ impl Renderer {
             ));
         }
         let size = (h as f64 * 0.032).max(9.0);
-        let font = ("sans-serif", size).into_font().color(&RGBColor(40, 40, 40));
+        let font = ("sans-serif", size)
+            .into_font()
+            .color(&RGBColor(40, 40, 40));
         let fmt = |v: f32| {
             if v.abs() >= 1e4 || (v != 0.0 && v.abs() < 1e-2) {
                 format!("{v:.2e}")
@@ -369,7 +387,10 @@ pub fn contact_sheet(thumbs: &[Vec<u8>], width: u32, height: u32) -> (Vec<u8>, u
     let cols = thumbs.len().clamp(1, 3) as u32;
     let rows = (thumbs.len() as u32).div_ceil(cols).max(1);
     let gap = 4u32;
-    let (sw, sh) = (cols * width + (cols + 1) * gap, rows * height + (rows + 1) * gap);
+    let (sw, sh) = (
+        cols * width + (cols + 1) * gap,
+        rows * height + (rows + 1) * gap,
+    );
     let mut out = vec![255u8; (sw * sh * 3) as usize];
     for (k, t) in thumbs.iter().enumerate() {
         let (cx, cy) = (k as u32 % cols, k as u32 / cols);

@@ -33,7 +33,10 @@ pub fn encode(snapshot: &Snapshot, time: f64, a: &Attributes) -> Vec<u8> {
         format!("# vtk DataFile Version 3.0\nwgsph frame, t = {time:.6} s\nBINARY\nDATASET UNSTRUCTURED_GRID\nPOINTS {n} float\n")
             .as_bytes(),
     );
-    f32s(&mut out, snapshot.positions.iter().flat_map(|p| p.to_array()));
+    f32s(
+        &mut out,
+        snapshot.positions.iter().flat_map(|p| p.to_array()),
+    );
     out.extend_from_slice(format!("CELLS {n} {}\n", 2 * n).as_bytes());
     i32s(&mut out, (0..n as i32).flat_map(|i| [1, i]));
     out.extend_from_slice(format!("CELL_TYPES {n}\n").as_bytes());
@@ -45,7 +48,10 @@ pub fn encode(snapshot: &Snapshot, time: f64, a: &Attributes) -> Vec<u8> {
     }
     if a.velocity {
         out.extend_from_slice(b"VECTORS velocity float\n");
-        f32s(&mut out, snapshot.velocities.iter().flat_map(|v| v.to_array()));
+        f32s(
+            &mut out,
+            snapshot.velocities.iter().flat_map(|v| v.to_array()),
+        );
     }
     if a.density {
         out.extend_from_slice(b"SCALARS density float 1\nLOOKUP_TABLE default\n");

@@ -55,7 +55,11 @@ impl GpuContext {
                     None => {
                         return Err(Error::Unsupported(format!(
                             "WGPU_ADAPTER_NAME={wanted} matches no adapter; found: {}",
-                            if names.is_empty() { "none".to_string() } else { names.join(", ") }
+                            if names.is_empty() {
+                                "none".to_string()
+                            } else {
+                                names.join(", ")
+                            }
                         )))
                     }
                 }
@@ -113,6 +117,8 @@ impl GpuContext {
 
     /// The largest storage binding (bytes).
     pub fn max_binding(&self) -> u64 {
-        self.limits.max_storage_buffer_binding_size.min(self.limits.max_buffer_size)
+        self.limits
+            .max_storage_buffer_binding_size
+            .min(self.limits.max_buffer_size)
     }
 }

@@ -161,7 +161,13 @@ impl GpuIisph {
         let n = sampled.fluid_positions.len() as u32;
         let nb = sampled.boundary_positions.len() as u32;
         let cells = params.grid_dims[3];
-        check_fits(ctx.max_binding(), &ctx.info.to_string(), n as u64, nb as u64, cells as u64)?;
+        check_fits(
+            ctx.max_binding(),
+            &ctx.info.to_string(),
+            n as u64,
+            nb as u64,
+            cells as u64,
+        )?;
         let device = &ctx.device;
 
         // The boundary is static: sort it once, on the CPU, exactly as the CPU path does.
@@ -218,7 +224,8 @@ impl GpuIisph {
             })
         };
         let n64 = n as u64;
-        let vec4s = |v: &[Vec3]| -> Vec<[f32; 4]> { v.iter().map(|p| [p.x, p.y, p.z, 0.0]).collect() };
+        let vec4s =
+            |v: &[Vec3]| -> Vec<[f32; 4]> { v.iter().map(|p| [p.x, p.y, p.z, 0.0]).collect() };
         let ids: Vec<u32> = (0..n).collect();
         let viscous = params.viscosity > 0.0;
         let bufs = Buffers {
@@ -308,9 +315,30 @@ impl GpuIisph {
         });
         let b = &bufs;
         let order: [&wgpu::Buffer; 24] = [
-            &b.params, &b.step, &b.x, &b.v, &b.x_new, &b.v_new, &b.p, &b.p_tmp, &b.id,
-            &b.id_tmp, &b.rho, &b.v_star, &b.v_tmp, &b.grad_sum, &b.sa, &b.a_p, &b.partials,
-            &b.cell_count, &b.scan, &b.order, &b.b_x, &b.b_start, &b.b_state, &b.info,
+            &b.params,
+            &b.step,
+            &b.x,
+            &b.v,
+            &b.x_new,
+            &b.v_new,
+            &b.p,
+            &b.p_tmp,
+            &b.id,
+            &b.id_tmp,
+            &b.rho,
+            &b.v_star,
+            &b.v_tmp,
+            &b.grad_sum,
+            &b.sa,
+            &b.a_p,
+            &b.partials,
+            &b.cell_count,
+            &b.scan,
+            &b.order,
+            &b.b_x,
+            &b.b_start,
+            &b.b_state,
+            &b.info,
         ];
         let group_entries: Vec<wgpu::BindGroupEntry> = order
             .iter()
@@ -552,12 +580,22 @@ impl GpuIisph {
             });
             self.particles(&mut pass, "predict_gravity");
             for k in 0..substeps {
-                let entry = if k % 2 == 0 { "viscosity_to_tmp" } else { "viscosity_to_star" };
+                let entry = if k % 2 == 0 {
+                    "viscosity_to_tmp"
+                } else {
+                    "viscosity_to_star"
+                };
                 self.particles(&mut pass, entry);
             }
         }
         if substeps % 2 == 1 {
-            enc.copy_buffer_to_buffer(&self.bufs.v_tmp, 0, &self.bufs.v_star, 0, VEC4 * self.n as u64);
+            enc.copy_buffer_to_buffer(
+                &self.bufs.v_tmp,
+                0,
+                &self.bufs.v_star,
+                0,
+                VEC4 * self.n as u64,
+            );
         }
     }
 
@@ -624,7 +662,11 @@ impl GpuIisph {
             return 0;
         }
         let dmax = self.info.f(INFO_VISC_RATE);
-        let limit = if dmax > 0.0 { 1.0 / (nu * dmax) } else { f32::INFINITY };
+        let limit = if dmax > 0.0 {
+            1.0 / (nu * dmax)
+        } else {
+            f32::INFINITY
+        };
         (dt / limit).ceil().max(1.0) as u32
     }
 
@@ -635,7 +677,11 @@ impl GpuIisph {
         let substeps = self.substeps(dt);
         let mut uniform = StepUniform {
             dt,
-            sub_dt: if substeps > 0 { dt / substeps as f32 } else { 0.0 },
+            sub_dt: if substeps > 0 {
+                dt / substeps as f32
+            } else {
+                0.0
+            },
             tiny: ISOLATED_DIAGONAL * self.diagonal_scale * dt * dt,
             finish: 0,
         };
@@ -719,7 +765,10 @@ impl GpuIisph {
         Ok(StageData {
             ids,
             cell_start,
-            positions: positions.iter().map(|a| Vec3::new(a[0], a[1], a[2])).collect(),
+            positions: positions
+                .iter()
+                .map(|a| Vec3::new(a[0], a[1], a[2]))
+                .collect(),
             density: rho.iter().map(|a| a[0]).collect(),
             source: sa.iter().map(|a| a[0]).collect(),
             diagonal: sa.iter().map(|a| a[1]).collect(),
@@ -915,10 +964,19 @@ impl Solver for GpuIisph {
                 state.positions.len()
             )));
         }
-        let vec4s = |v: &[Vec3]| -> Vec<[f32; 4]> { v.iter().map(|p| [p.x, p.y, p.z, 0.0]).collect() };
+        let vec4s =
+            |v: &[Vec3]| -> Vec<[f32; 4]> { v.iter().map(|p| [p.x, p.y, p.z, 0.0]).collect() };
         let q = &self.ctx.queue;
-        q.write_buffer(&self.bufs.x_new, 0, bytemuck::cast_slice(&vec4s(&state.positions)));
-        q.write_buffer(&self.bufs.v_new, 0, bytemuck::cast_slice(&vec4s(&state.velocities)));
+        q.write_buffer(
+            &self.bufs.x_new,
+            0,
+            bytemuck::cast_slice(&vec4s(&state.positions)),
+        );
+        q.write_buffer(
+            &self.bufs.v_new,
+            0,
+            bytemuck::cast_slice(&vec4s(&state.velocities)),
+        );
         q.write_buffer(&self.bufs.p_tmp, 0, bytemuck::cast_slice(&state.pressures));
         let ids: Vec<u32> = (0..n as u32).collect();
         q.write_buffer(&self.bufs.id_tmp, 0, bytemuck::cast_slice(&ids));
@@ -968,10 +1026,14 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(
-            e.contains("9000000 fluid particles") && e.contains("128.0 MiB") && e.contains("at most 8388608 fit"),
+            e.contains("9000000 fluid particles")
+                && e.contains("128.0 MiB")
+                && e.contains("at most 8388608 fit"),
             "{e}"
         );
-        let e = check_fits(max, "test adapter", 1000, 10_000_000, 100).unwrap_err().to_string();
+        let e = check_fits(max, "test adapter", 1000, 10_000_000, 100)
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("boundary samples"), "{e}");
     }
 }

@@ -25,14 +25,27 @@ macro_rules! family {
     };
 }
 
-pub const GRID: Family = family!("grid", "grid.wgsl", ["count_cells", "scatter", "sort_cells", "reorder"]);
-pub const SCAN: Family = family!("scan", "scan.wgsl", ["scan_counts", "scan_level", "scan_add"]);
-pub const DENSITY: Family =
-    family!(
+pub const GRID: Family = family!(
+    "grid",
+    "grid.wgsl",
+    ["count_cells", "scatter", "sort_cells", "reorder"]
+);
+pub const SCAN: Family = family!(
+    "scan",
+    "scan.wgsl",
+    ["scan_counts", "scan_level", "scan_add"]
+);
+pub const DENSITY: Family = family!(
+    "density",
+    "density.wgsl",
+    [
         "density",
-        "density.wgsl",
-        ["density", "boundary_weights", "viscosity_rate", "compression", "reduce_compression"]
-    );
+        "boundary_weights",
+        "viscosity_rate",
+        "compression",
+        "reduce_compression"
+    ]
+);
 pub const ADVECT: Family = family!(
     "advect",
     "advect.wgsl",

@@ -48,11 +48,7 @@ pub fn gpu() -> Option<wgsph::gpu::GpuContext> {
 /// Scene, sampled particles and params, with positions jittered by up to `jitter` spacings
 /// and velocities up to `speed` m/s from a fixed hash, so a sort and every sum see an
 /// irregular field (identical input for both paths).
-pub fn disordered(
-    scene: &Scene,
-    jitter: f32,
-    speed: f32,
-) -> (wgsph::sampling::Sampled, Params) {
+pub fn disordered(scene: &Scene, jitter: f32, speed: f32) -> (wgsph::sampling::Sampled, Params) {
     let mut sampled = sample(scene);
     let d = 2.0 * scene.physics.particle_radius as f32;
     let hash = |k: u32, salt: u32| -> f32 {
