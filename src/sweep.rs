@@ -276,7 +276,8 @@ fn draw(
     let root = root.titled(title, ("sans-serif", 22))?;
     let panels = root.split_evenly((1, 2));
     let cost = |r: &SweepRow| r.wall_per_sim_second.max(1e-3);
-    let measures: [(&str, fn(&SweepRow) -> f64); 2] = [
+    type Measure = (&'static str, fn(&SweepRow) -> f64);
+    let measures: [Measure; 2] = [
         ("largest particle compression over the run", |r| {
             r.density_error_max.max(1e-6)
         }),

@@ -7,7 +7,7 @@ mod common;
 use common::scene;
 use glam::Vec3;
 use wgsph::cpu::CpuIisph;
-use wgsph::gpu::{GpuContext, GpuIisph};
+use wgsph::gpu::GpuIisph;
 use wgsph::sampling::sample;
 use wgsph::{Params, Snapshot, Solver};
 
