@@ -31,7 +31,8 @@ pub struct BenchRow {
     /// GPU path: host round trips per step (Jacobi batches + commit) and what one costs.
     pub round_trips_per_step: f64,
     pub round_trip_ms: Option<f64>,
-    /// Share of the timed steps' wall time per stage (CPU path).
+    /// Share of the step's wall time per stage: CPU wall time per stage, or GPU device time
+    /// per stage from timestamp queries (the rest is host work and waiting).
     pub stages: Vec<(String, f64)>,
 }
 
@@ -64,13 +65,29 @@ pub fn bench(scene: &Scene, backend: Backend, warmup: u64, steps: u64) -> Result
         trips += st.round_trips as u64;
     }
     let seconds = start.elapsed().as_secs_f64();
-    let stages = sim
+    let mut stages: Vec<(String, f64)> = sim
         .solver
         .stage_seconds()
         .iter()
         .zip(&before)
         .map(|((name, t), (_, t0))| (name.to_string(), (t - t0) / seconds))
         .collect();
+    if before.is_empty() && sim.solver.enable_profiling() {
+        // GPU: stages from timestamp queries, over extra steps (the queries cost a readback
+        // per submission, so the timed steps above ran without them).
+        let extra = steps.clamp(1, 10);
+        let t = Instant::now();
+        for _ in 0..extra {
+            sim.solver.step(f64::INFINITY)?;
+        }
+        let wall = t.elapsed().as_secs_f64();
+        stages = sim
+            .solver
+            .stage_seconds()
+            .iter()
+            .map(|(name, t)| (name.to_string(), t / wall))
+            .collect();
+    }
     let n = sim.solver.fluid_count();
     let steps_f = steps.max(1) as f64;
     let ms_per_step = 1e3 * seconds / steps_f;

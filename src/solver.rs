@@ -64,7 +64,13 @@ pub trait Solver: Send {
     fn state(&self) -> Result<SolverState>;
     /// Replaces the state with a saved one (same particle count) and prepares the next step.
     fn restore(&mut self, state: &SolverState) -> Result<()>;
-    /// Wall seconds spent in each stage since construction (empty where not measured).
+    /// Starts measuring stages where that costs something (GPU timestamps); true when the
+    /// backend measures them.
+    fn enable_profiling(&mut self) -> bool {
+        true
+    }
+    /// Seconds spent in each stage since measuring started (empty where not measured): wall
+    /// time on the CPU path, device time from timestamp queries on the GPU path.
     fn stage_seconds(&self) -> Vec<(&'static str, f64)> {
         Vec::new()
     }

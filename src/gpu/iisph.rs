@@ -110,6 +110,21 @@ impl Info {
     }
 }
 
+/// Passes timestamped per submission at most.
+const PROFILED_PASSES: usize = 32;
+
+/// Timestamp queries around every compute pass, summed per stage.
+struct Profiler {
+    set: wgpu::QuerySet,
+    resolve: wgpu::Buffer,
+    readback: wgpu::Buffer,
+    /// Stage of each pass recorded in the submission being built.
+    labels: std::cell::RefCell<Vec<&'static str>>,
+    /// Device seconds per stage so far.
+    totals: std::cell::RefCell<Vec<(&'static str, f64)>>,
+    period_ns: f64,
+}
+
 /// The GPU IISPH solver.
 pub struct GpuIisph {
     ctx: GpuContext,
@@ -132,6 +147,7 @@ pub struct GpuIisph {
     info: Info,
     /// Iterations of the previous solve: the size of the next first batch.
     last_iterations: u32,
+    profiler: Option<Profiler>,
 }
 
 /// Bytes of one f32 vec4 / vec2 / scalar.
@@ -425,6 +441,7 @@ impl GpuIisph {
             pipelines,
             info: Info::default(),
             last_iterations: 0,
+            profiler: None,
         };
         solver.write_step(StepUniform {
             dt: dt_prev,
@@ -491,6 +508,66 @@ impl GpuIisph {
         );
     }
 
+    /// Begins a compute pass; with profiling on, its start and end are timestamped and its
+    /// time is added to `stage`.
+    fn begin_pass<'e>(
+        &self,
+        enc: &'e mut wgpu::CommandEncoder,
+        label: &'static str,
+        stage: &'static str,
+    ) -> wgpu::ComputePass<'e> {
+        let writes = self.profiler.as_ref().and_then(|p| {
+            let mut labels = p.labels.borrow_mut();
+            if labels.len() >= PROFILED_PASSES {
+                return None;
+            }
+            let k = labels.len() as u32;
+            labels.push(stage);
+            Some(wgpu::ComputePassTimestampWrites {
+                query_set: &p.set,
+                beginning_of_pass_write_index: Some(2 * k),
+                end_of_pass_write_index: Some(2 * k + 1),
+            })
+        });
+        enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
+            label: Some(label),
+            timestamp_writes: writes,
+        })
+    }
+
+    /// Timestamps every compute pass from now on (when the adapter has timestamp queries),
+    /// for `stage_seconds`. Costs one more readback per submission.
+    pub fn enable_profiling(&mut self) -> bool {
+        if !self.ctx.timestamps || self.profiler.is_some() {
+            return self.profiler.is_some();
+        }
+        let device = &self.ctx.device;
+        let bytes = 16 * PROFILED_PASSES as u64;
+        self.profiler = Some(Profiler {
+            set: device.create_query_set(&wgpu::QuerySetDescriptor {
+                label: Some("wgsph.timestamps"),
+                ty: wgpu::QueryType::Timestamp,
+                count: 2 * PROFILED_PASSES as u32,
+            }),
+            resolve: device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("wgsph.timestamps.resolve"),
+                size: bytes,
+                usage: wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC,
+                mapped_at_creation: false,
+            }),
+            readback: device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("wgsph.timestamps.readback"),
+                size: bytes,
+                usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            }),
+            labels: std::cell::RefCell::new(Vec::new()),
+            totals: std::cell::RefCell::new(Vec::new()),
+            period_ns: self.ctx.queue.get_timestamp_period() as f64,
+        });
+        true
+    }
+
     fn pipeline(&self, entry: &str) -> &wgpu::ComputePipeline {
         &self.pipelines[entry]
     }
@@ -531,10 +608,7 @@ impl GpuIisph {
     fn encode_prepare(&self, enc: &mut wgpu::CommandEncoder) {
         enc.clear_buffer(&self.bufs.cell_count, 0, None);
         {
-            let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
-                label: Some("wgsph.grid.count_scan"),
-                timestamp_writes: None,
-            });
+            let mut pass = self.begin_pass(enc, "wgsph.grid.count_scan", "sort");
             self.particles(&mut pass, "count_cells");
             for (k, level) in self.levels.iter().enumerate() {
                 let entry = if k == 0 { "scan_counts" } else { "scan_level" };
@@ -545,13 +619,12 @@ impl GpuIisph {
             }
         }
         enc.clear_buffer(&self.bufs.cell_count, 0, None);
-        let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
-            label: Some("wgsph.grid.sort"),
-            timestamp_writes: None,
-        });
+        let mut pass = self.begin_pass(enc, "wgsph.grid.sort", "sort");
         self.particles(&mut pass, "scatter");
         self.dispatch(&mut pass, "sort_cells", self.cells, self.workgroup, 0);
         self.particles(&mut pass, "reorder");
+        drop(pass);
+        let mut pass = self.begin_pass(enc, "wgsph.density", "density, wall sums, bounds");
         self.particles(&mut pass, "density");
         self.samples(&mut pass, "boundary_weights");
         if self.params.viscosity > 0.0 {
@@ -564,20 +637,14 @@ impl GpuIisph {
     /// v*, source and diagonal for the step in the step uniform.
     fn encode_predict(&self, enc: &mut wgpu::CommandEncoder, substeps: u32) {
         self.encode_predict_velocity(enc, substeps);
-        let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
-            label: Some("wgsph.advect.source"),
-            timestamp_writes: None,
-        });
+        let mut pass = self.begin_pass(enc, "wgsph.advect.source", "source, a_ii");
         self.particles(&mut pass, "source_diagonal");
     }
 
     /// v* = v + Δt g, then the viscosity substeps.
     fn encode_predict_velocity(&self, enc: &mut wgpu::CommandEncoder, substeps: u32) {
         {
-            let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
-                label: Some("wgsph.advect.predict"),
-                timestamp_writes: None,
-            });
+            let mut pass = self.begin_pass(enc, "wgsph.advect.predict", "v* and viscosity");
             self.particles(&mut pass, "predict_gravity");
             for k in 0..substeps {
                 let entry = if k % 2 == 0 {
@@ -602,10 +669,7 @@ impl GpuIisph {
     /// `iterations` Jacobi iterations, then the passes that end a solve (they run only if
     /// it ended in this batch).
     fn encode_batch(&self, enc: &mut wgpu::CommandEncoder, iterations: u32) {
-        let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
-            label: Some("wgsph.iisph.batch"),
-            timestamp_writes: None,
-        });
+        let mut pass = self.begin_pass(enc, "wgsph.iisph.batch", "Jacobi and integrate");
         for _ in 0..iterations {
             self.samples(&mut pass, "boundary_pressure");
             self.particles(&mut pass, "pressure_accel");
@@ -620,7 +684,30 @@ impl GpuIisph {
     fn submit_and_read_info(&self, mut enc: wgpu::CommandEncoder) -> Result<Info> {
         let bytes = WORD * INFO_WORDS as u64;
         enc.copy_buffer_to_buffer(&self.bufs.info, 0, &self.bufs.info_readback, 0, bytes);
+        let timed = self
+            .profiler
+            .as_ref()
+            .map_or(0, |p| p.labels.borrow().len());
+        if let (Some(p), true) = (&self.profiler, timed > 0) {
+            let n = 2 * timed as u32;
+            enc.resolve_query_set(&p.set, 0..n, &p.resolve, 0);
+            enc.copy_buffer_to_buffer(&p.resolve, 0, &p.readback, 0, 8 * n as u64);
+        }
         self.ctx.queue.submit([enc.finish()]);
+        if let (Some(p), true) = (&self.profiler, timed > 0) {
+            let words = read_mapped(&self.ctx, &p.readback, 16 * timed as u64)?;
+            let stamps: &[u64] = bytemuck::cast_slice(&words);
+            let mut labels = p.labels.borrow_mut();
+            let mut totals = p.totals.borrow_mut();
+            for (k, stage) in labels.iter().enumerate() {
+                let ns = stamps[2 * k + 1].saturating_sub(stamps[2 * k]) as f64 * p.period_ns;
+                match totals.iter_mut().find(|(s, _)| s == stage) {
+                    Some(t) => t.1 += 1e-9 * ns,
+                    None => totals.push((stage, 1e-9 * ns)),
+                }
+            }
+            labels.clear();
+        }
         let words = read_mapped(&self.ctx, &self.bufs.info_readback, bytes)?;
         let mut info = Info::default();
         info.words.copy_from_slice(bytemuck::cast_slice(&words));
@@ -705,10 +792,8 @@ impl GpuIisph {
             uniform.finish = 1;
             self.write_step(uniform);
             {
-                let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
-                    label: Some("wgsph.wcsph"),
-                    timestamp_writes: None,
-                });
+                let mut pass =
+                    self.begin_pass(&mut enc, "wgsph.wcsph", "state equation and integrate");
                 self.particles(&mut pass, "state_equation");
                 self.samples(&mut pass, "boundary_pressure_final");
                 self.particles(&mut pass, "pressure_accel_final");
@@ -888,10 +973,7 @@ impl Solver for GpuIisph {
         self.reset_info();
         let mut enc = self.encoder("wgsph.commit");
         {
-            let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
-                label: Some("wgsph.integrate.confine"),
-                timestamp_writes: None,
-            });
+            let mut pass = self.begin_pass(&mut enc, "wgsph.integrate.confine", "confine");
             self.particles(&mut pass, "confine");
         }
         self.encode_prepare(&mut enc);
@@ -1009,6 +1091,16 @@ impl Solver for GpuIisph {
     fn backend(&self) -> &'static str {
         "gpu"
     }
+    fn enable_profiling(&mut self) -> bool {
+        GpuIisph::enable_profiling(self)
+    }
+
+    fn stage_seconds(&self) -> Vec<(&'static str, f64)> {
+        self.profiler
+            .as_ref()
+            .map_or_else(Vec::new, |p| p.totals.borrow().clone())
+    }
+
     fn round_trip_seconds(&self, trips: u32) -> Option<f64> {
         GpuIisph::round_trip_seconds(self, trips).ok()
     }
