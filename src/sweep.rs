@@ -23,6 +23,8 @@ pub struct SweepRow {
     pub solver: String,
     /// "eta=0.001" or "c=24.3" (m/s).
     pub setting: String,
+    /// η (IISPH) or c in m/s (WCSPH).
+    pub value: f64,
     pub cfl: f64,
     pub steps: u64,
     pub dt_mean: f64,
@@ -132,6 +134,11 @@ pub fn sweep(
             s.solver.stiffness = None;
             format!("c={:.1}", c.value * v_ref)
         };
+        let value = if c.solver == "iisph" {
+            c.value
+        } else {
+            c.value * v_ref
+        };
         s.validate(&s.name.clone())?;
         let mut sim = Simulation::new(s, backend)?;
         let end = scene.time.end;
@@ -155,6 +162,7 @@ pub fn sweep(
         let row = SweepRow {
             solver: c.solver.into(),
             setting,
+            value,
             cfl: c.cfl,
             steps,
             dt_mean: dt / n,
@@ -174,10 +182,7 @@ pub fn sweep(
     let reference = rows
         .iter()
         .filter(|r| r.solver == "iisph")
-        .min_by(|a, b| {
-            let eta = |r: &SweepRow| r.setting[4..].parse::<f64>().unwrap_or(f64::MAX);
-            eta(a).total_cmp(&eta(b)).then(a.cfl.total_cmp(&b.cfl))
-        })
+        .min_by(|a, b| a.value.total_cmp(&b.value).then(a.cfl.total_cmp(&b.cfl)))
         .map(|r| r.front)
         .unwrap_or(0.0);
     for r in &mut rows {
