@@ -12,9 +12,7 @@
 use glam::Vec3;
 use rayon::prelude::*;
 
-use super::grid::Grid;
 use super::neighbours::Csr;
-use crate::kernel::CubicSpline;
 
 /// Per-step data of the active boundary samples.
 #[derive(Clone, Debug, Default)]
@@ -39,14 +37,11 @@ pub struct ActiveBoundary {
 
 impl ActiveBoundary {
     /// Finds the samples the fluid sees, rewrites `fluid_to_boundary` to refer to active slots,
-    /// and builds the boundary→fluid lists and the constant sums.
-    #[allow(clippy::too_many_arguments)]
+    /// and builds the boundary→fluid lists (by transposing them) and the constant sums.
     pub fn rebuild(
         &mut self,
-        kernel: &CubicSpline,
         boundary_positions: &[Vec3],
         fluid_to_boundary: &mut Csr,
-        fluid_grid: &Grid,
         fluid_positions: &[Vec3],
         fluid_density: &[f32],
         gravity: Vec3,
@@ -75,7 +70,6 @@ impl ActiveBoundary {
         // The boundary → fluid lists are the transpose of the fluid → boundary ones: the same
         // pairs (W depends on the distance only), each sample's fluid neighbours in ascending
         // sorted slot, which is the order a search over the fluid grid finds them in.
-        let _ = (kernel, fluid_grid);
         let slots = self.sample.len();
         let t = &mut self.fluid;
         t.start.clear();

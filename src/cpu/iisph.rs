@@ -204,10 +204,8 @@ impl CpuIisph {
         let t3 = std::time::Instant::now();
         self.timers.density += (t3 - t2).as_secs_f64();
         self.active.rebuild(
-            &self.kernel,
             &self.xb,
             &mut self.fb,
-            &self.grid,
             &self.x,
             &self.rho,
             self.params.gravity(),
