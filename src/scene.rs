@@ -612,6 +612,23 @@ impl Scene {
     }
 
     /// Fluid plus boundary particle count estimated from volumes, before sampling.
+    /// √(2 |g| H) for the tallest fluid block: the speed scale of a collapsing column (m/s).
+    pub fn drop_speed(&self) -> f64 {
+        let g = self
+            .physics
+            .gravity
+            .iter()
+            .map(|v| v * v)
+            .sum::<f64>()
+            .sqrt();
+        let h = self
+            .fluid
+            .iter()
+            .map(|b| b.max[1] - b.min[1])
+            .fold(0.0, f64::max);
+        (2.0 * g * h).sqrt()
+    }
+
     pub fn estimated_particles(&self) -> f64 {
         let d = self.spacing();
         let fluid: f64 = self

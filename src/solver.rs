@@ -4,6 +4,8 @@
 use glam::Vec3;
 
 use crate::error::Result;
+use crate::params::Params;
+use crate::scene::TimeSettings;
 
 /// What one step did.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -110,4 +112,36 @@ pub struct SolverState {
     pub velocities: Vec<Vec3>,
     /// Last pressures (the warm start of the next solve).
     pub pressures: Vec<f32>,
+}
+
+/// The time step both paths take: fixed, or by CFL from `vmax` = max|v + Δt_prev g| (for
+/// WCSPH, λ d / (c + vmax): sound must not cross more than λ spacings per step), clamped to
+/// [dt_min, dt_max], then fitted to the caller's bound: when the bound (a frame time) is less
+/// than two steps away it is reached in one or two equal steps, never with a sliver. Returns
+/// (Δt, whether the CFL step was clamped at dt_min).
+pub fn choose_dt(ts: &TimeSettings, params: &Params, vmax: f32, dt_limit: f64) -> (f32, bool) {
+    let mut clamped = false;
+    let mut dt = if let Some(fixed) = ts.dt {
+        fixed as f32
+    } else {
+        let lambda_d = ts.cfl as f32 * params.spacing();
+        let dt = if params.is_wcsph() {
+            lambda_d / (params.sound_speed + vmax)
+        } else if vmax > 0.0 {
+            lambda_d / vmax
+        } else {
+            ts.dt_max as f32
+        };
+        if dt < ts.dt_min as f32 {
+            clamped = true;
+        }
+        dt.clamp(ts.dt_min as f32, ts.dt_max as f32)
+    };
+    let limit = dt_limit as f32;
+    if limit <= dt {
+        dt = limit;
+    } else if limit < 2.0 * dt {
+        dt = 0.5 * limit;
+    }
+    (dt, clamped)
 }

@@ -94,22 +94,6 @@ fn front(xs: &mut [f32]) -> f64 {
     xs[k] as f64
 }
 
-fn reference_speed(scene: &Scene) -> f64 {
-    let g = scene
-        .physics
-        .gravity
-        .iter()
-        .map(|v| v * v)
-        .sum::<f64>()
-        .sqrt();
-    let h = scene
-        .fluid
-        .iter()
-        .map(|b| b.max[1] - b.min[1])
-        .fold(0.0, f64::max);
-    (2.0 * g * h).sqrt().max(0.01)
-}
-
 /// Runs the grid on `scene` (to its end time) and returns one row per run, the finest IISPH
 /// run (smallest η, then smallest CFL) as the deviation's reference.
 pub fn sweep(
@@ -119,7 +103,7 @@ pub fn sweep(
     progress: &mut dyn FnMut(usize, usize, &SweepRow),
 ) -> Result<Vec<SweepRow>> {
     let configs = grid(quick);
-    let v_ref = reference_speed(scene);
+    let v_ref = scene.drop_speed().max(0.01);
     let mut rows = Vec::new();
     for (k, c) in configs.iter().enumerate() {
         let mut s = scene.clone();

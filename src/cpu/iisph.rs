@@ -302,40 +302,13 @@ impl CpuIisph {
     /// Δt from CFL (λ d / max|v + Δt g|, with the previous Δt), the clamps, and the caller's
     /// bound.
     fn choose_dt(&self, dt_limit: f64) -> (f32, bool) {
-        let ts = &self.time_settings;
-        let mut clamped = false;
-        let mut dt = if let Some(fixed) = ts.dt {
-            fixed as f32
-        } else {
-            let dt_prev = self.dt_prev;
-            let g = self.params.gravity();
-            let vmax = self
-                .v
-                .par_iter()
-                .map(|&v| (v + dt_prev * g).length())
-                .reduce(|| 0.0f32, f32::max);
-            let dt = if self.params.is_wcsph() {
-                // Sound must not cross more than λ spacings per step.
-                ts.cfl as f32 * self.params.spacing() / (self.params.sound_speed + vmax)
-            } else if vmax > 0.0 {
-                ts.cfl as f32 * self.params.spacing() / vmax
-            } else {
-                ts.dt_max as f32
-            };
-            if dt < ts.dt_min as f32 {
-                clamped = true;
-            }
-            dt.clamp(ts.dt_min as f32, ts.dt_max as f32)
-        };
-        // Land exactly on the caller's bound (a frame time) without a sliver of a last step:
-        // when the bound is less than two steps away, take it in one or two equal steps.
-        let limit = dt_limit as f32;
-        if limit <= dt {
-            dt = limit;
-        } else if limit < 2.0 * dt {
-            dt = 0.5 * limit;
-        }
-        (dt, clamped)
+        let (dt_prev, g) = (self.dt_prev, self.params.gravity());
+        let vmax = self
+            .v
+            .par_iter()
+            .map(|&v| (v + dt_prev * g).length())
+            .reduce(|| 0.0f32, f32::max);
+        crate::solver::choose_dt(&self.time_settings, &self.params, vmax, dt_limit)
     }
 
     /// v*, the source term s_i = min(ρ0 − ρ_i, 0) − Δt Σ_j m (v*_i − v*_j)·∇W_ij

@@ -150,7 +150,7 @@ impl Renderer {
         let (default, label) = match r.color_by.as_str() {
             "pressure" => ([0.0, rho0 * g * height], "pressure (Pa)"),
             "density" => ([0.99 * rho0, 1.01 * rho0], "density (kg/m³)"),
-            _ => ([0.0, (2.0 * g * height).sqrt().max(1e-3)], "speed (m/s)"),
+            _ => ([0.0, (scene.drop_speed() as f32).max(1e-3)], "speed (m/s)"),
         };
         let mut boxes = vec![scene.domain];
         boxes.extend(scene.obstacle.iter().copied());

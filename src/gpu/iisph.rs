@@ -714,32 +714,10 @@ impl GpuIisph {
         Ok(info)
     }
 
+    /// Δt from the GPU's reduction of max|v + Δt_prev g| after the last sort.
     fn choose_dt(&self, dt_limit: f64) -> (f32, bool) {
-        let ts = &self.time_settings;
-        let mut clamped = false;
-        let mut dt = if let Some(fixed) = ts.dt {
-            fixed as f32
-        } else {
-            let vmax = self.info.f(INFO_CFL_SPEED);
-            let dt = if self.params.is_wcsph() {
-                ts.cfl as f32 * self.params.spacing() / (self.params.sound_speed + vmax)
-            } else if vmax > 0.0 {
-                ts.cfl as f32 * self.params.spacing() / vmax
-            } else {
-                ts.dt_max as f32
-            };
-            if dt < ts.dt_min as f32 {
-                clamped = true;
-            }
-            dt.clamp(ts.dt_min as f32, ts.dt_max as f32)
-        };
-        let limit = dt_limit as f32;
-        if limit <= dt {
-            dt = limit;
-        } else if limit < 2.0 * dt {
-            dt = 0.5 * limit;
-        }
-        (dt, clamped)
+        let vmax = self.info.f(INFO_CFL_SPEED);
+        crate::solver::choose_dt(&self.time_settings, &self.params, vmax, dt_limit)
     }
 
     /// Explicit viscosity substeps for a step of `dt` (as on the CPU).
