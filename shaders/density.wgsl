@@ -119,54 +119,23 @@ fn viscosity_rate(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups
     atomicMax(&info[INFO_VISC_RATE], bitcast<u32>(d_i));
 }
 
-var<workgroup> cmp_sum: array<f32, RED_WG>;
-var<workgroup> cmp_max: array<f32, RED_WG>;
-
-fn reduce_compression_tree(t: u32) {
-    for (var stride = RED_WG / 2u; stride > 0u; stride = stride >> 1u) {
-        workgroupBarrier();
-        if t < stride {
-            cmp_sum[t] = cmp_sum[t] + cmp_sum[t + stride];
-            cmp_max[t] = max(cmp_max[t], cmp_max[t + stride]);
-        }
-    }
-    workgroupBarrier();
-}
-
 // Per workgroup: Σ max(ρ_i/ρ0 − 1, 0) and the largest, into `partials`.
 @compute @workgroup_size(RED_WG)
 fn compression(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
                @builtin(local_invocation_id) lid: vec3<u32>) {
-    let t = lid.x;
     let i = invocation(wid, nwg, lid, RED_WG);
     var e = 0.0;
     if i < params.fluid_count { e = max(rho[i].x / params.rest_density - 1.0, 0.0); }
-    cmp_sum[t] = e;
-    cmp_max[t] = e;
-    reduce_compression_tree(t);
-    let g = group_index(wid, nwg);
-    if t == 0u && g < (params.fluid_count + RED_WG - 1u) / RED_WG {
-        partials[g] = vec2<f32>(cmp_sum[0], cmp_max[0]);
-    }
+    let total = reduce_workgroup(lid.x, e, e);
+    store_partial(lid.x, group_index(wid, nwg), total);
 }
 
 // The mean and max compression of the state into `info`.
 @compute @workgroup_size(RED_WG)
 fn reduce_compression(@builtin(local_invocation_id) lid: vec3<u32>) {
-    let t = lid.x;
-    let groups = (params.fluid_count + RED_WG - 1u) / RED_WG;
-    var sum = 0.0;
-    var biggest = 0.0;
-    for (var g = t; g < groups; g += RED_WG) {
-        let part = partials[g];
-        sum += part.x;
-        biggest = max(biggest, part.y);
-    }
-    cmp_sum[t] = sum;
-    cmp_max[t] = biggest;
-    reduce_compression_tree(t);
-    if t == 0u {
-        atomicStore(&info[INFO_COMPRESSION_MEAN], bitcast<u32>(cmp_sum[0] / f32(params.fluid_count)));
-        atomicStore(&info[INFO_COMPRESSION_MAX], bitcast<u32>(cmp_max[0]));
+    let total = fold_partials(lid.x);
+    if lid.x == 0u {
+        atomicStore(&info[INFO_COMPRESSION_MEAN], bitcast<u32>(total.x / f32(params.fluid_count)));
+        atomicStore(&info[INFO_COMPRESSION_MAX], bitcast<u32>(total.y));
     }
 }

@@ -102,21 +102,7 @@ fn pressure_accel_final(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_work
     update_pressure_accel(i);
 }
 
-var<workgroup> red_sum: array<f32, RED_WG>;
-var<workgroup> red_max: array<f32, RED_WG>;
 var<workgroup> red_flag: u32;
-
-// Tree reduction of (sum, max) over the workgroup; the result is in slot 0.
-fn reduce_workgroup(t: u32) {
-    for (var stride = RED_WG / 2u; stride > 0u; stride = stride >> 1u) {
-        workgroupBarrier();
-        if t < stride {
-            red_sum[t] = red_sum[t] + red_sum[t + stride];
-            red_max[t] = max(red_max[t], red_max[t + stride]);
-        }
-    }
-    workgroupBarrier();
-}
 
 // (Ap)_i = Δt² [a^p_i·(G_i + B_i) − Σ_j m a^p_j·∇W_ij]; p_i ← max(p_i + ω (s_i − (Ap)_i)/a_ii, 0)
 // (0 for an isolated particle); the density error e_i into this workgroup's partial.
@@ -169,13 +155,8 @@ fn jacobi(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: v
             term = e;
         }
     }
-    red_sum[t] = term;
-    red_max[t] = max(e, 0.0);
-    reduce_workgroup(t);
-    let g = group_index(wid, nwg);
-    if t == 0u && g < (params.fluid_count + RED_WG - 1u) / RED_WG {
-        partials[g] = vec2<f32>(red_sum[0], red_max[0]);
-    }
+    let total = reduce_workgroup(t, term, max(e, 0.0));
+    store_partial(t, group_index(wid, nwg), total);
 }
 
 // One workgroup folds the partials in a fixed order, counts the iteration and decides
@@ -185,23 +166,13 @@ fn reduce_error(@builtin(local_invocation_id) lid: vec3<u32>) {
     let t = lid.x;
     if t == 0u { red_flag = atomicLoad(&info[INFO_CONVERGED]); }
     if workgroupUniformLoad(&red_flag) != 0u { return; }
-    let groups = (params.fluid_count + RED_WG - 1u) / RED_WG;
-    var sum = 0.0;
-    var biggest = 0.0;
-    for (var g = t; g < groups; g += RED_WG) {
-        let part = partials[g];
-        sum += part.x;
-        biggest = max(biggest, part.y);
-    }
-    red_sum[t] = sum;
-    red_max[t] = biggest;
-    reduce_workgroup(t);
+    let total = fold_partials(t);
     if t == 0u {
         let iterations = atomicLoad(&info[INFO_ITERATIONS]) + 1u;
         atomicStore(&info[INFO_ITERATIONS], iterations);
-        let mean = red_sum[0] / f32(params.fluid_count);
+        let mean = total.x / f32(params.fluid_count);
         atomicStore(&info[INFO_ERR_MEAN], bitcast<u32>(mean));
-        atomicStore(&info[INFO_ERR_MAX], bitcast<u32>(red_max[0]));
+        atomicStore(&info[INFO_ERR_MAX], bitcast<u32>(total.y));
         if iterations >= params.min_iterations && mean <= params.max_density_error {
             atomicStore(&info[INFO_CONVERGED], 1u);
         }

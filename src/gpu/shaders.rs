@@ -1,5 +1,5 @@
-//! The WGSL modules, each a family file composed after the shared `common.wgsl` and the one
-//! bind-group declaration `bindings.wgsl`.
+//! The WGSL modules, each a family file composed after the shared `common.wgsl`, the one
+//! bind-group declaration `bindings.wgsl` and, where a family reduces, `reduce.wgsl`.
 
 /// A compute shader family and its composed source.
 #[derive(Clone, Copy, Debug)]
@@ -10,15 +10,14 @@ pub struct Family {
 }
 
 macro_rules! family {
-    ($name:literal, $file:literal, [$($entry:literal),* $(,)?]) => {
+    ($name:literal, [$($file:literal),+], [$($entry:literal),* $(,)?]) => {
         Family {
             name: $name,
             source: concat!(
                 include_str!("../../shaders/common.wgsl"),
                 "\n",
                 include_str!("../../shaders/bindings.wgsl"),
-                "\n",
-                include_str!(concat!("../../shaders/", $file)),
+                $("\n", include_str!(concat!("../../shaders/", $file)),)+
             ),
             entry_points: &[$($entry),*],
         }
@@ -27,17 +26,17 @@ macro_rules! family {
 
 pub const GRID: Family = family!(
     "grid",
-    "grid.wgsl",
+    ["grid.wgsl"],
     ["count_cells", "scatter", "sort_cells", "reorder"]
 );
 pub const SCAN: Family = family!(
     "scan",
-    "scan.wgsl",
+    ["scan.wgsl"],
     ["scan_counts", "scan_level", "scan_add"]
 );
 pub const DENSITY: Family = family!(
     "density",
-    "density.wgsl",
+    ["reduce.wgsl", "density.wgsl"],
     [
         "density",
         "boundary_weights",
@@ -48,7 +47,7 @@ pub const DENSITY: Family = family!(
 );
 pub const ADVECT: Family = family!(
     "advect",
-    "advect.wgsl",
+    ["advect.wgsl"],
     [
         "predict_gravity",
         "viscosity_to_tmp",
@@ -59,7 +58,7 @@ pub const ADVECT: Family = family!(
 );
 pub const IISPH: Family = family!(
     "iisph",
-    "iisph.wgsl",
+    ["reduce.wgsl", "iisph.wgsl"],
     [
         "boundary_pressure",
         "pressure_accel",
@@ -69,7 +68,7 @@ pub const IISPH: Family = family!(
         "pressure_accel_final",
     ]
 );
-pub const INTEGRATE: Family = family!("integrate", "integrate.wgsl", ["integrate", "confine"]);
+pub const INTEGRATE: Family = family!("integrate", ["integrate.wgsl"], ["integrate", "confine"]);
 
 /// Every family, in the order of a step.
 pub const FAMILIES: [Family; 6] = [GRID, SCAN, DENSITY, ADVECT, IISPH, INTEGRATE];
