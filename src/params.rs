@@ -147,6 +147,23 @@ impl Params {
         CubicSpline::new(self.support_radius).with_gradient_scale(self.gradient_correction)
     }
 
+    /// |a_ii| of an interior lattice particle per unit Δt²: (m/ρ0)² Σ_k |∇W(x_k)|² over the
+    /// lattice (the scale of the isolated-particle guard on both paths).
+    pub fn diagonal_scale(&self) -> f32 {
+        let kernel = self.kernel();
+        let d = self.spacing();
+        let mut grad2 = 0.0f32;
+        for z in -2i32..=2 {
+            for y in -2i32..=2 {
+                for x in -2i32..=2 {
+                    let g = kernel.grad_w(glam::Vec3::new(x as f32, y as f32, z as f32) * d);
+                    grad2 += g.length_squared();
+                }
+            }
+        }
+        (self.particle_mass / self.rest_density).powi(2) * grad2
+    }
+
     pub fn is_wcsph(&self) -> bool {
         self.method == METHOD_WCSPH
     }

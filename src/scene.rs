@@ -222,19 +222,7 @@ impl SolverSettings {
                 (k / rho0).sqrt()
             }
         } else {
-            let g = scene
-                .physics
-                .gravity
-                .iter()
-                .map(|v| v * v)
-                .sum::<f64>()
-                .sqrt();
-            let h = scene
-                .fluid
-                .iter()
-                .map(|b| b.max[1] - b.min[1])
-                .fold(0.0, f64::max);
-            10.0 * (2.0 * g * h).sqrt().max(0.1)
+            10.0 * scene.drop_speed().max(0.1)
         }
     }
 

@@ -22,14 +22,14 @@ use crate::scene::{ErrorMeasure, TimeSettings};
 use crate::solver::{Snapshot, Solver, SolverState, StageData, StepStats};
 
 /// Fraction of an interior particle's |a_ii| below which a particle counts as isolated and gets
-/// p = 0 (a particle with a single neighbour at half the support still has ~4 % of it).
-const ISOLATED_DIAGONAL: f32 = 1e-4;
+/// p = 0 (both paths) (a particle with a single neighbour at half the support still has ~4 % of it).
+pub const ISOLATED_DIAGONAL: f32 = 1e-4;
 
 /// Viscosity's discrete Laplacian factor 2(d + 2) in three dimensions.
 const LAPLACIAN_FACTOR: f32 = 10.0;
 
 /// Halvings of Δt tried when a step would move a particle more than one spacing.
-const MAX_RETRIES: u32 = 10;
+pub const MAX_RETRIES: u32 = 10;
 
 /// The CPU IISPH solver: owns all particle data and scratch, allocates nothing per step once
 /// the buffers have grown.
@@ -100,18 +100,7 @@ impl CpuIisph {
             .for_each(|(k, o)| *o = k as u32);
 
         let m = params.particle_mass;
-        let d = params.spacing();
-        let mut grad2 = 0.0f32;
-        for z in -2i32..=2 {
-            for y in -2i32..=2 {
-                for x in -2i32..=2 {
-                    let g = kernel.grad_w(Vec3::new(x as f32, y as f32, z as f32) * d);
-                    grad2 += g.length_squared();
-                }
-            }
-        }
-        let rho0 = params.rest_density;
-        let diagonal_scale = (m / rho0).powi(2) * grad2;
+        let diagonal_scale = params.diagonal_scale();
         let mut solver = CpuIisph {
             params,
             kernel,
@@ -455,23 +444,41 @@ impl CpuIisph {
     /// For benchmarks: one relaxed Jacobi iteration on the system of the last `bench_predict`
     /// (wall pressures, a^p, (Ap) and the update with its density error).
     pub fn bench_jacobi_iteration(&mut self, dt: f32) -> f64 {
+        let tiny = ISOLATED_DIAGONAL * self.diagonal_scale * dt * dt;
+        let signed = self.params.error_measure == ErrorMeasure::Signed as u32;
         let mut ap = std::mem::take(&mut self.ap_buf);
+        self.jacobi_iteration(dt, tiny, signed, &mut ap);
+        self.ap_buf = ap;
+        density_error(&self.err, self.x.len(), signed, &mut self.partial).0
+    }
+
+    /// One relaxed Jacobi iteration: wall pressures, a^p, (Ap) into `ap`, then
+    /// p_i ← max(p_i + ω (s_i − (Ap)_i)/a_ii, 0) (0 where |a_ii| ≤ `tiny`) with each particle's
+    /// density error into `err`.
+    fn jacobi_iteration(&mut self, dt: f32, tiny: f32, signed: bool, ap: &mut Vec<f32>) {
         self.active.update_pressure(&self.p);
         self.pressure_accel();
-        self.apply_operator(dt, &mut ap);
-        let (s, aii, omega) = (&self.s, &self.aii, self.params.omega);
-        let rho0 = self.params.rest_density;
+        self.apply_operator(dt, ap);
+        let (s, aii) = (&self.s, &self.aii);
+        let (omega, rho0) = (self.params.omega, self.params.rest_density);
         self.err.clear();
         self.err
             .par_extend(self.p.par_iter_mut().enumerate().map(|(i, p)| {
                 let residual = s[i] - ap[i];
-                if aii[i].abs() > 0.0 {
-                    *p = (*p + omega * residual / aii[i]).max(0.0);
+                let before = *p;
+                *p = if aii[i].abs() > tiny {
+                    (*p + omega * residual / aii[i]).max(0.0)
+                } else {
+                    0.0
+                };
+                if !signed {
+                    -residual / rho0
+                } else if *p != 0.0 {
+                    (aii[i] * (*p - before) - residual) / rho0
+                } else {
+                    0.0
                 }
-                -residual / rho0
             }));
-        self.ap_buf = ap;
-        density_error(&self.err, self.x.len(), false, &mut self.partial).0
     }
 
     /// a^p_i from the current p and p_b.
@@ -543,8 +550,6 @@ impl CpuIisph {
     fn solve_pressure(&mut self, dt: f32) -> (u32, f64, f64, bool) {
         let warm = self.params.warm_start;
         self.p.par_iter_mut().for_each(|p| *p *= warm);
-        let omega = self.params.omega;
-        let rho0 = self.params.rest_density;
         let tiny = ISOLATED_DIAGONAL * self.diagonal_scale * dt * dt;
         let eta = self.params.max_density_error as f64;
         let n = self.x.len();
@@ -555,28 +560,7 @@ impl CpuIisph {
         let mut converged = false;
         let signed = self.params.error_measure == ErrorMeasure::Signed as u32;
         while iterations < self.params.max_iterations {
-            self.active.update_pressure(&self.p);
-            self.pressure_accel();
-            self.apply_operator(dt, &mut ap);
-            let (s, aii) = (&self.s, &self.aii);
-            self.err.clear();
-            self.err
-                .par_extend(self.p.par_iter_mut().enumerate().map(|(i, p)| {
-                    let residual = s[i] - ap[i];
-                    let before = *p;
-                    *p = if aii[i].abs() > tiny {
-                        (*p + omega * residual / aii[i]).max(0.0)
-                    } else {
-                        0.0
-                    };
-                    if !signed {
-                        -residual / rho0
-                    } else if *p != 0.0 {
-                        (aii[i] * (*p - before) - residual) / rho0
-                    } else {
-                        0.0
-                    }
-                }));
+            self.jacobi_iteration(dt, tiny, signed, &mut ap);
             iterations += 1;
             (mean, max) = density_error(&self.err, n, signed, &mut self.partial);
             if iterations >= self.params.min_iterations && mean <= eta {

@@ -19,6 +19,7 @@ use wgpu::util::DeviceExt;
 use super::context::GpuContext;
 use super::shaders::{self, Family};
 use crate::cpu::grid::{permute, Grid};
+use crate::cpu::iisph::{ISOLATED_DIAGONAL, MAX_RETRIES};
 use crate::error::{Error, Result};
 use crate::params::Params;
 use crate::sampling::Sampled;
@@ -29,9 +30,6 @@ use crate::solver::{Snapshot, Solver, SolverState, StageData, StepStats};
 const RED_WG: u32 = 256;
 /// Default workgroup size of the particle passes (`WG` in `common.wgsl`).
 pub const DEFAULT_WORKGROUP: u32 = 64;
-/// Same constants as the CPU path (`cpu::iisph`).
-const ISOLATED_DIAGONAL: f32 = 1e-4;
-const MAX_RETRIES: u32 = 10;
 /// Slots of the `info` buffer (see `common.wgsl`).
 const INFO_WORDS: usize = 16;
 const INFO_CFL_SPEED: usize = 0;
@@ -407,19 +405,7 @@ impl GpuIisph {
             }
         }
 
-        let kernel = params.kernel();
-        let d = params.spacing();
-        let mut grad2 = 0.0f32;
-        for z in -2i32..=2 {
-            for y in -2i32..=2 {
-                for x in -2i32..=2 {
-                    let g = kernel.grad_w(Vec3::new(x as f32, y as f32, z as f32) * d);
-                    grad2 += g.length_squared();
-                }
-            }
-        }
-        let m = params.particle_mass;
-        let diagonal_scale = (m / params.rest_density).powi(2) * grad2;
+        let diagonal_scale = params.diagonal_scale();
         let dt_prev = time_settings.dt.unwrap_or(time_settings.dt_max) as f32;
         let mut solver = GpuIisph {
             ctx,
