@@ -71,7 +71,27 @@ fn viscosity_to_star(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgro
     v_star[i] = vec4<f32>(viscosity_substep(i, v_tmp[i].xyz, true), 0.0);
 }
 
-// s_i = min(ρ0 − ρ_i, 0) − Δt Σ_j m (v*_i − v*_j)·∇W_ij − Δt Σ_b Ψ v*_i·∇W_ib, G_i + B_i, and
+// No penetration before the solve (the twin of `CpuIisph::wall_contact`): a v* that would
+// carry a particle past a wall plane within the step keeps only the normal speed that brings
+// it onto the plane.
+@compute @workgroup_size(WG)
+fn wall_contact(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
+                @builtin(local_invocation_id) lid: vec3<u32>) {
+    let i = invocation(wid, nwg, lid, WG);
+    if i >= params.fluid_count { return; }
+    let xi = x[i].xyz;
+    let vmin = (params.domain_min.xyz - xi) * step_u.inv_dt;
+    let vmax = (params.domain_max.xyz - xi) * step_u.inv_dt;
+    v_star[i] = vec4<f32>(min(max(v_star[i].xyz, vmin), vmax), 0.0);
+}
+
+// ρ0 − ρ_i with the deficiency of free-surface particles left out (the twin of
+// `cpu::iisph::density_term`).
+fn density_term(rho0: f32, rho_i: f32) -> f32 {
+    return min(rho0 - rho_i, 0.0);
+}
+
+// s_i = density_term(ρ0, ρ_i) − Δt Σ_j m (v*_i − v*_j)·∇W_ij − Δt Σ_b Ψ v*_i·∇W_ib, G_i + B_i, and
 // the exact diagonal a_ii (see `CpuIisph::compute_diagonal` for the derivation):
 //   a_ii = Δt² [(G_i + B_i)·∂a_i/∂p_i − Σ_j m ∇W_ij·∂a_j/∂p_i].
 @compute @workgroup_size(WG)
@@ -130,7 +150,7 @@ fn source_diagonal(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroup
             }
         }
     }
-    let s = min(rho0 - rho_i, 0.0) - dt * flux;
+    let s = density_term(rho0, rho_i) - dt * flux;
     grad_sum[i] = vec4<f32>(grad, 0.0);
 
     var sum = dot(grad, -grad * inv_rho2 - da_wall);

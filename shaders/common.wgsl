@@ -43,6 +43,11 @@ struct StepUniform {
     // 1 when this is the last Jacobi batch the host will issue: the final passes run even
     // without convergence.
     finish: u32,
+    // 1/Δt as the host rounds it (the wall contact).
+    inv_dt: f32,
+    _pad0: u32,
+    _pad1: u32,
+    _pad2: u32,
 }
 
 // One level of the multi-level exclusive scan.
@@ -67,6 +72,8 @@ const INFO_ERR_MEAN: u32 = 8u;
 const INFO_ERR_MAX: u32 = 9u;
 const INFO_COMPRESSION_MEAN: u32 = 10u; // actual compression after the sort
 const INFO_COMPRESSION_MAX: u32 = 11u;
+const INFO_CONTACTS: u32 = 12u;       // particles the wall contact stopped on a wall plane
+const INFO_OVERSHOOT: u32 = 13u;      // the deepest overshoot it prevented (m)
 
 // Reductions and the scan run in workgroups of this fixed size; particle passes use WG.
 const RED_WG: u32 = 256u;

@@ -1,4 +1,4 @@
-// Symplectic Euler into x_new / v_new (the sort's input), with the checks the host reads
+// Symplectic Euler into x_new / v_new (the sort's input), stopped at the wall planes, with the checks the host reads
 // before accepting the step: the largest new speed (displacement bound) and the first
 // non-finite value. Then, once the step is accepted, confinement to the domain.
 
@@ -16,8 +16,29 @@ fn integrate(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg
     let i = invocation(wid, nwg, lid, WG);
     if i >= params.fluid_count || !finishing() { return; }
     let dt = step_u.dt;
-    let vn = v_star[i].xyz + dt * a_p[i].xyz;
-    let xn = x[i].xyz + dt * vn;
+    let xi = x[i].xyz;
+    var vn = v_star[i].xyz + dt * a_p[i].xyz;
+    var xn = xi + dt * vn;
+    // No penetration (the twin of the CPU's `stop_at_walls`): a step that would end beyond a
+    // wall plane stops on it, with the normal velocity that took it there.
+    let lo = params.domain_min.xyz;
+    let hi = params.domain_max.xyz;
+    var depth = 0.0;
+    for (var a = 0u; a < 3u; a++) {
+        if xn[a] < lo[a] {
+            depth = max(depth, lo[a] - xn[a]);
+            xn[a] = lo[a];
+            vn[a] = (lo[a] - xi[a]) * step_u.inv_dt;
+        } else if xn[a] > hi[a] {
+            depth = max(depth, xn[a] - hi[a]);
+            xn[a] = hi[a];
+            vn[a] = (hi[a] - xi[a]) * step_u.inv_dt;
+        }
+    }
+    if depth > 0.0 {
+        atomicAdd(&info[INFO_CONTACTS], 1u);
+        atomicMax(&info[INFO_OVERSHOOT], bitcast<u32>(depth));
+    }
     v_new[i] = vec4<f32>(vn, 0.0);
     x_new[i] = vec4<f32>(xn, 0.0);
     p_tmp[i] = p[i];

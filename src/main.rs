@@ -443,8 +443,8 @@ fn run(args: RunArgs) -> wgsph::Result<bool> {
         };
         println!(
             "Simulated {:.3} s of '{}' in {:.1} s of wall time on the {} path: {} steps (mean Δt {:.2} ms), \
-             {solver}, mean density error {:.4} % (largest single particle {:.2} %), {} escaped particles. \
-             {} frames, stats.csv, plots.png and summary.json are in {}.",
+             {solver}, mean density error {:.4} % (largest single particle {:.2} %), {} wall contacts \
+             (deepest overshoot stopped {:.3} spacings), {} escaped particles. {} frames, stats.csv, plots.png and summary.json are in {}.",
             summary.sim_time,
             summary.scene,
             summary.wall_seconds,
@@ -453,6 +453,8 @@ fn run(args: RunArgs) -> wgsph::Result<bool> {
             1e3 * summary.dt_mean,
             100.0 * summary.density_error_mean,
             100.0 * summary.density_error_max,
+            summary.wall_contacts,
+            summary.wall_overshoot_max / (2.0 * summary.particle_radius),
             summary.escaped_particles,
             summary.frames,
             out.display()

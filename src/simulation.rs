@@ -291,6 +291,8 @@ impl Simulation {
             compression_mean: acc.compression_sum / acc.n(),
             frames: frame,
             escaped_particles: escaped,
+            wall_contacts: acc.wall_contacts,
+            wall_overshoot_max: acc.wall_overshoot_max,
             iteration_cap_hits: acc.cap_hits,
             dt_min_clamps: acc.dt_min_clamps,
             step_retries: acc.retries,
@@ -523,6 +525,10 @@ struct Accumulator {
     retries: u64,
     #[serde(default)]
     compression_sum: f64,
+    #[serde(default)]
+    wall_contacts: u64,
+    #[serde(default)]
+    wall_overshoot_max: f64,
 }
 
 impl Accumulator {
@@ -537,6 +543,8 @@ impl Accumulator {
         self.cap_hits += s.hit_iteration_cap as u64;
         self.dt_min_clamps += s.clamped_at_dt_min as u64;
         self.retries += s.retries as u64;
+        self.wall_contacts += s.wall_contacts as u64;
+        self.wall_overshoot_max = self.wall_overshoot_max.max(s.wall_overshoot);
     }
     fn n(&self) -> f64 {
         self.steps.max(1) as f64

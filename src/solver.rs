@@ -21,8 +21,15 @@ pub struct StepStats {
     pub density_error_max: f64,
     /// Largest particle speed after the step (m/s).
     pub max_speed: f64,
-    /// Particles that left the domain in this step and were put back inside.
+    /// Particles that left the domain in this step and were put back inside (a guard rail:
+    /// the wall contact stops every particle on the wall planes first, so this stays 0 unless
+    /// something is wrong).
     pub escaped: u32,
+    /// Particles the wall contact stopped on a wall plane in this step: the pressure solve's
+    /// step would have carried them past it.
+    pub wall_contacts: u32,
+    /// The deepest such overshoot the contact prevented (m).
+    pub wall_overshoot: f64,
     /// Times the step was redone with half the time step because a particle would have moved
     /// more than one spacing.
     pub retries: u32,

@@ -108,8 +108,13 @@ fn wgsl_structs_match_their_rust_twins() {
         size as usize,
         std::mem::size_of::<wgsph::gpu::iisph::StepUniform>()
     );
-    let rust = offset_of_all!(wgsph::gpu::iisph::StepUniform, [dt, sub_dt, tiny, finish]);
-    assert_eq!(members, rust);
+    let rust = offset_of_all!(
+        wgsph::gpu::iisph::StepUniform,
+        [dt, sub_dt, tiny, finish, inv_dt]
+    );
+    // Then three padding words.
+    assert_eq!(members[..rust.len()], rust[..]);
+    assert_eq!(members.len(), rust.len() + 3);
 
     let (size, members) = layout(&module, "ScanLevel");
     assert_eq!(

@@ -74,6 +74,9 @@ pub struct CpuIisph {
 
     /// Wall seconds spent per stage since construction (for `bench`).
     timers: StageTimers,
+    /// The last integration's wall contacts: (particles stopped on a wall plane, deepest
+    /// overshoot they were stopped from, m).
+    contacts: (u32, f32),
 
     // Boundary: static samples, their grid, and the per-step active set.
     xb: Vec<Vec3>,
@@ -137,6 +140,7 @@ impl CpuIisph {
             bgrid,
             active: ActiveBoundary::default(),
             timers: StageTimers::default(),
+            contacts: (0, 0.0),
         };
         solver.dt_prev = solver
             .time_settings
@@ -255,6 +259,7 @@ impl CpuIisph {
             .par_extend(self.v.par_iter().map(|&v| v + dt * g));
         let nu = self.params.viscosity;
         if nu == 0.0 {
+            self.wall_contact(dt);
             return;
         }
         let substeps = (dt / self.viscous_step_limit()).ceil().max(1.0) as u32;
@@ -286,6 +291,25 @@ impl CpuIisph {
                 }));
             std::mem::swap(&mut self.v_star, &mut self.scratch_v3);
         }
+        self.wall_contact(dt);
+    }
+
+    /// No penetration, before the solve: a v* that would carry a particle past a wall plane of
+    /// the domain within the step keeps only the normal speed that brings it onto the plane,
+    /// so the solve sees (and keeps the density of) the stopped particle. The same rule as
+    /// `stop_at_walls` after the solve, in the same arithmetic as `integrate.wgsl`.
+    fn wall_contact(&mut self, dt: f32) {
+        let lo = Vec3::from_slice(&self.params.domain_min[..3]);
+        let hi = Vec3::from_slice(&self.params.domain_max[..3]);
+        let inv_dt = 1.0 / dt;
+        self.v_star
+            .par_iter_mut()
+            .zip(self.x.par_iter())
+            .for_each(|(v, x)| {
+                let vmin = (lo - *x) * inv_dt;
+                let vmax = (hi - *x) * inv_dt;
+                *v = v.max(vmin).min(vmax);
+            });
     }
 
     /// Δt from CFL (λ d / max|v + Δt g|, with the previous Δt), the clamps, and the caller's
@@ -300,7 +324,7 @@ impl CpuIisph {
         crate::solver::choose_dt(&self.time_settings, &self.params, vmax, dt_limit)
     }
 
-    /// v*, the source term s_i = min(ρ0 − ρ_i, 0) − Δt Σ_j m (v*_i − v*_j)·∇W_ij
+    /// v*, the source term s_i = density_term(ρ0, ρ_i) − Δt Σ_j m (v*_i − v*_j)·∇W_ij
     /// − Δt Σ_b Ψ_b v*_i·∇W_ib, G_i + B_i and the diagonal a_ii for a step of `dt`.
     fn predict(&mut self, dt: f32) {
         let n = self.x.len();
@@ -326,12 +350,7 @@ impl CpuIisph {
                     grad += psi * pair.grad;
                     flux += psi * vs[i].dot(pair.grad);
                 }
-                // The density deficiency of free-surface particles is left out (ρ_i is taken
-                // as at least ρ0): a splash approaching a wall or other fluid must still not
-                // compress it. With the full ρ0 − ρ_i, a particle at 0.6 ρ0 could close in by
-                // 40 % before any pressure appeared; the double dam break then put 2,105
-                // particles through the walls in 3 s, with the clamp 130.
-                *s = (rho0 - rho[i]).min(0.0) - dt * flux;
+                *s = density_term(rho0, rho[i]) - dt * flux;
                 *g = grad;
             });
         self.compute_diagonal(dt);
@@ -574,7 +593,8 @@ impl CpuIisph {
         (iterations, mean, max, !converged)
     }
 
-    /// Symplectic Euler into x_new / v_new; returns the largest displacement.
+    /// Symplectic Euler into x_new / v_new, stopped at the wall planes; returns the largest
+    /// displacement.
     fn integrate(&mut self, dt: f32) -> f32 {
         self.v_new.clear();
         self.v_new.par_extend(
@@ -590,6 +610,7 @@ impl CpuIisph {
                 .zip(self.v_new.par_iter())
                 .map(|(&x, &v)| x + dt * v),
         );
+        self.contacts = stop_at_walls(&self.params, dt, &self.x, &mut self.x_new, &mut self.v_new);
         self.v_new
             .par_iter()
             .map(|v| v.length())
@@ -640,6 +661,54 @@ impl CpuIisph {
             })
             .sum()
     }
+}
+
+/// No penetration, after the solve: a particle whose step would end beyond a wall plane of the
+/// domain stops on the plane, with the normal velocity that took it there (an inelastic
+/// contact). The density-based walls alone let particles at the surface of thinned fluid,
+/// where no pressure builds, be pushed past the plane by the fluid behind them (traced: p_i = 0,
+/// ρ_i < ρ0, neighbours at several kPa). Returns (particles stopped, deepest overshoot in m).
+fn stop_at_walls(
+    params: &Params,
+    dt: f32,
+    x: &[Vec3],
+    x_new: &mut [Vec3],
+    v_new: &mut [Vec3],
+) -> (u32, f32) {
+    let lo = Vec3::from_slice(&params.domain_min[..3]);
+    let hi = Vec3::from_slice(&params.domain_max[..3]);
+    let inv_dt = 1.0 / dt;
+    x_new
+        .par_iter_mut()
+        .zip(v_new.par_iter_mut())
+        .zip(x.par_iter())
+        .map(|((xn, v), &x)| {
+            let mut depth = 0.0f32;
+            for a in 0..3 {
+                if xn[a] < lo[a] {
+                    depth = depth.max(lo[a] - xn[a]);
+                    xn[a] = lo[a];
+                    v[a] = (lo[a] - x[a]) * inv_dt;
+                } else if xn[a] > hi[a] {
+                    depth = depth.max(xn[a] - hi[a]);
+                    xn[a] = hi[a];
+                    v[a] = (hi[a] - x[a]) * inv_dt;
+                }
+            }
+            ((depth > 0.0) as u32, depth)
+        })
+        .reduce(|| (0, 0.0), |a, b| (a.0 + b.0, a.1.max(b.1)))
+}
+
+/// The density part of the source, ρ0 − ρ_i, with the deficiency of free-surface particles left
+/// out (ρ_i taken as at least ρ0): a splash approaching a wall or other fluid must still not
+/// compress it. With the full ρ0 − ρ_i, a particle at 0.6 ρ0 could close in by 40 % before any
+/// pressure appeared; the double dam break then put 2,105 particles through the walls in 3 s,
+/// with the clamp 130. (Correcting only small deficiencies, below 1 % as bulk expansion, let
+/// the surface of still water creep together instead: its mean density rose 1.7 % in 4,000
+/// steps.)
+pub fn density_term(rho0: f32, rho: f32) -> f32 {
+    (rho0 - rho).min(0.0)
 }
 
 /// Wall seconds per stage of the step.
@@ -754,6 +823,8 @@ impl Solver for CpuIisph {
             round_trips: 0,
             compression_mean,
             compression_max,
+            wall_contacts: self.contacts.0,
+            wall_overshoot: self.contacts.1 as f64,
         })
     }
 

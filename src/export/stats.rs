@@ -143,7 +143,16 @@ pub struct Summary {
     #[serde(default)]
     pub compression_mean: f64,
     pub frames: usize,
+    /// Times a particle was found outside the domain and put back (a guard rail; 0 unless
+    /// something went wrong, since the wall contact stops particles on the walls first).
     pub escaped_particles: u64,
+    /// Times the wall contact stopped a particle on a wall plane that the pressure solve's step
+    /// would have carried past it.
+    #[serde(default)]
+    pub wall_contacts: u64,
+    /// The deepest overshoot the wall contact prevented (m).
+    #[serde(default)]
+    pub wall_overshoot_max: f64,
     /// Steps whose solve stopped at max_iterations without meeting η.
     pub iteration_cap_hits: u64,
     /// Steps whose CFL step was clamped at dt_min.

@@ -44,6 +44,8 @@ const INFO_ERR_MEAN: usize = 8;
 const INFO_ERR_MAX: usize = 9;
 const INFO_COMPRESSION_MEAN: usize = 10;
 const INFO_COMPRESSION_MAX: usize = 11;
+const INFO_CONTACTS: usize = 12;
+const INFO_OVERSHOOT: usize = 13;
 
 /// The per-submission uniform (twin of `StepUniform` in `common.wgsl`).
 #[repr(C)]
@@ -53,6 +55,9 @@ pub struct StepUniform {
     pub sub_dt: f32,
     pub tiny: f32,
     pub finish: u32,
+    /// 1/Δt as the host rounds it (the wall contact multiplies by it on both paths).
+    pub inv_dt: f32,
+    pub _pad: [u32; 3],
 }
 
 /// One level of the multi-level scan (twin of `ScanLevel` in `common.wgsl`).
@@ -482,8 +487,8 @@ impl GpuIisph {
             .write_buffer(&self.bufs.info, 0, bytemuck::cast_slice(&words));
     }
 
-    /// Resets the solve's `info` slots (3–9) at the start of the next submission, keeping the
-    /// state's maxima and compression from the last commit.
+    /// Resets the solve's `info` slots (3–9, 12–13) at the start of the next submission,
+    /// keeping the state's maxima and compression from the last commit.
     fn reset_solve_info(&self) {
         let mut words = [0u32; 7];
         words[INFO_BAD - INFO_NEW_SPEED] = u32::MAX;
@@ -491,6 +496,11 @@ impl GpuIisph {
             &self.bufs.info,
             (INFO_NEW_SPEED * 4) as u64,
             bytemuck::cast_slice(&words),
+        );
+        self.ctx.queue.write_buffer(
+            &self.bufs.info,
+            (INFO_CONTACTS * 4) as u64,
+            bytemuck::cast_slice(&[0u32; 2]),
         );
     }
 
@@ -650,6 +660,8 @@ impl GpuIisph {
                 VEC4 * self.n as u64,
             );
         }
+        let mut pass = self.begin_pass(enc, "wgsph.advect.contact", "v* and viscosity");
+        self.particles(&mut pass, "wall_contact");
     }
 
     /// `iterations` Jacobi iterations, then the passes that end a solve (they run only if
@@ -735,6 +747,8 @@ impl GpuIisph {
             },
             tiny: ISOLATED_DIAGONAL * self.diagonal_scale * dt * dt,
             finish: 0,
+            inv_dt: 1.0 / dt,
+            _pad: [0; 3],
         };
         let max_it = self.params.max_iterations.max(1);
         let first = self
@@ -961,6 +975,8 @@ impl Solver for GpuIisph {
             round_trips: trips + 1,
             compression_mean: after.f(INFO_COMPRESSION_MEAN) as f64,
             compression_max: after.f(INFO_COMPRESSION_MAX) as f64,
+            wall_contacts: info.words[INFO_CONTACTS],
+            wall_overshoot: info.f(INFO_OVERSHOOT) as f64,
         })
     }
 

@@ -52,6 +52,7 @@ pub const ADVECT: Family = family!(
         "predict_gravity",
         "viscosity_to_tmp",
         "viscosity_to_star",
+        "wall_contact",
         "source_diagonal",
         "state_equation"
     ]
