@@ -329,3 +329,58 @@ fn wcsph_matches_the_cpu() {
     assert!(dp <= 1e-3 * pmax, "pressures differ by {dp}");
     assert!((ec - eg).abs() <= 1e-3 * ec);
 }
+
+/// The wall contact, on both paths: a block thrown at 4 m/s against a wall, 40 steps of 1 ms.
+/// The contacts happen in the same steps and the states agree.
+#[test]
+fn wall_contact_matches_the_cpu() {
+    let Some(ctx) = gpu() else { return };
+    let sc = scene(
+        r#"
+name = "impact"
+[domain]
+min = [0.0, 0.0, 0.0]
+max = [0.2, 0.1, 0.04]
+[[fluid]]
+min = [0.1, 0.0, 0.0]
+max = [0.18, 0.06, 0.04]
+velocity = [4.0, 0.0, 0.0]
+[physics]
+particle_radius = 0.005
+[time]
+end = 1.0
+dt = 0.001
+"#,
+    );
+    let sampled = wgsph::sampling::sample(&sc);
+    let params = wgsph::Params::new(
+        &sc,
+        sampled.fluid_positions.len(),
+        sampled.boundary_positions.len(),
+    );
+    let mut cpu = CpuIisph::new(params, sc.time.clone(), &sampled);
+    let mut gpu = GpuIisph::new(ctx, params, sc.time.clone(), &sampled).unwrap();
+    let (mut cc, mut cg, mut oc, mut og) = (0u32, 0u32, 0.0f64, 0.0f64);
+    for _ in 0..40 {
+        let (a, b) = (cpu.step(1.0).unwrap(), gpu.step(1.0).unwrap());
+        cc += a.wall_contacts;
+        cg += b.wall_contacts;
+        oc = oc.max(a.wall_overshoot);
+        og = og.max(b.wall_overshoot);
+        assert_eq!((a.escaped, b.escaped), (0, 0));
+    }
+    let (sa, sb) = (cpu.snapshot().unwrap(), gpu.snapshot().unwrap());
+    let dx = sa
+        .positions
+        .iter()
+        .zip(&sb.positions)
+        .map(|(p, q)| (*p - *q).length())
+        .fold(0.0f32, f32::max);
+    eprintln!(
+        "impact, 40 steps: wall contacts {cc} / {cg}, deepest overshoot stopped {oc:.3e} / {og:.3e} m (cpu / gpu), max |Δx| = {dx:.3e} m"
+    );
+    assert!(cc > 0, "the scene must exercise the contact");
+    assert_eq!(cc, cg);
+    assert!((oc - og).abs() <= 1e-3 * params.spacing() as f64);
+    assert!(dx <= 1e-3 * params.spacing(), "positions differ by {dx}");
+}
