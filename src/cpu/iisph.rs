@@ -13,7 +13,7 @@ use rayon::prelude::*;
 
 use super::boundary::ActiveBoundary;
 use super::grid::{permute, Grid};
-use super::neighbours::Csr;
+use super::neighbours::{Csr, FluidPair};
 use crate::error::{Error, Result};
 use crate::kernel::CubicSpline;
 use crate::params::Params;
@@ -51,8 +51,12 @@ pub struct CpuIisph {
 
     // Per-step data.
     grid: Grid,
-    ff: Csr,
+    ff: Csr<FluidPair>,
     fb: Csr,
+    /// Σ_j W_ij over each particle's fluid neighbours, from the list build.
+    w_fluid: Vec<f32>,
+    /// p_i / ρ_i², for the pressure acceleration's neighbour sums.
+    p_over_rho2: Vec<f32>,
     rho: Vec<f32>,
     /// Gershgorin bound D_i of the viscosity operator's row, Σ_k c_ik (1/m²; ν D_i is a rate).
     visc_rate: Vec<f32>,
@@ -119,6 +123,8 @@ impl CpuIisph {
             grid: Grid::new(&params),
             ff: Csr::default(),
             fb: Csr::default(),
+            w_fluid: Vec::new(),
+            p_over_rho2: Vec::new(),
             rho: Vec::new(),
             visc_rate: Vec::new(),
             v_star: Vec::new(),
@@ -176,21 +182,27 @@ impl CpuIisph {
         let t1 = std::time::Instant::now();
         self.timers.sort += (t1 - t0).as_secs_f64();
 
-        self.ff
-            .build(&self.kernel, &self.x, &self.grid, &self.x, true);
+        self.ff.build(
+            &self.kernel,
+            &self.x,
+            &self.grid,
+            &self.x,
+            true,
+            Some(&mut self.w_fluid),
+        );
         self.fb
-            .build(&self.kernel, &self.x, &self.bgrid, &self.xb, false);
+            .build(&self.kernel, &self.x, &self.bgrid, &self.xb, false, None);
         let t2 = std::time::Instant::now();
         self.timers.neighbours += (t2 - t1).as_secs_f64();
 
         let m = self.params.particle_mass;
         let w0 = self.kernel.w_zero();
         let psi = self.psi;
-        let (ff, fb) = (&self.ff, &self.fb);
+        let (w_fluid, fb) = (&self.w_fluid, &self.fb);
         self.rho.clear();
         self.rho
             .par_extend((0..self.x.len()).into_par_iter().map(|i| {
-                let fluid: f32 = ff.of(i).iter().map(|p| p.w).sum();
+                let fluid = w_fluid[i];
                 let boundary: f32 = fb.of(i).iter().map(|p| p.w).sum();
                 m * (w0 + fluid) + psi * boundary
             }));
@@ -505,19 +517,16 @@ impl CpuIisph {
         let m = self.params.particle_mass;
         let inv_rho0_2 = 1.0 / (self.params.rest_density * self.params.rest_density);
         let psi = self.psi;
-        let (ff, fb, rho, p, pb) = (
-            &self.ff,
-            &self.fb,
-            &self.rho,
-            &self.p,
-            &self.active.pressure,
-        );
+        let (rho, p) = (&self.rho, &self.p);
+        self.p_over_rho2.clear();
+        self.p_over_rho2
+            .par_extend(p.par_iter().zip(rho).map(|(p, r)| p / (r * r)));
+        let (ff, fb, q, pb) = (&self.ff, &self.fb, &self.p_over_rho2, &self.active.pressure);
         self.a_p.par_iter_mut().enumerate().for_each(|(i, a)| {
-            let pi = p[i] / (rho[i] * rho[i]);
+            let pi = q[i];
             let mut acc = Vec3::ZERO;
             for pair in ff.of(i) {
-                let j = pair.k as usize;
-                acc -= m * (pi + p[j] / (rho[j] * rho[j])) * pair.grad;
+                acc -= m * (pi + q[pair.k as usize]) * pair.grad;
             }
             for pair in fb.of(i) {
                 acc -= psi * (pi + pb[pair.k as usize] * inv_rho0_2) * pair.grad;

@@ -8,7 +8,8 @@ use rayon::prelude::*;
 use super::grid::Grid;
 use crate::kernel::CubicSpline;
 
-/// One neighbour of a particle: its index in the other set, W and ∇W at x_i − x_k.
+/// One neighbour of a particle: its index in the other set, W and ∇W at x_i − x_k (the
+/// fluid → wall lists, whose W the wall pressure and a_ii need).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Pair {
     pub k: u32,
@@ -16,21 +17,58 @@ pub struct Pair {
     pub grad: Vec3,
 }
 
+/// One fluid neighbour of a fluid particle: its index and ∇W, 16 bytes. Only the density needs
+/// W, and the build sums it there (`Csr::build`'s `w_sums`), so every later pass over the
+/// fluid lists, all the Jacobi iterations included, reads a fifth less.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct FluidPair {
+    pub k: u32,
+    pub grad: Vec3,
+}
+
+/// What a list stores of one neighbour.
+pub trait Neighbour: Copy + Default + Send + Sync {
+    fn new(k: u32, w: f32, grad: Vec3) -> Self;
+    fn k(&self) -> u32;
+}
+
+impl Neighbour for Pair {
+    #[inline]
+    fn new(k: u32, w: f32, grad: Vec3) -> Pair {
+        Pair { k, w, grad }
+    }
+    #[inline]
+    fn k(&self) -> u32 {
+        self.k
+    }
+}
+
+impl Neighbour for FluidPair {
+    #[inline]
+    fn new(k: u32, _w: f32, grad: Vec3) -> FluidPair {
+        FluidPair { k, grad }
+    }
+    #[inline]
+    fn k(&self) -> u32 {
+        self.k
+    }
+}
+
 /// Neighbour lists of n particles: particle i's pairs are `pairs[start[i]..start[i + 1]]`.
 #[derive(Clone, Debug, Default)]
-pub struct Csr {
+pub struct Csr<P = Pair> {
     pub start: Vec<u32>,
-    pub pairs: Vec<Pair>,
+    pub pairs: Vec<P>,
     /// Per-chunk scratch of the single-pass build, kept between steps.
-    chunk_pairs: Vec<Vec<Pair>>,
+    chunk_pairs: Vec<Vec<P>>,
 }
 
 /// Queries per parallel chunk of the build.
 const CHUNK: usize = 256;
 
-impl Csr {
+impl<P: Neighbour> Csr<P> {
     #[inline]
-    pub fn of(&self, i: usize) -> &[Pair] {
+    pub fn of(&self, i: usize) -> &[P] {
         &self.pairs[self.start[i] as usize..self.start[i + 1] as usize]
     }
 
@@ -44,7 +82,8 @@ impl Csr {
 
     /// Builds the lists of `queries` against the points `others` sorted in `grid` (so `others`
     /// must be in the grid's sorted order). With `exclude_self`, pair (i, i) is left out (for a
-    /// set against itself).
+    /// set against itself). `w_sums`, when given, receives each query's Σ_k W in list order
+    /// (what summing the stored W of its pairs would give, bit for bit).
     pub fn build(
         &mut self,
         kernel: &CubicSpline,
@@ -52,6 +91,7 @@ impl Csr {
         grid: &Grid,
         others: &[Vec3],
         exclude_self: bool,
+        w_sums: Option<&mut Vec<f32>>,
     ) {
         let h2 = kernel.h * kernel.h;
         let n = queries.len();
@@ -63,38 +103,53 @@ impl Csr {
         self.chunk_pairs.resize_with(chunks, Vec::new);
         self.start.clear();
         self.start.resize(n + 1, 0);
-        self.chunk_pairs
+        // Collects chunk c's pairs (in query order, each query's pairs in span order), its
+        // counts and, where `sums` is not empty, its W sums.
+        let fill = |c: usize, pairs: &mut Vec<P>, counts: &mut [u32], sums: &mut [f32]| {
+            pairs.clear();
+            for (k, count) in counts.iter_mut().enumerate() {
+                let i = c * CHUNK + k;
+                let xi = queries[i];
+                let before = pairs.len();
+                let mut w_sum = 0.0f32;
+                grid.for_each_span(xi, |span| {
+                    for k in span {
+                        let x = xi - others[k];
+                        let r2 = x.length_squared();
+                        if r2 < h2 && !(exclude_self && k == i) {
+                            let r = r2.sqrt();
+                            let w = kernel.w(r);
+                            w_sum += w;
+                            pairs.push(P::new(k as u32, w, x * kernel.grad_factor(r)));
+                        }
+                    }
+                });
+                if let Some(s) = sums.get_mut(k) {
+                    *s = w_sum;
+                }
+                *count = (pairs.len() - before) as u32;
+            }
+        };
+        let lists = self
+            .chunk_pairs
             .par_iter_mut()
             .zip(self.start[1..].par_chunks_mut(CHUNK))
-            .enumerate()
-            .for_each(|(c, (pairs, counts))| {
-                pairs.clear();
-                for (k, count) in counts.iter_mut().enumerate() {
-                    let i = c * CHUNK + k;
-                    let xi = queries[i];
-                    let before = pairs.len();
-                    grid.for_each_span(xi, |span| {
-                        for k in span {
-                            let x = xi - others[k];
-                            let r2 = x.length_squared();
-                            if r2 < h2 && !(exclude_self && k == i) {
-                                let r = r2.sqrt();
-                                pairs.push(Pair {
-                                    k: k as u32,
-                                    w: kernel.w(r),
-                                    grad: x * kernel.grad_factor(r),
-                                });
-                            }
-                        }
-                    });
-                    *count = (pairs.len() - before) as u32;
-                }
-            });
+            .enumerate();
+        match w_sums {
+            Some(sums) => {
+                sums.clear();
+                sums.resize(n, 0.0);
+                lists
+                    .zip(sums.par_chunks_mut(CHUNK))
+                    .for_each(|((c, (pairs, counts)), sums)| fill(c, pairs, counts, sums));
+            }
+            None => lists.for_each(|(c, (pairs, counts))| fill(c, pairs, counts, &mut [])),
+        }
         for i in 0..n {
             self.start[i + 1] += self.start[i];
         }
         self.pairs.clear();
-        self.pairs.resize(self.start[n] as usize, Pair::default());
+        self.pairs.resize(self.start[n] as usize, P::default());
         let out = SharedSlice(self.pairs.as_mut_ptr());
         let start = &self.start;
         self.chunk_pairs
