@@ -4,7 +4,7 @@ mod common;
 
 use glam::Vec3;
 use wgsph::cpu::grid::{permute, Grid};
-use wgsph::cpu::neighbours::Csr;
+use wgsph::cpu::neighbours::{Csr, FluidPair};
 use wgsph::Params;
 
 /// A tiny deterministic generator (xorshift), so the clouds are the same every run.
@@ -114,8 +114,23 @@ fn neighbour_lists_equal_brute_force() {
         grid.build(&cloud, &ids);
         let mut sorted = Vec::new();
         permute(&grid.order, &cloud, &mut sorted);
-        let mut lists = Csr::default();
-        lists.build(&kernel, &sorted, &grid, &sorted, true);
+        let mut lists: Csr = Csr::default();
+        lists.build(&kernel, &sorted, &grid, &sorted, true, None);
+        // The 16-byte fluid lists: the same neighbours and gradients, and the W sums the
+        // density uses equal the sums of the stored W, bit for bit.
+        let mut fluid: Csr<FluidPair> = Csr::default();
+        let mut sums = Vec::new();
+        fluid.build(&kernel, &sorted, &grid, &sorted, true, Some(&mut sums));
+        for i in 0..n {
+            let full = lists.of(i);
+            assert!(full
+                .iter()
+                .zip(fluid.of(i))
+                .all(|(a, b)| a.k == b.k && a.grad == b.grad));
+            assert_eq!(full.len(), fluid.of(i).len());
+            let w = full.iter().fold(0.0f32, |a, pr| a + pr.w);
+            assert_eq!(w.to_bits(), sums[i].to_bits(), "{name}: W sum of {i}");
+        }
         for i in 0..n {
             let mut found: Vec<u32> = lists
                 .of(i)
