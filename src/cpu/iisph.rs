@@ -71,7 +71,6 @@ pub struct CpuIisph {
     scratch_v3: Vec<Vec3>,
     scratch_f: Vec<f32>,
     scratch_u: Vec<u32>,
-    ap_buf: Vec<f32>,
     p_start: Vec<f32>,
     /// Per-chunk (sum, max) of the density error, reused by every iteration.
     partial: Vec<(f64, f32)>,
@@ -138,7 +137,6 @@ impl CpuIisph {
             scratch_v3: Vec::new(),
             scratch_f: Vec::new(),
             scratch_u: Vec::new(),
-            ap_buf: Vec::new(),
             p_start: Vec::new(),
             partial: Vec::new(),
             xb,
@@ -434,6 +432,7 @@ impl CpuIisph {
             self.p.iter_mut().for_each(|p| *p = 0.0);
             self.p[i] = unit;
             self.active.update_pressure(&self.p);
+            self.update_p_over_rho2();
             self.pressure_accel();
             self.apply_operator(dt, &mut ap);
             column[k] = ap[i];
@@ -477,50 +476,79 @@ impl CpuIisph {
     pub fn bench_jacobi_iteration(&mut self, dt: f32) -> f64 {
         let tiny = ISOLATED_DIAGONAL * self.diagonal_scale * dt * dt;
         let signed = self.params.error_measure == ErrorMeasure::Signed as u32;
-        let mut ap = std::mem::take(&mut self.ap_buf);
-        self.jacobi_iteration(dt, tiny, signed, &mut ap);
-        self.ap_buf = ap;
-        density_error(&self.err, self.x.len(), signed, &mut self.partial).0
+        self.update_p_over_rho2();
+        self.jacobi_iteration(dt, tiny, signed).0
     }
 
-    /// One relaxed Jacobi iteration: wall pressures, a^p, (Ap) into `ap`, then
-    /// p_i ← max(p_i + ω (s_i − (Ap)_i)/a_ii, 0) (0 where |a_ii| ≤ `tiny`) with each particle's
-    /// density error into `err`.
-    fn jacobi_iteration(&mut self, dt: f32, tiny: f32, signed: bool, ap: &mut Vec<f32>) {
+    /// One relaxed Jacobi iteration: wall pressures and a^p from p (and `p_over_rho2`, which
+    /// must be current), then in one pass per particle (Ap)_i,
+    /// p_i ← max(p_i + ω (s_i − (Ap)_i)/a_ii, 0) (0 where |a_ii| ≤ `tiny`), its density error
+    /// and its new p_i/ρ_i². Returns the stopping quantity and the largest error (see
+    /// `density_error`; the same chunks, so the same sums).
+    fn jacobi_iteration(&mut self, dt: f32, tiny: f32, signed: bool) -> (f64, f64) {
         self.active.update_pressure(&self.p);
         self.pressure_accel();
-        self.apply_operator(dt, ap);
-        let (s, aii) = (&self.s, &self.aii);
+        let n = self.x.len();
+        let m = self.params.particle_mass;
         let (omega, rho0) = (self.params.omega, self.params.rest_density);
-        self.err.clear();
-        self.err
-            .par_extend(self.p.par_iter_mut().enumerate().map(|(i, p)| {
-                let residual = s[i] - ap[i];
-                let before = *p;
-                *p = if aii[i].abs() > tiny {
-                    (*p + omega * residual / aii[i]).max(0.0)
-                } else {
-                    0.0
-                };
-                if !signed {
-                    -residual / rho0
-                } else if *p != 0.0 {
-                    (aii[i] * (*p - before) - residual) / rho0
-                } else {
-                    0.0
+        let (s, aii, ff, gs, ap, rho) = (
+            &self.s,
+            &self.aii,
+            &self.ff,
+            &self.grad_sum,
+            &self.a_p,
+            &self.rho,
+        );
+        self.err.resize(n, 0.0);
+        self.partial.resize(n.div_ceil(ERROR_CHUNK), (0.0, 0.0));
+        self.p
+            .par_chunks_mut(ERROR_CHUNK)
+            .zip(self.err.par_chunks_mut(ERROR_CHUNK))
+            .zip(self.p_over_rho2.par_chunks_mut(ERROR_CHUNK))
+            .zip(self.partial.par_iter_mut())
+            .enumerate()
+            .for_each(|(c, (((p, err), q), partial))| {
+                for k in 0..p.len() {
+                    let i = c * ERROR_CHUNK + k;
+                    // (Ap)_i, as `apply_operator`.
+                    let mut sum = ap[i].dot(gs[i]);
+                    for pair in ff.of(i) {
+                        sum -= m * ap[pair.k as usize].dot(pair.grad);
+                    }
+                    let residual = s[i] - dt * dt * sum;
+                    let before = p[k];
+                    p[k] = if aii[i].abs() > tiny {
+                        (p[k] + omega * residual / aii[i]).max(0.0)
+                    } else {
+                        0.0
+                    };
+                    err[k] = if !signed {
+                        -residual / rho0
+                    } else if p[k] != 0.0 {
+                        (aii[i] * (p[k] - before) - residual) / rho0
+                    } else {
+                        0.0
+                    };
+                    q[k] = p[k] / (rho[i] * rho[i]);
                 }
-            }));
+                *partial = chunk_error(err, signed);
+            });
+        combine_errors(&self.partial, n)
     }
 
-    /// a^p_i from the current p and p_b.
-    fn pressure_accel(&mut self) {
-        let m = self.params.particle_mass;
-        let inv_rho0_2 = 1.0 / (self.params.rest_density * self.params.rest_density);
-        let psi = self.psi;
+    /// p_i/ρ_i² for every particle from the current p.
+    fn update_p_over_rho2(&mut self) {
         let (rho, p) = (&self.rho, &self.p);
         self.p_over_rho2.clear();
         self.p_over_rho2
             .par_extend(p.par_iter().zip(rho).map(|(p, r)| p / (r * r)));
+    }
+
+    /// a^p_i from the current p/ρ² (`p_over_rho2`, kept current by whoever changes p) and p_b.
+    fn pressure_accel(&mut self) {
+        let m = self.params.particle_mass;
+        let inv_rho0_2 = 1.0 / (self.params.rest_density * self.params.rest_density);
+        let psi = self.psi;
         let (ff, fb, q, pb) = (&self.ff, &self.fb, &self.p_over_rho2, &self.active.pressure);
         self.a_p.par_iter_mut().enumerate().for_each(|(i, a)| {
             let pi = q[i];
@@ -559,6 +587,7 @@ impl CpuIisph {
             .enumerate()
             .for_each(|(i, p)| *p = params.eos(rho[i]));
         self.active.update_pressure(&self.p);
+        self.update_p_over_rho2();
         self.pressure_accel();
         let (mean, max) = self.compression();
         (0, mean, max, false)
@@ -578,25 +607,22 @@ impl CpuIisph {
     fn solve_pressure(&mut self, dt: f32) -> (u32, f64, f64, bool) {
         let warm = self.params.warm_start;
         self.p.par_iter_mut().for_each(|p| *p *= warm);
+        self.update_p_over_rho2();
         let tiny = ISOLATED_DIAGONAL * self.diagonal_scale * dt * dt;
         let eta = self.params.max_density_error as f64;
-        let n = self.x.len();
         let mut iterations = 0;
         let mut mean = 0.0;
         let mut max = 0.0;
-        let mut ap = std::mem::take(&mut self.ap_buf);
         let mut converged = false;
         let signed = self.params.error_measure == ErrorMeasure::Signed as u32;
         while iterations < self.params.max_iterations {
-            self.jacobi_iteration(dt, tiny, signed, &mut ap);
+            (mean, max) = self.jacobi_iteration(dt, tiny, signed);
             iterations += 1;
-            (mean, max) = density_error(&self.err, n, signed, &mut self.partial);
             if iterations >= self.params.min_iterations && mean <= eta {
                 converged = true;
                 break;
             }
         }
-        self.ap_buf = ap;
         self.active.update_pressure(&self.p);
         self.pressure_accel();
         (iterations, mean, max, !converged)
@@ -733,24 +759,36 @@ struct StageTimers {
     integrate: f64,
 }
 
+/// Particles per chunk of the error sums (fixed, so the sums do not depend on how rayon split
+/// the work).
+const ERROR_CHUNK: usize = 512;
+
+/// One chunk's (Σ term, max e) of `density_error`.
+fn chunk_error(c: &[f32], signed: bool) -> (f64, f32) {
+    c.iter().fold((0.0f64, 0.0f32), |(s, m), &e| {
+        let term = if signed { e } else { e.max(0.0) };
+        (s + term as f64, m.max(e))
+    })
+}
+
+/// (Σ over chunks / n, max over chunks).
+fn combine_errors(partial: &[(f64, f32)], n: usize) -> (f64, f64) {
+    if n == 0 {
+        return (0.0, 0.0);
+    }
+    let sum: f64 = partial.iter().map(|p| p.0).sum();
+    let max = partial.iter().map(|p| p.1).fold(0.0f32, f32::max);
+    (sum / n as f64, max as f64)
+}
+
 /// The stopping quantity and the largest single-particle error, summed in fixed chunks so the
 /// result does not depend on how rayon split the work. `compression`: (1/N) Σ max(e_i, 0).
 /// `signed`: (1/N) Σ e_i over the entries given (zero for particles without pressure).
 fn density_error(err: &[f32], n: usize, signed: bool, partial: &mut Vec<(f64, f32)>) -> (f64, f64) {
-    if n == 0 {
-        return (0.0, 0.0);
-    }
-    err.par_chunks(4096)
-        .map(|c| {
-            c.iter().fold((0.0f64, 0.0f32), |(s, m), &e| {
-                let term = if signed { e } else { e.max(0.0) };
-                (s + term as f64, m.max(e))
-            })
-        })
+    err.par_chunks(ERROR_CHUNK)
+        .map(|c| chunk_error(c, signed))
         .collect_into_vec(partial);
-    let sum: f64 = partial.iter().map(|p| p.0).sum();
-    let max = partial.iter().map(|p| p.1).fold(0.0f32, f32::max);
-    (sum / n as f64, max as f64)
+    combine_errors(partial, n)
 }
 
 impl Solver for CpuIisph {
