@@ -69,6 +69,7 @@ pub struct CpuIisph {
     x_new: Vec<Vec3>,
     v_new: Vec<Vec3>,
     scratch_v3: Vec<Vec3>,
+    scratch_v3b: Vec<Vec3>,
     scratch_f: Vec<f32>,
     scratch_u: Vec<u32>,
     p_start: Vec<f32>,
@@ -135,6 +136,7 @@ impl CpuIisph {
             x_new: Vec::new(),
             v_new: Vec::new(),
             scratch_v3: Vec::new(),
+            scratch_v3b: Vec::new(),
             scratch_f: Vec::new(),
             scratch_u: Vec::new(),
             p_start: Vec::new(),
@@ -162,14 +164,27 @@ impl CpuIisph {
     fn prepare(&mut self) {
         let t0 = std::time::Instant::now();
         self.grid.build(&self.x, &self.id);
-        let order = &self.grid.order;
-        permute(order, &self.x, &mut self.scratch_v3);
+        // Gather x, v, p and id into sorted order in one pass.
+        let n = self.x.len();
+        self.scratch_v3.resize(n, Vec3::ZERO);
+        self.scratch_v3b.resize(n, Vec3::ZERO);
+        self.scratch_f.resize(n, 0.0);
+        self.scratch_u.resize(n, 0);
+        let (x, v, p, id) = (&self.x, &self.v, &self.p, &self.id);
+        self.grid
+            .order
+            .par_iter()
+            .zip(self.scratch_v3.par_iter_mut())
+            .zip(self.scratch_v3b.par_iter_mut())
+            .zip(self.scratch_f.par_iter_mut())
+            .zip(self.scratch_u.par_iter_mut())
+            .for_each(|((((&o, xs), vs), ps), ids)| {
+                let o = o as usize;
+                (*xs, *vs, *ps, *ids) = (x[o], v[o], p[o], id[o]);
+            });
         std::mem::swap(&mut self.x, &mut self.scratch_v3);
-        permute(order, &self.v, &mut self.scratch_v3);
-        std::mem::swap(&mut self.v, &mut self.scratch_v3);
-        permute(order, &self.p, &mut self.scratch_f);
+        std::mem::swap(&mut self.v, &mut self.scratch_v3b);
         std::mem::swap(&mut self.p, &mut self.scratch_f);
-        permute(order, &self.id, &mut self.scratch_u);
         std::mem::swap(&mut self.id, &mut self.scratch_u);
         // After the reorder the grid's slots are the array indices.
         self.grid
@@ -264,14 +279,21 @@ impl CpuIisph {
     /// stability limit needs, so the viscosity never limits Δt.
     fn predict_velocity(&mut self, dt: f32) {
         let g = self.params.gravity();
-        self.v_star.clear();
-        self.v_star
-            .par_extend(self.v.par_iter().map(|&v| v + dt * g));
         let nu = self.params.viscosity;
+        self.v_star.clear();
         if nu == 0.0 {
-            self.wall_contact(dt);
+            // No viscosity: gravity and the wall contact in one pass.
+            let (lo, hi, inv_dt) = self.contact_planes(dt);
+            self.v_star.par_extend(
+                self.v
+                    .par_iter()
+                    .zip(&self.x)
+                    .map(|(&v, &x)| (v + dt * g).max((lo - x) * inv_dt).min((hi - x) * inv_dt)),
+            );
             return;
         }
+        self.v_star
+            .par_extend(self.v.par_iter().map(|&v| v + dt * g));
         let substeps = (dt / self.viscous_step_limit()).ceil().max(1.0) as u32;
         let h = dt / substeps as f32;
         let m = self.params.particle_mass;
@@ -309,17 +331,18 @@ impl CpuIisph {
     /// so the solve sees (and keeps the density of) the stopped particle. The same rule as
     /// `stop_at_walls` after the solve, in the same arithmetic as `integrate.wgsl`.
     fn wall_contact(&mut self, dt: f32) {
-        let lo = Vec3::from_slice(&self.params.domain_min[..3]);
-        let hi = Vec3::from_slice(&self.params.domain_max[..3]);
-        let inv_dt = 1.0 / dt;
+        let (lo, hi, inv_dt) = self.contact_planes(dt);
         self.v_star
             .par_iter_mut()
             .zip(self.x.par_iter())
-            .for_each(|(v, x)| {
-                let vmin = (lo - *x) * inv_dt;
-                let vmax = (hi - *x) * inv_dt;
-                *v = v.max(vmin).min(vmax);
-            });
+            .for_each(|(v, &x)| *v = v.max((lo - x) * inv_dt).min((hi - x) * inv_dt));
+    }
+
+    /// The domain's wall planes (lower and upper corner) and 1/Δt.
+    fn contact_planes(&self, dt: f32) -> (Vec3, Vec3, f32) {
+        let lo = Vec3::from_slice(&self.params.domain_min[..3]);
+        let hi = Vec3::from_slice(&self.params.domain_max[..3]);
+        (lo, hi, 1.0 / dt)
     }
 
     /// Δt from CFL (λ d / max|v + Δt g|, with the previous Δt), the clamps, and the caller's
@@ -606,8 +629,16 @@ impl CpuIisph {
     /// The relaxed Jacobi solve. Returns (iterations, mean compression, max compression).
     fn solve_pressure(&mut self, dt: f32) -> (u32, f64, f64, bool) {
         let warm = self.params.warm_start;
-        self.p.par_iter_mut().for_each(|p| *p *= warm);
-        self.update_p_over_rho2();
+        let rho = &self.rho;
+        self.p_over_rho2.resize(self.p.len(), 0.0);
+        self.p
+            .par_iter_mut()
+            .zip(self.p_over_rho2.par_iter_mut())
+            .enumerate()
+            .for_each(|(i, (p, q))| {
+                *p *= warm;
+                *q = *p / (rho[i] * rho[i]);
+            });
         let tiny = ISOLATED_DIAGONAL * self.diagonal_scale * dt * dt;
         let eta = self.params.max_density_error as f64;
         let mut iterations = 0;
@@ -631,26 +662,28 @@ impl CpuIisph {
     /// Symplectic Euler into x_new / v_new, stopped at the wall planes; returns the largest
     /// displacement.
     fn integrate(&mut self, dt: f32) -> f32 {
-        self.v_new.clear();
-        self.v_new.par_extend(
-            self.v_star
-                .par_iter()
-                .zip(self.a_p.par_iter())
-                .map(|(&vs, &a)| vs + dt * a),
-        );
-        self.x_new.clear();
-        self.x_new.par_extend(
-            self.x
-                .par_iter()
-                .zip(self.v_new.par_iter())
-                .map(|(&x, &v)| x + dt * v),
-        );
-        self.contacts = stop_at_walls(&self.params, dt, &self.x, &mut self.x_new, &mut self.v_new);
-        self.v_new
-            .par_iter()
-            .map(|v| v.length())
-            .reduce(|| 0.0f32, f32::max)
-            * dt
+        let n = self.x.len();
+        self.v_new.resize(n, Vec3::ZERO);
+        self.x_new.resize(n, Vec3::ZERO);
+        let (lo, hi, inv_dt) = self.contact_planes(dt);
+        let (x, vs, ap) = (&self.x, &self.v_star, &self.a_p);
+        let (count, depth, vmax) = self
+            .x_new
+            .par_iter_mut()
+            .zip(self.v_new.par_iter_mut())
+            .enumerate()
+            .map(|(i, (xn, vn))| {
+                *vn = vs[i] + dt * ap[i];
+                *xn = x[i] + dt * *vn;
+                let depth = stop_at_walls(lo, hi, inv_dt, x[i], xn, vn);
+                ((depth > 0.0) as u32, depth, vn.length())
+            })
+            .reduce(
+                || (0, 0.0f32, 0.0f32),
+                |a, b| (a.0 + b.0, a.1.max(b.1), a.2.max(b.2)),
+            );
+        self.contacts = (count, depth);
+        vmax * dt
     }
 
     /// The first non-finite value after integration, as (particle id, quantity).
@@ -702,37 +735,22 @@ impl CpuIisph {
 /// domain stops on the plane, with the normal velocity that took it there (an inelastic
 /// contact). The density-based walls alone let particles at the surface of thinned fluid,
 /// where no pressure builds, be pushed past the plane by the fluid behind them (traced: p_i = 0,
-/// ρ_i < ρ0, neighbours at several kPa). Returns (particles stopped, deepest overshoot in m).
-fn stop_at_walls(
-    params: &Params,
-    dt: f32,
-    x: &[Vec3],
-    x_new: &mut [Vec3],
-    v_new: &mut [Vec3],
-) -> (u32, f32) {
-    let lo = Vec3::from_slice(&params.domain_min[..3]);
-    let hi = Vec3::from_slice(&params.domain_max[..3]);
-    let inv_dt = 1.0 / dt;
-    x_new
-        .par_iter_mut()
-        .zip(v_new.par_iter_mut())
-        .zip(x.par_iter())
-        .map(|((xn, v), &x)| {
-            let mut depth = 0.0f32;
-            for a in 0..3 {
-                if xn[a] < lo[a] {
-                    depth = depth.max(lo[a] - xn[a]);
-                    xn[a] = lo[a];
-                    v[a] = (lo[a] - x[a]) * inv_dt;
-                } else if xn[a] > hi[a] {
-                    depth = depth.max(xn[a] - hi[a]);
-                    xn[a] = hi[a];
-                    v[a] = (hi[a] - x[a]) * inv_dt;
-                }
-            }
-            ((depth > 0.0) as u32, depth)
-        })
-        .reduce(|| (0, 0.0), |a, b| (a.0 + b.0, a.1.max(b.1)))
+/// ρ_i < ρ0, neighbours at several kPa). Returns how deep past a plane the step would have gone
+/// (m; 0 when it stays inside).
+fn stop_at_walls(lo: Vec3, hi: Vec3, inv_dt: f32, x: Vec3, xn: &mut Vec3, v: &mut Vec3) -> f32 {
+    let mut depth = 0.0f32;
+    for a in 0..3 {
+        if xn[a] < lo[a] {
+            depth = depth.max(lo[a] - xn[a]);
+            xn[a] = lo[a];
+            v[a] = (lo[a] - x[a]) * inv_dt;
+        } else if xn[a] > hi[a] {
+            depth = depth.max(xn[a] - hi[a]);
+            xn[a] = hi[a];
+            v[a] = (hi[a] - x[a]) * inv_dt;
+        }
+    }
+    depth
 }
 
 /// The density part of the source, ρ0 − ρ_i, with the deficiency of free-surface particles left
