@@ -53,6 +53,27 @@ impl CubicSpline {
         }
     }
 
+    /// (W(r), F(r)) together: the same arithmetic as `w` and `grad_factor`, bit for bit, with
+    /// q = r/h computed once (the list build evaluates both for every pair).
+    #[inline]
+    pub fn w_and_grad_factor(&self, r: f32) -> (f32, f32) {
+        let q = r / self.h;
+        if q > 1.0 {
+            return (0.0, 0.0);
+        }
+        let per_x = self.l / (r * self.h);
+        let near = r <= 1.0e-9;
+        if q <= 0.5 {
+            let q2 = q * q;
+            let w = self.k * (6.0 * q2 * q - 6.0 * q2 + 1.0);
+            (w, if near { 0.0 } else { per_x * q * (3.0 * q - 2.0) })
+        } else {
+            let f = 1.0 - q;
+            let w = self.k * 2.0 * f * f * f;
+            (w, if near { 0.0 } else { -per_x * f * f })
+        }
+    }
+
     /// W(0): the self contribution.
     #[inline]
     pub fn w_zero(&self) -> f32 {

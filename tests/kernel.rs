@@ -120,3 +120,16 @@ fn corrected_gradient_is_exact_for_linear_fields_on_the_lattice() {
         .sum();
     assert!((g - 1.0).abs() < 1e-5, "∂x/∂x = {g}");
 }
+
+/// The list build's fused evaluation is `w` and `grad_factor` bit for bit, across the support
+/// (both branches, r = 0, the edge and beyond).
+#[test]
+fn fused_w_and_gradient_equal_the_separate_ones_exactly() {
+    let k = CubicSpline::new(0.02).with_gradient_scale(1.0201);
+    for i in 0..=20_000 {
+        let r = 0.02 * 1.1 * i as f32 / 20_000.0;
+        let (w, g) = k.w_and_grad_factor(r);
+        assert_eq!(w.to_bits(), k.w(r).to_bits(), "W at r = {r}");
+        assert_eq!(g.to_bits(), k.grad_factor(r).to_bits(), "F at r = {r}");
+    }
+}

@@ -117,10 +117,9 @@ impl<P: Neighbour> Csr<P> {
                         let x = xi - others[k];
                         let r2 = x.length_squared();
                         if r2 < h2 && !(exclude_self && k == i) {
-                            let r = r2.sqrt();
-                            let w = kernel.w(r);
+                            let (w, g) = kernel.w_and_grad_factor(r2.sqrt());
                             w_sum += w;
-                            pairs.push(P::new(k as u32, w, x * kernel.grad_factor(r)));
+                            pairs.push(P::new(k as u32, w, x * g));
                         }
                     }
                 });
