@@ -66,7 +66,14 @@ impl CubicSpline {
         if q <= 0.5 {
             let q2 = q * q;
             let w = self.k * (6.0 * q2 * q - 6.0 * q2 + 1.0);
-            (w, if near { 0.0 } else { per_x * q * (3.0 * q - 2.0) })
+            (
+                w,
+                if near {
+                    0.0
+                } else {
+                    per_x * q * (3.0 * q - 2.0)
+                },
+            )
         } else {
             let f = 1.0 - q;
             let w = self.k * 2.0 * f * f * f;

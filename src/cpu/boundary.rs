@@ -19,8 +19,11 @@ use super::neighbours::Csr;
 pub struct ActiveBoundary {
     /// Active slot → boundary sample index (ascending).
     pub sample: Vec<u32>,
-    /// Boundary sample index → active slot, or `u32::MAX`.
-    slot_of: Vec<u32>,
+    /// One bit per boundary sample: seen by the fluid this step.
+    seen: Vec<u64>,
+    /// Active slots before each word of `seen` (a sample's slot is this plus the set bits
+    /// below it in its word).
+    rank: Vec<u32>,
     /// Positions of the active samples.
     pub positions: Vec<Vec3>,
     /// Fluid neighbours of each active sample.
@@ -47,29 +50,36 @@ impl ActiveBoundary {
         gravity: Vec3,
     ) {
         let nb = boundary_positions.len();
-        self.slot_of.clear();
-        self.slot_of.resize(nb, u32::MAX);
+        // The active set: a bitmap of the samples any fluid particle sees, ranked by word, so
+        // slots follow the sample order and the remap below keeps every list ascending.
+        let words = nb.div_ceil(64);
+        self.seen.clear();
+        self.seen.resize(words, 0);
         for pair in &fluid_to_boundary.pairs {
-            self.slot_of[pair.k as usize] = 0;
+            self.seen[pair.k as usize / 64] |= 1u64 << (pair.k % 64);
         }
+        self.rank.clear();
         self.sample.clear();
-        for b in 0..nb {
-            if self.slot_of[b] != u32::MAX {
-                self.slot_of[b] = self.sample.len() as u32;
-                self.sample.push(b as u32);
+        for (w, &bits) in self.seen.iter().enumerate() {
+            self.rank.push(self.sample.len() as u32);
+            let mut b = bits;
+            while b != 0 {
+                self.sample.push((w * 64) as u32 + b.trailing_zeros());
+                b &= b - 1;
             }
         }
-        let slot_of = &self.slot_of;
-        fluid_to_boundary
-            .pairs
-            .par_iter_mut()
-            .for_each(|p| p.k = slot_of[p.k as usize]);
+        let (seen, rank) = (&self.seen, &self.rank);
+        fluid_to_boundary.pairs.par_iter_mut().for_each(|p| {
+            let (w, bit) = (p.k as usize / 64, p.k % 64);
+            p.k = rank[w] + (seen[w] & ((1u64 << bit) - 1)).count_ones();
+        });
         self.positions.clear();
         self.positions
             .extend(self.sample.iter().map(|&b| boundary_positions[b as usize]));
         // The boundary → fluid lists are the transpose of the fluid → boundary ones: the same
         // pairs (W depends on the distance only), each sample's fluid neighbours in ascending
-        // sorted slot, which is the order a search over the fluid grid finds them in.
+        // sorted slot, which is the order a search over the fluid grid finds them in. (A
+        // parallel transpose by chunks of fluid particles measured slower on two threads.)
         let slots = self.sample.len();
         let t = &mut self.fluid;
         t.start.clear();
