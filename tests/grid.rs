@@ -121,7 +121,8 @@ fn neighbour_lists_equal_brute_force() {
         let mut fluid: Csr<FluidPair> = Csr::default();
         let mut sums = Vec::new();
         fluid.build(&kernel, &sorted, &grid, &sorted, true, Some(&mut sums));
-        for i in 0..n {
+        assert_eq!(sums.len(), n);
+        for (i, sum) in sums.iter().enumerate() {
             let full = lists.of(i);
             assert!(full
                 .iter()
@@ -129,7 +130,7 @@ fn neighbour_lists_equal_brute_force() {
                 .all(|(a, b)| a.k == b.k && a.grad == b.grad));
             assert_eq!(full.len(), fluid.of(i).len());
             let w = full.iter().fold(0.0f32, |a, pr| a + pr.w);
-            assert_eq!(w.to_bits(), sums[i].to_bits(), "{name}: W sum of {i}");
+            assert_eq!(w.to_bits(), sum.to_bits(), "{name}: W sum of {i}");
         }
         for i in 0..n {
             let mut found: Vec<u32> = lists
