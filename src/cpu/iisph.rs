@@ -420,14 +420,21 @@ impl CpuIisph {
                 // The wall samples near both j and i: both lists are in ascending slot order,
                 // so a merge finds them, and i's own list already holds W_bi (the same value
                 // a search would compute: W depends on the distance only).
-                let mut q = 0;
-                for bp in fb.of(j) {
-                    while q < fi.len() && fi[q].k < bp.k {
-                        q += 1;
-                    }
-                    if q < fi.len() && fi[q].k == bp.k {
-                        let w_bi = fi[q].w / wb[bp.k as usize];
-                        da_j -= psi * inv_rho0_2 * w_bi * bp.grad;
+                // (Nothing to merge for a particle without wall samples, the bulk of the fluid,
+                // and nothing after i's last sample.)
+                if !fi.is_empty() {
+                    let mut q = 0;
+                    for bp in fb.of(j) {
+                        while q < fi.len() && fi[q].k < bp.k {
+                            q += 1;
+                        }
+                        if q == fi.len() {
+                            break;
+                        }
+                        if fi[q].k == bp.k {
+                            let w_bi = fi[q].w / wb[bp.k as usize];
+                            da_j -= psi * inv_rho0_2 * w_bi * bp.grad;
+                        }
                     }
                 }
                 sum -= m * pair.grad.dot(da_j);
