@@ -5,7 +5,7 @@
 
 mod common;
 
-use common::{disordered, gpu, scene};
+use common::{disordered, gpu, max_difference, sampled_params, scene};
 use wgsph::cpu::CpuIisph;
 use wgsph::gpu::GpuIisph;
 use wgsph::{Solver, StageData};
@@ -156,18 +156,8 @@ fn one_whole_step_matches_the_cpu() {
         (a.density_error_mean - b.density_error_mean).abs() <= 0.05 * a.density_error_mean + 1e-7
     );
     let (sa, sb) = (cpu.snapshot().unwrap(), gpu.snapshot().unwrap());
-    let dx = sa
-        .positions
-        .iter()
-        .zip(&sb.positions)
-        .map(|(p, q)| (*p - *q).length())
-        .fold(0.0f32, f32::max);
-    let dv = sa
-        .velocities
-        .iter()
-        .zip(&sb.velocities)
-        .map(|(p, q)| (*p - *q).length())
-        .fold(0.0f32, f32::max);
+    let dx = max_difference(&sa.positions, &sb.positions);
+    let dv = max_difference(&sa.velocities, &sb.velocities);
     eprintln!("after one step: max |Δx| = {dx:.3e} m, max |Δv| = {dv:.3e} m/s");
     // Δx = Δt Δv, and Δv comes from a^p's relative 1e-3 bound times Δt.
     assert!(dx <= 1e-3 * params.spacing(), "positions differ by {dx}");
@@ -207,12 +197,7 @@ fn run_steps(solver: &mut dyn Solver, steps: usize) -> (f64, f64, f32) {
 fn a_200_step_dam_break_matches_the_cpu_by_statistics() {
     let Some(ctx) = gpu() else { return };
     let sc = dam_break();
-    let sampled = wgsph::sampling::sample(&sc);
-    let params = wgsph::Params::new(
-        &sc,
-        sampled.fluid_positions.len(),
-        sampled.boundary_positions.len(),
-    );
+    let (sampled, params) = sampled_params(&sc);
     let mut cpu = CpuIisph::new(params, sc.time.clone(), &sampled);
     let mut gpu = GpuIisph::new(ctx, params, sc.time.clone(), &sampled).unwrap();
     let c = run_steps(&mut cpu, 200);
@@ -311,12 +296,7 @@ fn wcsph_matches_the_cpu() {
         eg += b.compression_mean;
     }
     let (sa, sb) = (cpu.snapshot().unwrap(), gpu.snapshot().unwrap());
-    let dx = sa
-        .positions
-        .iter()
-        .zip(&sb.positions)
-        .map(|(p, q)| (*p - *q).length())
-        .fold(0.0f32, f32::max);
+    let dx = max_difference(&sa.positions, &sb.positions);
     let dp = sa
         .pressures
         .iter()
@@ -352,12 +332,7 @@ end = 1.0
 dt = 0.001
 "#,
     );
-    let sampled = wgsph::sampling::sample(&sc);
-    let params = wgsph::Params::new(
-        &sc,
-        sampled.fluid_positions.len(),
-        sampled.boundary_positions.len(),
-    );
+    let (sampled, params) = sampled_params(&sc);
     let mut cpu = CpuIisph::new(params, sc.time.clone(), &sampled);
     let mut gpu = GpuIisph::new(ctx, params, sc.time.clone(), &sampled).unwrap();
     let (mut cc, mut cg, mut oc, mut og) = (0u32, 0u32, 0.0f64, 0.0f64);
@@ -370,12 +345,7 @@ dt = 0.001
         assert_eq!((a.escaped, b.escaped), (0, 0));
     }
     let (sa, sb) = (cpu.snapshot().unwrap(), gpu.snapshot().unwrap());
-    let dx = sa
-        .positions
-        .iter()
-        .zip(&sb.positions)
-        .map(|(p, q)| (*p - *q).length())
-        .fold(0.0f32, f32::max);
+    let dx = max_difference(&sa.positions, &sb.positions);
     eprintln!(
         "impact, 40 steps: wall contacts {cc} / {cg}, deepest overshoot stopped {oc:.3e} / {og:.3e} m (cpu / gpu), max |Δx| = {dx:.3e} m"
     );

@@ -10,15 +10,29 @@ pub fn scene(text: &str) -> Scene {
     Scene::from_toml(text, "test scene").expect("test scene is valid")
 }
 
-/// The CPU solver for a scene, together with its params.
-pub fn cpu_solver(scene: &Scene) -> (CpuIisph, Params) {
+/// A scene's particles and the params for them.
+pub fn sampled_params(scene: &Scene) -> (wgsph::sampling::Sampled, Params) {
     let sampled = sample(scene);
     let params = Params::new(
         scene,
         sampled.fluid_positions.len(),
         sampled.boundary_positions.len(),
     );
+    (sampled, params)
+}
+
+/// The CPU solver for a scene, together with its params.
+pub fn cpu_solver(scene: &Scene) -> (CpuIisph, Params) {
+    let (sampled, params) = sampled_params(scene);
     (CpuIisph::new(params, scene.time.clone(), &sampled), params)
+}
+
+/// The largest distance between corresponding vectors of two lists.
+pub fn max_difference(a: &[glam::Vec3], b: &[glam::Vec3]) -> f32 {
+    a.iter()
+        .zip(b)
+        .map(|(p, q)| (*p - *q).length())
+        .fold(0.0f32, f32::max)
 }
 
 /// A GPU context for the parity tests, or `None` (with a message) where the machine has no
