@@ -78,6 +78,9 @@ pub struct CpuIisph {
 
     /// Wall seconds spent per stage since construction (for `bench`).
     timers: StageTimers,
+    /// Counts `compute_diagonal` calls: the marks in its scratch arrays carry it, so none
+    /// needs clearing.
+    diagonal_generation: u32,
     /// The last integration's wall contacts: (particles stopped on a wall plane, deepest
     /// overshoot they were stopped from, m).
     contacts: (u32, f32),
@@ -146,6 +149,7 @@ impl CpuIisph {
             bgrid,
             active: ActiveBoundary::default(),
             timers: StageTimers::default(),
+            diagonal_generation: 0,
             contacts: (0, 0.0),
         };
         solver.dt_prev = solver
@@ -403,43 +407,57 @@ impl CpuIisph {
         let inv_rho0_2 = 1.0 / (self.params.rest_density * self.params.rest_density);
         let psi = self.psi;
         let (ff, fb, rho, gs) = (&self.ff, &self.fb, &self.rho, &self.grad_sum);
-        let wb = &self.active.weight;
+        let (wb, wall_fluid) = (&self.active.weight, &self.active.fluid);
         let dt2 = dt * dt;
+        self.diagonal_generation = self.diagonal_generation.wrapping_add(1);
+        let generation = (self.diagonal_generation as u64) << 32;
         self.aii.clear();
         self.aii.par_extend((0..n).into_par_iter().map(|i| {
             let inv_rho2 = 1.0 / (rho[i] * rho[i]);
             let fi = fb.of(i);
             let mut da_i = -gs[i] * inv_rho2;
-            for pair in fb.of(i) {
+            for pair in fi {
                 da_i -= psi * inv_rho0_2 * (pair.w / wb[pair.k as usize]) * pair.grad;
             }
             let mut sum = gs[i].dot(da_i);
             for pair in ff.of(i) {
-                let j = pair.k as usize;
-                let mut da_j = m * inv_rho2 * pair.grad;
-                // The wall samples near both j and i: both lists are in ascending slot order,
-                // so a merge finds them, and i's own list already holds W_bi (the same value
-                // a search would compute: W depends on the distance only).
-                // (Nothing to merge for a particle without wall samples, the bulk of the fluid,
-                // and nothing after i's last sample.)
-                if !fi.is_empty() {
-                    let mut q = 0;
-                    for bp in fb.of(j) {
-                        while q < fi.len() && fi[q].k < bp.k {
-                            q += 1;
-                        }
-                        if q == fi.len() {
-                            break;
-                        }
-                        if fi[q].k == bp.k {
-                            let w_bi = fi[q].w / wb[bp.k as usize];
-                            da_j -= psi * inv_rho0_2 * w_bi * bp.grad;
+                sum -= m * pair.grad.dot(m * inv_rho2 * pair.grad);
+            }
+            if fi.is_empty() {
+                return dt2 * sum;
+            }
+            // The wall samples near both i and a fluid neighbour j: for each of i's samples b,
+            // its fluid neighbours (the wall → fluid lists) that are also i's, found by
+            // marking i's neighbours with their ∇W_ij in this thread's scratch arrays.
+            // Σ_j m ∇W_ij·Σ_{b∈N(i)∩N(j)} Ψ w_bi ∇W_jb / ρ0², with w_bi = W_bi / Σ_f W_bf.
+            let key = generation | i as u64;
+            let wall = DIAGONAL_SCRATCH.with(|scratch| {
+                let mut scratch = scratch.borrow_mut();
+                let (stamp, grad) = &mut *scratch;
+                if stamp.len() < n {
+                    stamp.resize(n, u64::MAX);
+                    grad.resize(n, Vec3::ZERO);
+                }
+                for pair in ff.of(i) {
+                    stamp[pair.k as usize] = key;
+                    grad[pair.k as usize] = pair.grad;
+                }
+                let mut acc = 0.0f32;
+                for b in fi {
+                    let c = psi * inv_rho0_2 * (b.w / wb[b.k as usize]);
+                    let mut part = 0.0f32;
+                    // The transposed pairs hold ∇W_bj = −∇W_jb.
+                    for t in wall_fluid.of(b.k as usize) {
+                        let j = t.k as usize;
+                        if stamp[j] == key {
+                            part -= grad[j].dot(t.grad);
                         }
                     }
+                    acc += c * part;
                 }
-                sum -= m * pair.grad.dot(da_j);
-            }
-            dt2 * sum
+                acc
+            });
+            dt2 * (sum + m * wall)
         }));
     }
 
@@ -769,6 +787,13 @@ fn stop_at_walls(lo: Vec3, hi: Vec3, inv_dt: f32, x: Vec3, xn: &mut Vec3, v: &mu
 /// steps.)
 pub fn density_term(rho0: f32, rho: f32) -> f32 {
     (rho0 - rho).min(0.0)
+}
+
+thread_local! {
+    /// Per thread: the mark (generation << 32 | i) and ∇W_ij of particle i's fluid neighbours
+    /// while a_ii of i is computed.
+    static DIAGONAL_SCRATCH: std::cell::RefCell<(Vec<u64>, Vec<Vec3>)> =
+        const { std::cell::RefCell::new((Vec::new(), Vec::new())) };
 }
 
 /// Wall seconds per stage of the step.
