@@ -58,6 +58,8 @@ pub struct CpuIisph {
     /// p_i / ρ_i², for the pressure acceleration's neighbour sums.
     p_over_rho2: Vec<f32>,
     rho: Vec<f32>,
+    /// m / ρ_i (the viscosity's volumes), with the density.
+    m_over_rho: Vec<f32>,
     /// Gershgorin bound D_i of the viscosity operator's row, Σ_k c_ik (1/m²; ν D_i is a rate).
     visc_rate: Vec<f32>,
     v_star: Vec<Vec3>,
@@ -129,6 +131,7 @@ impl CpuIisph {
             w_fluid: Vec::new(),
             p_over_rho2: Vec::new(),
             rho: Vec::new(),
+            m_over_rho: Vec::new(),
             visc_rate: Vec::new(),
             v_star: Vec::new(),
             grad_sum: Vec::new(),
@@ -216,13 +219,15 @@ impl CpuIisph {
         let w0 = self.kernel.w_zero();
         let psi = self.psi;
         let (w_fluid, fb) = (&self.w_fluid, &self.fb);
-        self.rho.clear();
-        self.rho
-            .par_extend((0..self.x.len()).into_par_iter().map(|i| {
+        (0..self.x.len())
+            .into_par_iter()
+            .map(|i| {
                 let fluid = w_fluid[i];
                 let boundary: f32 = fb.of(i).iter().map(|p| p.w).sum();
-                m * (w0 + fluid) + psi * boundary
-            }));
+                let rho = m * (w0 + fluid) + psi * boundary;
+                (rho, m / rho)
+            })
+            .unzip_into_vecs(&mut self.rho, &mut self.m_over_rho);
         let t3 = std::time::Instant::now();
         self.timers.density += (t3 - t2).as_secs_f64();
         self.active.rebuild(
@@ -242,10 +247,9 @@ impl CpuIisph {
         if self.params.viscosity == 0.0 {
             return;
         }
-        let m = self.params.particle_mass;
         let rho0 = self.params.rest_density;
         let eps = 0.01 * self.kernel.h * self.kernel.h;
-        let (x, rho, ff, fb) = (&self.x, &self.rho, &self.ff, &self.fb);
+        let (x, m_rho, ff, fb) = (&self.x, &self.m_over_rho, &self.ff, &self.fb);
         let xb = &self.active.positions;
         let psi = self.psi;
         self.visc_rate
@@ -253,7 +257,7 @@ impl CpuIisph {
                 let mut rate = 0.0f32;
                 for pair in ff.of(i) {
                     let r2 = (x[i] - x[pair.k as usize]).length_squared();
-                    rate += m / rho[pair.k as usize] / (r2 + eps) * pair.grad.length() * r2.sqrt();
+                    rate += m_rho[pair.k as usize] / (r2 + eps) * pair.grad.length() * r2.sqrt();
                 }
                 for pair in fb.of(i) {
                     let r2 = (x[i] - xb[pair.k as usize]).length_squared();
@@ -300,12 +304,12 @@ impl CpuIisph {
             .par_extend(self.v.par_iter().map(|&v| v + dt * g));
         let substeps = (dt / self.viscous_step_limit()).ceil().max(1.0) as u32;
         let h = dt / substeps as f32;
-        let m = self.params.particle_mass;
         let rho0 = self.params.rest_density;
         let eps = 0.01 * self.kernel.h * self.kernel.h;
         let psi = self.psi;
         for _ in 0..substeps {
-            let (x, rho, ff, fb, vs) = (&self.x, &self.rho, &self.ff, &self.fb, &self.v_star);
+            let (x, m_rho, ff, fb, vs) =
+                (&self.x, &self.m_over_rho, &self.ff, &self.fb, &self.v_star);
             let xb = &self.active.positions;
             self.scratch_v3.clear();
             self.scratch_v3
@@ -314,7 +318,7 @@ impl CpuIisph {
                     for pair in ff.of(i) {
                         let j = pair.k as usize;
                         let xij = x[i] - x[j];
-                        acc += m / rho[j] / (xij.length_squared() + eps)
+                        acc += m_rho[j] / (xij.length_squared() + eps)
                             * (vs[i] - vs[j]).dot(xij)
                             * pair.grad;
                     }
