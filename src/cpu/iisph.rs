@@ -296,7 +296,7 @@ impl CpuIisph {
                 self.v
                     .par_iter()
                     .zip(&self.x)
-                    .map(|(&v, &x)| (v + dt * g).max((lo - x) * inv_dt).min((hi - x) * inv_dt)),
+                    .map(|(&v, &x)| contact_velocity(v + dt * g, x, lo, hi, inv_dt)),
             );
             return;
         }
@@ -343,7 +343,7 @@ impl CpuIisph {
         self.v_star
             .par_iter_mut()
             .zip(self.x.par_iter())
-            .for_each(|(v, &x)| *v = v.max((lo - x) * inv_dt).min((hi - x) * inv_dt));
+            .for_each(|(v, &x)| *v = contact_velocity(*v, x, lo, hi, inv_dt));
     }
 
     /// The domain's wall planes (lower and upper corner) and 1/Δt.
@@ -562,12 +562,7 @@ impl CpuIisph {
             .for_each(|(c, (((p, err), q), partial))| {
                 for k in 0..p.len() {
                     let i = c * ERROR_CHUNK + k;
-                    // (Ap)_i, as `apply_operator`.
-                    let mut sum = ap[i].dot(gs[i]);
-                    for pair in ff.of(i) {
-                        sum -= m * ap[pair.k as usize].dot(pair.grad);
-                    }
-                    let residual = s[i] - dt * dt * sum;
+                    let residual = s[i] - operator_row(i, dt, m, ff, gs, ap);
                     let before = p[k];
                     p[k] = if aii[i].abs() > tiny {
                         (p[k] + omega * residual / aii[i]).max(0.0)
@@ -590,10 +585,21 @@ impl CpuIisph {
 
     /// p_i/ρ_i² for every particle from the current p.
     fn update_p_over_rho2(&mut self) {
-        let (rho, p) = (&self.rho, &self.p);
-        self.p_over_rho2.clear();
-        self.p_over_rho2
-            .par_extend(p.par_iter().zip(rho).map(|(p, r)| p / (r * r)));
+        self.scale_pressure(1.0);
+    }
+
+    /// p_i ← `scale` p_i (the warm start; exact for 1) and p_i/ρ_i², in one pass.
+    fn scale_pressure(&mut self, scale: f32) {
+        let rho = &self.rho;
+        self.p_over_rho2.resize(self.p.len(), 0.0);
+        self.p
+            .par_iter_mut()
+            .zip(self.p_over_rho2.par_iter_mut())
+            .enumerate()
+            .for_each(|(i, (p, q))| {
+                *p *= scale;
+                *q = *p / (rho[i] * rho[i]);
+            });
     }
 
     /// a^p_i from the current p/ρ² (`p_over_rho2`, kept current by whoever changes p) and p_b.
@@ -620,13 +626,11 @@ impl CpuIisph {
         let m = self.params.particle_mass;
         let (ff, gs, ap) = (&self.ff, &self.grad_sum, &self.a_p);
         out.clear();
-        out.par_extend((0..self.x.len()).into_par_iter().map(|i| {
-            let mut sum = ap[i].dot(gs[i]);
-            for pair in ff.of(i) {
-                sum -= m * ap[pair.k as usize].dot(pair.grad);
-            }
-            dt * dt * sum
-        }));
+        out.par_extend(
+            (0..self.x.len())
+                .into_par_iter()
+                .map(|i| operator_row(i, dt, m, ff, gs, ap)),
+        );
     }
 
     /// WCSPH: p_i = max(0, EOS(ρ_i)), wall pressures extrapolated from it, and a^p. Returns the
@@ -657,17 +661,7 @@ impl CpuIisph {
 
     /// The relaxed Jacobi solve. Returns (iterations, mean compression, max compression).
     fn solve_pressure(&mut self, dt: f32) -> (u32, f64, f64, bool) {
-        let warm = self.params.warm_start;
-        let rho = &self.rho;
-        self.p_over_rho2.resize(self.p.len(), 0.0);
-        self.p
-            .par_iter_mut()
-            .zip(self.p_over_rho2.par_iter_mut())
-            .enumerate()
-            .for_each(|(i, (p, q))| {
-                *p *= warm;
-                *q = *p / (rho[i] * rho[i]);
-            });
+        self.scale_pressure(self.params.warm_start);
         let tiny = ISOLATED_DIAGONAL * self.diagonal_scale * dt * dt;
         let eta = self.params.max_density_error as f64;
         let mut iterations = 0;
@@ -758,6 +752,31 @@ impl CpuIisph {
             })
             .sum()
     }
+}
+
+/// (Ap)_i = Δt² [a^p_i·(G_i + B_i) − Σ_j m a^p_j·∇W_ij]: one row of the operator, shared by
+/// the Jacobi iteration and `apply_operator` (which the a_ii test probes).
+#[inline]
+fn operator_row(
+    i: usize,
+    dt: f32,
+    m: f32,
+    ff: &Csr<FluidPair>,
+    grad_sum: &[Vec3],
+    a_p: &[Vec3],
+) -> f32 {
+    let mut sum = a_p[i].dot(grad_sum[i]);
+    for pair in ff.of(i) {
+        sum -= m * a_p[pair.k as usize].dot(pair.grad);
+    }
+    dt * dt * sum
+}
+
+/// The v* contact with the wall planes `lo`, `hi`: each component keeps at most the speed that
+/// reaches its plane within the step.
+#[inline]
+fn contact_velocity(v: Vec3, x: Vec3, lo: Vec3, hi: Vec3, inv_dt: f32) -> Vec3 {
+    v.max((lo - x) * inv_dt).min((hi - x) * inv_dt)
 }
 
 /// No penetration, after the solve: a particle whose step would end beyond a wall plane of the
