@@ -1,6 +1,7 @@
-// Symplectic Euler into x_new / v_new (the sort's input), stopped at the wall planes, with the checks the host reads
-// before accepting the step: the largest new speed (displacement bound) and the first
-// non-finite value. Then, once the step is accepted, confinement to the domain.
+// Symplectic Euler into x_new / v_new (the sort's input), stopped at the wall planes, with
+// the checks the host reads before accepting the step: the largest new speed (displacement
+// bound) and the first non-finite value. Then, once the step is accepted, confinement to the
+// domain (a guard rail behind the wall contact).
 
 fn non_finite(f: f32) -> bool {
     return (bitcast<u32>(f) & 0x7f800000u) == 0x7f800000u;
