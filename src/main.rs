@@ -339,9 +339,13 @@ fn run(args: RunArgs) -> wgsph::Result<bool> {
     }
     if !quiet {
         eprintln!(
-            "wgsph: {} scene '{}', {} fluid + {} boundary particles, r = {} m, backend {}, writing to {}",
+            "wgsph: {} scene '{}'{}, {} fluid + {} boundary particles, r = {} m, backend {}, writing to {}",
             if resume.is_some() { "resuming" } else { "running" },
             sim.scene.name,
+            match &resume {
+                Some(_) => format!(" from t = {:.6} s", sim.solver.time()),
+                None => String::new(),
+            },
             sim.solver.fluid_count(),
             sim.solver.boundary_count(),
             sim.scene.physics.particle_radius,

@@ -15,6 +15,10 @@ use crate::sampling::{sample, Sampled};
 use crate::scene::Scene;
 use crate::solver::{Snapshot, Solver, StepStats};
 
+/// Simulated times closer than this (s) count as equal: a frame is due, or the run has ended,
+/// when the solver's time is within it of the frame or end time.
+pub const TIME_TOLERANCE: f64 = 1e-9;
+
 /// Which path runs the step.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Backend {
@@ -173,12 +177,12 @@ impl Simulation {
             scene.time.end = t;
         }
         scene.validate(&origin)?;
-        if scene.time.end <= ck.solver.time {
+        let reached = ck.run.reached.max(ck.solver.time);
+        if scene.time.end <= reached + TIME_TOLERANCE {
             return Err(crate::Error::Scene {
                 origin,
                 message: format!(
-                    "the run already reached t = {:.6} s; pass --end-time with a later time",
-                    ck.solver.time
+                    "the run already reached t = {reached:.6} s; pass --end-time with a later time"
                 ),
             });
         }
@@ -221,19 +225,27 @@ impl Simulation {
             .checkpoint_every
             .map(|every| ((self.solver.time() / every).floor() + 1.0) * every);
         let mut interrupted = false;
-        while self.solver.time() < end * (1.0 - 1e-12) {
+        // A run whose end falls between frames shortens its last steps to land on the end,
+        // which a longer run does not: from the last frame on, its checkpoints hold the state
+        // at that frame, so that resuming from any of them continues the longer run exactly.
+        let mut tail: Option<checkpoint::Checkpoint> = None;
+        while self.solver.time() < end - TIME_TOLERANCE {
             let next_frame_time = if frame <= last_frame {
                 frame as f64 / fps
             } else {
                 end
             };
+            if folder.is_some() && frame > last_frame && tail.is_none() {
+                let wall = wall0 + start.elapsed().as_secs_f64();
+                tail = Some(self.checkpoint(frame, escaped, wall, &acc, &interval)?);
+            }
             let target = next_frame_time.min(end);
             let st = self.solver.step(target - self.solver.time())?;
             escaped += st.escaped as u64;
             acc.add(&st);
             interval.add(&st);
             let t = self.solver.time();
-            if frame <= last_frame && t >= next_frame_time - 1e-9 {
+            if frame <= last_frame && t >= next_frame_time - TIME_TOLERANCE {
                 let snap = self.solver.snapshot()?;
                 let errs = (interval.error_mean(), interval.error_max);
                 self.frame(out.as_mut(), frame, &snap, &interval, errs, escaped)?;
@@ -251,18 +263,16 @@ impl Simulation {
                 frame += 1;
             }
             let stop = opts.interrupt.is_some_and(|f| f.load(Ordering::Relaxed));
-            let due = next_checkpoint.is_some_and(|c| t >= c - 1e-9);
+            let due = next_checkpoint.is_some_and(|c| t >= c - TIME_TOLERANCE);
             if let (Some(f), true) = (folder, stop || due) {
-                self.write_checkpoint(
-                    f,
-                    frame,
-                    escaped,
-                    wall0 + start.elapsed().as_secs_f64(),
-                    &acc,
-                    &interval,
-                )?;
+                let wall = wall0 + start.elapsed().as_secs_f64();
+                let ck = match &tail {
+                    Some(at_frame) => at_frame.clone(),
+                    None => self.checkpoint(frame, escaped, wall, &acc, &interval)?,
+                };
+                checkpoint::write(&f.root, &ck.reached(t))?;
                 if let (Some(every), Some(c)) = (opts.checkpoint_every, next_checkpoint.as_mut()) {
-                    while *c <= t + 1e-9 {
+                    while *c <= t + TIME_TOLERANCE {
                         *c += every;
                     }
                 }
@@ -305,7 +315,11 @@ impl Simulation {
         if let (Some(f), Some(o)) = (folder, out.as_mut()) {
             if !interrupted {
                 // A finished run can be extended later with --resume --end-time.
-                self.write_checkpoint(f, frame, escaped, wall, &acc, &interval)?;
+                let ck = match tail {
+                    Some(at_frame) => at_frame,
+                    None => self.checkpoint(frame, escaped, wall, &acc, &interval)?,
+                };
+                checkpoint::write(&f.root, &ck.reached(self.solver.time()))?;
             }
             o.finish(&self.scene, frame)?;
             stats::write_summary(&f.root.join("summary.json"), &summary)?;
@@ -313,34 +327,34 @@ impl Simulation {
         Ok(summary)
     }
 
-    fn write_checkpoint(
+    /// The run as it stands: the scene, the solver's state and the run loop's counters.
+    fn checkpoint(
         &self,
-        folder: &RunFolder,
         next_frame: usize,
         escaped: u64,
         wall_seconds: f64,
         acc: &Accumulator,
         interval: &Accumulator,
-    ) -> Result<()> {
-        let scene_toml = toml::to_string(&self.scene).map_err(|e| crate::Error::Output {
-            path: folder.root.clone(),
-            message: format!("the scene could not be saved in the checkpoint: {e}"),
+    ) -> Result<checkpoint::Checkpoint> {
+        let scene_toml = toml::to_string(&self.scene).map_err(|e| {
+            crate::Error::Unsupported(format!(
+                "the scene could not be saved in the checkpoint: {e}"
+            ))
         })?;
-        checkpoint::write(
-            &folder.root,
-            &checkpoint::Checkpoint {
-                scene_toml,
-                backend: self.solver.backend().into(),
-                solver: self.solver.state()?,
-                run: RunState {
-                    next_frame,
-                    escaped,
-                    wall_seconds,
-                    totals: serde_json::to_value(acc).expect("serialises"),
-                    interval: serde_json::to_value(interval).expect("serialises"),
-                },
+        let solver = self.solver.state()?;
+        Ok(checkpoint::Checkpoint {
+            scene_toml,
+            backend: self.solver.backend().into(),
+            run: RunState {
+                next_frame,
+                escaped,
+                wall_seconds,
+                reached: solver.time,
+                totals: serde_json::to_value(acc).expect("serialises"),
+                interval: serde_json::to_value(interval).expect("serialises"),
             },
-        )
+            solver,
+        })
     }
 
     fn frame(

@@ -152,3 +152,28 @@ pub fn choose_dt(ts: &TimeSettings, params: &Params, vmax: f32, dt_limit: f64) -
     }
     (dt, clamped)
 }
+
+/// The simulated time after a step of `dt` from `time` that was bounded by `dt_limit`. A step
+/// that took the whole bound (`dt` is the bound rounded to f32) lands exactly on the bound's
+/// end, a frame time or the run's end, instead of a rounding error short of it: otherwise the
+/// run loop would see the end not yet reached and take a sliver step of ~1e-11 s, whose
+/// pressures (∝ 1/Δt²) then spoil the next step's warm start.
+pub fn advance_time(time: f64, dt: f32, dt_limit: f64) -> f64 {
+    if dt == dt_limit as f32 {
+        time + dt_limit
+    } else {
+        time + dt as f64
+    }
+}
+
+/// The bound a step is given must leave time to step: a zero, negative or NaN bound is the
+/// caller's error, not a step of that length (an infinite one means no bound).
+pub fn check_dt_limit(dt_limit: f64) -> Result<()> {
+    if dt_limit > 0.0 {
+        Ok(())
+    } else {
+        Err(crate::Error::Unsupported(format!(
+            "a step was asked to take at most {dt_limit} s: the bound must be a positive time"
+        )))
+    }
+}

@@ -1,20 +1,10 @@
 //! The `wgsph` command: outputs, refusals and error messages.
 
-use std::path::{Path, PathBuf};
-use std::process::Command;
+mod common;
+use common::{temp_dir, wgsph, write_scene};
 
 use wgsph::export::ply::decode;
 use wgsph::export::stats::Summary;
-
-fn wgsph() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_wgsph"))
-}
-
-fn temp_dir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("wgsph-cli-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    d
-}
 
 const TINY: &str = r#"
 name = "tiny"
@@ -32,16 +22,9 @@ end = 0.1
 fps = 50
 "#;
 
-fn write_scene(dir: &Path, text: &str) -> PathBuf {
-    std::fs::create_dir_all(dir).unwrap();
-    let p = dir.join("scene.toml");
-    std::fs::write(&p, text).unwrap();
-    p
-}
-
 #[test]
 fn run_writes_frames_stats_and_summary() {
-    let dir = temp_dir("run");
+    let dir = temp_dir("cli-run");
     let scene = write_scene(&dir, TINY);
     let out = dir.join("out");
     let o = wgsph()
@@ -108,7 +91,7 @@ fn run_writes_frames_stats_and_summary() {
 
 #[test]
 fn a_non_empty_output_folder_is_refused_and_left_alone() {
-    let dir = temp_dir("refuse");
+    let dir = temp_dir("cli-refuse");
     let scene = write_scene(&dir, TINY);
     let out = dir.join("out");
     std::fs::create_dir_all(&out).unwrap();
@@ -315,7 +298,7 @@ fn backend_gpu_runs_and_names_the_adapter() {
         eprintln!("skipped: no GPU adapter");
         return;
     }
-    let dir = temp_dir("gpu");
+    let dir = temp_dir("cli-gpu");
     let scene = write_scene(&dir, TINY);
     let out = dir.join("out");
     let o = wgsph()
@@ -350,7 +333,7 @@ fn backend_gpu_runs_and_names_the_adapter() {
 /// that writes nothing, and `auto` falls back to the CPU path with a note.
 #[test]
 fn without_an_adapter_gpu_is_an_error_and_auto_falls_back() {
-    let dir = temp_dir("noadapter");
+    let dir = temp_dir("cli-noadapter");
     let scene = write_scene(&dir, TINY);
     let out = dir.join("out");
     let missing = if cfg!(target_os = "macos") {
@@ -406,7 +389,7 @@ fn without_an_adapter_gpu_is_an_error_and_auto_falls_back() {
 /// simulation, and the file in the way is left alone.
 #[test]
 fn an_unwritable_output_folder_is_refused_before_running() {
-    let dir = temp_dir("unwritable");
+    let dir = temp_dir("cli-unwritable");
     let scene = write_scene(&dir, TINY);
     let blocker = dir.join("a-file");
     std::fs::write(&blocker, b"keep me").unwrap();
@@ -435,7 +418,7 @@ fn an_unwritable_output_folder_is_refused_before_running() {
 /// `wgsph bench --json` prints one row per configuration with the cost and the stage split.
 #[test]
 fn bench_prints_rows_with_costs_and_stages() {
-    let dir = temp_dir("bench");
+    let dir = temp_dir("cli-bench");
     let scene = write_scene(&dir, TINY);
     let o = wgsph()
         .args([

@@ -866,6 +866,7 @@ fn density_error(err: &[f32], n: usize, signed: bool, partial: &mut Vec<(f64, f3
 
 impl Solver for CpuIisph {
     fn step(&mut self, dt_limit: f64) -> Result<StepStats> {
+        crate::solver::check_dt_limit(dt_limit)?;
         let t0 = std::time::Instant::now();
         self.viscosity_rate();
         self.timers.viscosity += t0.elapsed().as_secs_f64();
@@ -927,7 +928,7 @@ impl Solver for CpuIisph {
             .map(|v| v.length())
             .reduce(|| 0.0f32, f32::max);
         let (compression_mean, compression_max) = self.compression();
-        self.time += dt as f64;
+        self.time = crate::solver::advance_time(self.time, dt, dt_limit);
         self.steps += 1;
         self.dt_prev = dt;
         Ok(StepStats {

@@ -915,6 +915,7 @@ fn check_fits(max: u64, adapter: &str, n: u64, nb: u64, cells: u64) -> Result<()
 
 impl Solver for GpuIisph {
     fn step(&mut self, dt_limit: f64) -> Result<StepStats> {
+        crate::solver::check_dt_limit(dt_limit)?;
         let (mut dt, clamped) = self.choose_dt(dt_limit);
         let dt_min = self.time_settings.dt_min as f32;
         let spacing = self.params.spacing();
@@ -959,7 +960,7 @@ impl Solver for GpuIisph {
         self.info = after;
         let iterations = info.words[INFO_ITERATIONS];
         self.last_iterations = iterations;
-        self.time += dt as f64;
+        self.time = crate::solver::advance_time(self.time, dt, dt_limit);
         self.steps += 1;
         self.dt_prev = dt;
         Ok(StepStats {

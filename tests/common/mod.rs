@@ -89,3 +89,57 @@ pub fn disordered(scene: &Scene, jitter: f32, speed: f32) -> (wgsph::sampling::S
     );
     (sampled, params)
 }
+
+/// The `wgsph` binary built with the tests.
+pub fn wgsph() -> std::process::Command {
+    std::process::Command::new(env!("CARGO_BIN_EXE_wgsph"))
+}
+
+/// A fresh, empty folder `wgsph-NAME-PID` in the system's temporary folder.
+pub fn temp_dir(name: &str) -> std::path::PathBuf {
+    let d = std::env::temp_dir().join(format!("wgsph-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// Writes `text` as `DIR/scene.toml` and returns its path.
+pub fn write_scene(dir: &std::path::Path, text: &str) -> std::path::PathBuf {
+    std::fs::create_dir_all(dir).unwrap();
+    let p = dir.join("scene.toml");
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+/// Runs `wgsph ARGS`, asserts it succeeded and returns its stderr.
+pub fn run_ok(args: &[&str]) -> String {
+    let o = wgsph().args(args).output().unwrap();
+    let stderr = String::from_utf8_lossy(&o.stderr).to_string();
+    assert!(o.status.success(), "wgsph {args:?}: {stderr}");
+    stderr
+}
+
+/// Every file under `dir`, recursively.
+pub fn walk(dir: &std::path::Path) -> Vec<std::path::PathBuf> {
+    let mut out = Vec::new();
+    for e in std::fs::read_dir(dir).unwrap() {
+        let p = e.unwrap().path();
+        if p.is_dir() {
+            out.extend(walk(&p));
+        } else {
+            out.push(p);
+        }
+    }
+    out
+}
+
+/// Asserts that no half-written (`.tmp`) file is left under `dir`.
+pub fn no_temp_files(dir: &std::path::Path) {
+    for e in walk(dir) {
+        assert!(
+            !e.to_string_lossy().ends_with(".tmp"),
+            "half-written file left: {}",
+            e.display()
+        );
+    }
+}
