@@ -1,13 +1,15 @@
 // Non-pressure forces and what the pressure solve needs: v* = v + Δt g (+ viscosity in
 // explicit substeps), the source s_i and the diagonal a_ii.
 
-// v* = v + Δt g; also scales the previous pressure by the warm-start factor.
+// v* = v (the viscosity substeps and then gravity follow); also scales the previous pressure
+// by the warm-start factor.
 @compute @workgroup_size(WG)
 fn predict_gravity(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
                    @builtin(local_invocation_id) lid: vec3<u32>) {
     let i = invocation(wid, nwg, lid, WG);
     if i >= params.fluid_count { return; }
-    v_star[i] = vec4<f32>(v[i].xyz + step_u.dt * params.gravity.xyz, 0.0);
+    // Gravity is added after the viscosity, in `wall_contact` (as `CpuIisph::predict_velocity`).
+    v_star[i] = vec4<f32>(v[i].xyz, 0.0);
     p[i] = p[i] * params.warm_start;
 }
 
@@ -71,9 +73,9 @@ fn viscosity_to_star(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgro
     v_star[i] = vec4<f32>(viscosity_substep(i, v_tmp[i].xyz, true), 0.0);
 }
 
-// No penetration before the solve (the twin of `CpuIisph::wall_contact`): a v* that would
-// carry a particle past a wall plane within the step keeps only the normal speed that brings
-// it onto the plane.
+// Gravity, then no penetration before the solve (the twin of `CpuIisph::wall_contact`): a v*
+// that would carry a particle past a wall plane within the step keeps only the normal speed
+// that brings it onto the plane.
 @compute @workgroup_size(WG)
 fn wall_contact(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
                 @builtin(local_invocation_id) lid: vec3<u32>) {
@@ -82,7 +84,8 @@ fn wall_contact(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) 
     let xi = x[i].xyz;
     let vmin = (params.domain_min.xyz - xi) * step_u.inv_dt;
     let vmax = (params.domain_max.xyz - xi) * step_u.inv_dt;
-    v_star[i] = vec4<f32>(min(max(v_star[i].xyz, vmin), vmax), 0.0);
+    let vs = v_star[i].xyz + step_u.dt * params.gravity.xyz;
+    v_star[i] = vec4<f32>(min(max(vs, vmin), vmax), 0.0);
 }
 
 // ρ0 − ρ_i with the deficiency of free-surface particles left out (the twin of

@@ -74,6 +74,12 @@ const INFO_COMPRESSION_MEAN: u32 = 10u; // actual compression after the sort
 const INFO_COMPRESSION_MAX: u32 = 11u;
 const INFO_CONTACTS: u32 = 12u;       // particles the wall contact stopped on a wall plane
 const INFO_OVERSHOOT: u32 = 13u;      // the deepest overshoot it prevented (m)
+const INFO_PRESSURE_MEAN: u32 = 14u;  // mean p after the sort (the pressure time-step limit)
+const INFO_MOMENT_SUM: u32 = 15u;     // Σ of the interior particles' gradient moments
+const INFO_INTERIOR: u32 = 16u;       // how many particles are interior
+
+// A particle is interior for the gradient moment at ρ ≥ this · ρ0 (`kernel::INTERIOR_DENSITY`).
+const INTERIOR_DENSITY: f32 = 0.995;
 
 // Reductions and the scan run in workgroups of this fixed size; particle passes use WG.
 const RED_WG: u32 = 256u;

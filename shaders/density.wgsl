@@ -1,5 +1,6 @@
 // Density ρ_i = m (W(0) + Σ_j W_ij) + Ψ Σ_b W_ib; the boundary samples' constant sums for the
-// pressure extrapolation; the viscosity operator's Gershgorin bound.
+// pressure extrapolation; the viscosity operator's Gershgorin bound; the state's sums (its
+// compression, the interior's gradient moment, the mean pressure).
 // Loops visit the 3 × 3 × 3 cells z outermost, one x-span per (y, z), slots in sorted order:
 // the order of the CPU's neighbour lists, so sums are added in the same order.
 
@@ -137,5 +138,77 @@ fn reduce_compression(@builtin(local_invocation_id) lid: vec3<u32>) {
     if lid.x == 0u {
         atomicStore(&info[INFO_COMPRESSION_MEAN], bitcast<u32>(total.x / f32(params.fluid_count)));
         atomicStore(&info[INFO_COMPRESSION_MAX], bitcast<u32>(total.y));
+    }
+}
+
+// Per workgroup: Σ of the interior particles' gradient moments, tr(−Σ_j V_j x_ji ⊗ ∇W_ij)/3 with
+// V = m/ρ0 over fluid and wall neighbours (the twin of `CpuIisph::gradient_moment`), into
+// `partials`; the interior particles are counted in `info`.
+@compute @workgroup_size(RED_WG)
+fn gradient_moment(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
+                   @builtin(local_invocation_id) lid: vec3<u32>) {
+    let i = invocation(wid, nwg, lid, RED_WG);
+    var moment = 0.0;
+    if i < params.fluid_count && rho[i].x >= INTERIOR_DENSITY * params.rest_density {
+        let kn = kernel_of(params);
+        let h2 = kn.h * kn.h;
+        let xi = x[i].xyz;
+        let blk = block_around(params, cell_coords(params, xi));
+        var sum = 0.0;
+        for (var z = blk.lo.z; z <= blk.hi.z; z++) {
+            for (var y = blk.lo.y; y <= blk.hi.y; y++) {
+                let a = scan[cell_linear(params, vec3<u32>(blk.lo.x, y, z))];
+                let b = scan[cell_linear(params, vec3<u32>(blk.hi.x, y, z)) + 1u];
+                for (var k = a; k < b; k++) {
+                    let d = xi - x[k].xyz;
+                    let r2 = dot(d, d);
+                    if r2 < h2 && k != i { sum -= dot(d * kernel_grad_factor(kn, sqrt(r2)), d); }
+                }
+            }
+        }
+        for (var z = blk.lo.z; z <= blk.hi.z; z++) {
+            for (var y = blk.lo.y; y <= blk.hi.y; y++) {
+                let a = b_start[cell_linear(params, vec3<u32>(blk.lo.x, y, z))];
+                let b = b_start[cell_linear(params, vec3<u32>(blk.hi.x, y, z)) + 1u];
+                for (var k = a; k < b; k++) {
+                    let d = xi - b_x[k].xyz;
+                    let r2 = dot(d, d);
+                    if r2 < h2 { sum -= dot(d * kernel_grad_factor(kn, sqrt(r2)), d); }
+                }
+            }
+        }
+        moment = params.particle_mass / params.rest_density * sum / 3.0;
+        atomicAdd(&info[INFO_INTERIOR], 1u);
+    }
+    let total = reduce_workgroup(lid.x, moment, 0.0);
+    store_partial(lid.x, group_index(wid, nwg), total);
+}
+
+// The moments' sum into `info`.
+@compute @workgroup_size(RED_WG)
+fn reduce_moment(@builtin(local_invocation_id) lid: vec3<u32>) {
+    let total = fold_partials(lid.x);
+    if lid.x == 0u {
+        atomicStore(&info[INFO_MOMENT_SUM], bitcast<u32>(total.x));
+    }
+}
+
+// Per workgroup: Σ p_i, into `partials` (the pressure time-step limit's mean).
+@compute @workgroup_size(RED_WG)
+fn pressure_sum(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
+                @builtin(local_invocation_id) lid: vec3<u32>) {
+    let i = invocation(wid, nwg, lid, RED_WG);
+    var pi = 0.0;
+    if i < params.fluid_count { pi = p[i]; }
+    let total = reduce_workgroup(lid.x, pi, pi);
+    store_partial(lid.x, group_index(wid, nwg), total);
+}
+
+// The mean pressure into `info`.
+@compute @workgroup_size(RED_WG)
+fn reduce_pressure(@builtin(local_invocation_id) lid: vec3<u32>) {
+    let total = fold_partials(lid.x);
+    if lid.x == 0u {
+        atomicStore(&info[INFO_PRESSURE_MEAN], bitcast<u32>(total.x / f32(params.fluid_count)));
     }
 }

@@ -132,3 +132,42 @@ pub fn lattice_gradient_correction(kernel: &CubicSpline, spacing: f32) -> f32 {
     }
     (w / xg) as f32
 }
+
+/// A fluid particle counts as interior for the gradient moment when its density is at least
+/// this fraction of ρ0: free-surface particles, which lack part of their neighbourhood, fall
+/// below it (walls continue the lattice, so wall-adjacent particles are interior).
+pub const INTERIOR_DENSITY: f32 = 0.995;
+
+/// Interior particles the moment must average over before it moves the scale.
+pub const MIN_INTERIOR: u32 = 8;
+
+/// How far the scale may move from the lattice's correction (a guard against a moment over a
+/// few odd particles; rearranged lattices measured within 3 %).
+pub const GRADIENT_SCALE_RANGE: f32 = 0.1;
+
+/// One interior particle's gradient moment: tr(−Σ_j V_j (x_j − x_i) ⊗ ∇W_ij) / 3 with
+/// V_j = m/ρ0 over its fluid and wall neighbours, given the sum Σ_j (−∇W_ij·x_ij): 1 where
+/// gradients of linear fields are exact.
+#[inline]
+pub fn gradient_moment(volume: f32, minus_grad_dot_x: f32) -> f32 {
+    volume * minus_grad_dot_x / 3.0
+}
+
+/// The gradient scale for the next step, from the current one and the mean moment of the
+/// interior particles (`moment_sum` over `interior` of them). The lattice correction
+/// (`lattice_gradient_correction`) is exact only while the fluid sits on its lattice: a still
+/// column relaxes after a second or so into a less regular arrangement whose moment was
+/// measured at 0.977, and its pressure then had to stand 2.5–3 % above ρ0 g (H − y) to carry
+/// the weight. Dividing the scale by the mean moment keeps the operators exact on average for
+/// any arrangement; the scale stays one number, so ∇W stays antisymmetric and momentum is
+/// conserved. Both paths call this with their own sums.
+pub fn next_gradient_scale(current: f32, moment_sum: f64, interior: u32, lattice: f32) -> f32 {
+    if interior < MIN_INTERIOR || !(moment_sum > 0.0) {
+        return current;
+    }
+    let next = (current as f64 * interior as f64 / moment_sum) as f32;
+    next.clamp(
+        (1.0 - GRADIENT_SCALE_RANGE) * lattice,
+        (1.0 + GRADIENT_SCALE_RANGE) * lattice,
+    )
+}

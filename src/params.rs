@@ -34,7 +34,9 @@ pub struct Params {
     pub max_density_error: f32,
     /// Factor on the previous pressure used as initial guess.
     pub warm_start: f32,
-    /// Constant kernel-gradient correction c (see `kernel::lattice_gradient_correction`).
+    /// Kernel-gradient correction c of the particle lattice (see
+    /// `kernel::lattice_gradient_correction`): the scale of the first step, which the solvers
+    /// then adapt to the arrangement (`kernel::next_gradient_scale`).
     pub gradient_correction: f32,
     /// `ErrorMeasure` as u32 (0 compression, 1 signed).
     pub error_measure: u32,
@@ -144,7 +146,13 @@ impl Params {
 
     /// The kernel the solver uses: the cubic spline with the lattice gradient correction.
     pub fn kernel(&self) -> CubicSpline {
-        CubicSpline::new(self.support_radius).with_gradient_scale(self.gradient_correction)
+        self.kernel_scaled(self.gradient_correction)
+    }
+
+    /// The cubic spline with ∇W scaled by `scale` (the solvers follow the particle arrangement
+    /// with `kernel::next_gradient_scale`, starting from `gradient_correction`).
+    pub fn kernel_scaled(&self, scale: f32) -> CubicSpline {
+        CubicSpline::new(self.support_radius).with_gradient_scale(scale)
     }
 
     /// |a_ii| of an interior lattice particle per unit Δt²: (m/ρ0)² Σ_k |∇W(x_k)|² over the

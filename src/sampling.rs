@@ -26,6 +26,9 @@ pub const WALL_LAYERS: usize = 3;
 pub struct Sampled {
     pub fluid_positions: Vec<Vec3>,
     pub fluid_velocities: Vec<Vec3>,
+    /// The first solve's initial guess: hydrostatic for fluid at rest on a wall or obstacle,
+    /// 0 elsewhere (see `resting_pressure`).
+    pub fluid_pressures: Vec<f32>,
     pub boundary_positions: Vec<Vec3>,
     /// Fluid particles dropped because they were seeded inside an obstacle.
     pub removed_in_obstacles: usize,
@@ -156,13 +159,77 @@ pub fn sample_boundary(scene: &Scene) -> Vec<Vec3> {
 pub fn sample(scene: &Scene) -> Sampled {
     let (fluid_positions, fluid_velocities, removed_in_obstacles, removed_overlaps) =
         sample_fluid(scene);
+    let fluid_pressures = resting_pressure(scene, &fluid_positions, &fluid_velocities);
     Sampled {
         fluid_positions,
         fluid_velocities,
+        fluid_pressures,
         boundary_positions: sample_boundary(scene),
         removed_in_obstacles,
         removed_overlaps,
     }
+}
+
+/// The hydrostatic pressure ρ0 |g| (depth below the free surface) of fluid that starts at rest
+/// on a wall or an obstacle, as the first pressure solve's initial guess; 0 for moving fluid,
+/// for fluid with a gap below it (it falls), and where gravity is not along an axis. Depth is
+/// counted along gravity through the unbroken run of lattice sites above a particle, the surface
+/// half a spacing above the top one. The solve starts from it instead of from 0: a deep column
+/// at rest then begins in balance, rather than falling while Jacobi builds its pressure up
+/// over hundreds of iterations.
+pub fn resting_pressure(scene: &Scene, positions: &[Vec3], velocities: &[Vec3]) -> Vec<f32> {
+    let mut pressure = vec![0.0f32; positions.len()];
+    let g = scene.physics.gravity;
+    let axes: Vec<usize> = (0..3).filter(|&a| g[a] != 0.0).collect();
+    let [a] = axes[..] else {
+        return pressure;
+    };
+    let d = scene.spacing();
+    // Site keys on a half-spacing grid (as `sample_fluid` finds duplicates); up is against g.
+    let key = |p: Vec3| [0, 1, 2].map(|k| (p[k] as f64 / (0.5 * d)).round() as i64);
+    let up = if g[a] < 0.0 { 1i64 } else { -1 };
+    let (b, c) = ((a + 1) % 3, (a + 2) % 3);
+    let mut columns: std::collections::HashMap<(i64, i64), Vec<(i64, usize)>> =
+        std::collections::HashMap::new();
+    for (i, (&x, v)) in positions.iter().zip(velocities).enumerate() {
+        if *v == Vec3::ZERO {
+            let k = key(x);
+            columns
+                .entry((k[b], k[c]))
+                .or_default()
+                .push((up * k[a], i));
+        }
+    }
+    let rho_g = scene.physics.rest_density * g[a].abs();
+    for column in columns.values_mut() {
+        column.sort_unstable();
+        // Runs of sites one spacing apart (two half-spacing keys), bottom to top.
+        for run in column.chunk_by(|p, q| q.0 - p.0 == 2) {
+            let bottom = positions[run[0].1];
+            let mut below = [bottom.x as f64, bottom.y as f64, bottom.z as f64];
+            below[a] -= up as f64 * d;
+            let on_wall = if up > 0 {
+                below[a] < scene.domain.min[a]
+            } else {
+                below[a] > scene.domain.max[a]
+            };
+            let supported = on_wall
+                || scene
+                    .obstacle
+                    .iter()
+                    .any(|o| inside_solid(o, below, 0.5 * d));
+            if !supported {
+                continue;
+            }
+            let top = positions[run[run.len() - 1].1][a] as f64;
+            let surface = top + up as f64 * 0.5 * d;
+            for &(_, i) in run {
+                let depth = (surface - positions[i][a] as f64) * up as f64;
+                pressure[i] = (rho_g * depth) as f32;
+            }
+        }
+    }
+    pressure
 }
 
 /// The particle mass m for which an interior particle of a lattice with spacing d has ρ = ρ0:

@@ -84,10 +84,12 @@ pub struct SolverSettings {
     pub max_iterations: u32,
     /// Jacobi relaxation ω (default 0.5).
     pub omega: f64,
-    /// Factor on the previous step's pressure used as the initial guess (default 0.5, as
-    /// Ihmsen et al.). Measured on the 30-layer column: 1.0 carries last step's compression
-    /// correction into the next step and the pressure field oscillates between 0 and 3 ρ0 g H;
-    /// 0.5 comes to rest.
+    /// Factor on the previous step's pressure used as the initial guess (default 1: the whole
+    /// pressure). Jacobi converges the smooth, hydrostatic part of the pressure slowest and the
+    /// stopping rule barely sees it, so the warm start must carry it: with Ihmsen et al.'s 0.5
+    /// a resting 30-layer column needed 60 iterations per step and still ended 47 % off
+    /// ρ0 g (H − y); with 1 (and the hydrostatic first guess and the pressure time-step limit
+    /// that keep it stable) it needs 2.
     pub warm_start: f64,
     /// "compression" (default) or "signed" (SPlisHSPlasH's), see `ErrorMeasure`.
     pub error_measure: ErrorMeasure,
@@ -109,7 +111,7 @@ impl Default for SolverSettings {
             min_iterations: 2,
             max_iterations: 100,
             omega: 0.5,
-            warm_start: 0.5,
+            warm_start: 1.0,
             error_measure: ErrorMeasure::Compression,
             equation: "tait".into(),
             speed_of_sound: None,
@@ -129,6 +131,13 @@ pub struct TimeSettings {
     pub dt_min: f64,
     /// Largest time step (s, default 0.005).
     pub dt_max: f64,
+    /// λ_p in Δt ≤ λ_p · 2r / √(2 p̄ / ρ0), p̄ the mean pressure of the last step (default
+    /// 0.4; IISPH only). √(p/ρ0) is the speed at which the pressure's stiffness acts on the
+    /// particle lattice: steps past about 0.6 spacings per such time let a deep column at rest
+    /// grow a lattice mode at its floor by 1.5–2× per step (measured: unstable at 4–5 ms in
+    /// 30 layers, 3 ms in 60, stable at 5 ms in 10). 2 p̄ is the deepest pressure of a column
+    /// at rest, and unlike the largest pressure it does not jump with a single splash.
+    pub pressure_cfl: f64,
     /// Fixed time step (s); when set, CFL is not used (default: unset).
     pub dt: Option<f64>,
 }
@@ -140,6 +149,7 @@ impl Default for TimeSettings {
             cfl: 0.4,
             dt_min: 1e-5,
             dt_max: 0.005,
+            pressure_cfl: 0.4,
             dt: None,
         }
     }
@@ -514,6 +524,12 @@ impl Scene {
             return fail(format!(
                 "time.end = {} must be a positive time in seconds",
                 t.end
+            ));
+        }
+        if !(t.pressure_cfl.is_finite() && t.pressure_cfl > 0.0 && t.pressure_cfl <= 1.0) {
+            return fail(format!(
+                "time.pressure_cfl = {} must lie in (0, 1] (0.4 is the default)",
+                t.pressure_cfl
             ));
         }
         if !(t.cfl.is_finite() && t.cfl > 0.0 && t.cfl <= 1.0) {

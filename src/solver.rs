@@ -119,26 +119,40 @@ pub struct SolverState {
     pub velocities: Vec<Vec3>,
     /// Last pressures (the warm start of the next solve).
     pub pressures: Vec<f32>,
+    /// The kernel-gradient scale the current neighbour sums use (see
+    /// `Params::gradient_correction`; it follows the particle arrangement from step to step).
+    pub gradient_scale: f32,
 }
 
 /// The time step both paths take: fixed, or by CFL from `vmax` = max|v + Δt_prev g| (for
-/// WCSPH, λ d / (c + vmax): sound must not cross more than λ spacings per step), clamped to
-/// [dt_min, dt_max], then fitted to the caller's bound: when the bound (a frame time) is less
-/// than two steps away it is reached in one or two equal steps, never with a sliver. Returns
-/// (Δt, whether the CFL step was clamped at dt_min).
-pub fn choose_dt(ts: &TimeSettings, params: &Params, vmax: f32, dt_limit: f64) -> (f32, bool) {
+/// WCSPH, λ d / (c + vmax): sound must not cross more than λ spacings per step), and for IISPH
+/// also at most λ_p d / √(2 p̄ / ρ0) from the mean pressure p̄ (`TimeSettings::pressure_cfl`),
+/// clamped to [dt_min, dt_max], then fitted to the caller's bound: when the bound (a frame time)
+/// is less than two steps away it is reached in one or two equal steps, never with a sliver.
+/// Returns (Δt, whether the CFL step was clamped at dt_min).
+pub fn choose_dt(
+    ts: &TimeSettings,
+    params: &Params,
+    vmax: f32,
+    pressure_mean: f32,
+    dt_limit: f64,
+) -> (f32, bool) {
     let mut clamped = false;
     let mut dt = if let Some(fixed) = ts.dt {
         fixed as f32
     } else {
         let lambda_d = ts.cfl as f32 * params.spacing();
-        let dt = if params.is_wcsph() {
+        let mut dt = if params.is_wcsph() {
             lambda_d / (params.sound_speed + vmax)
         } else if vmax > 0.0 {
             lambda_d / vmax
         } else {
             ts.dt_max as f32
         };
+        let pressure_speed = (2.0 * pressure_mean / params.rest_density).sqrt();
+        if !params.is_wcsph() && pressure_speed > 0.0 {
+            dt = dt.min(ts.pressure_cfl as f32 * params.spacing() / pressure_speed);
+        }
         if dt < ts.dt_min as f32 {
             clamped = true;
         }

@@ -42,6 +42,10 @@ pub struct CpuIisph {
     dt_prev: f32,
     /// |a_ii| of an interior lattice particle per unit Δt².
     diagonal_scale: f32,
+    /// The kernel-gradient scale of the current neighbour lists, and the one the next lists
+    /// take (from this arrangement's moment, see `kernel::next_gradient_scale`).
+    gradient_scale: f32,
+    next_gradient_scale: f32,
 
     // Fluid state in sorted order.
     x: Vec<Vec3>,
@@ -121,10 +125,12 @@ impl CpuIisph {
             steps: 0,
             dt_prev: 0.0,
             diagonal_scale,
+            gradient_scale: params.gradient_correction,
+            next_gradient_scale: params.gradient_correction,
             x: sampled.fluid_positions.clone(),
             v: sampled.fluid_velocities.clone(),
             id: (0..n as u32).collect(),
-            p: vec![0.0; n],
+            p: sampled.fluid_pressures.clone(),
             grid: Grid::new(&params),
             ff: Csr::default(),
             fb: Csr::default(),
@@ -170,6 +176,7 @@ impl CpuIisph {
     /// Sort, neighbour lists, density, active boundary: everything that depends on positions.
     fn prepare(&mut self) {
         let t0 = std::time::Instant::now();
+        self.kernel = self.params.kernel_scaled(self.gradient_scale);
         self.grid.build(&self.x, &self.id);
         // Gather x, v, p and id into sorted order in one pass.
         let n = self.x.len();
@@ -228,6 +235,13 @@ impl CpuIisph {
                 (rho, m / rho)
             })
             .unzip_into_vecs(&mut self.rho, &mut self.m_over_rho);
+        let (moment, interior) = self.gradient_moment();
+        self.next_gradient_scale = crate::kernel::next_gradient_scale(
+            self.gradient_scale,
+            moment,
+            interior,
+            self.params.gradient_correction,
+        );
         let t3 = std::time::Instant::now();
         self.timers.density += (t3 - t2).as_secs_f64();
         self.active.rebuild(
@@ -238,6 +252,54 @@ impl CpuIisph {
             self.params.gravity(),
         );
         self.timers.boundary += t3.elapsed().as_secs_f64();
+    }
+
+    /// Σ of the interior particles' gradient moments (`kernel::gradient_moment`, over their
+    /// fluid and wall neighbours, V = m/ρ0) and how many they are, summed in fixed chunks.
+    /// Reads the wall lists before `ActiveBoundary::rebuild` renumbers them.
+    fn gradient_moment(&self) -> (f64, u32) {
+        let (x, xb, ff, fb, rho) = (&self.x, &self.xb, &self.ff, &self.fb, &self.rho);
+        let rho0 = self.params.rest_density;
+        let volume = self.params.particle_mass / rho0;
+        let interior = crate::kernel::INTERIOR_DENSITY * rho0;
+        let chunks: Vec<(f64, u32)> = (0..x.len().div_ceil(ERROR_CHUNK))
+            .into_par_iter()
+            .map(|c| {
+                let mut acc = (0.0f64, 0u32);
+                for i in c * ERROR_CHUNK..((c + 1) * ERROR_CHUNK).min(x.len()) {
+                    if rho[i] < interior {
+                        continue;
+                    }
+                    let mut sum = 0.0f32;
+                    for pair in ff.of(i) {
+                        sum -= pair.grad.dot(x[i] - x[pair.k as usize]);
+                    }
+                    for pair in fb.of(i) {
+                        sum -= pair.grad.dot(x[i] - xb[pair.k as usize]);
+                    }
+                    acc.0 += crate::kernel::gradient_moment(volume, sum) as f64;
+                    acc.1 += 1;
+                }
+                acc
+            })
+            .collect();
+        chunks.iter().fold((0.0, 0), |a, b| (a.0 + b.0, a.1 + b.1))
+    }
+
+    /// The mean pressure p̄ (for the pressure time-step limit), summed in fixed chunks.
+    fn mean_pressure(&self) -> f32 {
+        let n = self.p.len();
+        if n == 0 {
+            return 0.0;
+        }
+        let sum: f64 = self
+            .p
+            .par_chunks(ERROR_CHUNK)
+            .map(|c| c.iter().map(|&p| p as f64).sum::<f64>())
+            .collect::<Vec<f64>>()
+            .iter()
+            .sum();
+        (sum / n as f64) as f32
     }
 
     /// Each particle's Gershgorin bound D_i of the viscosity operator (standard SPH
@@ -282,9 +344,9 @@ impl CpuIisph {
         }
     }
 
-    /// v* = v + Δt g, then viscosity ν Σ_j 10 (m/ρ_j) (v_ij·x_ij)/(|x_ij|² + 0.01h²) ∇W_ij
-    /// (plus the no-slip wall term) applied explicitly in as many equal substeps as its
-    /// stability limit needs, so the viscosity never limits Δt.
+    /// v* = the viscosity ν Σ_j 10 (m/ρ_j) (v_ij·x_ij)/(|x_ij|² + 0.01h²) ∇W_ij (plus the
+    /// no-slip wall term) applied to v explicitly in as many equal substeps as its stability
+    /// limit needs, so the viscosity never limits Δt, then + Δt g and the wall contact.
     fn predict_velocity(&mut self, dt: f32) {
         let g = self.params.gravity();
         let nu = self.params.viscosity;
@@ -300,8 +362,11 @@ impl CpuIisph {
             );
             return;
         }
-        self.v_star
-            .par_extend(self.v.par_iter().map(|&v| v + dt * g));
+        // The viscosity acts on the velocity the step starts from, and gravity is added after
+        // it (in `wall_contact`). Smoothing v + Δt g instead made the no-slip walls brake the
+        // Δt g of fluid at rest, so the walls carried part of its weight: a 4 × 4 column of
+        // still water sat 4–5 % under ρ0 g (H − y).
+        self.v_star.extend_from_slice(&self.v);
         let substeps = (dt / self.viscous_step_limit()).ceil().max(1.0) as u32;
         let h = dt / substeps as f32;
         let rho0 = self.params.rest_density;
@@ -334,16 +399,17 @@ impl CpuIisph {
         self.wall_contact(dt);
     }
 
-    /// No penetration, before the solve: a v* that would carry a particle past a wall plane of
-    /// the domain within the step keeps only the normal speed that brings it onto the plane,
-    /// so the solve sees (and keeps the density of) the stopped particle. The same rule as
+    /// Gravity, then no penetration before the solve: a v* that would carry a particle past a
+    /// wall plane of the domain within the step keeps only the normal speed that brings it onto
+    /// the plane, so the solve sees (and keeps the density of) the stopped particle. The same rule as
     /// `stop_at_walls` after the solve, in the same arithmetic as `integrate.wgsl`.
     fn wall_contact(&mut self, dt: f32) {
         let (lo, hi, inv_dt) = self.contact_planes(dt);
+        let g = self.params.gravity();
         self.v_star
             .par_iter_mut()
             .zip(self.x.par_iter())
-            .for_each(|(v, &x)| *v = contact_velocity(*v, x, lo, hi, inv_dt));
+            .for_each(|(v, &x)| *v = contact_velocity(*v + dt * g, x, lo, hi, inv_dt));
     }
 
     /// The domain's wall planes (lower and upper corner) and 1/Δt.
@@ -362,7 +428,14 @@ impl CpuIisph {
             .par_iter()
             .map(|&v| (v + dt_prev * g).length())
             .reduce(|| 0.0f32, f32::max);
-        crate::solver::choose_dt(&self.time_settings, &self.params, vmax, dt_limit)
+        let pressure_mean = self.mean_pressure();
+        crate::solver::choose_dt(
+            &self.time_settings,
+            &self.params,
+            vmax,
+            pressure_mean,
+            dt_limit,
+        )
     }
 
     /// v*, the source term s_i = density_term(ρ0, ρ_i) − Δt Σ_j m (v*_i − v*_j)·∇W_ij
@@ -421,7 +494,7 @@ impl CpuIisph {
             let fi = fb.of(i);
             let mut da_i = -gs[i] * inv_rho2;
             for pair in fi {
-                da_i -= psi * inv_rho0_2 * (pair.w / wb[pair.k as usize]) * pair.grad;
+                da_i -= psi * inv_rho0_2 * wall_share(pair.w, wb[pair.k as usize]) * pair.grad;
             }
             let mut sum = gs[i].dot(da_i);
             for pair in ff.of(i) {
@@ -448,7 +521,7 @@ impl CpuIisph {
                 }
                 let mut acc = 0.0f32;
                 for b in fi {
-                    let c = psi * inv_rho0_2 * (b.w / wb[b.k as usize]);
+                    let c = psi * inv_rho0_2 * wall_share(b.w, wb[b.k as usize]);
                     let mut part = 0.0f32;
                     // The transposed pairs hold ∇W_bj = −∇W_jb.
                     for t in wall_fluid.of(b.k as usize) {
@@ -754,6 +827,21 @@ impl CpuIisph {
     }
 }
 
+/// w_bi = W_bi / Σ_f W_bf: the share of fluid particle i in wall sample b's extrapolated
+/// pressure. A sample whose only fluid neighbours sit at the edge of the support has a zero sum
+/// (W rounds to 0 at q = 1 while r² < h²): it takes no pressure, so no share (as
+/// `ActiveBoundary::update_pressure` and the GPU's a_ii treat it), not 0/0. (The 0/0 made a_ii
+/// NaN for a particle on its lattice site in a vertical edge of a resting column; the solve then
+/// gave it no pressure, its neighbours squeezed it, and the column was thrown up.)
+#[inline]
+fn wall_share(w: f32, weight: f32) -> f32 {
+    if weight > 0.0 {
+        w / weight
+    } else {
+        0.0
+    }
+}
+
 /// (Ap)_i = Δt² [a^p_i·(G_i + B_i) − Σ_j m a^p_j·∇W_ij]: one row of the operator, shared by
 /// the Jacobi iteration and `apply_operator` (which the a_ii test probes).
 #[inline]
@@ -919,6 +1007,7 @@ impl Solver for CpuIisph {
         let escaped = self.confine();
         std::mem::swap(&mut self.x, &mut self.x_new);
         std::mem::swap(&mut self.v, &mut self.v_new);
+        self.gradient_scale = self.next_gradient_scale;
         // Keep the state prepared (sorted, neighbour lists, density at the new positions) so a
         // snapshot's densities belong to its positions and the next step starts from them.
         self.prepare();
@@ -976,6 +1065,7 @@ impl Solver for CpuIisph {
             positions: s.positions,
             velocities: s.velocities,
             pressures: s.pressures,
+            gradient_scale: self.gradient_scale,
         })
     }
 
@@ -994,6 +1084,7 @@ impl Solver for CpuIisph {
         self.time = state.time;
         self.steps = state.steps;
         self.dt_prev = state.dt_prev;
+        self.gradient_scale = state.gradient_scale;
         self.prepare();
         Ok(())
     }

@@ -3,8 +3,8 @@
 //!
 //! Layout (little-endian): the magic `WGSPH-CK`, the format version (u32), the byte length of
 //! a JSON header (u64), the header, then positions, velocities (3 × f32 each) and pressures
-//! (f32) of every fluid particle in id order. Pressures are kept for the warm start, so a
-//! resumed run continues bit for bit. A file with another magic, or of another version, is
+//! (f32) of every fluid particle in id order. Pressures are kept for the warm start and the
+//! kernel-gradient scale for the neighbour sums, so a resumed run continues bit for bit. A file with another magic, or of another version, is
 //! refused with a message that says which: it is never read as this layout.
 
 use std::path::{Path, PathBuf};
@@ -53,6 +53,7 @@ struct Header {
     time: f64,
     steps: u64,
     dt_prev: f32,
+    gradient_scale: f32,
     run: RunState,
 }
 
@@ -90,6 +91,7 @@ pub fn encode(c: &Checkpoint) -> Vec<u8> {
         time: s.time,
         steps: s.steps,
         dt_prev: s.dt_prev,
+        gradient_scale: s.gradient_scale,
         run: c.run.clone(),
     })
     .expect("checkpoint header serialises");
@@ -170,6 +172,7 @@ pub fn decode(bytes: &[u8]) -> std::result::Result<Checkpoint, String> {
             time: h.time,
             steps: h.steps,
             dt_prev: h.dt_prev,
+            gradient_scale: h.gradient_scale,
             positions: (0..n).map(|i| vec(0, i)).collect(),
             velocities: (0..n).map(|i| vec(3 * n, i)).collect(),
             pressures: (0..n).map(|i| f(6 * n + i)).collect(),
@@ -190,6 +193,7 @@ mod tests {
                 time: 0.2,
                 steps: 42,
                 dt_prev: 4.5e-3,
+                gradient_scale: 0.9803,
                 positions: vec![Vec3::new(1.0, 2.0, 3.0), Vec3::new(-1.0, 0.5, 0.25)],
                 velocities: vec![Vec3::new(0.1, -0.2, 0.3), Vec3::ZERO],
                 pressures: vec![1234.5, 0.0],

@@ -31,7 +31,7 @@ const RED_WG: u32 = 256;
 /// Default workgroup size of the particle passes (`WG` in `common.wgsl`).
 pub const DEFAULT_WORKGROUP: u32 = 64;
 /// Slots of the `info` buffer (see `common.wgsl`).
-const INFO_WORDS: usize = 16;
+const INFO_WORDS: usize = 20;
 const INFO_CFL_SPEED: usize = 0;
 const INFO_SPEED: usize = 1;
 const INFO_VISC_RATE: usize = 2;
@@ -46,6 +46,9 @@ const INFO_COMPRESSION_MEAN: usize = 10;
 const INFO_COMPRESSION_MAX: usize = 11;
 const INFO_CONTACTS: usize = 12;
 const INFO_OVERSHOOT: usize = 13;
+const INFO_PRESSURE_MEAN: usize = 14;
+const INFO_MOMENT_SUM: usize = 15;
+const INFO_INTERIOR: usize = 16;
 
 /// The per-submission uniform (twin of `StepUniform` in `common.wgsl`).
 #[repr(C)]
@@ -137,6 +140,10 @@ pub struct GpuIisph {
     steps: u64,
     dt_prev: f32,
     diagonal_scale: f32,
+    /// The kernel-gradient scale of the passes since the last commit (its `kernel_l` is in the
+    /// params uniform), and the one the next commit takes, from that commit's moment.
+    gradient_scale: f32,
+    next_gradient_scale: f32,
     n: u32,
     nb: u32,
     cells: u32,
@@ -270,7 +277,11 @@ impl GpuIisph {
                 bytemuck::cast_slice(&vec4s(&sampled.fluid_velocities)),
             ),
             p: empty("wgsph.p", WORD * n64),
-            p_tmp: empty("wgsph.p_tmp", WORD * n64),
+            // The sort gathers the first pressures from here: the hydrostatic guess.
+            p_tmp: init(
+                "wgsph.p_tmp",
+                bytemuck::cast_slice(&sampled.fluid_pressures),
+            ),
             p_start: empty("wgsph.p_start", WORD * n64),
             id: empty("wgsph.id", WORD * n64),
             id_tmp: init("wgsph.id_tmp", bytemuck::cast_slice(&ids)),
@@ -420,6 +431,8 @@ impl GpuIisph {
             steps: 0,
             dt_prev,
             diagonal_scale,
+            gradient_scale: params.gradient_correction,
+            next_gradient_scale: params.gradient_correction,
             n,
             nb,
             cells,
@@ -442,7 +455,28 @@ impl GpuIisph {
         let mut enc = solver.encoder("wgsph.prepare");
         solver.encode_prepare(&mut enc);
         solver.info = solver.submit_and_read_info(enc)?;
+        solver.next_gradient_scale = solver.scale_after_commit();
         Ok(solver)
+    }
+
+    /// The gradient scale the next commit takes, from the moment the last one summed (the host
+    /// half of `kernel::next_gradient_scale`, the same call as the CPU path's).
+    fn scale_after_commit(&self) -> f32 {
+        crate::kernel::next_gradient_scale(
+            self.gradient_scale,
+            self.info.f(INFO_MOMENT_SUM) as f64,
+            self.info.words[INFO_INTERIOR],
+            self.params.gradient_correction,
+        )
+    }
+
+    /// Makes `scale` the kernel-gradient scale of every pass from the next submission on.
+    fn set_gradient_scale(&mut self, scale: f32) {
+        self.gradient_scale = scale;
+        self.params.kernel_l = self.params.kernel_scaled(scale).constants().1;
+        self.ctx
+            .queue
+            .write_buffer(&self.bufs.params, 0, bytemuck::bytes_of(&self.params));
     }
 
     pub fn params(&self) -> &Params {
@@ -628,6 +662,12 @@ impl GpuIisph {
         }
         self.dispatch(&mut pass, "compression", self.n, RED_WG, 0);
         self.dispatch(&mut pass, "reduce_compression", 1, RED_WG, 0);
+        self.dispatch(&mut pass, "gradient_moment", self.n, RED_WG, 0);
+        self.dispatch(&mut pass, "reduce_moment", 1, RED_WG, 0);
+        if !self.params.is_wcsph() && self.time_settings.dt.is_none() {
+            self.dispatch(&mut pass, "pressure_sum", self.n, RED_WG, 0);
+            self.dispatch(&mut pass, "reduce_pressure", 1, RED_WG, 0);
+        }
     }
 
     /// v*, source and diagonal for the step in the step uniform.
@@ -715,7 +755,14 @@ impl GpuIisph {
     /// Δt from the GPU's reduction of max|v + Δt_prev g| after the last sort.
     fn choose_dt(&self, dt_limit: f64) -> (f32, bool) {
         let vmax = self.info.f(INFO_CFL_SPEED);
-        crate::solver::choose_dt(&self.time_settings, &self.params, vmax, dt_limit)
+        let pressure_mean = self.info.f(INFO_PRESSURE_MEAN);
+        crate::solver::choose_dt(
+            &self.time_settings,
+            &self.params,
+            vmax,
+            pressure_mean,
+            dt_limit,
+        )
     }
 
     /// Explicit viscosity substeps for a step of `dt` (as on the CPU).
@@ -950,6 +997,7 @@ impl Solver for GpuIisph {
             ..Default::default()
         });
         self.reset_info();
+        self.set_gradient_scale(self.next_gradient_scale);
         let mut enc = self.encoder("wgsph.commit");
         {
             let mut pass = self.begin_pass(&mut enc, "wgsph.integrate.confine", "confine");
@@ -958,6 +1006,7 @@ impl Solver for GpuIisph {
         self.encode_prepare(&mut enc);
         let after = self.submit_and_read_info(enc)?;
         self.info = after;
+        self.next_gradient_scale = self.scale_after_commit();
         let iterations = info.words[INFO_ITERATIONS];
         self.last_iterations = iterations;
         self.time = crate::solver::advance_time(self.time, dt, dt_limit);
@@ -1016,6 +1065,7 @@ impl Solver for GpuIisph {
             positions: s.positions,
             velocities: s.velocities,
             pressures: s.pressures,
+            gradient_scale: self.gradient_scale,
         })
     }
 
@@ -1051,9 +1101,11 @@ impl Solver for GpuIisph {
             ..Default::default()
         });
         self.reset_info();
+        self.set_gradient_scale(state.gradient_scale);
         let mut enc = self.encoder("wgsph.restore");
         self.encode_prepare(&mut enc);
         self.info = self.submit_and_read_info(enc)?;
+        self.next_gradient_scale = self.scale_after_commit();
         Ok(())
     }
 

@@ -42,7 +42,11 @@ pub const DENSITY: Family = family!(
         "boundary_weights",
         "viscosity_rate",
         "compression",
-        "reduce_compression"
+        "reduce_compression",
+        "gradient_moment",
+        "reduce_moment",
+        "pressure_sum",
+        "reduce_pressure"
     ]
 );
 pub const ADVECT: Family = family!(
