@@ -45,7 +45,8 @@ struct StepUniform {
     finish: u32,
     // 1/Δt as the host rounds it (the wall contact).
     inv_dt: f32,
-    _pad0: u32,
+    // η of this solve (tighter for the first step, see `cpu::iisph::solve_bounds`).
+    eta: f32,
     _pad1: u32,
     _pad2: u32,
 }

@@ -171,12 +171,17 @@ pub fn sample(scene: &Scene) -> Sampled {
 }
 
 /// The hydrostatic pressure ρ0 |g| (depth below the free surface) of fluid that starts at rest
-/// on a wall or an obstacle, as the first pressure solve's initial guess; 0 for moving fluid,
-/// for fluid with a gap below it (it falls), and where gravity is not along an axis. Depth is
-/// counted along gravity through the unbroken run of lattice sites above a particle, the surface
-/// half a spacing above the top one. The solve starts from it instead of from 0: a deep column
-/// at rest then begins in balance, rather than falling while Jacobi builds its pressure up
-/// over hundreds of iterations.
+/// in balance, as the first pressure solve's initial guess; 0 elsewhere. A particle is in
+/// balance when it is at rest, the unbroken run of lattice sites below it ends on a wall or an
+/// obstacle, and every run of sites through it across gravity ends on walls or obstacles at
+/// both ends (fluid walled in sideways, as in a tank). Fluid with a gap below it falls, and
+/// fluid with a free side (a dam-break column) starts moving: their true initial pressure is
+/// not hydrostatic, and too high a guess at a free face would push it out in the first step, a
+/// push the stopping rule does not see (it measures compression). Depth is counted along
+/// gravity through the run above, the surface half a spacing above its top site. Gravity
+/// along no axis gives no guess. The solve starts from it instead of from 0: a deep column at
+/// rest then begins in balance, rather than falling while Jacobi builds its pressure up over
+/// hundreds of iterations.
 pub fn resting_pressure(scene: &Scene, positions: &[Vec3], velocities: &[Vec3]) -> Vec<f32> {
     let mut pressure = vec![0.0f32; positions.len()];
     let g = scene.physics.gravity;
@@ -185,48 +190,61 @@ pub fn resting_pressure(scene: &Scene, positions: &[Vec3], velocities: &[Vec3]) 
         return pressure;
     };
     let d = scene.spacing();
-    // Site keys on a half-spacing grid (as `sample_fluid` finds duplicates); up is against g.
+    // Site keys on a half-spacing grid (as `sample_fluid` finds duplicates): neighbouring sites
+    // differ by 2.
     let key = |p: Vec3| [0, 1, 2].map(|k| (p[k] as f64 / (0.5 * d)).round() as i64);
-    let up = if g[a] < 0.0 { 1i64 } else { -1 };
-    let (b, c) = ((a + 1) % 3, (a + 2) % 3);
-    let mut columns: std::collections::HashMap<(i64, i64), Vec<(i64, usize)>> =
-        std::collections::HashMap::new();
-    for (i, (&x, v)) in positions.iter().zip(velocities).enumerate() {
-        if *v == Vec3::ZERO {
-            let k = key(x);
-            columns
-                .entry((k[b], k[c]))
-                .or_default()
-                .push((up * k[a], i));
+    let at_rest: Vec<usize> = (0..positions.len())
+        .filter(|&i| velocities[i] == Vec3::ZERO)
+        .collect();
+    // Whether the site one spacing beyond `site` along axis `axis` (direction `dir`) is a wall
+    // or inside an obstacle.
+    let solid_beyond = |site: Vec3, axis: usize, dir: f64| {
+        let mut p = [site.x as f64, site.y as f64, site.z as f64];
+        p[axis] += dir * d;
+        p[axis] < scene.domain.min[axis]
+            || p[axis] > scene.domain.max[axis]
+            || scene.obstacle.iter().any(|o| inside_solid(o, p, 0.5 * d))
+    };
+    // For each axis, the runs of contiguous sites along it: (first, last) site of each
+    // particle's run.
+    let runs = |axis: usize| -> Vec<(usize, usize)> {
+        let (b, c) = ((axis + 1) % 3, (axis + 2) % 3);
+        let mut lines: std::collections::HashMap<(i64, i64), Vec<(i64, usize)>> =
+            std::collections::HashMap::new();
+        for &i in &at_rest {
+            let k = key(positions[i]);
+            lines.entry((k[b], k[c])).or_default().push((k[axis], i));
         }
-    }
+        let mut ends = vec![(usize::MAX, usize::MAX); positions.len()];
+        for line in lines.values_mut() {
+            line.sort_unstable();
+            for run in line.chunk_by(|p, q| q.0 - p.0 == 2) {
+                let (lo, hi) = (run[0].1, run[run.len() - 1].1);
+                for &(_, i) in run {
+                    ends[i] = (lo, hi);
+                }
+            }
+        }
+        ends
+    };
+    let up = if g[a] < 0.0 { 1.0 } else { -1.0 };
+    let vertical = runs(a);
+    let across: Vec<Vec<(usize, usize)>> = [(a + 1) % 3, (a + 2) % 3].map(runs).to_vec();
     let rho_g = scene.physics.rest_density * g[a].abs();
-    for column in columns.values_mut() {
-        column.sort_unstable();
-        // Runs of sites one spacing apart (two half-spacing keys), bottom to top.
-        for run in column.chunk_by(|p, q| q.0 - p.0 == 2) {
-            let bottom = positions[run[0].1];
-            let mut below = [bottom.x as f64, bottom.y as f64, bottom.z as f64];
-            below[a] -= up as f64 * d;
-            let on_wall = if up > 0 {
-                below[a] < scene.domain.min[a]
-            } else {
-                below[a] > scene.domain.max[a]
-            };
-            let supported = on_wall
-                || scene
-                    .obstacle
-                    .iter()
-                    .any(|o| inside_solid(o, below, 0.5 * d));
-            if !supported {
-                continue;
-            }
-            let top = positions[run[run.len() - 1].1][a] as f64;
-            let surface = top + up as f64 * 0.5 * d;
-            for &(_, i) in run {
-                let depth = (surface - positions[i][a] as f64) * up as f64;
-                pressure[i] = (rho_g * depth) as f32;
-            }
+    for &i in &at_rest {
+        let (lo, hi) = vertical[i];
+        let (bottom, top) = if up > 0.0 { (lo, hi) } else { (hi, lo) };
+        let supported = solid_beyond(positions[bottom], a, -up);
+        let walled = [(a + 1) % 3, (a + 2) % 3]
+            .iter()
+            .zip(&across)
+            .all(|(&axis, ends)| {
+                let (l, h) = ends[i];
+                solid_beyond(positions[l], axis, -1.0) && solid_beyond(positions[h], axis, 1.0)
+            });
+        if supported && walled {
+            let surface = positions[top][a] as f64 + up * 0.5 * d;
+            pressure[i] = (rho_g * (surface - positions[i][a] as f64) * up) as f32;
         }
     }
     pressure

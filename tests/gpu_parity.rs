@@ -167,6 +167,81 @@ fn one_whole_step_matches_the_cpu() {
     );
 }
 
+/// A column walled in on every side, at rest: the hydrostatic first guess, the pressure
+/// time-step limit (it binds: √(2 p̄/ρ0) ≈ 1 m/s) and the adapted gradient scale.
+const TANK: &str = r#"
+name = "parity-tank"
+[domain]
+min = [0.0, 0.0, 0.0]
+max = [0.06, 0.14, 0.06]
+[[fluid]]
+min = [0.0, 0.0, 0.0]
+max = [0.06, 0.1, 0.06]
+[physics]
+particle_radius = 0.005
+viscosity = 0.01
+[time]
+end = 1.0
+"#;
+
+/// The pieces of the still-water solver on both paths: the first guess is the same pressure
+/// field bit for bit; the gradient scale each path derives from the moment of a disordered
+/// state agrees to f32 rounding of the sums (the CPU adds f64 chunks, the GPU f32 trees); the
+/// time steps that the pressure limit sets agree over 20 steps, as do the iterations and the
+/// pressures; and the first solve's tighter η takes the same iterations.
+#[test]
+fn first_guess_gradient_scale_and_pressure_limit_match_the_cpu() {
+    let Some(ctx) = gpu() else { return };
+    let sc = scene(TANK);
+    let (sampled, params) = sampled_params(&sc);
+    assert!(sampled.fluid_pressures.iter().any(|&p| p > 900.0));
+    let mut cpu = CpuIisph::new(params, sc.time.clone(), &sampled);
+    let mut gpu = GpuIisph::new(ctx, params, sc.time.clone(), &sampled).unwrap();
+    let (a, b) = (cpu.snapshot().unwrap(), gpu.snapshot().unwrap());
+    assert_eq!(a.pressures, b.pressures, "the first guess");
+    assert_eq!(a.pressures, sampled.fluid_pressures);
+    let mut dp = 0.0f32;
+    for step in 0..20 {
+        let (x, y) = (cpu.step(1.0).unwrap(), gpu.step(1.0).unwrap());
+        // Δt from f32 sums of the pressure in two orders: within a few ulp.
+        assert!(
+            (x.dt - y.dt).abs() <= 1e-6 * x.dt,
+            "step {step}: Δt {} vs {}",
+            x.dt,
+            y.dt
+        );
+        assert!(
+            x.dt < 0.9 * sc.time.dt_max,
+            "the pressure limit binds: Δt {}",
+            x.dt
+        );
+        assert_eq!(x.iterations, y.iterations, "step {step}");
+        let (pa, pb) = (cpu.snapshot().unwrap(), gpu.snapshot().unwrap());
+        dp = dp.max(worst(&pb.pressures, &pa.pressures).0);
+    }
+    eprintln!("tank, 20 steps: max |Δp| = {dp:.3e} Pa (ρ0 g H = 981 Pa)");
+    assert!(dp < 1e-3 * 981.0, "pressures differ by {dp} Pa");
+    // A disordered block: a moment away from the lattice's.
+    let Some(ctx) = common::gpu() else { return };
+    let sc = scene(SMALL);
+    let (sampled, params) = disordered(&sc, 0.2, 0.2);
+    let cpu = CpuIisph::new(params, sc.time.clone(), &sampled);
+    let gpu = GpuIisph::new(ctx, params, sc.time.clone(), &sampled).unwrap();
+    let (sc_cpu, sc_gpu) = (cpu.next_gradient_scale(), gpu.next_gradient_scale());
+    eprintln!(
+        "disordered block: gradient scale {sc_cpu} (cpu) / {sc_gpu} (gpu), lattice {}",
+        params.gradient_correction
+    );
+    assert!(
+        (sc_cpu / params.gradient_correction - 1.0).abs() > 1e-3,
+        "the moment of a disordered block moves the scale"
+    );
+    assert!(
+        (sc_cpu - sc_gpu).abs() <= 1e-5 * sc_cpu,
+        "gradient scale {sc_cpu} vs {sc_gpu}"
+    );
+}
+
 /// The default solver settings on a small dam break (1,800 particles, ν = 0) in a domain
 /// long enough that the surge is still running after 200 steps of a fixed 2 ms (so both
 /// paths reach the same times).

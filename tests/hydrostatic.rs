@@ -1,17 +1,152 @@
-//! The deep column: 30 layers (0.3 m at r = 5 mm) with ν = 0.01 m²/s must come to rest with
-//! the hydrostatic pressure. This is the slow test (~3 minutes on 2 cores in release).
+//! Water at rest stays at rest at the default settings: still columns 30 layers deep (r = 5 mm,
+//! ν = 0.01 m²/s) of 4 × 4 and 10 × 10 particles across keep the hydrostatic pressure, stop
+//! moving and keep their surface, with no step at the iteration cap; and the `hydrostatic`
+//! preset (10 × 4 across, 3 s) does too, with its energy falling and η met every step.
 
 mod common;
 
-use wgsph::{Scene, Solver};
+use wgsph::{Scene, Snapshot, Solver};
+
+/// What a still column measured at its end.
+struct Column {
+    /// Largest particle speed (m/s).
+    vmax: f32,
+    /// Largest departure of a layer's mean pressure from ρ0 g (H − y) over the layers at least
+    /// one support radius from the floor and the surface, as a fraction of ρ0 g H.
+    layer_error: f64,
+    /// Mean iterations per step after 0.5 s, and steps at the cap after 0.5 s.
+    iterations: f64,
+    capped: u32,
+    /// Mean height change of the top layer (spacings).
+    surface: f64,
+}
+
+/// Layer-averaged pressure against ρ0 g (H − y) for the layers of `snap` whose mean height is
+/// at least `margin` from the floor and from the surface at `height`: the largest departure as
+/// a fraction of ρ0 g H.
+fn layer_error(snap: &Snapshot, height: f64, d: f64, margin: f64, rho_g: f64) -> f64 {
+    let layers = (height / d).round() as usize;
+    let mut worst = 0.0f64;
+    for l in 0..layers {
+        let (lo, hi) = (l as f64 * d, (l + 1) as f64 * d);
+        let ids: Vec<usize> = (0..snap.positions.len())
+            .filter(|&i| (lo..hi).contains(&(snap.positions[i].y as f64)))
+            .collect();
+        if ids.is_empty() {
+            continue;
+        }
+        let y = ids.iter().map(|&i| snap.positions[i].y as f64).sum::<f64>() / ids.len() as f64;
+        if y < margin || y > height - margin {
+            continue;
+        }
+        let p = ids.iter().map(|&i| snap.pressures[i] as f64).sum::<f64>() / ids.len() as f64;
+        worst = worst.max((p - rho_g * (height - y)).abs() / (rho_g * height));
+    }
+    worst
+}
+
+/// A column `across` × `across` particles wide and 30 layers deep at the default solver and
+/// time settings (ν = 0.01), run for 2 s with frames every 1/30 s bounding the steps as a run
+/// does.
+fn still_column(across: usize) -> Column {
+    let (d, layers) = (0.01f64, 30);
+    let (h, w) = (layers as f64 * d, across as f64 * d);
+    let scene = common::scene(&format!(
+        r#"
+name = "still"
+[domain]
+min = [0.0, 0.0, 0.0]
+max = [{w}, {top}, {w}]
+[[fluid]]
+min = [0.0, 0.0, 0.0]
+max = [{w}, {h}, {w}]
+[physics]
+particle_radius = 0.005
+viscosity = 0.01
+[time]
+end = 2.0
+"#,
+        top = h + 0.05
+    ));
+    let (mut s, params) = common::cpu_solver(&scene);
+    let start = s.snapshot().unwrap();
+    let top: Vec<usize> = (0..start.positions.len())
+        .filter(|&i| start.positions[i].y as f64 > h - d)
+        .collect();
+    let mean_top =
+        |s: &Snapshot| top.iter().map(|&i| s.positions[i].y as f64).sum::<f64>() / top.len() as f64;
+    let (mut frame, mut steps, mut it, mut capped) = (1u32, 0u32, 0u64, 0u32);
+    while s.time() < 2.0 - 1e-9 {
+        let target = (frame as f64 / 30.0).min(2.0);
+        let st = s.step(target - s.time()).unwrap();
+        if s.time() >= target - 1e-9 {
+            frame += 1;
+        }
+        if s.time() > 0.5 {
+            steps += 1;
+            it += st.iterations as u64;
+            capped += st.hit_iteration_cap as u32;
+        }
+    }
+    let end = s.snapshot().unwrap();
+    let rho_g = params.rest_density as f64 * params.gravity().length() as f64;
+    let c = Column {
+        vmax: end
+            .velocities
+            .iter()
+            .map(|v| v.length())
+            .fold(0.0, f32::max),
+        layer_error: layer_error(&end, h, d, params.support_radius as f64, rho_g),
+        iterations: it as f64 / steps as f64,
+        capped,
+        surface: (mean_top(&end) - mean_top(&start)) / d,
+    };
+    eprintln!(
+        "{across} × {across} × {layers}, ν = 0.01, 2 s: max speed {:.4} m/s, layer pressure within {:.2} % of ρ0 g H, {:.2} iterations/step after 0.5 s ({} at the cap), surface {:+.3} d",
+        c.vmax,
+        100.0 * c.layer_error,
+        c.iterations,
+        c.capped,
+        c.surface
+    );
+    c
+}
+
+/// The issue's bar for still water at the default settings: after 2 s the fastest particle
+/// below 1 cm/s, every layer's mean pressure within 2 % (of ρ0 g H) of ρ0 g (H − y), no step at
+/// the cap after 0.5 s, the surface within 0.1 spacing of where it started. Measured: 3.6 and
+/// 6.8 mm/s, 1.4 and 0.9 %, 2.0 iterations per step, −0.05 d (4 and 10 across); before, the
+/// 10 × 10 column ended 47 % off and at 0.73 m/s, with 60 iterations per step.
+#[test]
+fn still_columns_stay_at_rest_at_the_default_settings() {
+    for across in [4, 10] {
+        let c = still_column(across);
+        assert!(c.vmax < 0.01, "{across} across: max speed {} m/s", c.vmax);
+        assert!(
+            c.layer_error < 0.02,
+            "{across} across: a layer is {} of ρ0 g H off hydrostatic",
+            c.layer_error
+        );
+        assert_eq!(c.capped, 0, "{across} across: steps at the iteration cap");
+        assert!(
+            c.iterations < 5.0,
+            "{across} across: {} iterations",
+            c.iterations
+        );
+        assert!(
+            c.surface.abs() < 0.1,
+            "{across} across: surface moved {} d",
+            c.surface
+        );
+    }
+}
 
 #[test]
-fn a_deep_column_comes_to_rest_with_hydrostatic_pressure() {
+fn the_hydrostatic_preset_comes_to_rest_with_hydrostatic_pressure() {
     let scene = Scene::preset("hydrostatic").unwrap();
     let (mut solver, params) = common::cpu_solver(&scene);
     let eta = scene.solver.max_density_error;
     let d = params.spacing();
-    let h = params.support_radius;
     let rho0 = params.rest_density;
     let g = params.gravity().length();
     let height = 0.3f32;
@@ -41,22 +176,19 @@ fn a_deep_column_comes_to_rest_with_hydrostatic_pressure() {
         let st = solver.step(next_check - solver.time()).unwrap();
         escaped += st.escaped;
         let t = solver.time();
-        // Settling: gravity acts on a lattice at p = 0 and the pressure builds over the first
-        // few hundred steps; after 0.5 s every step must meet η.
-        if t > 0.5 {
-            assert!(
-                st.density_error_mean <= eta,
-                "t = {t}: mean density error {} > η",
-                st.density_error_mean
-            );
-        }
+        // The first solve starts from the hydrostatic guess: every step meets η, none is capped.
+        assert!(
+            st.density_error_mean <= eta && !st.hit_iteration_cap,
+            "t = {t}: mean density error {} against η = {eta}, capped {}",
+            st.density_error_mean,
+            st.hit_iteration_cap
+        );
         if t >= next_check - 1e-9 {
             next_check += 0.1;
             let e = energy(&solver.snapshot().unwrap());
             // After 1 s the column only dissipates (viscosity) apart from particles settling
-            // into place: measured, the centre of mass then moves by about a micrometre
-            // between checks (9e-6 J). The bound is a rise of the centre of mass by 1/1000
-            // of a spacing (10 µm), ten times that; over the whole time it must fall.
+            // into place. The bound is a rise of the centre of mass by 1/1000 of a spacing
+            // (10 µm) between checks; over the whole time it must fall.
             let tolerance = total_mass * g as f64 * 1e-3 * d as f64;
             if t > 1.0 {
                 assert!(
@@ -79,34 +211,27 @@ fn a_deep_column_comes_to_rest_with_hydrostatic_pressure() {
         .iter()
         .map(|v| v.length())
         .fold(0.0f32, f32::max);
-    assert!(vmax < 0.05, "max speed after 3 s: {vmax} m/s");
+    assert!(vmax < 0.01, "max speed after 3 s: {vmax} m/s");
     let drift = mean_y(&end, &top) - surface0;
-    assert!(drift.abs() < 0.5 * d, "surface moved by {drift} m");
-    // Layer-averaged pressure over the lower half, excluding the boundary layer within one
-    // support radius of the floor (VALIDATION.md: compare away from the bottom boundary).
-    let mut layer = h;
-    while layer + d <= 0.5 * height + 1e-6 {
-        let ids: Vec<usize> = (0..end.positions.len())
-            .filter(|&i| (layer..layer + d).contains(&end.positions[i].y))
-            .collect();
-        assert!(!ids.is_empty());
-        let y = ids.iter().map(|&i| end.positions[i].y).sum::<f32>() / ids.len() as f32;
-        let p = ids.iter().map(|&i| end.pressures[i]).sum::<f32>() / ids.len() as f32;
-        let exact = rho0 * g * (height - y);
-        assert!(
-            ((p - exact) / exact).abs() < 0.02,
-            "layer at y = {y}: p = {p} Pa, ρ0 g (H − y) = {exact} Pa"
-        );
-        layer += d;
-    }
-    // Bottom layer pressure, reported for the README (not part of the 2 % band: the boundary
+    assert!(drift.abs() < 0.1 * d, "surface moved by {drift} m");
+    let rho_g = (rho0 * g) as f64;
+    let err = layer_error(
+        &end,
+        height as f64,
+        d as f64,
+        params.support_radius as f64,
+        rho_g,
+    );
+    assert!(err < 0.02, "a layer is {err} of ρ0 g H off hydrostatic");
+    // Bottom layer pressure, reported for the README (not part of the band: the boundary
     // layer is where SPH's wall treatment lives).
     let bottom: Vec<usize> = (0..end.positions.len())
         .filter(|&i| end.positions[i].y < d)
         .collect();
     let pb = bottom.iter().map(|&i| end.pressures[i]).sum::<f32>() / bottom.len() as f32;
-    println!(
-        "bottom layer p / (ρ0 g H) = {:.4}, surface drift {drift:.5} m, max speed {vmax:.4} m/s",
+    eprintln!(
+        "hydrostatic preset, 3 s: layers within {:.2} % of ρ0 g H, bottom layer p / (ρ0 g H) = {:.4}, surface drift {drift:.5} m, max speed {vmax:.4} m/s",
+        100.0 * err,
         pb / (rho0 * g * height)
     );
 }

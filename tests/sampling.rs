@@ -4,7 +4,7 @@ mod common;
 
 use std::collections::HashSet;
 use wgsph::sampling::{sample, WALL_LAYERS};
-use wgsph::Solver;
+use wgsph::{Scene, Solver};
 
 const BOX: &str = r#"
     [domain]
@@ -95,4 +95,55 @@ fn fluid_fully_inside_an_obstacle_is_an_error() {
         Ok(_) => panic!("a scene whose fluid lies inside an obstacle must be refused"),
     };
     assert!(err.contains("no fluid particle is left"), "{err}");
+}
+
+/// The first guess: hydrostatic for fluid walled in at rest (a tank, the drop's pool), zero for
+/// fluid that falls (the drop's cube) or has a free side (a dam-break column).
+#[test]
+fn resting_pressure_is_hydrostatic_only_for_fluid_walled_in_at_rest() {
+    let tank = common::scene(
+        r#"
+name = "tank"
+[domain]
+min = [0.0, 0.0, 0.0]
+max = [0.05, 0.2, 0.03]
+[[fluid]]
+min = [0.0, 0.0, 0.0]
+max = [0.05, 0.1, 0.03]
+[physics]
+particle_radius = 0.005
+"#,
+    );
+    let s = sample(&tank);
+    let rho_g = 1000.0 * 9.81;
+    for (x, &p) in s.fluid_positions.iter().zip(&s.fluid_pressures) {
+        let exact = rho_g * (0.1 - x.y as f64);
+        assert!(
+            (p as f64 - exact).abs() < 1e-3,
+            "y = {}: p = {p}, ρ0 g (H − y) = {exact}",
+            x.y
+        );
+    }
+    // The dam-break column has a free side: no guess anywhere.
+    let dam = Scene::preset("dam-break").unwrap();
+    assert!(sample(&dam).fluid_pressures.iter().all(|&p| p == 0.0));
+    // The drop: the pool (walled in, on the floor) is hydrostatic, the falling cube is not.
+    let drop = Scene::preset("drop").unwrap();
+    let s = sample(&drop);
+    for (x, &p) in s.fluid_positions.iter().zip(&s.fluid_pressures) {
+        if x.y < 0.08 {
+            let exact = rho_g * (0.08 - x.y as f64);
+            assert!(
+                (p as f64 - exact).abs() < 1e-3,
+                "pool at y = {}: p = {p}",
+                x.y
+            );
+        } else {
+            assert_eq!(p, 0.0, "cube at y = {}", x.y);
+        }
+    }
+    // Moving fluid gets no guess.
+    let mut moving = tank.clone();
+    moving.fluid[0].velocity = [0.1, 0.0, 0.0];
+    assert!(sample(&moving).fluid_pressures.iter().all(|&p| p == 0.0));
 }

@@ -173,6 +173,11 @@ impl CpuIisph {
         &self.params
     }
 
+    /// The kernel-gradient scale the next neighbour lists take (for parity tests).
+    pub fn next_gradient_scale(&self) -> f32 {
+        self.next_gradient_scale
+    }
+
     /// Sort, neighbour lists, density, active boundary: everything that depends on positions.
     fn prepare(&mut self) {
         let t0 = std::time::Instant::now();
@@ -736,13 +741,14 @@ impl CpuIisph {
     fn solve_pressure(&mut self, dt: f32) -> (u32, f64, f64, bool) {
         self.scale_pressure(self.params.warm_start);
         let tiny = ISOLATED_DIAGONAL * self.diagonal_scale * dt * dt;
-        let eta = self.params.max_density_error as f64;
+        let (eta, cap) = solve_bounds(&self.params, self.steps);
+        let eta = eta as f64;
         let mut iterations = 0;
         let mut mean = 0.0;
         let mut max = 0.0;
         let mut converged = false;
         let signed = self.params.error_measure == ErrorMeasure::Signed as u32;
-        while iterations < self.params.max_iterations {
+        while iterations < cap {
             (mean, max) = self.jacobi_iteration(dt, tiny, signed);
             iterations += 1;
             if iterations >= self.params.min_iterations && mean <= eta {
@@ -824,6 +830,28 @@ impl CpuIisph {
                 out as u32
             })
             .sum()
+    }
+}
+
+/// The first solve tightens η by this factor and may take this many times the iteration cap.
+pub const FIRST_SOLVE_TIGHTENING: f32 = 0.01;
+pub const FIRST_SOLVE_CAP_FACTOR: u32 = 10;
+
+/// (η, iteration cap) of the solve of step `steps` (0 for the first), on both paths. The first
+/// solve starts from the hydrostatic guess or from zero, with no earlier pressure to warm-start
+/// from, and every later step inherits the field it leaves through the full warm start: so it
+/// converges 100 times tighter, up to 10 times the cap. Without this the default dam break,
+/// whose column starts from p = 0, left its first solve with the smooth part of the pressure
+/// unconverged; the warm start carried the error on, the mechanical energy rose by 4.6 % of what
+/// the flow could release within the first 0.05 s, and the surge front ran 2–3 % ahead.
+pub fn solve_bounds(params: &Params, steps: u64) -> (f32, u32) {
+    if steps == 0 {
+        (
+            params.max_density_error * FIRST_SOLVE_TIGHTENING,
+            params.max_iterations.saturating_mul(FIRST_SOLVE_CAP_FACTOR),
+        )
+    } else {
+        (params.max_density_error, params.max_iterations)
     }
 }
 

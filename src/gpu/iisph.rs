@@ -60,7 +60,9 @@ pub struct StepUniform {
     pub finish: u32,
     /// 1/Δt as the host rounds it (the wall contact multiplies by it on both paths).
     pub inv_dt: f32,
-    pub _pad: [u32; 3],
+    /// η of this solve (`cpu::iisph::solve_bounds`: tighter for the first).
+    pub eta: f32,
+    pub _pad: [u32; 2],
 }
 
 /// One level of the multi-level scan (twin of `ScanLevel` in `common.wgsl`).
@@ -483,6 +485,11 @@ impl GpuIisph {
         &self.params
     }
 
+    /// The kernel-gradient scale the next commit takes (for parity tests).
+    pub fn next_gradient_scale(&self) -> f32 {
+        self.next_gradient_scale
+    }
+
     /// Mean wall seconds of one host round trip (an empty submission, then mapping the 64-byte
     /// `info` block back): what each convergence check between Jacobi batches costs.
     pub fn round_trip_seconds(&self, trips: u32) -> Result<f64> {
@@ -785,6 +792,7 @@ impl GpuIisph {
     /// and the number of round trips.
     fn solve(&mut self, dt: f32, restore: bool) -> Result<(Info, u32)> {
         let substeps = self.substeps(dt);
+        let (eta, max_iterations) = crate::cpu::iisph::solve_bounds(&self.params, self.steps);
         let mut uniform = StepUniform {
             dt,
             sub_dt: if substeps > 0 {
@@ -795,9 +803,10 @@ impl GpuIisph {
             tiny: ISOLATED_DIAGONAL * self.diagonal_scale * dt * dt,
             finish: 0,
             inv_dt: 1.0 / dt,
-            _pad: [0; 3],
+            eta,
+            _pad: [0; 2],
         };
-        let max_it = self.params.max_iterations.max(1);
+        let max_it = max_iterations.max(1);
         let first = self
             .last_iterations
             .max(self.params.min_iterations)
