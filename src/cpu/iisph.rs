@@ -834,16 +834,18 @@ impl CpuIisph {
 }
 
 /// The first solve tightens η by this factor and may take this many times the iteration cap.
-pub const FIRST_SOLVE_TIGHTENING: f32 = 0.01;
+pub const FIRST_SOLVE_TIGHTENING: f32 = 0.03;
 pub const FIRST_SOLVE_CAP_FACTOR: u32 = 10;
 
 /// (η, iteration cap) of the solve of step `steps` (0 for the first), on both paths. The first
 /// solve starts from the hydrostatic guess or from zero, with no earlier pressure to warm-start
 /// from, and every later step inherits the field it leaves through the full warm start: so it
-/// converges 100 times tighter, up to 10 times the cap. Without this the default dam break,
-/// whose column starts from p = 0, left its first solve with the smooth part of the pressure
-/// unconverged; the warm start carried the error on, the mechanical energy rose by 4.6 % of what
-/// the flow could release within the first 0.05 s, and the surge front ran 2–3 % ahead.
+/// converges about 30 times tighter, up to 10 times the cap. Without this the default dam
+/// break, whose column starts from p = 0, left its first solve with the smooth part of the
+/// pressure unconverged; the warm start carried the error on, the mechanical energy rose by
+/// 4.6 % of what the flow could release within the first 0.05 s, and the surge front ran 2–3 %
+/// ahead. Measured on the default dam break: 100 times tighter hit the 1,000-iteration cap
+/// (a second of the run) for the same front within 0.2 %; 30 times took about 800.
 pub fn solve_bounds(params: &Params, steps: u64) -> (f32, u32) {
     if steps == 0 {
         (

@@ -4,12 +4,13 @@
 //! - **solve batches**: the first carries v*, the source and a_ii; each carries a batch of
 //!   Jacobi iterations and, at its end, the final wall pressures, a^p and the integration,
 //!   which run only in the batch where the solve ends (converged, or the last one allowed).
-//!   The host reads a 40-byte `info` block after each batch: iteration count, convergence,
+//!   The host reads the 80-byte `info` block after each batch: iteration count, convergence,
 //!   errors, the largest new speed and the first non-finite value. Inside a batch there is no
 //!   host synchronisation.
 //! - **commit**: confinement, then the sort (count, scan, scatter, per-cell sort by id,
 //!   reorder), density, the boundary samples' sums and the viscosity bound for the next step,
-//!   with the speeds the next Δt needs. The host reads `info` again.
+//!   with the speeds and the mean pressure the next Δt needs and the gradient moment the next
+//!   commit's scale needs. The host reads `info` again.
 //!
 //! Everything stays on the device between frames; `snapshot` reads the fluid back for export.
 
@@ -490,7 +491,7 @@ impl GpuIisph {
         self.next_gradient_scale
     }
 
-    /// Mean wall seconds of one host round trip (an empty submission, then mapping the 64-byte
+    /// Mean wall seconds of one host round trip (an empty submission, then mapping the 80-byte
     /// `info` block back): what each convergence check between Jacobi batches costs.
     pub fn round_trip_seconds(&self, trips: u32) -> Result<f64> {
         let start = std::time::Instant::now();
