@@ -4,6 +4,10 @@
 // Loops visit the 3 × 3 × 3 cells z outermost, one x-span per (y, z), slots in sorted order:
 // the order of the CPU's neighbour lists, so sums are added in the same order.
 
+// Also, for an interior particle (ρ ≥ INTERIOR_DENSITY ρ0), its gradient moment
+// tr(−Σ_j V_j x_ji ⊗ ∇W_ij)/3 with V = m/ρ0 over fluid and wall neighbours (the twin of
+// `CpuIisph::gradient_moment`), kept in rho.y until `viscosity_rate` overwrites it; the interior
+// particles are counted in `info`.
 @compute @workgroup_size(WG)
 fn density(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
            @builtin(local_invocation_id) lid: vec3<u32>) {
@@ -15,6 +19,7 @@ fn density(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: 
     let blk = block_around(params, cell_coords(params, xi));
     var fluid = 0.0;
     var boundary = 0.0;
+    var moment = 0.0;
     for (var z = blk.lo.z; z <= blk.hi.z; z++) {
         for (var y = blk.lo.y; y <= blk.hi.y; y++) {
             let a = scan[cell_linear(params, vec3<u32>(blk.lo.x, y, z))];
@@ -22,7 +27,11 @@ fn density(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: 
             for (var k = a; k < b; k++) {
                 let d = xi - x[k].xyz;
                 let r2 = dot(d, d);
-                if r2 < h2 && k != i { fluid += kernel_w(kn, sqrt(r2)); }
+                if r2 < h2 && k != i {
+                    let r = sqrt(r2);
+                    fluid += kernel_w(kn, r);
+                    moment -= dot(d * kernel_grad_factor(kn, r), d);
+                }
             }
         }
     }
@@ -33,12 +42,22 @@ fn density(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: 
             for (var k = a; k < b; k++) {
                 let d = xi - b_x[k].xyz;
                 let r2 = dot(d, d);
-                if r2 < h2 { boundary += kernel_w(kn, sqrt(r2)); }
+                if r2 < h2 {
+                    let r = sqrt(r2);
+                    boundary += kernel_w(kn, r);
+                    moment -= dot(d * kernel_grad_factor(kn, r), d);
+                }
             }
         }
     }
     let m = params.particle_mass;
-    rho[i] = vec2<f32>(m * (kn.k + fluid) + m * boundary, 0.0);
+    let rho_i = m * (kn.k + fluid) + m * boundary;
+    var own = 0.0;
+    if rho_i >= INTERIOR_DENSITY * params.rest_density {
+        own = m / params.rest_density * moment / 3.0;
+        atomicAdd(&info[INFO_INTERIOR], 1u);
+    }
+    rho[i] = vec2<f32>(rho_i, own);
 }
 
 // Per boundary sample: Σ_f W_bf and Σ_f ρ_f g·(x_b − x_f) W_bf (constant within a step).
@@ -141,45 +160,13 @@ fn reduce_compression(@builtin(local_invocation_id) lid: vec3<u32>) {
     }
 }
 
-// Per workgroup: Σ of the interior particles' gradient moments, tr(−Σ_j V_j x_ji ⊗ ∇W_ij)/3 with
-// V = m/ρ0 over fluid and wall neighbours (the twin of `CpuIisph::gradient_moment`), into
-// `partials`; the interior particles are counted in `info`.
+// Per workgroup: Σ of the gradient moments `density` left in rho.y, into `partials`.
 @compute @workgroup_size(RED_WG)
 fn gradient_moment(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
                    @builtin(local_invocation_id) lid: vec3<u32>) {
     let i = invocation(wid, nwg, lid, RED_WG);
     var moment = 0.0;
-    if i < params.fluid_count && rho[i].x >= INTERIOR_DENSITY * params.rest_density {
-        let kn = kernel_of(params);
-        let h2 = kn.h * kn.h;
-        let xi = x[i].xyz;
-        let blk = block_around(params, cell_coords(params, xi));
-        var sum = 0.0;
-        for (var z = blk.lo.z; z <= blk.hi.z; z++) {
-            for (var y = blk.lo.y; y <= blk.hi.y; y++) {
-                let a = scan[cell_linear(params, vec3<u32>(blk.lo.x, y, z))];
-                let b = scan[cell_linear(params, vec3<u32>(blk.hi.x, y, z)) + 1u];
-                for (var k = a; k < b; k++) {
-                    let d = xi - x[k].xyz;
-                    let r2 = dot(d, d);
-                    if r2 < h2 && k != i { sum -= dot(d * kernel_grad_factor(kn, sqrt(r2)), d); }
-                }
-            }
-        }
-        for (var z = blk.lo.z; z <= blk.hi.z; z++) {
-            for (var y = blk.lo.y; y <= blk.hi.y; y++) {
-                let a = b_start[cell_linear(params, vec3<u32>(blk.lo.x, y, z))];
-                let b = b_start[cell_linear(params, vec3<u32>(blk.hi.x, y, z)) + 1u];
-                for (var k = a; k < b; k++) {
-                    let d = xi - b_x[k].xyz;
-                    let r2 = dot(d, d);
-                    if r2 < h2 { sum -= dot(d * kernel_grad_factor(kn, sqrt(r2)), d); }
-                }
-            }
-        }
-        moment = params.particle_mass / params.rest_density * sum / 3.0;
-        atomicAdd(&info[INFO_INTERIOR], 1u);
-    }
+    if i < params.fluid_count { moment = rho[i].y; }
     let total = reduce_workgroup(lid.x, moment, 0.0);
     store_partial(lid.x, group_index(wid, nwg), total);
 }

@@ -5,27 +5,7 @@ use std::path::Path;
 use std::process::Command;
 
 mod common;
-use common::{run_ok, temp_dir, write_scene};
-
-const TINY: &str = r#"
-name = "tiny"
-[domain]
-min = [0.0, 0.0, 0.0]
-max = [0.2, 0.12, 0.03]
-[[fluid]]
-min = [0.0, 0.0, 0.0]
-max = [0.06, 0.08, 0.03]
-[physics]
-particle_radius = 0.005
-[time]
-end = 0.1
-[output]
-fps = 50
-formats = ["ply", "vtk", "png"]
-[render]
-width = 320
-height = 180
-"#;
+use common::{run_ok, temp_dir, write_scene, TINY};
 
 #[test]
 fn independent_readers_load_vtk_and_ply_frames_with_the_simulators_values() {

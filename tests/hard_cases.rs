@@ -213,26 +213,8 @@ fn large_time_steps_keep_speeds_bounded_and_nothing_passes_walls() {
 /// and time settings, settled for 1 s: iterations per step and the bottom layer's mean
 /// pressure over t ∈ [0.8, 1] s against ρ0 g (H − d/2).
 fn column(layers: usize, across: usize) -> (f64, f64) {
-    let d = 0.01;
-    let h = layers as f64 * d;
-    let w = across as f64 * d;
-    let sc = scene(&format!(
-        r#"
-name = "column"
-[domain]
-min = [0.0, 0.0, 0.0]
-max = [{w}, {top}, {w}]
-[[fluid]]
-min = [0.0, 0.0, 0.0]
-max = [{w}, {h}, {w}]
-[physics]
-particle_radius = 0.005
-viscosity = 0.01
-[time]
-end = 1.0
-"#,
-        top = h + 0.05
-    ));
+    let (d, h) = (0.01, layers as f64 * 0.01);
+    let sc = common::column_scene(across, layers, 0.01, 1.0);
     let (mut s, params) = solver(&sc, false).unwrap();
     let (mut steps, mut it) = (0u32, 0u64);
     let mut bottom = Vec::new();

@@ -50,24 +50,8 @@ fn layer_error(snap: &Snapshot, height: f64, d: f64, margin: f64, rho_g: f64) ->
 /// does.
 fn still_column(across: usize) -> Column {
     let (d, layers) = (0.01f64, 30);
-    let (h, w) = (layers as f64 * d, across as f64 * d);
-    let scene = common::scene(&format!(
-        r#"
-name = "still"
-[domain]
-min = [0.0, 0.0, 0.0]
-max = [{w}, {top}, {w}]
-[[fluid]]
-min = [0.0, 0.0, 0.0]
-max = [{w}, {h}, {w}]
-[physics]
-particle_radius = 0.005
-viscosity = 0.01
-[time]
-end = 2.0
-"#,
-        top = h + 0.05
-    ));
+    let h = layers as f64 * d;
+    let scene = common::column_scene(across, layers, 0.01, 2.0);
     let (mut s, params) = common::cpu_solver(&scene);
     let start = s.snapshot().unwrap();
     let top: Vec<usize> = (0..start.positions.len())

@@ -3,27 +3,10 @@
 //! T2, on both paths; checkpoints of another format are refused by name.
 
 mod common;
-use common::{no_temp_files, run_ok, temp_dir, wgsph, write_scene};
+use common::{no_temp_files, run_ok, temp_dir, wgsph, write_scene, TINY};
 
 use std::path::Path;
 use std::process::Command;
-
-const TINY: &str = r#"
-name = "tiny"
-[domain]
-min = [0.0, 0.0, 0.0]
-max = [0.2, 0.12, 0.03]
-[[fluid]]
-min = [0.0, 0.0, 0.0]
-max = [0.06, 0.08, 0.03]
-[physics]
-particle_radius = 0.005
-[time]
-end = 0.1
-[output]
-fps = 50
-formats = ["ply", "vtk"]
-"#;
 
 /// The `drop` preset coarsened: a cube of 125 particles falls into a pool of 400 and hits it
 /// at about 0.2 s, when the pressure is high (the case that exposed the resume defect).

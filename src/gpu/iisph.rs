@@ -664,14 +664,15 @@ impl GpuIisph {
         drop(pass);
         let mut pass = self.begin_pass(enc, "wgsph.density", "density, wall sums, bounds");
         self.particles(&mut pass, "density");
+        // The moments `density` left in rho.y, before `viscosity_rate` overwrites them.
+        self.dispatch(&mut pass, "gradient_moment", self.n, RED_WG, 0);
+        self.dispatch(&mut pass, "reduce_moment", 1, RED_WG, 0);
         self.samples(&mut pass, "boundary_weights");
         if self.params.viscosity > 0.0 {
             self.particles(&mut pass, "viscosity_rate");
         }
         self.dispatch(&mut pass, "compression", self.n, RED_WG, 0);
         self.dispatch(&mut pass, "reduce_compression", 1, RED_WG, 0);
-        self.dispatch(&mut pass, "gradient_moment", self.n, RED_WG, 0);
-        self.dispatch(&mut pass, "reduce_moment", 1, RED_WG, 0);
         if !self.params.is_wcsph() && self.time_settings.dt.is_none() {
             self.dispatch(&mut pass, "pressure_sum", self.n, RED_WG, 0);
             self.dispatch(&mut pass, "reduce_pressure", 1, RED_WG, 0);

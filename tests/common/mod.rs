@@ -143,3 +143,50 @@ pub fn no_temp_files(dir: &std::path::Path) {
         );
     }
 }
+
+/// A still column in a tank that fits it sideways: `across` × `across` particles wide and
+/// `layers` deep at r = 5 mm, 5 cm of air above, viscosity ν, `end` seconds, every solver and
+/// time setting at its default.
+pub fn column_scene(across: usize, layers: usize, viscosity: f64, end: f64) -> Scene {
+    let d = 0.01;
+    let (h, w) = (layers as f64 * d, across as f64 * d);
+    scene(&format!(
+        r#"
+name = "column"
+[domain]
+min = [0.0, 0.0, 0.0]
+max = [{w}, {top}, {w}]
+[[fluid]]
+min = [0.0, 0.0, 0.0]
+max = [{w}, {h}, {w}]
+[physics]
+particle_radius = 0.005
+viscosity = {viscosity}
+[time]
+end = {end}
+"#,
+        top = h + 0.05
+    ))
+}
+
+/// A small tank with a fluid block in its corner, for the CLI and export tests: 90 particles,
+/// 0.1 s, 50 fps, PLY, VTK and PNG frames of 320 × 180.
+pub const TINY: &str = r#"
+name = "tiny"
+[domain]
+min = [0.0, 0.0, 0.0]
+max = [0.2, 0.12, 0.03]
+[[fluid]]
+min = [0.0, 0.0, 0.0]
+max = [0.06, 0.08, 0.03]
+[physics]
+particle_radius = 0.005
+[time]
+end = 0.1
+[output]
+fps = 50
+formats = ["ply", "vtk", "png"]
+[render]
+width = 320
+height = 180
+"#;
