@@ -162,7 +162,7 @@ pub fn gradient_moment(volume: f32, minus_grad_dot_x: f32) -> f32 {
 /// any arrangement; the scale stays one number, so ∇W stays antisymmetric and momentum is
 /// conserved. Both paths call this with their own sums.
 pub fn next_gradient_scale(current: f32, moment_sum: f64, interior: u32, lattice: f32) -> f32 {
-    if interior < MIN_INTERIOR || !(moment_sum > 0.0) {
+    if interior < MIN_INTERIOR || moment_sum.is_nan() || moment_sum <= 0.0 {
         return current;
     }
     let next = (current as f64 * interior as f64 / moment_sum) as f32;

@@ -150,3 +150,17 @@ impl ActiveBoundary {
             });
     }
 }
+
+/// The boundary stage of `CpuIisph`: the active wall samples of this step.
+impl super::iisph::CpuIisph {
+    /// The wall samples the fluid sees, their fluid lists and their constant sums.
+    pub(super) fn rebuild_boundary(&mut self) {
+        self.active.rebuild(
+            &self.xb,
+            &mut self.fb,
+            &self.x,
+            &self.rho,
+            self.params.gravity(),
+        );
+    }
+}

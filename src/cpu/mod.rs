@@ -2,8 +2,15 @@
 //! exists. Parallel over particles with rayon; structure-of-arrays; f32 like the GPU.
 
 pub mod boundary;
+mod density;
 pub mod grid;
 pub mod iisph;
+mod integrate;
+mod jacobi;
 pub mod neighbours;
+mod predict;
+mod reduce;
+mod source;
+mod step;
 
 pub use iisph::CpuIisph;

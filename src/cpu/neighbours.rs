@@ -6,6 +6,7 @@ use glam::Vec3;
 use rayon::prelude::*;
 
 use super::grid::Grid;
+use super::iisph::CpuIisph;
 use crate::kernel::CubicSpline;
 
 /// One neighbour of a particle: its index in the other set, W and ∇W at x_i − x_k (the
@@ -174,5 +175,58 @@ impl<T: Copy> SharedSlice<T> {
     #[inline]
     unsafe fn copy_from(&self, at: usize, src: &[T]) {
         unsafe { std::ptr::copy_nonoverlapping(src.as_ptr(), self.0.add(at), src.len()) }
+    }
+}
+
+/// The neighbour stage of `CpuIisph`: the stable counting sort and the lists every later pass
+/// reads.
+impl CpuIisph {
+    /// Sorts the fluid into the grid's (cell, id) order, gathering x, v, p and id in one pass,
+    /// with the kernel of the current gradient scale.
+    pub(super) fn sort(&mut self) {
+        self.kernel = self.params.kernel_scaled(self.gradient_scale);
+        self.grid.build(&self.x, &self.id);
+        // Gather x, v, p and id into sorted order in one pass.
+        let n = self.x.len();
+        self.scratch_v3.resize(n, Vec3::ZERO);
+        self.scratch_v3b.resize(n, Vec3::ZERO);
+        self.scratch_f.resize(n, 0.0);
+        self.scratch_u.resize(n, 0);
+        let (x, v, p, id) = (&self.x, &self.v, &self.p, &self.id);
+        self.grid
+            .order
+            .par_iter()
+            .zip(self.scratch_v3.par_iter_mut())
+            .zip(self.scratch_v3b.par_iter_mut())
+            .zip(self.scratch_f.par_iter_mut())
+            .zip(self.scratch_u.par_iter_mut())
+            .for_each(|((((&o, xs), vs), ps), ids)| {
+                let o = o as usize;
+                (*xs, *vs, *ps, *ids) = (x[o], v[o], p[o], id[o]);
+            });
+        std::mem::swap(&mut self.x, &mut self.scratch_v3);
+        std::mem::swap(&mut self.v, &mut self.scratch_v3b);
+        std::mem::swap(&mut self.p, &mut self.scratch_f);
+        std::mem::swap(&mut self.id, &mut self.scratch_u);
+        // After the reorder the grid's slots are the array indices.
+        self.grid
+            .order
+            .iter_mut()
+            .enumerate()
+            .for_each(|(k, o)| *o = k as u32);
+    }
+
+    /// The fluid → fluid lists (with Σ_j W_ij for the density) and the fluid → wall lists.
+    pub(super) fn build_lists(&mut self) {
+        self.ff.build(
+            &self.kernel,
+            &self.x,
+            &self.grid,
+            &self.x,
+            true,
+            Some(&mut self.w_fluid),
+        );
+        self.fb
+            .build(&self.kernel, &self.x, &self.bgrid, &self.xb, false, None);
     }
 }

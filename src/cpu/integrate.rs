@@ -1,0 +1,109 @@
+//! The integrate stage: symplectic Euler stopped at the wall planes, the non-finite check and
+//! the guard rail that puts an escaped particle back. The GPU twin is `integrate.wgsl`.
+
+use glam::Vec3;
+use rayon::prelude::*;
+
+use super::iisph::CpuIisph;
+
+impl CpuIisph {
+    /// Symplectic Euler into x_new / v_new, stopped at the wall planes; returns the largest
+    /// displacement.
+    pub(super) fn integrate(&mut self, dt: f32) -> f32 {
+        let n = self.x.len();
+        self.v_new.resize(n, Vec3::ZERO);
+        self.x_new.resize(n, Vec3::ZERO);
+        let (lo, hi, inv_dt) = self.contact_planes(dt);
+        let (x, vs, ap) = (&self.x, &self.v_star, &self.a_p);
+        let (count, depth, vmax) = self
+            .x_new
+            .par_iter_mut()
+            .zip(self.v_new.par_iter_mut())
+            .enumerate()
+            .map(|(i, (xn, vn))| {
+                *vn = vs[i] + dt * ap[i];
+                *xn = x[i] + dt * *vn;
+                let depth = stop_at_walls(lo, hi, inv_dt, x[i], xn, vn);
+                ((depth > 0.0) as u32, depth, vn.length())
+            })
+            .reduce(
+                || (0, 0.0f32, 0.0f32),
+                |a, b| (a.0 + b.0, a.1.max(b.1), a.2.max(b.2)),
+            );
+        self.contacts = (count, depth);
+        vmax * dt
+    }
+
+    /// The first non-finite value after integration, as (particle id, quantity).
+    pub(super) fn find_non_finite(&self) -> Option<(u32, &'static str)> {
+        (0..self.x.len()).find_map(|i| {
+            if !self.x_new[i].is_finite() {
+                Some((self.id[i], "position"))
+            } else if !self.v_new[i].is_finite() {
+                Some((self.id[i], "velocity"))
+            } else if !self.p[i].is_finite() {
+                Some((self.id[i], "pressure"))
+            } else if !self.rho[i].is_finite() {
+                Some((self.id[i], "density"))
+            } else {
+                None
+            }
+        })
+    }
+
+    /// Puts particles that left the domain back ½ spacing inside it, removing the velocity
+    /// component that carried them out. Returns how many.
+    pub(super) fn confine(&mut self) -> u32 {
+        let lo = Vec3::from_slice(&self.params.domain_min[..3]);
+        let hi = Vec3::from_slice(&self.params.domain_max[..3]);
+        let inset = self.params.particle_radius;
+        self.x_new
+            .par_iter_mut()
+            .zip(self.v_new.par_iter_mut())
+            .map(|(x, v)| {
+                let mut out = false;
+                for a in 0..3 {
+                    if x[a] < lo[a] {
+                        x[a] = lo[a] + inset;
+                        v[a] = v[a].max(0.0);
+                        out = true;
+                    } else if x[a] > hi[a] {
+                        x[a] = hi[a] - inset;
+                        v[a] = v[a].min(0.0);
+                        out = true;
+                    }
+                }
+                out as u32
+            })
+            .sum()
+    }
+}
+
+/// No penetration, after the solve: a particle whose step would end beyond a wall plane of the
+/// domain stops on the plane, with the normal velocity that took it there (an inelastic
+/// contact). The density-based walls alone let particles at the surface of thinned fluid,
+/// where no pressure builds, be pushed past the plane by the fluid behind them (traced: p_i = 0,
+/// ρ_i < ρ0, neighbours at several kPa). Returns how deep past a plane the step would have gone
+/// (m; 0 when it stays inside).
+pub(super) fn stop_at_walls(
+    lo: Vec3,
+    hi: Vec3,
+    inv_dt: f32,
+    x: Vec3,
+    xn: &mut Vec3,
+    v: &mut Vec3,
+) -> f32 {
+    let mut depth = 0.0f32;
+    for a in 0..3 {
+        if xn[a] < lo[a] {
+            depth = depth.max(lo[a] - xn[a]);
+            xn[a] = lo[a];
+            v[a] = (lo[a] - x[a]) * inv_dt;
+        } else if xn[a] > hi[a] {
+            depth = depth.max(xn[a] - hi[a]);
+            xn[a] = hi[a];
+            v[a] = (hi[a] - x[a]) * inv_dt;
+        }
+    }
+    depth
+}

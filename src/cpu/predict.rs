@@ -1,0 +1,137 @@
+//! The predict stage: v* from the viscosity (explicit substeps within its stability bound),
+//! gravity and the wall contact. The GPU twin is `advect.wgsl`'s `predict_gravity`,
+//! `viscosity_to_*` and `wall_contact`.
+
+use glam::Vec3;
+use rayon::prelude::*;
+
+use super::iisph::CpuIisph;
+
+/// Viscosity's discrete Laplacian factor 2(d + 2) in three dimensions.
+pub(super) const LAPLACIAN_FACTOR: f32 = 10.0;
+
+impl CpuIisph {
+    /// Each particle's Gershgorin bound D_i of the viscosity operator (standard SPH
+    /// Laplacian, no-slip against the static walls); zero work when ν = 0.
+    pub(super) fn viscosity_rate(&mut self) {
+        self.visc_rate.clear();
+        if self.params.viscosity == 0.0 {
+            return;
+        }
+        let rho0 = self.params.rest_density;
+        let eps = 0.01 * self.kernel.h * self.kernel.h;
+        let (x, m_rho, ff, fb) = (&self.x, &self.m_over_rho, &self.ff, &self.fb);
+        let xb = &self.active.positions;
+        let psi = self.psi;
+        self.visc_rate
+            .par_extend((0..x.len()).into_par_iter().map(|i| {
+                let mut rate = 0.0f32;
+                for pair in ff.of(i) {
+                    let r2 = (x[i] - x[pair.k as usize]).length_squared();
+                    rate += m_rho[pair.k as usize] / (r2 + eps) * pair.grad.length() * r2.sqrt();
+                }
+                for pair in fb.of(i) {
+                    let r2 = (x[i] - xb[pair.k as usize]).length_squared();
+                    rate += psi / rho0 / (r2 + eps) * pair.grad.length() * r2.sqrt();
+                }
+                LAPLACIAN_FACTOR * rate
+            }));
+    }
+
+    /// The largest Δt for which one explicit viscosity step is stable: 1 / (ν max_i D_i)
+    /// (the operator's eigenvalues lie in [−2 max D_i, 0] by Gershgorin's theorem).
+    pub(super) fn viscous_step_limit(&self) -> f32 {
+        let dmax = self
+            .visc_rate
+            .par_iter()
+            .copied()
+            .reduce(|| 0.0f32, f32::max);
+        if self.params.viscosity > 0.0 && dmax > 0.0 {
+            1.0 / (self.params.viscosity * dmax)
+        } else {
+            f32::INFINITY
+        }
+    }
+
+    /// v* = the viscosity ν Σ_j 10 (m/ρ_j) (v_ij·x_ij)/(|x_ij|² + 0.01h²) ∇W_ij (plus the
+    /// no-slip wall term) applied to v explicitly in as many equal substeps as its stability
+    /// limit needs, so the viscosity never limits Δt, then + Δt g and the wall contact.
+    pub(super) fn predict_velocity(&mut self, dt: f32) {
+        let g = self.params.gravity();
+        let nu = self.params.viscosity;
+        self.v_star.clear();
+        if nu == 0.0 {
+            // No viscosity: gravity and the wall contact in one pass.
+            let (lo, hi, inv_dt) = self.contact_planes(dt);
+            self.v_star.par_extend(
+                self.v
+                    .par_iter()
+                    .zip(&self.x)
+                    .map(|(&v, &x)| contact_velocity(v + dt * g, x, lo, hi, inv_dt)),
+            );
+            return;
+        }
+        // The viscosity acts on the velocity the step starts from, and gravity is added after
+        // it (in `wall_contact`). Smoothing v + Δt g instead made the no-slip walls brake the
+        // Δt g of fluid at rest, so the walls carried part of its weight: a 4 × 4 column of
+        // still water sat 4–5 % under ρ0 g (H − y).
+        self.v_star.extend_from_slice(&self.v);
+        let substeps = (dt / self.viscous_step_limit()).ceil().max(1.0) as u32;
+        let h = dt / substeps as f32;
+        let rho0 = self.params.rest_density;
+        let eps = 0.01 * self.kernel.h * self.kernel.h;
+        let psi = self.psi;
+        for _ in 0..substeps {
+            let (x, m_rho, ff, fb, vs) =
+                (&self.x, &self.m_over_rho, &self.ff, &self.fb, &self.v_star);
+            let xb = &self.active.positions;
+            self.scratch_v3.clear();
+            self.scratch_v3
+                .par_extend((0..x.len()).into_par_iter().map(|i| {
+                    let mut acc = Vec3::ZERO;
+                    for pair in ff.of(i) {
+                        let j = pair.k as usize;
+                        let xij = x[i] - x[j];
+                        acc += m_rho[j] / (xij.length_squared() + eps)
+                            * (vs[i] - vs[j]).dot(xij)
+                            * pair.grad;
+                    }
+                    for pair in fb.of(i) {
+                        let xib = x[i] - xb[pair.k as usize];
+                        acc +=
+                            psi / rho0 / (xib.length_squared() + eps) * vs[i].dot(xib) * pair.grad;
+                    }
+                    vs[i] + h * LAPLACIAN_FACTOR * nu * acc
+                }));
+            std::mem::swap(&mut self.v_star, &mut self.scratch_v3);
+        }
+        self.wall_contact(dt);
+    }
+
+    /// Gravity, then no penetration before the solve: a v* that would carry a particle past a
+    /// wall plane of the domain within the step keeps only the normal speed that brings it onto
+    /// the plane, so the solve sees (and keeps the density of) the stopped particle. The same rule as
+    /// `stop_at_walls` after the solve, in the same arithmetic as `integrate.wgsl`.
+    pub(super) fn wall_contact(&mut self, dt: f32) {
+        let (lo, hi, inv_dt) = self.contact_planes(dt);
+        let g = self.params.gravity();
+        self.v_star
+            .par_iter_mut()
+            .zip(self.x.par_iter())
+            .for_each(|(v, &x)| *v = contact_velocity(*v + dt * g, x, lo, hi, inv_dt));
+    }
+
+    /// The domain's wall planes (lower and upper corner) and 1/Δt.
+    pub(super) fn contact_planes(&self, dt: f32) -> (Vec3, Vec3, f32) {
+        let lo = Vec3::from_slice(&self.params.domain_min[..3]);
+        let hi = Vec3::from_slice(&self.params.domain_max[..3]);
+        (lo, hi, 1.0 / dt)
+    }
+}
+
+/// The v* contact with the wall planes `lo`, `hi`: each component keeps at most the speed that
+/// reaches its plane within the step.
+#[inline]
+pub(super) fn contact_velocity(v: Vec3, x: Vec3, lo: Vec3, hi: Vec3, inv_dt: f32) -> Vec3 {
+    v.max((lo - x) * inv_dt).min((hi - x) * inv_dt)
+}

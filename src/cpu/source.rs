@@ -1,0 +1,141 @@
+//! The source and diagonal stage: s_i and a_ii of the PPE for a step's v*. The GPU twin is
+//! `advect.wgsl`'s `source_diagonal`.
+
+use glam::Vec3;
+use rayon::prelude::*;
+
+use super::iisph::CpuIisph;
+
+impl CpuIisph {
+    /// The source term s_i = density_term(ρ0, ρ_i) − Δt Σ_j m (v*_i − v*_j)·∇W_ij
+    /// − Δt Σ_b Ψ_b v*_i·∇W_ib, G_i + B_i and the diagonal a_ii for a step of `dt`.
+    pub(super) fn source_and_diagonal(&mut self, dt: f32) {
+        let n = self.x.len();
+        let m = self.params.particle_mass;
+        let rho0 = self.params.rest_density;
+        let psi = self.psi;
+        let (ff, fb, vs, rho) = (&self.ff, &self.fb, &self.v_star, &self.rho);
+        self.s.resize(n, 0.0);
+        self.grad_sum.resize(n, Vec3::ZERO);
+        self.s
+            .par_iter_mut()
+            .zip(self.grad_sum.par_iter_mut())
+            .enumerate()
+            .for_each(|(i, (s, g))| {
+                let mut grad = Vec3::ZERO;
+                let mut flux = 0.0f32;
+                for pair in ff.of(i) {
+                    grad += m * pair.grad;
+                    flux += m * (vs[i] - vs[pair.k as usize]).dot(pair.grad);
+                }
+                for pair in fb.of(i) {
+                    grad += psi * pair.grad;
+                    flux += psi * vs[i].dot(pair.grad);
+                }
+                *s = density_term(rho0, rho[i]) - dt * flux;
+                *g = grad;
+            });
+        self.compute_diagonal(dt);
+    }
+
+    /// a_ii: the exact coefficient of p_i in (Ap)_i, including how p_i reaches the wall samples
+    /// it is extrapolated to (a wall sample's p_b depends on p_i with weight W_bi / Σ_f W_bf).
+    /// With a^p_i = −Σ_j m (p_i/ρ_i² + p_j/ρ_j²)∇W_ij − Σ_b Ψ_b (p_i/ρ_i² + p_b/ρ0²)∇W_ib and
+    /// (Ap)_i = Δt² [a^p_i·(G_i + B_i) − Σ_j m a^p_j·∇W_ij]:
+    ///   ∂a_i/∂p_i = −(G_i + B_i)/ρ_i² − Σ_{b∈N(i)} Ψ_b w_bi ∇W_ib / ρ0²,
+    ///   ∂a_j/∂p_i = m ∇W_ij/ρ_i² − Σ_{b∈N(j)} Ψ_b w_bi ∇W_jb / ρ0²,
+    ///   a_ii = Δt² [(G_i + B_i)·∂a_i/∂p_i − Σ_j m ∇W_ij·∂a_j/∂p_i],
+    /// linearised with every wall sample unclamped.
+    pub(super) fn compute_diagonal(&mut self, dt: f32) {
+        let n = self.x.len();
+        let m = self.params.particle_mass;
+        let inv_rho0_2 = 1.0 / (self.params.rest_density * self.params.rest_density);
+        let psi = self.psi;
+        let (ff, fb, rho, gs) = (&self.ff, &self.fb, &self.rho, &self.grad_sum);
+        let (wb, wall_fluid) = (&self.active.weight, &self.active.fluid);
+        let dt2 = dt * dt;
+        self.diagonal_generation = self.diagonal_generation.wrapping_add(1);
+        let generation = (self.diagonal_generation as u64) << 32;
+        self.aii.clear();
+        self.aii.par_extend((0..n).into_par_iter().map(|i| {
+            let inv_rho2 = 1.0 / (rho[i] * rho[i]);
+            let fi = fb.of(i);
+            let mut da_i = -gs[i] * inv_rho2;
+            for pair in fi {
+                da_i -= psi * inv_rho0_2 * wall_share(pair.w, wb[pair.k as usize]) * pair.grad;
+            }
+            let mut sum = gs[i].dot(da_i);
+            for pair in ff.of(i) {
+                sum -= m * pair.grad.dot(m * inv_rho2 * pair.grad);
+            }
+            if fi.is_empty() {
+                return dt2 * sum;
+            }
+            // The wall samples near both i and a fluid neighbour j: for each of i's samples b,
+            // its fluid neighbours (the wall → fluid lists) that are also i's, found by
+            // marking i's neighbours with their ∇W_ij in this thread's scratch arrays.
+            // Σ_j m ∇W_ij·Σ_{b∈N(i)∩N(j)} Ψ w_bi ∇W_jb / ρ0², with w_bi = W_bi / Σ_f W_bf.
+            let key = generation | i as u64;
+            let wall = DIAGONAL_SCRATCH.with(|scratch| {
+                let mut scratch = scratch.borrow_mut();
+                let (stamp, grad) = &mut *scratch;
+                if stamp.len() < n {
+                    stamp.resize(n, u64::MAX);
+                    grad.resize(n, Vec3::ZERO);
+                }
+                for pair in ff.of(i) {
+                    stamp[pair.k as usize] = key;
+                    grad[pair.k as usize] = pair.grad;
+                }
+                let mut acc = 0.0f32;
+                for b in fi {
+                    let c = psi * inv_rho0_2 * wall_share(b.w, wb[b.k as usize]);
+                    let mut part = 0.0f32;
+                    // The transposed pairs hold ∇W_bj = −∇W_jb.
+                    for t in wall_fluid.of(b.k as usize) {
+                        let j = t.k as usize;
+                        if stamp[j] == key {
+                            part -= grad[j].dot(t.grad);
+                        }
+                    }
+                    acc += c * part;
+                }
+                acc
+            });
+            dt2 * (sum + m * wall)
+        }));
+    }
+}
+
+/// w_bi = W_bi / Σ_f W_bf: the share of fluid particle i in wall sample b's extrapolated
+/// pressure. A sample whose only fluid neighbours sit at the edge of the support has a zero sum
+/// (W rounds to 0 at q = 1 while r² < h²): it takes no pressure, so no share (as
+/// `ActiveBoundary::update_pressure` and the GPU's a_ii treat it), not 0/0. (The 0/0 made a_ii
+/// NaN for a particle on its lattice site in a vertical edge of a resting column; the solve then
+/// gave it no pressure, its neighbours squeezed it, and the column was thrown up.)
+#[inline]
+pub(super) fn wall_share(w: f32, weight: f32) -> f32 {
+    if weight > 0.0 {
+        w / weight
+    } else {
+        0.0
+    }
+}
+
+/// The density part of the source, ρ0 − ρ_i, with the deficiency of free-surface particles left
+/// out (ρ_i taken as at least ρ0): a splash approaching a wall or other fluid must still not
+/// compress it. With the full ρ0 − ρ_i, a particle at 0.6 ρ0 could close in by 40 % before any
+/// pressure appeared; the double dam break then put 2,105 particles through the walls in 3 s,
+/// with the clamp 130. (Correcting only small deficiencies, below 1 % as bulk expansion, let
+/// the surface of still water creep together instead: its mean density rose 1.7 % in 4,000
+/// steps.)
+pub fn density_term(rho0: f32, rho: f32) -> f32 {
+    (rho0 - rho).min(0.0)
+}
+
+thread_local! {
+    /// Per thread: the mark (generation << 32 | i) and ∇W_ij of particle i's fluid neighbours
+    /// while a_ii of i is computed.
+    static DIAGONAL_SCRATCH: std::cell::RefCell<(Vec<u64>, Vec<Vec3>)> =
+        const { std::cell::RefCell::new((Vec::new(), Vec::new())) };
+}
