@@ -18,7 +18,7 @@ use glam::Vec3;
 use wgpu::util::DeviceExt;
 
 use super::context::GpuContext;
-use super::shaders::{self, Family};
+use super::shaders;
 use crate::cpu::grid::{permute, Grid};
 use crate::cpu::iisph::{ISOLATED_DIAGONAL, MAX_RETRIES};
 use crate::error::{Error, Result};
@@ -156,7 +156,7 @@ pub struct GpuIisph {
     group1: wgpu::BindGroup,
     level_stride: u32,
     levels: Vec<ScanLevel>,
-    pipelines: std::collections::HashMap<&'static str, wgpu::ComputePipeline>,
+    pipelines: shaders::Pipelines,
     info: Info,
     /// Iterations of the previous solve: the size of the next first batch.
     last_iterations: u32,
@@ -403,26 +403,7 @@ impl GpuIisph {
             bind_group_layouts: &[Some(&layout0), Some(&layout1)],
             immediate_size: 0,
         });
-        let mut pipelines = std::collections::HashMap::new();
-        let constants = [("WG", workgroup as f64)];
-        for family in shaders::FAMILIES {
-            let module = create_module(device, &family);
-            for &entry in family.entry_points {
-                let label = format!("wgsph.{}.{}", family.name, entry);
-                let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-                    label: Some(&label),
-                    layout: Some(&pipeline_layout),
-                    module: &module,
-                    entry_point: Some(entry),
-                    compilation_options: wgpu::PipelineCompilationOptions {
-                        constants: &constants,
-                        ..Default::default()
-                    },
-                    cache: None,
-                });
-                pipelines.insert(entry, pipeline);
-            }
-        }
+        let pipelines = shaders::Pipelines::new(device, &pipeline_layout, workgroup);
 
         let diagonal_scale = params.diagonal_scale();
         let dt_prev = time_settings.dt.unwrap_or(time_settings.dt_max) as f32;
@@ -606,16 +587,12 @@ impl GpuIisph {
         true
     }
 
-    fn pipeline(&self, entry: &str) -> &wgpu::ComputePipeline {
-        &self.pipelines[entry]
-    }
-
     /// Records one dispatch of `threads` invocations in workgroups of `size`, split over y
     /// when there are more workgroups than one dimension allows.
     fn dispatch(
         &self,
         pass: &mut wgpu::ComputePass<'_>,
-        entry: &str,
+        pipeline: &wgpu::ComputePipeline,
         threads: u32,
         size: u32,
         level: usize,
@@ -627,18 +604,18 @@ impl GpuIisph {
         } else {
             (max, groups.div_ceil(max))
         };
-        pass.set_pipeline(self.pipeline(entry));
+        pass.set_pipeline(pipeline);
         pass.set_bind_group(0, &self.group0, &[]);
         pass.set_bind_group(1, &self.group1, &[level as u32 * self.level_stride]);
         pass.dispatch_workgroups(gx, gy, 1);
     }
 
-    fn particles(&self, pass: &mut wgpu::ComputePass<'_>, entry: &str) {
-        self.dispatch(pass, entry, self.n, self.workgroup, 0);
+    fn particles(&self, pass: &mut wgpu::ComputePass<'_>, pipeline: &wgpu::ComputePipeline) {
+        self.dispatch(pass, pipeline, self.n, self.workgroup, 0);
     }
 
-    fn samples(&self, pass: &mut wgpu::ComputePass<'_>, entry: &str) {
-        self.dispatch(pass, entry, self.nb, self.workgroup, 0);
+    fn samples(&self, pass: &mut wgpu::ComputePass<'_>, pipeline: &wgpu::ComputePipeline) {
+        self.dispatch(pass, pipeline, self.nb, self.workgroup, 0);
     }
 
     /// Sort (from x_new, v_new, p_tmp, id_tmp into the sorted state), density, the boundary
@@ -647,35 +624,88 @@ impl GpuIisph {
         enc.clear_buffer(&self.bufs.cell_count, 0, None);
         {
             let mut pass = self.begin_pass(enc, "wgsph.grid.count_scan", "sort");
-            self.particles(&mut pass, "count_cells");
+            self.particles(&mut pass, &self.pipelines.grid.count_cells);
             for (k, level) in self.levels.iter().enumerate() {
-                let entry = if k == 0 { "scan_counts" } else { "scan_level" };
+                let scan = &self.pipelines.scan;
+                let entry = if k == 0 {
+                    &scan.scan_counts
+                } else {
+                    &scan.scan_level
+                };
                 self.dispatch(&mut pass, entry, level.count, RED_WG, k);
             }
             for k in (0..self.levels.len() - 1).rev() {
-                self.dispatch(&mut pass, "scan_add", self.levels[k].count, RED_WG, k);
+                self.dispatch(
+                    &mut pass,
+                    &self.pipelines.scan.scan_add,
+                    self.levels[k].count,
+                    RED_WG,
+                    k,
+                );
             }
         }
         enc.clear_buffer(&self.bufs.cell_count, 0, None);
         let mut pass = self.begin_pass(enc, "wgsph.grid.sort", "sort");
-        self.particles(&mut pass, "scatter");
-        self.dispatch(&mut pass, "sort_cells", self.cells, self.workgroup, 0);
-        self.particles(&mut pass, "reorder");
+        self.particles(&mut pass, &self.pipelines.grid.scatter);
+        self.dispatch(
+            &mut pass,
+            &self.pipelines.grid.sort_cells,
+            self.cells,
+            self.workgroup,
+            0,
+        );
+        self.particles(&mut pass, &self.pipelines.grid.reorder);
         drop(pass);
         let mut pass = self.begin_pass(enc, "wgsph.density", "density, wall sums, bounds");
-        self.particles(&mut pass, "density");
+        self.particles(&mut pass, &self.pipelines.density.density);
         // The moments `density` left in rho.y, before `viscosity_rate` overwrites them.
-        self.dispatch(&mut pass, "gradient_moment", self.n, RED_WG, 0);
-        self.dispatch(&mut pass, "reduce_moment", 1, RED_WG, 0);
-        self.samples(&mut pass, "boundary_weights");
+        self.dispatch(
+            &mut pass,
+            &self.pipelines.density.gradient_moment,
+            self.n,
+            RED_WG,
+            0,
+        );
+        self.dispatch(
+            &mut pass,
+            &self.pipelines.density.reduce_moment,
+            1,
+            RED_WG,
+            0,
+        );
+        self.samples(&mut pass, &self.pipelines.density.boundary_weights);
         if self.params.viscosity > 0.0 {
-            self.particles(&mut pass, "viscosity_rate");
+            self.particles(&mut pass, &self.pipelines.density.viscosity_rate);
         }
-        self.dispatch(&mut pass, "compression", self.n, RED_WG, 0);
-        self.dispatch(&mut pass, "reduce_compression", 1, RED_WG, 0);
+        self.dispatch(
+            &mut pass,
+            &self.pipelines.density.compression,
+            self.n,
+            RED_WG,
+            0,
+        );
+        self.dispatch(
+            &mut pass,
+            &self.pipelines.density.reduce_compression,
+            1,
+            RED_WG,
+            0,
+        );
         if !self.params.is_wcsph() && self.time_settings.dt.is_none() {
-            self.dispatch(&mut pass, "pressure_sum", self.n, RED_WG, 0);
-            self.dispatch(&mut pass, "reduce_pressure", 1, RED_WG, 0);
+            self.dispatch(
+                &mut pass,
+                &self.pipelines.density.pressure_sum,
+                self.n,
+                RED_WG,
+                0,
+            );
+            self.dispatch(
+                &mut pass,
+                &self.pipelines.density.reduce_pressure,
+                1,
+                RED_WG,
+                0,
+            );
         }
     }
 
@@ -683,19 +713,19 @@ impl GpuIisph {
     fn encode_predict(&self, enc: &mut wgpu::CommandEncoder, substeps: u32) {
         self.encode_predict_velocity(enc, substeps);
         let mut pass = self.begin_pass(enc, "wgsph.advect.source", "source, a_ii");
-        self.particles(&mut pass, "source_diagonal");
+        self.particles(&mut pass, &self.pipelines.advect.source_diagonal);
     }
 
     /// v* = v + Δt g, then the viscosity substeps.
     fn encode_predict_velocity(&self, enc: &mut wgpu::CommandEncoder, substeps: u32) {
         {
             let mut pass = self.begin_pass(enc, "wgsph.advect.predict", "v* and viscosity");
-            self.particles(&mut pass, "predict_gravity");
+            self.particles(&mut pass, &self.pipelines.advect.predict_gravity);
             for k in 0..substeps {
                 let entry = if k % 2 == 0 {
-                    "viscosity_to_tmp"
+                    &self.pipelines.advect.viscosity_to_tmp
                 } else {
-                    "viscosity_to_star"
+                    &self.pipelines.advect.viscosity_to_star
                 };
                 self.particles(&mut pass, entry);
             }
@@ -710,7 +740,7 @@ impl GpuIisph {
             );
         }
         let mut pass = self.begin_pass(enc, "wgsph.advect.contact", "v* and viscosity");
-        self.particles(&mut pass, "wall_contact");
+        self.particles(&mut pass, &self.pipelines.advect.wall_contact);
     }
 
     /// `iterations` Jacobi iterations, then the passes that end a solve (they run only if
@@ -718,14 +748,14 @@ impl GpuIisph {
     fn encode_batch(&self, enc: &mut wgpu::CommandEncoder, iterations: u32) {
         let mut pass = self.begin_pass(enc, "wgsph.iisph.batch", "Jacobi and integrate");
         for _ in 0..iterations {
-            self.samples(&mut pass, "boundary_pressure");
-            self.particles(&mut pass, "pressure_accel");
-            self.dispatch(&mut pass, "jacobi", self.n, RED_WG, 0);
-            self.dispatch(&mut pass, "reduce_error", 1, RED_WG, 0);
+            self.samples(&mut pass, &self.pipelines.iisph.boundary_pressure);
+            self.particles(&mut pass, &self.pipelines.iisph.pressure_accel);
+            self.dispatch(&mut pass, &self.pipelines.iisph.jacobi, self.n, RED_WG, 0);
+            self.dispatch(&mut pass, &self.pipelines.iisph.reduce_error, 1, RED_WG, 0);
         }
-        self.samples(&mut pass, "boundary_pressure_final");
-        self.particles(&mut pass, "pressure_accel_final");
-        self.particles(&mut pass, "integrate");
+        self.samples(&mut pass, &self.pipelines.iisph.boundary_pressure_final);
+        self.particles(&mut pass, &self.pipelines.iisph.pressure_accel_final);
+        self.particles(&mut pass, &self.pipelines.integrate.integrate);
     }
 
     fn submit_and_read_info(&self, mut enc: wgpu::CommandEncoder) -> Result<Info> {
@@ -830,10 +860,10 @@ impl GpuIisph {
             {
                 let mut pass =
                     self.begin_pass(&mut enc, "wgsph.wcsph", "state equation and integrate");
-                self.particles(&mut pass, "state_equation");
-                self.samples(&mut pass, "boundary_pressure_final");
-                self.particles(&mut pass, "pressure_accel_final");
-                self.particles(&mut pass, "integrate");
+                self.particles(&mut pass, &self.pipelines.advect.state_equation);
+                self.samples(&mut pass, &self.pipelines.iisph.boundary_pressure_final);
+                self.particles(&mut pass, &self.pipelines.iisph.pressure_accel_final);
+                self.particles(&mut pass, &self.pipelines.integrate.integrate);
             }
             let mut info = self.submit_and_read_info(enc)?;
             // The error of a WCSPH step is the compression its state equation saw.
@@ -938,13 +968,6 @@ fn read_mapped(ctx: &GpuContext, buffer: &wgpu::Buffer, bytes: u64) -> Result<Ve
     Ok(words)
 }
 
-fn create_module(device: &wgpu::Device, family: &Family) -> wgpu::ShaderModule {
-    device.create_shader_module(wgpu::ShaderModuleDescriptor {
-        label: Some(&format!("wgsph.{}", family.name)),
-        source: wgpu::ShaderSource::Wgsl(family.source.into()),
-    })
-}
-
 /// Refuses a scene whose largest buffer exceeds what the adapter binds (`max` bytes), with
 /// the numbers.
 fn check_fits(max: u64, adapter: &str, n: u64, nb: u64, cells: u64) -> Result<()> {
@@ -1012,7 +1035,7 @@ impl Solver for GpuIisph {
         let mut enc = self.encoder("wgsph.commit");
         {
             let mut pass = self.begin_pass(&mut enc, "wgsph.integrate.confine", "confine");
-            self.particles(&mut pass, "confine");
+            self.particles(&mut pass, &self.pipelines.integrate.confine);
         }
         self.encode_prepare(&mut enc);
         let after = self.submit_and_read_info(enc)?;
