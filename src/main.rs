@@ -126,8 +126,8 @@ struct RunArgs {
     #[arg(long)]
     fps: Option<f64>,
     /// Frame formats, comma-separated: ply, vtk, png (overrides output.formats).
-    #[arg(long, value_delimiter = ',')]
-    format: Vec<String>,
+    #[arg(long, value_delimiter = ',', value_enum)]
+    format: Vec<wgsph::scene::Format>,
     /// Point attributes of PLY/VTK frames, comma-separated: velocity, density, pressure, id
     /// (overrides output.attributes).
     #[arg(long, value_delimiter = ',')]

@@ -121,12 +121,11 @@ impl Params {
             inv_cell_size: 1.0 / h,
             kernel_k: 0.0,
             kernel_l: 0.0,
-            method: if s.method == "wcsph" {
-                METHOD_WCSPH
-            } else {
-                METHOD_IISPH
+            method: match s.method {
+                crate::scene::Method::Iisph => METHOD_IISPH,
+                crate::scene::Method::Wcsph => METHOD_WCSPH,
             },
-            equation: (s.equation == "linear") as u32,
+            equation: (s.equation == crate::scene::Equation::Linear) as u32,
             stiffness: s.eos_stiffness(scene) as f32,
             sound_speed: s.sound_speed(scene) as f32,
             _pad: [0; 3],

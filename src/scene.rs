@@ -68,13 +68,67 @@ pub enum ErrorMeasure {
     Signed,
 }
 
+/// The pressure model.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Method {
+    /// Global pressure: the PPE by relaxed Jacobi (the default).
+    #[default]
+    Iisph,
+    /// Local pressure from a state equation.
+    Wcsph,
+}
+
+impl Method {
+    /// The scene-file spelling ("iisph", "wcsph").
+    pub fn name(self) -> &'static str {
+        match self {
+            Method::Iisph => "iisph",
+            Method::Wcsph => "wcsph",
+        }
+    }
+}
+
+/// WCSPH's state equation; p is clamped at 0.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Equation {
+    /// p = B((ρ/ρ0)^7 − 1), B = ρ0 c²/7 (the default).
+    #[default]
+    Tait,
+    /// p = k(ρ/ρ0 − 1), k = ρ0 c².
+    Linear,
+}
+
+/// A frame format.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, Serialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum Format {
+    /// Binary little-endian PLY.
+    Ply,
+    /// Legacy binary VTK.
+    Vtk,
+    /// An offline render.
+    Png,
+}
+
+/// The quantity the PNG renderer colours particles by.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ColorBy {
+    #[default]
+    Speed,
+    Pressure,
+    Density,
+}
+
 /// Pressure solver settings.
 #[derive(Clone, Debug, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct SolverSettings {
     /// "iisph" (global pressure: the PPE by relaxed Jacobi, the default) or "wcsph" (local
     /// pressure from a state equation).
-    pub method: String,
+    pub method: Method,
     /// η: stop when the mean compression over all fluid particles is at most this fraction of
     /// the rest density (default 0.001 = 0.1 %).
     pub max_density_error: f64,
@@ -95,7 +149,7 @@ pub struct SolverSettings {
     pub error_measure: ErrorMeasure,
     /// WCSPH: "tait" (p = B((ρ/ρ0)^7 − 1), B = ρ0 c²/7, the default) or "linear"
     /// (p = k(ρ/ρ0 − 1), k = ρ0 c²); p is clamped at 0.
-    pub equation: String,
+    pub equation: Equation,
     /// WCSPH: the numerical speed of sound c (m/s); default 10 √(2 g H) for the tallest fluid
     /// block (the usual rule for ~1 % compression).
     pub speed_of_sound: Option<f64>,
@@ -106,14 +160,14 @@ pub struct SolverSettings {
 impl Default for SolverSettings {
     fn default() -> Self {
         SolverSettings {
-            method: "iisph".into(),
+            method: Method::Iisph,
             max_density_error: 0.001,
             min_iterations: 2,
             max_iterations: 100,
             omega: 0.5,
             warm_start: 1.0,
             error_measure: ErrorMeasure::Compression,
-            equation: "tait".into(),
+            equation: Equation::Tait,
             speed_of_sound: None,
             stiffness: None,
         }
@@ -161,20 +215,18 @@ pub struct OutputSettings {
     /// Frames per simulated second (default 30).
     pub fps: f64,
     /// Frame formats: any of "ply", "vtk", "png" (default ["ply"]).
-    pub formats: Vec<String>,
+    pub formats: Vec<Format>,
     /// Point attributes written besides positions in PLY and VTK frames: any of "velocity",
     /// "density", "pressure", "id" (default all four).
     pub attributes: Vec<String>,
 }
 
-/// Frame formats a run can write.
-pub const FORMATS: [&str; 3] = ["ply", "vtk", "png"];
 /// Point attributes a frame can carry.
 pub const ATTRIBUTES: [&str; 4] = ["velocity", "density", "pressure", "id"];
 
 impl OutputSettings {
-    pub fn has_format(&self, f: &str) -> bool {
-        self.formats.iter().any(|x| x == f)
+    pub fn has_format(&self, f: Format) -> bool {
+        self.formats.contains(&f)
     }
     pub fn has_attribute(&self, a: &str) -> bool {
         self.attributes.iter().any(|x| x == a)
@@ -190,7 +242,7 @@ pub struct RenderSettings {
     pub width: u32,
     pub height: u32,
     /// "speed" (default), "pressure" or "density".
-    pub color_by: String,
+    pub color_by: ColorBy,
     /// Colour scale [min, max] in the quantity's unit; default from the scene (speed: 0 to
     /// √(2 g H) of the tallest fluid block; pressure: 0 to ρ0 g H; density: ±1 % of ρ0).
     pub range: Option<[f64; 2]>,
@@ -208,7 +260,7 @@ impl Default for RenderSettings {
         RenderSettings {
             width: 960,
             height: 540,
-            color_by: "speed".into(),
+            color_by: ColorBy::Speed,
             range: None,
             eye: None,
             target: None,
@@ -222,7 +274,7 @@ impl SolverSettings {
     /// The WCSPH speed of sound for a scene: given, from a given stiffness, or 10 √(2 g H).
     pub fn sound_speed(&self, scene: &Scene) -> f64 {
         let rho0 = scene.physics.rest_density;
-        let tait = self.equation != "linear";
+        let tait = self.equation == Equation::Tait;
         if let Some(c) = self.speed_of_sound {
             c
         } else if let Some(k) = self.stiffness {
@@ -243,7 +295,7 @@ impl SolverSettings {
         }
         let c = self.sound_speed(scene);
         let rho0 = scene.physics.rest_density;
-        if self.equation == "linear" {
+        if self.equation == Equation::Linear {
             rho0 * c * c
         } else {
             rho0 * c * c / 7.0
@@ -255,7 +307,7 @@ impl Default for OutputSettings {
     fn default() -> Self {
         OutputSettings {
             fps: 30.0,
-            formats: vec!["ply".into()],
+            formats: vec![Format::Ply],
             attributes: ATTRIBUTES.iter().map(|a| a.to_string()).collect(),
         }
     }
@@ -465,13 +517,7 @@ impl Scene {
             }
         }
         let s = &self.solver;
-        if s.method == "wcsph" {
-            if !["tait", "linear"].contains(&s.equation.as_str()) {
-                return fail(format!(
-                    "solver.equation = \"{}\" is unknown; use \"tait\" or \"linear\"",
-                    s.equation
-                ));
-            }
+        if s.method == Method::Wcsph {
             if s.speed_of_sound.is_some() && s.stiffness.is_some() {
                 return fail("give solver.speed_of_sound or solver.stiffness, not both".into());
             }
@@ -485,12 +531,6 @@ impl Scene {
                     }
                 }
             }
-        }
-        if s.method != "iisph" && s.method != "wcsph" {
-            return fail(format!(
-                "solver.method = \"{}\" is unknown; use \"iisph\" or \"wcsph\"",
-                s.method
-            ));
         }
         if !(s.max_density_error.is_finite()
             && s.max_density_error > 0.0
@@ -556,13 +596,6 @@ impl Scene {
         if !(o.fps.is_finite() && o.fps > 0.0) {
             return fail(format!("output.fps = {} must be positive", o.fps));
         }
-        for f in &o.formats {
-            if !FORMATS.contains(&f.as_str()) {
-                return fail(format!(
-                    "output.formats has \"{f}\"; supported formats: \"ply\", \"vtk\", \"png\""
-                ));
-            }
-        }
         for a in &o.attributes {
             if !ATTRIBUTES.contains(&a.as_str()) {
                 return fail(format!(
@@ -575,12 +608,6 @@ impl Scene {
             return fail(format!(
                 "render.width = {} and render.height = {} must be between 16 and 8192 pixels",
                 r.width, r.height
-            ));
-        }
-        if !["speed", "pressure", "density"].contains(&r.color_by.as_str()) {
-            return fail(format!(
-                "render.color_by = \"{}\"; use \"speed\", \"pressure\" or \"density\"",
-                r.color_by
             ));
         }
         if let Some([lo, hi]) = r.range {

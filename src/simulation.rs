@@ -12,7 +12,7 @@ use crate::export::{plots, ply, png, stats, vtk, Attributes, RunFolder};
 use crate::gpu::{AdapterInfo, GpuContext, GpuIisph};
 use crate::params::Params;
 use crate::sampling::{sample, Sampled};
-use crate::scene::Scene;
+use crate::scene::{Format, Scene};
 use crate::solver::{Snapshot, Solver, StepStats};
 
 /// Simulated times closer than this (s) count as equal: a frame is due, or the run has ended,
@@ -287,7 +287,7 @@ impl Simulation {
             scene: self.scene.name.clone(),
             backend: self.solver.backend().into(),
             adapter: self.adapter.clone(),
-            solver: self.scene.solver.method.clone(),
+            solver: self.scene.solver.method.name().into(),
             fluid_particles: self.solver.fluid_count(),
             boundary_particles: self.solver.boundary_count(),
             steps: self.solver.steps(),
@@ -371,10 +371,10 @@ impl Simulation {
         };
         let time = self.solver.time();
         let o = &self.scene.output;
-        if o.has_format("ply") {
+        if o.has_format(Format::Ply) {
             ply::write(&out.folder.frame_path(frame, "ply"), snap, &out.attributes)?;
         }
-        if o.has_format("vtk") {
+        if o.has_format(Format::Vtk) {
             let path = out.folder.frame_path(frame, "vtk");
             vtk::write(&path, snap, time, &out.attributes)?;
             let name = path.file_name().unwrap().to_string_lossy().to_string();
@@ -470,7 +470,7 @@ impl Outputs {
             series,
             renderer: scene
                 .output
-                .has_format("png")
+                .has_format(Format::Png)
                 .then(|| png::Renderer::new(scene)),
         })
     }

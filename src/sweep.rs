@@ -13,7 +13,7 @@ use serde::Serialize;
 
 use crate::error::{Error, Result};
 use crate::export::write_atomic;
-use crate::scene::Scene;
+use crate::scene::{Method, Scene};
 use crate::simulation::{Backend, Simulation};
 
 /// One run of the sweep.
@@ -109,11 +109,11 @@ pub fn sweep(
         let mut s = scene.clone();
         s.time.cfl = c.cfl;
         let setting = if c.solver == "iisph" {
-            s.solver.method = "iisph".into();
+            s.solver.method = Method::Iisph;
             s.solver.max_density_error = c.value;
             format!("eta={}", c.value)
         } else {
-            s.solver.method = "wcsph".into();
+            s.solver.method = Method::Wcsph;
             s.solver.speed_of_sound = Some(c.value * v_ref);
             s.solver.stiffness = None;
             format!("c={:.1}", c.value * v_ref)

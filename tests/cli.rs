@@ -216,7 +216,29 @@ fn bad_scenes_get_one_clear_line() {
         (
             "bad-format",
             TINY.replace("fps = 50", "fps = 50\nformats = [\"gif\"]"),
-            &["output.formats", "gif", "vtk"],
+            &["formats", "unknown variant", "gif", "vtk"],
+        ),
+        (
+            "unknown-method",
+            TINY.replace("[physics]", "[solver]\nmethod = \"sph\"\n[physics]"),
+            &["method", "unknown variant", "sph", "iisph", "wcsph"],
+        ),
+        (
+            "unknown-equation",
+            TINY.replace("[physics]", "[solver]\nequation = \"cubic\"\n[physics]"),
+            &["equation", "unknown variant", "cubic", "tait", "linear"],
+        ),
+        (
+            "unknown-colour",
+            TINY.replace("fps = 50", "fps = 50\n[render]\ncolor_by = \"heat\""),
+            &[
+                "color_by",
+                "unknown variant",
+                "heat",
+                "speed",
+                "pressure",
+                "density",
+            ],
         ),
         (
             "bad-render",

@@ -11,7 +11,7 @@ use plotters::prelude::*;
 
 use super::write_atomic;
 use crate::error::{Error, Result};
-use crate::scene::{Aabb, Scene};
+use crate::scene::{Aabb, ColorBy, Scene};
 use crate::solver::Snapshot;
 
 static FONT: Once = Once::new();
@@ -98,7 +98,7 @@ impl Camera {
 /// Everything needed to draw frames of one run.
 pub struct Renderer {
     pub camera: Camera,
-    color_by: String,
+    color_by: ColorBy,
     range: [f32; 2],
     radius: f32,
     boxes: Vec<Aabb>,
@@ -147,16 +147,16 @@ impl Renderer {
             .map(|b| (b.max[1] - b.min[1]) as f32)
             .fold(0.0f32, f32::max);
         let rho0 = scene.physics.rest_density as f32;
-        let (default, label) = match r.color_by.as_str() {
-            "pressure" => ([0.0, rho0 * g * height], "pressure (Pa)"),
-            "density" => ([0.99 * rho0, 1.01 * rho0], "density (kg/m³)"),
-            _ => ([0.0, (scene.drop_speed() as f32).max(1e-3)], "speed (m/s)"),
+        let (default, label) = match r.color_by {
+            ColorBy::Pressure => ([0.0, rho0 * g * height], "pressure (Pa)"),
+            ColorBy::Density => ([0.99 * rho0, 1.01 * rho0], "density (kg/m³)"),
+            ColorBy::Speed => ([0.0, (scene.drop_speed() as f32).max(1e-3)], "speed (m/s)"),
         };
         let mut boxes = vec![scene.domain];
         boxes.extend(scene.obstacle.iter().copied());
         Renderer {
             camera: Camera::look_at(eye, target, fov, r.width, r.height),
-            color_by: r.color_by.clone(),
+            color_by: r.color_by,
             range: r.range.map_or(default, |[a, b]| [a as f32, b as f32]),
             radius: scene.physics.particle_radius as f32,
             boxes,
@@ -165,10 +165,10 @@ impl Renderer {
     }
 
     fn value(&self, s: &Snapshot, i: usize) -> f32 {
-        match self.color_by.as_str() {
-            "pressure" => s.pressures[i],
-            "density" => s.densities[i],
-            _ => s.velocities[i].length(),
+        match self.color_by {
+            ColorBy::Pressure => s.pressures[i],
+            ColorBy::Density => s.densities[i],
+            ColorBy::Speed => s.velocities[i].length(),
         }
     }
 
