@@ -48,7 +48,7 @@ fn viscosity_substep(i: u32, vi: vec3<f32>, from_tmp: bool) -> vec3<f32> {
                 let r2 = dot(d, d);
                 if r2 < h2 {
                     let grad = d * kernel_grad_factor(kn, sqrt(r2));
-                    acc += m / params.rest_density / (r2 + eps) * dot(vi, d) * grad;
+                    acc += params.boundary_psi / params.rest_density / (r2 + eps) * dot(vi, d) * grad;
                 }
             }
         }
@@ -105,6 +105,7 @@ fn source_diagonal(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroup
     let kn = kernel_of(params);
     let h2 = kn.h * kn.h;
     let m = params.particle_mass;
+    let psi = params.boundary_psi;
     let rho0 = params.rest_density;
     let inv_rho0_2 = 1.0 / (rho0 * rho0);
     let dt = step_u.dt;
@@ -143,11 +144,11 @@ fn source_diagonal(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroup
                 if r2 < h2 {
                     let r = sqrt(r2);
                     let gw = d * kernel_grad_factor(kn, r);
-                    grad += m * gw;
-                    flux += m * dot(vi, gw);
+                    grad += psi * gw;
+                    flux += psi * dot(vi, gw);
                     let weight = b_state[k].x;
                     if weight > 0.0 {
-                        da_wall += m * inv_rho0_2 * (kernel_w(kn, r) / weight) * gw;
+                        da_wall += psi * inv_rho0_2 * (kernel_w(kn, r) / weight) * gw;
                     }
                 }
             }
@@ -185,7 +186,7 @@ fn source_diagonal(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroup
                                     if weight > 0.0 {
                                         let w_bi = kernel_w(kn, sqrt(rib2)) / weight;
                                         let gjb = djb * kernel_grad_factor(kn, sqrt(rjb2));
-                                        da_j -= m * inv_rho0_2 * w_bi * gjb;
+                                        da_j -= psi * inv_rho0_2 * w_bi * gjb;
                                     }
                                 }
                             }

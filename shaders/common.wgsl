@@ -28,7 +28,7 @@ struct Params {
     equation: u32,            // WCSPH: 0 Tait, 1 linear
     stiffness: f32,
     sound_speed: f32,
-    _pad0: u32,
+    boundary_psi: f32,        // Ψ_b of the wall samples (kg)
     _pad1: u32,
     _pad2: u32,
 }

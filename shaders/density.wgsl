@@ -51,7 +51,7 @@ fn density(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: 
         }
     }
     let m = params.particle_mass;
-    let rho_i = m * (kn.k + fluid) + m * boundary;
+    let rho_i = m * (kn.k + fluid) + params.boundary_psi * boundary;
     var own = 0.0;
     if rho_i >= INTERIOR_DENSITY * params.rest_density {
         own = m / params.rest_density * moment / 3.0;
@@ -129,7 +129,7 @@ fn viscosity_rate(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups
                 if r2 < h2 {
                     let r = sqrt(r2);
                     let grad = d * kernel_grad_factor(kn, r);
-                    rate += m / params.rest_density / (r2 + eps) * length(grad) * r;
+                    rate += params.boundary_psi / params.rest_density / (r2 + eps) * length(grad) * r;
                 }
             }
         }

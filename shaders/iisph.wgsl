@@ -62,7 +62,7 @@ fn update_pressure_accel(i: u32) {
                 let r2 = dot(d, d);
                 if r2 < h2 {
                     let gw = d * kernel_grad_factor(kn, sqrt(r2));
-                    acc -= m * (pi + b_state[k].z * inv_rho0_2) * gw;
+                    acc -= params.boundary_psi * (pi + b_state[k].z * inv_rho0_2) * gw;
                 }
             }
         }

@@ -59,8 +59,11 @@ pub struct Params {
     pub stiffness: f32,
     /// WCSPH speed of sound c (m/s), for the time step.
     pub sound_speed: f32,
+    /// The boundary samples' pseudo-mass Ψ_b (kg): the walls are frozen fluid, Ψ_b = m
+    /// (`sampling`), one value both paths read.
+    pub boundary_psi: f32,
     /// Pads the struct to a multiple of 16 bytes, as a WGSL uniform needs.
-    pub _pad: [u32; 3],
+    pub _pad: [u32; 2],
 }
 
 pub const METHOD_IISPH: u32 = 0;
@@ -128,7 +131,8 @@ impl Params {
             equation: (s.equation == crate::scene::Equation::Linear) as u32,
             stiffness: s.eos_stiffness(scene) as f32,
             sound_speed: s.sound_speed(scene) as f32,
-            _pad: [0; 3],
+            boundary_psi: lattice_mass(&kernel, d, rho0),
+            _pad: [0; 2],
         }
         .with_kernel_constants()
     }

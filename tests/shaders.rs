@@ -90,7 +90,8 @@ fn wgsl_structs_match_their_rust_twins() {
             method,
             equation,
             stiffness,
-            sound_speed
+            sound_speed,
+            boundary_psi
         ]
     );
     for (name, offset) in &rust {
@@ -101,7 +102,7 @@ fn wgsl_structs_match_their_rust_twins() {
         assert_eq!(wgsl.1, *offset, "Params.{name}");
     }
     // The padding members are the only ones without a Rust name.
-    assert_eq!(members.len(), rust.len() + 3);
+    assert_eq!(members.len(), rust.len() + 2);
 
     let (size, members) = layout(&module, "StepUniform");
     assert_eq!(
@@ -110,11 +111,11 @@ fn wgsl_structs_match_their_rust_twins() {
     );
     let rust = offset_of_all!(
         wgsph::gpu::iisph::StepUniform,
-        [dt, sub_dt, tiny, finish, inv_dt]
+        [dt, sub_dt, tiny, finish, inv_dt, eta]
     );
-    // Then three padding words.
+    // Then two padding words.
     assert_eq!(members[..rust.len()], rust[..]);
-    assert_eq!(members.len(), rust.len() + 3);
+    assert_eq!(members.len(), rust.len() + 2);
 
     let (size, members) = layout(&module, "ScanLevel");
     assert_eq!(
@@ -123,4 +124,44 @@ fn wgsl_structs_match_their_rust_twins() {
     );
     let rust = offset_of_all!(wgsph::gpu::iisph::ScanLevel, [count, offset, sums, _pad]);
     assert_eq!(members, rust);
+}
+
+/// The value of the WGSL constant `name` in `module`, as u32 or f32 bits.
+fn constant(module: &naga::Module, name: &str) -> naga::Literal {
+    let (_, c) = module
+        .constants
+        .iter()
+        .find(|(_, c)| c.name.as_deref() == Some(name))
+        .unwrap_or_else(|| panic!("constant {name} missing in common.wgsl"));
+    match module.global_expressions[c.init] {
+        naga::Expression::Literal(l) => l,
+        ref e => panic!("{name} is not a literal: {e:?}"),
+    }
+}
+
+/// Every constant the host and the shaders share has one value: the `info` slots, the
+/// reduction width, the interior density of the gradient moment.
+#[test]
+fn shared_constants_match_their_rust_twins() {
+    let module = parse(COMMON, "common");
+    for (name, slot) in wgsph::gpu::iisph::INFO_SLOTS {
+        assert_eq!(
+            constant(&module, name),
+            naga::Literal::U32(slot as u32),
+            "{name}"
+        );
+    }
+    assert_eq!(
+        constant(&module, "INFO_INTERIOR"),
+        naga::Literal::U32(wgsph::gpu::iisph::INFO_SLOTS.len() as u32 - 1),
+        "INFO_INTERIOR is the last slot"
+    );
+    assert_eq!(
+        constant(&module, "RED_WG"),
+        naga::Literal::U32(wgsph::gpu::iisph::RED_WG)
+    );
+    assert_eq!(
+        constant(&module, "INTERIOR_DENSITY"),
+        naga::Literal::F32(wgsph::kernel::INTERIOR_DENSITY)
+    );
 }

@@ -115,7 +115,6 @@ impl CpuIisph {
             .enumerate()
             .for_each(|(k, o)| *o = k as u32);
 
-        let m = params.particle_mass;
         let diagonal_scale = params.diagonal_scale();
         let mut solver = CpuIisph {
             params,
@@ -154,7 +153,7 @@ impl CpuIisph {
             p_start: Vec::new(),
             partial: Vec::new(),
             xb,
-            psi: m,
+            psi: params.boundary_psi,
             bgrid,
             active: ActiveBoundary::default(),
             timers: StageTimers::default(),

@@ -27,8 +27,8 @@ use crate::sampling::Sampled;
 use crate::scene::TimeSettings;
 use crate::solver::{Snapshot, Solver, SolverState, StageData, StepStats};
 
-/// Must equal `RED_WG` in `common.wgsl`.
-const RED_WG: u32 = 256;
+/// Must equal `RED_WG` in `common.wgsl` (`tests/shaders.rs` checks it).
+pub const RED_WG: u32 = 256;
 /// Default workgroup size of the particle passes (`WG` in `common.wgsl`).
 pub const DEFAULT_WORKGROUP: u32 = 64;
 /// Slots of the `info` buffer (see `common.wgsl`).
@@ -50,6 +50,27 @@ const INFO_OVERSHOOT: usize = 13;
 const INFO_PRESSURE_MEAN: usize = 14;
 const INFO_MOMENT_SUM: usize = 15;
 const INFO_INTERIOR: usize = 16;
+
+/// Every `info` slot by its WGSL name, for the test that holds `common.wgsl` to them.
+pub const INFO_SLOTS: [(&str, usize); 17] = [
+    ("INFO_CFL_SPEED", INFO_CFL_SPEED),
+    ("INFO_SPEED", INFO_SPEED),
+    ("INFO_VISC_RATE", INFO_VISC_RATE),
+    ("INFO_NEW_SPEED", INFO_NEW_SPEED),
+    ("INFO_BAD", INFO_BAD),
+    ("INFO_ESCAPED", INFO_ESCAPED),
+    ("INFO_ITERATIONS", INFO_ITERATIONS),
+    ("INFO_CONVERGED", INFO_CONVERGED),
+    ("INFO_ERR_MEAN", INFO_ERR_MEAN),
+    ("INFO_ERR_MAX", INFO_ERR_MAX),
+    ("INFO_COMPRESSION_MEAN", INFO_COMPRESSION_MEAN),
+    ("INFO_COMPRESSION_MAX", INFO_COMPRESSION_MAX),
+    ("INFO_CONTACTS", INFO_CONTACTS),
+    ("INFO_OVERSHOOT", INFO_OVERSHOOT),
+    ("INFO_PRESSURE_MEAN", INFO_PRESSURE_MEAN),
+    ("INFO_MOMENT_SUM", INFO_MOMENT_SUM),
+    ("INFO_INTERIOR", INFO_INTERIOR),
+];
 
 /// The per-submission uniform (twin of `StepUniform` in `common.wgsl`).
 #[repr(C)]
