@@ -188,20 +188,20 @@ fn large_time_steps_keep_speeds_bounded_and_nothing_passes_walls() {
             r.rise_step
         );
     }
-    // The largest one-step rise comes at the run-up impact (t ≈ 0.27 s) and shrinks with Δt at
-    // least linearly: measured 3.3e-4 at CFL 0.1 and 2.7e-3 at 0.4 (the full warm start
-    // dissipates less than the old 0.5, which lost 8.6 % of the flow's energy in the first
-    // 0.04 s and showed 1.3e-3 at CFL 0.4).
+    // The largest one-step rise comes in the run-up and its impact (t ≈ 0.27–0.42 s) and
+    // shrinks with Δt at least linearly: measured 6.0e-4 at CFL 0.1 and 3.1e-3 at 0.4 (the full
+    // warm start dissipates less than the old 0.5, which lost 8.6 % of the flow's energy in the
+    // first 0.04 s and showed 1.3e-3 at CFL 0.4).
     assert!(
         runs[0].rise_step < 0.25 * runs[1].rise_step,
         "the step energy rise does not shrink with Δt: {} at CFL 0.1, {} at 0.4",
         runs[0].rise_step,
         runs[1].rise_step
     );
-    // The jet's speed converges with Δt. Measured 3.33 / 2.96 / 2.92 m/s at CFL 0.1 / 0.4 / 1
-    // (3.00 / 3.07 / 2.76 with the old half warm start, whose numerical dissipation grew with
-    // the number of steps and slowed the finest run most): the fastest particle of a thin
-    // sheet, so within 15 %.
+    // The jet's speed converges with Δt. Measured 2.97 / 2.88 / 3.17 m/s at CFL 0.1 / 0.4 / 1
+    // (3.00 / 3.07 / 2.76 with the old half warm start; 3.33 / 2.96 at CFL 0.1 / 0.4 with the
+    // first solve 100× rather than 30× tighter): the fastest particle of a thin sheet, so
+    // within 15 %.
     let (jet01, jet04) = (runs[0].vmax_jet, runs[1].vmax_jet);
     assert!(
         (jet04 / jet01 - 1.0).abs() < 0.15,
