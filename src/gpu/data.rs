@@ -1,0 +1,336 @@
+//! The device data of one scene, kept apart from the kernels (`shaders::Pipelines`): every
+//! buffer named as in `bindings.wgsl`, the bind groups over them, the scan's levels, the
+//! per-submission uniform, and the check that the scene fits the adapter's bindings.
+
+use glam::Vec3;
+use wgpu::util::DeviceExt;
+
+use super::context::GpuContext;
+use super::iisph::RED_WG;
+use super::readback::INFO_WORDS;
+use crate::cpu::grid::{permute, Grid};
+use crate::error::{Error, Result};
+use crate::params::Params;
+use crate::sampling::Sampled;
+
+/// The per-submission uniform (twin of `StepUniform` in `common.wgsl`).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct StepUniform {
+    pub dt: f32,
+    pub sub_dt: f32,
+    pub tiny: f32,
+    pub finish: u32,
+    /// 1/Δt as the host rounds it (the wall contact multiplies by it on both paths).
+    pub inv_dt: f32,
+    /// η of this solve (`cpu::iisph::solve_bounds`: tighter for the first).
+    pub eta: f32,
+    pub _pad: [u32; 2],
+}
+
+/// One level of the multi-level scan (twin of `ScanLevel` in `common.wgsl`).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct ScanLevel {
+    pub count: u32,
+    pub offset: u32,
+    pub sums: u32,
+    pub _pad: u32,
+}
+
+/// The device buffers, named as in `bindings.wgsl`.
+pub(super) struct Buffers {
+    pub(super) params: wgpu::Buffer,
+    pub(super) step: wgpu::Buffer,
+    pub(super) x: wgpu::Buffer,
+    pub(super) v: wgpu::Buffer,
+    pub(super) x_new: wgpu::Buffer,
+    pub(super) v_new: wgpu::Buffer,
+    pub(super) p: wgpu::Buffer,
+    pub(super) p_tmp: wgpu::Buffer,
+    pub(super) p_start: wgpu::Buffer,
+    pub(super) id: wgpu::Buffer,
+    pub(super) id_tmp: wgpu::Buffer,
+    pub(super) rho: wgpu::Buffer,
+    pub(super) v_star: wgpu::Buffer,
+    pub(super) v_tmp: wgpu::Buffer,
+    pub(super) grad_sum: wgpu::Buffer,
+    pub(super) sa: wgpu::Buffer,
+    pub(super) a_p: wgpu::Buffer,
+    pub(super) partials: wgpu::Buffer,
+    pub(super) cell_count: wgpu::Buffer,
+    pub(super) scan: wgpu::Buffer,
+    pub(super) order: wgpu::Buffer,
+    pub(super) b_x: wgpu::Buffer,
+    pub(super) b_start: wgpu::Buffer,
+    pub(super) b_state: wgpu::Buffer,
+    pub(super) info: wgpu::Buffer,
+    pub(super) levels: wgpu::Buffer,
+    pub(super) info_readback: wgpu::Buffer,
+}
+
+/// Bytes of one f32 vec4 / vec2 / scalar.
+pub(super) const VEC4: u64 = 16;
+pub(super) const VEC2: u64 = 8;
+pub(super) const WORD: u64 = 4;
+
+/// The buffers, the bind groups and the scan's levels of one scene, and the layout every
+/// pipeline is built against.
+pub(super) struct GpuData {
+    pub(super) bufs: Buffers,
+    pub(super) group0: wgpu::BindGroup,
+    pub(super) group1: wgpu::BindGroup,
+    pub(super) level_stride: u32,
+    pub(super) levels: Vec<ScanLevel>,
+    pub(super) pipeline_layout: wgpu::PipelineLayout,
+}
+
+impl GpuData {
+    /// Uploads a sampled scene (the caller has checked that it fits).
+    pub(super) fn new(ctx: &GpuContext, params: &Params, sampled: &Sampled) -> GpuData {
+        let n = sampled.fluid_positions.len() as u32;
+        let nb = sampled.boundary_positions.len() as u32;
+        let cells = params.grid_dims[3];
+        let params = *params;
+        let device = &ctx.device;
+
+        // The boundary is static: sort it once, on the CPU, exactly as the CPU path does.
+        let mut bgrid = Grid::new(&params);
+        let bid: Vec<u32> = (0..nb).collect();
+        bgrid.build(&sampled.boundary_positions, &bid);
+        let mut xb = Vec::new();
+        permute(&bgrid.order, &sampled.boundary_positions, &mut xb);
+
+        // Scan levels: level 0 scans cells + 1 entries into region 0.
+        let mut levels = Vec::new();
+        let (mut count, mut offset, mut next) = (cells + 1, 0u32, cells + 1);
+        loop {
+            let blocks = count.div_ceil(RED_WG);
+            levels.push(ScanLevel {
+                count,
+                offset,
+                sums: next,
+                _pad: 0,
+            });
+            next += blocks;
+            if blocks == 1 {
+                break;
+            }
+            offset = levels.last().unwrap().sums;
+            count = blocks;
+        }
+        let scan_len = next as u64;
+        let level_stride = ctx.limits.min_uniform_buffer_offset_alignment.max(16);
+        let mut level_bytes = vec![0u8; level_stride as usize * levels.len()];
+        for (k, l) in levels.iter().enumerate() {
+            let at = k * level_stride as usize;
+            level_bytes[at..at + 16].copy_from_slice(bytemuck::bytes_of(l));
+        }
+
+        let storage = wgpu::BufferUsages::STORAGE
+            | wgpu::BufferUsages::COPY_SRC
+            | wgpu::BufferUsages::COPY_DST;
+        let empty = |label: &str, bytes: u64| {
+            device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size: bytes.max(16).next_multiple_of(4),
+                usage: storage,
+                mapped_at_creation: false,
+            })
+        };
+        let init = |label: &str, contents: &[u8]| {
+            let mut bytes = contents.to_vec();
+            bytes.resize(bytes.len().max(16), 0);
+            device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some(label),
+                contents: &bytes,
+                usage: storage,
+            })
+        };
+        let n64 = n as u64;
+        let vec4s =
+            |v: &[Vec3]| -> Vec<[f32; 4]> { v.iter().map(|p| [p.x, p.y, p.z, 0.0]).collect() };
+        let ids: Vec<u32> = (0..n).collect();
+        let viscous = params.viscosity > 0.0;
+        let bufs = Buffers {
+            params: device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("wgsph.params"),
+                contents: bytemuck::bytes_of(&params),
+                usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            }),
+            step: device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("wgsph.step"),
+                size: std::mem::size_of::<StepUniform>() as u64,
+                usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            }),
+            x: empty("wgsph.x", VEC4 * n64),
+            v: empty("wgsph.v", VEC4 * n64),
+            x_new: init(
+                "wgsph.x_new",
+                bytemuck::cast_slice(&vec4s(&sampled.fluid_positions)),
+            ),
+            v_new: init(
+                "wgsph.v_new",
+                bytemuck::cast_slice(&vec4s(&sampled.fluid_velocities)),
+            ),
+            p: empty("wgsph.p", WORD * n64),
+            // The sort gathers the first pressures from here: the hydrostatic guess.
+            p_tmp: init(
+                "wgsph.p_tmp",
+                bytemuck::cast_slice(&sampled.fluid_pressures),
+            ),
+            p_start: empty("wgsph.p_start", WORD * n64),
+            id: empty("wgsph.id", WORD * n64),
+            id_tmp: init("wgsph.id_tmp", bytemuck::cast_slice(&ids)),
+            rho: empty("wgsph.rho", VEC2 * n64),
+            v_star: empty("wgsph.v_star", VEC4 * n64),
+            v_tmp: empty("wgsph.v_tmp", if viscous { VEC4 * n64 } else { 16 }),
+            grad_sum: empty("wgsph.grad_sum", VEC4 * n64),
+            sa: empty("wgsph.sa", VEC2 * n64),
+            a_p: empty("wgsph.a_p", VEC4 * n64),
+            partials: empty("wgsph.partials", VEC2 * n.div_ceil(RED_WG) as u64),
+            cell_count: empty("wgsph.cell_count", WORD * cells as u64),
+            scan: empty("wgsph.scan", WORD * scan_len),
+            order: empty("wgsph.order", WORD * n64),
+            b_x: init("wgsph.b_x", bytemuck::cast_slice(&vec4s(&xb))),
+            b_start: init("wgsph.b_start", bytemuck::cast_slice(&bgrid.cell_start)),
+            b_state: empty("wgsph.b_state", VEC4 * nb as u64),
+            info: empty("wgsph.info", WORD * INFO_WORDS as u64),
+            levels: device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("wgsph.levels"),
+                contents: &level_bytes,
+                usage: wgpu::BufferUsages::UNIFORM,
+            }),
+            info_readback: device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("wgsph.info_readback"),
+                size: WORD * INFO_WORDS as u64,
+                usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            }),
+        };
+
+        let uniform = |binding: u32, dynamic: bool| wgpu::BindGroupLayoutEntry {
+            binding,
+            visibility: wgpu::ShaderStages::COMPUTE,
+            ty: wgpu::BindingType::Buffer {
+                ty: wgpu::BufferBindingType::Uniform,
+                has_dynamic_offset: dynamic,
+                min_binding_size: None,
+            },
+            count: None,
+        };
+        let mut entries = vec![uniform(0, false), uniform(1, false)];
+        for binding in 2..2 + super::context::STORAGE_BUFFERS {
+            entries.push(wgpu::BindGroupLayoutEntry {
+                binding,
+                visibility: wgpu::ShaderStages::COMPUTE,
+                ty: wgpu::BindingType::Buffer {
+                    ty: wgpu::BufferBindingType::Storage { read_only: false },
+                    has_dynamic_offset: false,
+                    min_binding_size: None,
+                },
+                count: None,
+            });
+        }
+        let layout0 = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("wgsph.layout.state"),
+            entries: &entries,
+        });
+        let layout1 = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("wgsph.layout.scan_level"),
+            entries: &[uniform(0, true)],
+        });
+        let b = &bufs;
+        let order: [&wgpu::Buffer; 24] = [
+            &b.params,
+            &b.step,
+            &b.x,
+            &b.v,
+            &b.x_new,
+            &b.v_new,
+            &b.p,
+            &b.p_tmp,
+            &b.id,
+            &b.id_tmp,
+            &b.rho,
+            &b.v_star,
+            &b.v_tmp,
+            &b.grad_sum,
+            &b.sa,
+            &b.a_p,
+            &b.partials,
+            &b.cell_count,
+            &b.scan,
+            &b.order,
+            &b.b_x,
+            &b.b_start,
+            &b.b_state,
+            &b.info,
+        ];
+        let group_entries: Vec<wgpu::BindGroupEntry> = order
+            .iter()
+            .enumerate()
+            .map(|(k, buf)| wgpu::BindGroupEntry {
+                binding: k as u32,
+                resource: buf.as_entire_binding(),
+            })
+            .collect();
+        let group0 = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("wgsph.group.state"),
+            layout: &layout0,
+            entries: &group_entries,
+        });
+        let group1 = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("wgsph.group.scan_level"),
+            layout: &layout1,
+            entries: &[wgpu::BindGroupEntry {
+                binding: 0,
+                resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
+                    buffer: &bufs.levels,
+                    offset: 0,
+                    size: Some(std::num::NonZeroU64::new(16).unwrap()),
+                }),
+            }],
+        });
+        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("wgsph.pipeline_layout"),
+            bind_group_layouts: &[Some(&layout0), Some(&layout1)],
+            immediate_size: 0,
+        });
+        GpuData {
+            bufs,
+            group0,
+            group1,
+            level_stride,
+            levels,
+            pipeline_layout,
+        }
+    }
+}
+
+/// Refuses a scene whose largest buffer exceeds what the adapter binds (`max` bytes), with
+/// the numbers.
+pub(super) fn check_fits(max: u64, adapter: &str, n: u64, nb: u64, cells: u64) -> Result<()> {
+    let mib = |b: u64| b as f64 / (1024.0 * 1024.0);
+    let need = [
+        ("fluid particles", n, VEC4 * n),
+        ("boundary samples", nb, VEC4 * nb),
+        ("grid cells", cells, WORD * (cells + 1) * 2),
+    ];
+    for (what, count, bytes) in need {
+        if bytes > max {
+            let fit = match what {
+                "fluid particles" | "boundary samples" => max / VEC4,
+                _ => max / (2 * WORD),
+            };
+            return Err(Error::Unsupported(format!(
+                "the scene has {count} {what}, which need {:.1} MiB in one buffer; adapter {} binds at most {:.1} MiB, so at most {fit} fit: use a larger particle_radius or a smaller domain",
+                mib(bytes),
+                adapter,
+                mib(max)
+            )));
+        }
+    }
+    Ok(())
+}

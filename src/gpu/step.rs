@@ -1,0 +1,466 @@
+//! The GPU step, recorded in the CPU path's order: the commit's sort, density and bounds
+//! (`encode_prepare`), v* (`encode_predict_velocity`), s_i and a_ii (`encode_predict`), the
+//! Jacobi batches with the final a^p and the integration (`encode_batch`), and the host's
+//! choices between them (Δt, the viscosity substeps, the batch sizes, the gradient scale).
+
+use glam::Vec3;
+
+use super::data::{StepUniform, VEC2, VEC4, WORD};
+use super::iisph::{GpuIisph, RED_WG};
+use super::readback::*;
+use crate::cpu::iisph::{ISOLATED_DIAGONAL, MAX_RETRIES};
+use crate::error::{Error, Result};
+use crate::solver::{Snapshot, Solver, SolverState, StageData, StepStats};
+
+impl GpuIisph {
+    /// The gradient scale the next commit takes, from the moment the last one summed (the host
+    /// half of `kernel::next_gradient_scale`, the same call as the CPU path's).
+    pub(super) fn scale_after_commit(&self) -> f32 {
+        crate::kernel::next_gradient_scale(
+            self.gradient_scale,
+            self.info.f(INFO_MOMENT_SUM) as f64,
+            self.info.words[INFO_INTERIOR],
+            self.params.gradient_correction,
+        )
+    }
+
+    /// Makes `scale` the kernel-gradient scale of every pass from the next submission on.
+    pub(super) fn set_gradient_scale(&mut self, scale: f32) {
+        self.gradient_scale = scale;
+        self.params.kernel_l = self.params.kernel_scaled(scale).constants().1;
+        self.ctx
+            .queue
+            .write_buffer(&self.bufs.params, 0, bytemuck::bytes_of(&self.params));
+    }
+
+    /// Sort (from x_new, v_new, p_tmp, id_tmp into the sorted state), density, the boundary
+    /// samples' sums and the viscosity bound.
+    pub(super) fn encode_prepare(&self, enc: &mut wgpu::CommandEncoder) {
+        enc.clear_buffer(&self.bufs.cell_count, 0, None);
+        {
+            let mut pass = self.begin_pass(enc, "wgsph.grid.count_scan", "sort");
+            self.particles(&mut pass, &self.pipelines.grid.count_cells);
+            for (k, level) in self.levels.iter().enumerate() {
+                let scan = &self.pipelines.scan;
+                let entry = if k == 0 {
+                    &scan.scan_counts
+                } else {
+                    &scan.scan_level
+                };
+                self.dispatch(&mut pass, entry, level.count, RED_WG, k);
+            }
+            for k in (0..self.levels.len() - 1).rev() {
+                self.dispatch(
+                    &mut pass,
+                    &self.pipelines.scan.scan_add,
+                    self.levels[k].count,
+                    RED_WG,
+                    k,
+                );
+            }
+        }
+        enc.clear_buffer(&self.bufs.cell_count, 0, None);
+        let mut pass = self.begin_pass(enc, "wgsph.grid.sort", "sort");
+        self.particles(&mut pass, &self.pipelines.grid.scatter);
+        self.dispatch(
+            &mut pass,
+            &self.pipelines.grid.sort_cells,
+            self.cells,
+            self.workgroup,
+            0,
+        );
+        self.particles(&mut pass, &self.pipelines.grid.reorder);
+        drop(pass);
+        let mut pass = self.begin_pass(enc, "wgsph.density", "density, wall sums, bounds");
+        self.particles(&mut pass, &self.pipelines.density.density);
+        // The moments `density` left in rho.y, before `viscosity_rate` overwrites them.
+        self.dispatch(
+            &mut pass,
+            &self.pipelines.density.gradient_moment,
+            self.n,
+            RED_WG,
+            0,
+        );
+        self.dispatch(
+            &mut pass,
+            &self.pipelines.density.reduce_moment,
+            1,
+            RED_WG,
+            0,
+        );
+        self.samples(&mut pass, &self.pipelines.density.boundary_weights);
+        if self.params.viscosity > 0.0 {
+            self.particles(&mut pass, &self.pipelines.density.viscosity_rate);
+        }
+        self.dispatch(
+            &mut pass,
+            &self.pipelines.density.compression,
+            self.n,
+            RED_WG,
+            0,
+        );
+        self.dispatch(
+            &mut pass,
+            &self.pipelines.density.reduce_compression,
+            1,
+            RED_WG,
+            0,
+        );
+        if !self.params.is_wcsph() && self.time_settings.dt.is_none() {
+            self.dispatch(
+                &mut pass,
+                &self.pipelines.density.pressure_sum,
+                self.n,
+                RED_WG,
+                0,
+            );
+            self.dispatch(
+                &mut pass,
+                &self.pipelines.density.reduce_pressure,
+                1,
+                RED_WG,
+                0,
+            );
+        }
+    }
+
+    /// v*, source and diagonal for the step in the step uniform.
+    pub(super) fn encode_predict(&self, enc: &mut wgpu::CommandEncoder, substeps: u32) {
+        self.encode_predict_velocity(enc, substeps);
+        let mut pass = self.begin_pass(enc, "wgsph.advect.source", "source, a_ii");
+        self.particles(&mut pass, &self.pipelines.advect.source_diagonal);
+    }
+
+    /// v* = v + Δt g, then the viscosity substeps.
+    pub(super) fn encode_predict_velocity(&self, enc: &mut wgpu::CommandEncoder, substeps: u32) {
+        {
+            let mut pass = self.begin_pass(enc, "wgsph.advect.predict", "v* and viscosity");
+            self.particles(&mut pass, &self.pipelines.advect.predict_gravity);
+            for k in 0..substeps {
+                let entry = if k % 2 == 0 {
+                    &self.pipelines.advect.viscosity_to_tmp
+                } else {
+                    &self.pipelines.advect.viscosity_to_star
+                };
+                self.particles(&mut pass, entry);
+            }
+        }
+        if substeps % 2 == 1 {
+            enc.copy_buffer_to_buffer(
+                &self.bufs.v_tmp,
+                0,
+                &self.bufs.v_star,
+                0,
+                VEC4 * self.n as u64,
+            );
+        }
+        let mut pass = self.begin_pass(enc, "wgsph.advect.contact", "v* and viscosity");
+        self.particles(&mut pass, &self.pipelines.advect.wall_contact);
+    }
+
+    /// `iterations` Jacobi iterations, then the passes that end a solve (they run only if
+    /// it ended in this batch).
+    pub(super) fn encode_batch(&self, enc: &mut wgpu::CommandEncoder, iterations: u32) {
+        let mut pass = self.begin_pass(enc, "wgsph.iisph.batch", "Jacobi and integrate");
+        for _ in 0..iterations {
+            self.samples(&mut pass, &self.pipelines.iisph.boundary_pressure);
+            self.particles(&mut pass, &self.pipelines.iisph.pressure_accel);
+            self.dispatch(&mut pass, &self.pipelines.iisph.jacobi, self.n, RED_WG, 0);
+            self.dispatch(&mut pass, &self.pipelines.iisph.reduce_error, 1, RED_WG, 0);
+        }
+        self.samples(&mut pass, &self.pipelines.iisph.boundary_pressure_final);
+        self.particles(&mut pass, &self.pipelines.iisph.pressure_accel_final);
+        self.particles(&mut pass, &self.pipelines.integrate.integrate);
+    }
+
+    /// Δt from the GPU's reduction of max|v + Δt_prev g| after the last sort.
+    pub(super) fn choose_dt(&self, dt_limit: f64) -> (f32, bool) {
+        let vmax = self.info.f(INFO_CFL_SPEED);
+        let pressure_mean = self.info.f(INFO_PRESSURE_MEAN);
+        crate::solver::choose_dt(
+            &self.time_settings,
+            &self.params,
+            vmax,
+            pressure_mean,
+            dt_limit,
+        )
+    }
+
+    /// Explicit viscosity substeps for a step of `dt` (as on the CPU).
+    pub(super) fn substeps(&self, dt: f32) -> u32 {
+        let nu = self.params.viscosity;
+        if nu == 0.0 {
+            return 0;
+        }
+        let dmax = self.info.f(INFO_VISC_RATE);
+        let limit = if dmax > 0.0 {
+            1.0 / (nu * dmax)
+        } else {
+            f32::INFINITY
+        };
+        (dt / limit).ceil().max(1.0) as u32
+    }
+
+    /// Predict and solve for a step of `dt`, integrating into x_new / v_new. `restore`
+    /// resets p to the step's starting pressures first (a retry). Returns the last `info`
+    /// and the number of round trips.
+    pub(super) fn solve(&mut self, dt: f32, restore: bool) -> Result<(Info, u32)> {
+        let substeps = self.substeps(dt);
+        let (eta, max_iterations) = crate::cpu::iisph::solve_bounds(&self.params, self.steps);
+        let mut uniform = StepUniform {
+            dt,
+            sub_dt: if substeps > 0 {
+                dt / substeps as f32
+            } else {
+                0.0
+            },
+            tiny: ISOLATED_DIAGONAL * self.diagonal_scale * dt * dt,
+            finish: 0,
+            inv_dt: 1.0 / dt,
+            eta,
+            _pad: [0; 2],
+        };
+        let max_it = max_iterations.max(1);
+        let first = self
+            .last_iterations
+            .max(self.params.min_iterations)
+            .clamp(1, max_it);
+        let mut issued = 0u32;
+        let mut trips = 0u32;
+        let mut enc = self.encoder("wgsph.solve");
+        if restore {
+            enc.copy_buffer_to_buffer(&self.bufs.p_start, 0, &self.bufs.p, 0, WORD * self.n as u64);
+        } else {
+            enc.copy_buffer_to_buffer(&self.bufs.p, 0, &self.bufs.p_start, 0, WORD * self.n as u64);
+        }
+        self.reset_solve_info();
+        if self.params.is_wcsph() {
+            // Local pressure: the state equation, then the final passes and the integration.
+            self.encode_predict_velocity(&mut enc, substeps);
+            uniform.finish = 1;
+            self.write_step(uniform);
+            {
+                let mut pass =
+                    self.begin_pass(&mut enc, "wgsph.wcsph", "state equation and integrate");
+                self.particles(&mut pass, &self.pipelines.advect.state_equation);
+                self.samples(&mut pass, &self.pipelines.iisph.boundary_pressure_final);
+                self.particles(&mut pass, &self.pipelines.iisph.pressure_accel_final);
+                self.particles(&mut pass, &self.pipelines.integrate.integrate);
+            }
+            let mut info = self.submit_and_read_info(enc)?;
+            // The error of a WCSPH step is the compression its state equation saw.
+            info.words[INFO_ERR_MEAN] = self.info.words[INFO_COMPRESSION_MEAN];
+            info.words[INFO_ERR_MAX] = self.info.words[INFO_COMPRESSION_MAX];
+            return Ok((info, 1));
+        }
+        self.encode_predict(&mut enc, substeps);
+        let mut batch = first;
+        loop {
+            let batch_now = batch.min(max_it - issued);
+            uniform.finish = (issued + batch_now >= max_it) as u32;
+            self.write_step(uniform);
+            self.encode_batch(&mut enc, batch_now);
+            issued += batch_now;
+            let info = self.submit_and_read_info(enc)?;
+            trips += 1;
+            if info.words[INFO_CONVERGED] != 0 || uniform.finish != 0 {
+                return Ok((info, trips));
+            }
+            batch = (first / 2).max(2);
+            enc = self.encoder("wgsph.solve");
+        }
+    }
+
+    /// Runs v*, source, a_ii and a solve of exactly the scene's iteration bounds for a step
+    /// of `dt` from the current state, without integrating it into the state; returns the
+    /// stage data in sorted order (for parity tests against `CpuIisph::probe_solve`).
+    pub fn probe_solve(&mut self, dt: f32) -> Result<StageData> {
+        let (info, _) = self.solve(dt, false)?;
+        let mut data = self.stage_data()?;
+        data.iterations = info.words[INFO_ITERATIONS];
+        // Leave the pressures as they were for a later step.
+        let mut enc = self.encoder("wgsph.probe_restore");
+        enc.copy_buffer_to_buffer(&self.bufs.p_start, 0, &self.bufs.p, 0, WORD * self.n as u64);
+        self.ctx.queue.submit([enc.finish()]);
+        Ok(data)
+    }
+}
+
+impl Solver for GpuIisph {
+    fn step(&mut self, dt_limit: f64) -> Result<StepStats> {
+        crate::solver::check_dt_limit(dt_limit)?;
+        let (mut dt, clamped) = self.choose_dt(dt_limit);
+        let dt_min = self.time_settings.dt_min as f32;
+        let spacing = self.params.spacing();
+        let mut retries = 0;
+        let mut trips = 0;
+        let info = loop {
+            let (info, t) = self.solve(dt, retries > 0)?;
+            trips += t;
+            let moved = info.f(INFO_NEW_SPEED) * dt;
+            let ok = moved.is_finite() && moved <= spacing;
+            if ok || dt <= dt_min || retries >= MAX_RETRIES {
+                break info;
+            }
+            retries += 1;
+            dt = (dt * 0.5).max(dt_min);
+        };
+        let bad = info.words[INFO_BAD];
+        if bad != u32::MAX {
+            let quantity = ["position", "velocity", "pressure", "density"][(bad & 3) as usize];
+            return Err(Error::Numerical {
+                step: self.steps + 1,
+                time: self.time,
+                message: format!(
+                    "particle {} got a non-finite {quantity} (Δt = {dt:.3e} s); the last good state is kept",
+                    bad >> 2
+                ),
+            });
+        }
+        // Commit: confine, sort and prepare the next step.
+        self.write_step(StepUniform {
+            dt,
+            ..Default::default()
+        });
+        self.reset_info();
+        self.set_gradient_scale(self.next_gradient_scale);
+        let mut enc = self.encoder("wgsph.commit");
+        {
+            let mut pass = self.begin_pass(&mut enc, "wgsph.integrate.confine", "confine");
+            self.particles(&mut pass, &self.pipelines.integrate.confine);
+        }
+        self.encode_prepare(&mut enc);
+        let after = self.submit_and_read_info(enc)?;
+        self.info = after;
+        self.next_gradient_scale = self.scale_after_commit();
+        let iterations = info.words[INFO_ITERATIONS];
+        self.last_iterations = iterations;
+        self.time = crate::solver::advance_time(self.time, dt, dt_limit);
+        self.steps += 1;
+        self.dt_prev = dt;
+        Ok(StepStats {
+            dt: dt as f64,
+            iterations,
+            density_error_mean: info.f(INFO_ERR_MEAN) as f64,
+            density_error_max: info.f(INFO_ERR_MAX) as f64,
+            max_speed: after.f(INFO_SPEED) as f64,
+            escaped: after.words[INFO_ESCAPED],
+            retries,
+            hit_iteration_cap: !self.params.is_wcsph() && info.words[INFO_CONVERGED] == 0,
+            clamped_at_dt_min: clamped,
+            round_trips: trips + 1,
+            compression_mean: after.f(INFO_COMPRESSION_MEAN) as f64,
+            compression_max: after.f(INFO_COMPRESSION_MAX) as f64,
+            wall_contacts: info.words[INFO_CONTACTS],
+            wall_overshoot: info.f(INFO_OVERSHOOT) as f64,
+        })
+    }
+
+    fn snapshot(&self) -> Result<Snapshot> {
+        let n = self.n as usize;
+        {
+            let n64 = n as u64;
+            let ids: Vec<u32> = self.read(&self.bufs.id, WORD * n64)?;
+            let x: Vec<[f32; 4]> = self.read(&self.bufs.x, VEC4 * n64)?;
+            let v: Vec<[f32; 4]> = self.read(&self.bufs.v, VEC4 * n64)?;
+            let rho: Vec<[f32; 2]> = self.read(&self.bufs.rho, VEC2 * n64)?;
+            let p: Vec<f32> = self.read(&self.bufs.p, WORD * n64)?;
+            let mut s = Snapshot {
+                positions: vec![Vec3::ZERO; n],
+                velocities: vec![Vec3::ZERO; n],
+                densities: vec![0.0; n],
+                pressures: vec![0.0; n],
+            };
+            for k in 0..n {
+                let i = ids[k] as usize;
+                s.positions[i] = Vec3::new(x[k][0], x[k][1], x[k][2]);
+                s.velocities[i] = Vec3::new(v[k][0], v[k][1], v[k][2]);
+                s.densities[i] = rho[k][0];
+                s.pressures[i] = p[k];
+            }
+            Ok(s)
+        }
+    }
+
+    fn state(&self) -> Result<SolverState> {
+        let s = self.snapshot()?;
+        Ok(SolverState {
+            time: self.time,
+            steps: self.steps,
+            dt_prev: self.dt_prev,
+            positions: s.positions,
+            velocities: s.velocities,
+            pressures: s.pressures,
+            gradient_scale: self.gradient_scale,
+        })
+    }
+
+    fn restore(&mut self, state: &SolverState) -> Result<()> {
+        let n = self.n as usize;
+        if state.positions.len() != n {
+            return Err(Error::Unsupported(format!(
+                "the saved state has {} particles, the scene {n}",
+                state.positions.len()
+            )));
+        }
+        let vec4s =
+            |v: &[Vec3]| -> Vec<[f32; 4]> { v.iter().map(|p| [p.x, p.y, p.z, 0.0]).collect() };
+        let q = &self.ctx.queue;
+        q.write_buffer(
+            &self.bufs.x_new,
+            0,
+            bytemuck::cast_slice(&vec4s(&state.positions)),
+        );
+        q.write_buffer(
+            &self.bufs.v_new,
+            0,
+            bytemuck::cast_slice(&vec4s(&state.velocities)),
+        );
+        q.write_buffer(&self.bufs.p_tmp, 0, bytemuck::cast_slice(&state.pressures));
+        let ids: Vec<u32> = (0..n as u32).collect();
+        q.write_buffer(&self.bufs.id_tmp, 0, bytemuck::cast_slice(&ids));
+        self.time = state.time;
+        self.steps = state.steps;
+        self.dt_prev = state.dt_prev;
+        self.write_step(StepUniform {
+            dt: self.dt_prev,
+            ..Default::default()
+        });
+        self.reset_info();
+        self.set_gradient_scale(state.gradient_scale);
+        let mut enc = self.encoder("wgsph.restore");
+        self.encode_prepare(&mut enc);
+        self.info = self.submit_and_read_info(enc)?;
+        self.next_gradient_scale = self.scale_after_commit();
+        Ok(())
+    }
+
+    fn time(&self) -> f64 {
+        self.time
+    }
+    fn steps(&self) -> u64 {
+        self.steps
+    }
+    fn fluid_count(&self) -> usize {
+        self.n as usize
+    }
+    fn boundary_count(&self) -> usize {
+        self.nb as usize
+    }
+    fn backend(&self) -> &'static str {
+        "gpu"
+    }
+    fn enable_profiling(&mut self) -> bool {
+        GpuIisph::enable_profiling(self)
+    }
+
+    fn stage_seconds(&self) -> Vec<(&'static str, f64)> {
+        self.profiler
+            .as_ref()
+            .map_or_else(Vec::new, |p| p.totals.borrow().clone())
+    }
+
+    fn round_trip_seconds(&self, trips: u32) -> Option<f64> {
+        GpuIisph::round_trip_seconds(self, trips).ok()
+    }
+}
