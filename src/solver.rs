@@ -124,6 +124,39 @@ pub struct SolverState {
     pub gradient_scale: f32,
 }
 
+impl SolverState {
+    /// Refuses a state whose particle count is not the scene's `n`.
+    pub fn check_count(&self, n: usize) -> Result<()> {
+        if self.positions.len() == n {
+            Ok(())
+        } else {
+            Err(crate::Error::Unsupported(format!(
+                "the saved state has {} particles, the scene {n}",
+                self.positions.len()
+            )))
+        }
+    }
+
+    /// The state of a solver at `time` after `steps`, from its snapshot.
+    pub fn from_snapshot(
+        snapshot: Snapshot,
+        time: f64,
+        steps: u64,
+        dt_prev: f32,
+        gradient_scale: f32,
+    ) -> SolverState {
+        SolverState {
+            time,
+            steps,
+            dt_prev,
+            positions: snapshot.positions,
+            velocities: snapshot.velocities,
+            pressures: snapshot.pressures,
+            gradient_scale,
+        }
+    }
+}
+
 /// The time step both paths take: fixed, or by CFL from `vmax` = max|v + Δt_prev g| (for
 /// WCSPH, λ d / (c + vmax): sound must not cross more than λ spacings per step), and for IISPH
 /// also at most λ_p d / √(2 p̄ / ρ0) from the mean pressure p̄ (`TimeSettings::pressure_cfl`),

@@ -170,26 +170,18 @@ impl Solver for CpuIisph {
     }
 
     fn state(&self) -> Result<SolverState> {
-        let s = self.snapshot()?;
-        Ok(SolverState {
-            time: self.time,
-            steps: self.steps,
-            dt_prev: self.dt_prev,
-            positions: s.positions,
-            velocities: s.velocities,
-            pressures: s.pressures,
-            gradient_scale: self.gradient_scale,
-        })
+        Ok(SolverState::from_snapshot(
+            self.snapshot()?,
+            self.time,
+            self.steps,
+            self.dt_prev,
+            self.gradient_scale,
+        ))
     }
 
     fn restore(&mut self, state: &SolverState) -> Result<()> {
         let n = self.x.len();
-        if state.positions.len() != n {
-            return Err(Error::Unsupported(format!(
-                "the saved state has {} particles, the scene {n}",
-                state.positions.len()
-            )));
-        }
+        state.check_count(n)?;
         self.x.clone_from(&state.positions);
         self.v.clone_from(&state.velocities);
         self.p.clone_from(&state.pressures);

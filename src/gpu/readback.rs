@@ -51,21 +51,6 @@ pub const INFO_SLOTS: [(&str, usize); 17] = [
     ("INFO_INTERIOR", INFO_INTERIOR),
 ];
 
-/// The per-submission uniform (twin of `StepUniform` in `common.wgsl`).
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Default, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
-pub struct StepUniform {
-    pub dt: f32,
-    pub sub_dt: f32,
-    pub tiny: f32,
-    pub finish: u32,
-    /// 1/Δt as the host rounds it (the wall contact multiplies by it on both paths).
-    pub inv_dt: f32,
-    /// η of this solve (`cpu::iisph::solve_bounds`: tighter for the first).
-    pub eta: f32,
-    pub _pad: [u32; 2],
-}
-
 /// What the host last read from `info`.
 #[derive(Clone, Copy, Debug, Default)]
 pub(super) struct Info {

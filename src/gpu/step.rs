@@ -383,26 +383,18 @@ impl Solver for GpuIisph {
     }
 
     fn state(&self) -> Result<SolverState> {
-        let s = self.snapshot()?;
-        Ok(SolverState {
-            time: self.time,
-            steps: self.steps,
-            dt_prev: self.dt_prev,
-            positions: s.positions,
-            velocities: s.velocities,
-            pressures: s.pressures,
-            gradient_scale: self.gradient_scale,
-        })
+        Ok(SolverState::from_snapshot(
+            self.snapshot()?,
+            self.time,
+            self.steps,
+            self.dt_prev,
+            self.gradient_scale,
+        ))
     }
 
     fn restore(&mut self, state: &SolverState) -> Result<()> {
         let n = self.n as usize;
-        if state.positions.len() != n {
-            return Err(Error::Unsupported(format!(
-                "the saved state has {} particles, the scene {n}",
-                state.positions.len()
-            )));
-        }
+        state.check_count(n)?;
         let vec4s =
             |v: &[Vec3]| -> Vec<[f32; 4]> { v.iter().map(|p| [p.x, p.y, p.z, 0.0]).collect() };
         let q = &self.ctx.queue;
