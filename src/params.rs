@@ -147,7 +147,8 @@ impl Params {
         2.0 * self.particle_radius
     }
 
-    /// The kernel the solver uses: the cubic spline with the lattice gradient correction.
+    /// The cubic spline with the lattice's gradient correction: the kernel of the first step
+    /// and of the constants derived from the ideal lattice (`diagonal_scale`).
     pub fn kernel(&self) -> CubicSpline {
         self.kernel_scaled(self.gradient_correction)
     }

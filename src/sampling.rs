@@ -26,8 +26,8 @@ pub const WALL_LAYERS: usize = 3;
 pub struct Sampled {
     pub fluid_positions: Vec<Vec3>,
     pub fluid_velocities: Vec<Vec3>,
-    /// The first solve's initial guess: hydrostatic for fluid at rest on a wall or obstacle,
-    /// 0 elsewhere (see `resting_pressure`).
+    /// The first solve's initial guess: hydrostatic for fluid at rest, walled in sideways and
+    /// standing on a wall or obstacle, 0 elsewhere (see `resting_pressure`).
     pub fluid_pressures: Vec<f32>,
     pub boundary_positions: Vec<Vec3>,
     /// Fluid particles dropped because they were seeded inside an obstacle.

@@ -35,12 +35,12 @@ impl CpuIisph {
     /// Σ of the interior particles' gradient moments (`kernel::gradient_moment`, over their
     /// fluid and wall neighbours, V = m/ρ0) and how many they are, summed in fixed chunks.
     /// Reads the wall lists before `ActiveBoundary::rebuild` renumbers them.
-    pub(super) fn gradient_moment(&self) -> (f64, u32) {
+    pub(super) fn gradient_moment(&mut self) -> (f64, u32) {
         let (x, xb, ff, fb, rho) = (&self.x, &self.xb, &self.ff, &self.fb, &self.rho);
         let rho0 = self.params.rest_density;
         let volume = self.params.particle_mass / rho0;
         let interior = crate::kernel::INTERIOR_DENSITY * rho0;
-        let chunks: Vec<(f64, u32)> = (0..x.len().div_ceil(ERROR_CHUNK))
+        (0..x.len().div_ceil(ERROR_CHUNK))
             .into_par_iter()
             .map(|c| {
                 let mut acc = (0.0f64, 0u32);
@@ -60,8 +60,10 @@ impl CpuIisph {
                 }
                 acc
             })
-            .collect();
-        chunks.iter().fold((0.0, 0), |a, b| (a.0 + b.0, a.1 + b.1))
+            .collect_into_vec(&mut self.moment_partial);
+        self.moment_partial
+            .iter()
+            .fold((0.0, 0), |a, b| (a.0 + b.0, a.1 + b.1))
     }
 
     /// Mean and max of max(ρ_i/ρ0 − 1, 0) over the fluid: the actual compression of the

@@ -71,6 +71,8 @@ pub struct CpuIisph {
     pub(super) p_start: Vec<f32>,
     /// Per-chunk (sum, max) of the density error, reused by every iteration.
     pub(super) partial: Vec<(f64, f32)>,
+    /// Per-chunk (Σ moment, interior count) of the gradient moment, reused every step.
+    pub(super) moment_partial: Vec<(f64, u32)>,
 
     /// Wall seconds spent per stage since construction (for `bench`).
     pub(super) timers: StageTimers,
@@ -152,6 +154,7 @@ impl CpuIisph {
             scratch_u: Vec::new(),
             p_start: Vec::new(),
             partial: Vec::new(),
+            moment_partial: Vec::new(),
             xb,
             psi: params.boundary_psi,
             bgrid,

@@ -36,14 +36,19 @@ impl CpuIisph {
 
     /// Δt from CFL (λ d / max|v + Δt g|, with the previous Δt), the pressure limit, the clamps
     /// and the caller's bound.
-    pub(super) fn choose_dt(&self, dt_limit: f64) -> (f32, bool) {
+    pub(super) fn choose_dt(&mut self, dt_limit: f64) -> (f32, bool) {
         let (dt_prev, g) = (self.dt_prev, self.params.gravity());
         let vmax = self
             .v
             .par_iter()
             .map(|&v| (v + dt_prev * g).length())
             .reduce(|| 0.0f32, f32::max);
-        let pressure_mean = self.mean_pressure();
+        // Only an IISPH step by CFL reads p̄ (the GPU skips the same reduction).
+        let pressure_mean = if self.params.is_wcsph() || self.time_settings.dt.is_some() {
+            0.0
+        } else {
+            self.mean_pressure()
+        };
         crate::solver::choose_dt(
             &self.time_settings,
             &self.params,

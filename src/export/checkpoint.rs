@@ -4,8 +4,9 @@
 //! Layout (little-endian): the magic `WGSPH-CK`, the format version (u32), the byte length of
 //! a JSON header (u64), the header, then positions, velocities (3 × f32 each) and pressures
 //! (f32) of every fluid particle in id order. Pressures are kept for the warm start and the
-//! kernel-gradient scale for the neighbour sums, so a resumed run continues bit for bit. A file with another magic, or of another version, is
-//! refused with a message that says which: it is never read as this layout.
+//! kernel-gradient scale for the neighbour sums, so a resumed run continues bit for bit. A
+//! file with another magic, or of another version, is refused with a message that says which:
+//! it is never read as this layout.
 
 use std::path::{Path, PathBuf};
 

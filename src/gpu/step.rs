@@ -131,7 +131,8 @@ impl GpuIisph {
         self.particles(&mut pass, &self.pipelines.advect.source_diagonal);
     }
 
-    /// v* = v + Δt g, then the viscosity substeps.
+    /// v* = v, the viscosity substeps, then gravity and the wall contact (as
+    /// `CpuIisph::predict_velocity`).
     pub(super) fn encode_predict_velocity(&self, enc: &mut wgpu::CommandEncoder, substeps: u32) {
         {
             let mut pass = self.begin_pass(enc, "wgsph.advect.predict", "v* and viscosity");
@@ -254,7 +255,12 @@ impl GpuIisph {
             return Ok((info, 1));
         }
         self.encode_predict(&mut enc, substeps);
+        // The first batch is as long as the last solve; later ones start at half that and
+        // double, so a long solve (the first of a run, 30× tighter) costs a few round trips
+        // rather than one per two iterations. A batch that runs past convergence changes
+        // nothing: every pass returns at once once the device has set the flag.
         let mut batch = first;
+        let mut next_batch = (first / 2).max(2);
         loop {
             let batch_now = batch.min(max_it - issued);
             uniform.finish = (issued + batch_now >= max_it) as u32;
@@ -266,12 +272,13 @@ impl GpuIisph {
             if info.words[INFO_CONVERGED] != 0 || uniform.finish != 0 {
                 return Ok((info, trips));
             }
-            batch = (first / 2).max(2);
+            batch = next_batch;
+            next_batch = next_batch.saturating_mul(2);
             enc = self.encoder("wgsph.solve");
         }
     }
 
-    /// Runs v*, source, a_ii and a solve of exactly the scene's iteration bounds for a step
+    /// Runs v*, source, a_ii and a solve within `solve_bounds`' η and cap for a step
     /// of `dt` from the current state, without integrating it into the state; returns the
     /// stage data in sorted order (for parity tests against `CpuIisph::probe_solve`).
     pub fn probe_solve(&mut self, dt: f32) -> Result<StageData> {
