@@ -152,6 +152,22 @@ fn block_around(p: Params, c: vec3<u32>) -> Block {
     return Block(lo, hi);
 }
 
+// How many rows of x-contiguous cells a block has: one per (y, z).
+fn block_rows(blk: Block) -> u32 {
+    let size = blk.hi - blk.lo + vec3<u32>(1u);
+    return size.y * size.z;
+}
+
+// The linear cells [first, last + 1) of a block's row, rows counted y fastest (z outermost, as
+// the CPU's neighbour lists).
+fn row_cells(p: Params, blk: Block, row: u32) -> vec2<u32> {
+    let ny = blk.hi.y - blk.lo.y + 1u;
+    let y = blk.lo.y + row % ny;
+    let z = blk.lo.z + row / ny;
+    return vec2<u32>(cell_linear(p, vec3<u32>(blk.lo.x, y, z)),
+                     cell_linear(p, vec3<u32>(blk.hi.x, y, z)) + 1u);
+}
+
 // Linear invocation index of a dispatch that may be split over x and y (more than 65,535
 // workgroups).
 fn invocation(wid: vec3<u32>, nwg: vec3<u32>, lid: vec3<u32>, size: u32) -> u32 {

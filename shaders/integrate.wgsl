@@ -1,7 +1,7 @@
 // Symplectic Euler into x_new / v_new (the sort's input), stopped at the wall planes, with
 // the checks the host reads before accepting the step: the largest new speed (displacement
 // bound) and the first non-finite value. Then, once the step is accepted, confinement to the
-// domain (a guard rail behind the wall contact).
+// domain (a guard rail behind the wall contact). The twin of `cpu/integrate.rs`.
 
 fn non_finite(f: f32) -> bool {
     return (bitcast<u32>(f) & 0x7f800000u) == 0x7f800000u;
@@ -49,7 +49,7 @@ fn integrate(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg
     if non_finite3(xn) { quantity = 0u; }
     else if non_finite3(vn) { quantity = 1u; }
     else if non_finite(p[i]) { quantity = 2u; }
-    else if non_finite(rho[i].x) { quantity = 3u; }
+    else if non_finite(rho[i]) { quantity = 3u; }
     if quantity < 4u { atomicMin(&info[INFO_BAD], (id[i] << 2u) | quantity); }
 }
 

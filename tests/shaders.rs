@@ -1,21 +1,27 @@
 //! Every composed shader parses and validates with naga, and each WGSL uniform struct has the
 //! size and member offsets of its Rust twin. Needs no adapter.
 
-use naga::valid::{Capabilities, ValidationFlags, Validator};
-use wgsph::gpu::shaders::{COMMON, FAMILIES};
+use naga::valid::{Capabilities, GlobalUse, ValidationFlags, Validator};
+use wgsph::gpu::shaders::{Access, Family, COMMON, FAMILIES, STORAGE_BUFFERS};
 
 fn parse(source: &str, name: &str) -> naga::Module {
     naga::front::wgsl::parse_str(source)
         .unwrap_or_else(|e| panic!("{name}: {}", e.emit_to_string(source)))
 }
 
+fn validate(family: &Family) -> (naga::Module, naga::valid::ModuleInfo, String) {
+    let source = family.source();
+    let module = parse(&source, family.name);
+    let info = Validator::new(ValidationFlags::all(), Capabilities::default())
+        .validate(&module)
+        .unwrap_or_else(|e| panic!("{}: {}", family.name, e.emit_to_string(&source)));
+    (module, info, source)
+}
+
 #[test]
 fn every_family_parses_and_validates() {
     for family in FAMILIES {
-        let module = parse(family.source, family.name);
-        Validator::new(ValidationFlags::all(), Capabilities::default())
-            .validate(&module)
-            .unwrap_or_else(|e| panic!("{}: {}", family.name, e.emit_to_string(family.source)));
+        let (module, _, _) = validate(&family);
         for entry in family.entry_points {
             assert!(
                 module.entry_points.iter().any(|e| e.name == *entry),
@@ -29,6 +35,73 @@ fn every_family_parses_and_validates() {
             "{}: the host must know every entry point",
             family.name
         );
+    }
+}
+
+/// Every binding a family declares is used by one of its entry points, and every read-write
+/// one is written by one (atomics excepted: WGSL allows them only read-write), so a family binds
+/// nothing it does not need and marks read-only everything it only reads.
+#[test]
+fn every_family_binds_what_it_uses_read_only_where_it_only_reads() {
+    let mut read_only = 0;
+    for family in FAMILIES {
+        let (module, info, _) = validate(&family);
+        for (handle, var) in module.global_variables.iter() {
+            let Some(binding) = &var.binding else {
+                continue;
+            };
+            let name = var.name.clone().unwrap_or_default();
+            let mut used = GlobalUse::empty();
+            for k in 0..module.entry_points.len() {
+                used |= info.get_entry_point(k)[handle];
+            }
+            assert!(
+                !used.is_empty(),
+                "{}: binds {name} (group {}, binding {}) but no entry point uses it",
+                family.name,
+                binding.group,
+                binding.binding
+            );
+            if binding.group != 0 {
+                continue;
+            }
+            let (declared, access) = family.bindings[binding.binding as usize];
+            assert_eq!(
+                declared, name,
+                "{}: binding {}",
+                family.name, binding.binding
+            );
+            let atomic = matches!(
+                &module.types[var.ty].inner,
+                naga::TypeInner::Array { base, .. } if matches!(module.types[*base].inner, naga::TypeInner::Atomic(_))
+            );
+            match access {
+                Access::ReadWrite if !atomic => assert!(
+                    used.contains(GlobalUse::WRITE),
+                    "{}: {name} is bound read-write but only read",
+                    family.name
+                ),
+                Access::Read => read_only += 1,
+                _ => {}
+            }
+        }
+    }
+    // The families together bind most of their storage read-only.
+    assert!(read_only >= 30, "{read_only} read-only bindings");
+}
+
+#[test]
+fn the_adapter_needs_as_many_storage_buffers_as_the_largest_family_binds() {
+    let most = FAMILIES.iter().map(|f| f.storage_buffers()).max().unwrap();
+    assert_eq!(STORAGE_BUFFERS, most);
+    assert_eq!(wgsph::gpu::context::STORAGE_BUFFERS, most);
+    for family in FAMILIES {
+        let storage = family
+            .bindings
+            .iter()
+            .filter(|(_, a)| *a != Access::Uniform)
+            .count() as u32;
+        assert_eq!(family.storage_buffers(), storage, "{}", family.name);
     }
 }
 

@@ -7,7 +7,8 @@
 //! extrapolation keeps the operator close to the fluid's own, so Jacobi stays stable.
 //!
 //! Only samples with a fluid neighbour ("active" samples) are handled; their set is rebuilt
-//! each step from the fluid→boundary lists.
+//! each step from the fluid→boundary lists. The GPU twin is `gpu/boundary.rs` with
+//! `shaders/boundary.wgsl` (over every sample).
 
 use glam::Vec3;
 use rayon::prelude::*;

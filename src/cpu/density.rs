@@ -1,6 +1,6 @@
 //! The density stage: ρ_i = m (W(0) + Σ_j W_ij) + Ψ Σ_b W_ib from the list build's sums, the
 //! gradient moment that sets the next lists' kernel-gradient scale, and the actual compression
-//! of the state. The GPU twin is `shaders/density.wgsl`.
+//! of the state. The GPU twin is `gpu/density.rs` with `shaders/density.wgsl`.
 
 use rayon::prelude::*;
 

@@ -1,5 +1,6 @@
 //! The integrate stage: symplectic Euler stopped at the wall planes, the non-finite check and
-//! the guard rail that puts an escaped particle back. The GPU twin is `integrate.wgsl`.
+//! the guard rail that puts an escaped particle back. The GPU twin is `gpu/integrate.rs` with
+//! `shaders/integrate.wgsl`.
 
 use glam::Vec3;
 use rayon::prelude::*;

@@ -1,6 +1,7 @@
 //! The Jacobi stage: relaxed Jacobi on A p = s with p ≥ 0, its stopping rule and the pressure
 //! acceleration (and WCSPH's state equation, which replaces the solve). The GPU twin is
-//! `iisph.wgsl`; the wall pressures it updates before every (Ap) are `boundary.rs`'s.
+//! `gpu/jacobi.rs` with `shaders/jacobi.wgsl`; the wall pressures it updates before every (Ap)
+//! are `boundary.rs`'s.
 
 use glam::Vec3;
 use rayon::prelude::*;

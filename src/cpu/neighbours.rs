@@ -1,6 +1,7 @@
 //! Neighbour lists in CSR form, built once per step from the grid and reused by every Jacobi
 //! iteration. A particle's neighbours appear in sorted-slot order, which is (cell, id) order:
-//! the order of every sum is fixed.
+//! the order of every sum is fixed. The GPU twin is `gpu/neighbours.rs` with
+//! `shaders/neighbours.wgsl`, which walks the cells instead of storing lists.
 
 use glam::Vec3;
 use rayon::prelude::*;

@@ -1,6 +1,6 @@
 //! The predict stage: v* from the viscosity (explicit substeps within its stability bound),
-//! gravity and the wall contact. The GPU twin is `advect.wgsl`'s `predict_gravity`,
-//! `viscosity_to_*` and `wall_contact`.
+//! gravity and the wall contact. The GPU twin is `gpu/predict.rs` with
+//! `shaders/predict.wgsl`.
 
 use glam::Vec3;
 use rayon::prelude::*;

@@ -1,5 +1,5 @@
 //! The source and diagonal stage: s_i and a_ii of the PPE for a step's v*. The GPU twin is
-//! `advect.wgsl`'s `source_diagonal`.
+//! `gpu/source.rs` with `shaders/source.wgsl`.
 
 use glam::Vec3;
 use rayon::prelude::*;

@@ -7,8 +7,8 @@ use serde::Serialize;
 
 use crate::error::{Error, Result};
 
-/// Storage buffers the solver binds in one stage.
-pub const STORAGE_BUFFERS: u32 = 22;
+/// Storage buffers the solver binds in one stage: the most any one family binds.
+pub use super::shaders::STORAGE_BUFFERS;
 
 /// Which adapter a run used, as `summary.json` reports it.
 #[derive(Clone, Debug, PartialEq, Eq, Serialize, serde::Deserialize)]

@@ -1,6 +1,6 @@
-//! The device data of one scene, kept apart from the kernels (`shaders::Pipelines`): every
-//! buffer named as in `bindings.wgsl`, the bind groups over them, the scan's levels, the
-//! per-submission uniform, and the check that the scene fits the adapter's bindings.
+//! The device data of one scene, kept apart from the kernels (`shaders::Kernels`): every
+//! buffer, named as the WGSL binds it, the scan's levels, the per-submission uniform, and the
+//! check that the scene fits the adapter's bindings.
 
 use glam::Vec3;
 use wgpu::util::DeviceExt;
@@ -38,10 +38,11 @@ pub struct ScanLevel {
     pub _pad: u32,
 }
 
-/// The device buffers, named as in `bindings.wgsl`.
-pub(super) struct Buffers {
+/// The device buffers, each named as the WGSL binds it (`wgsl_type` gives its type there).
+/// Fluid arrays are in the grid's (cell, id) order unless named otherwise.
+pub(crate) struct Buffers {
     pub(super) params: wgpu::Buffer,
-    pub(super) step: wgpu::Buffer,
+    pub(super) step_u: wgpu::Buffer,
     pub(super) x: wgpu::Buffer,
     pub(super) v: wgpu::Buffer,
     pub(super) x_new: wgpu::Buffer,
@@ -52,6 +53,7 @@ pub(super) struct Buffers {
     pub(super) id: wgpu::Buffer,
     pub(super) id_tmp: wgpu::Buffer,
     pub(super) rho: wgpu::Buffer,
+    pub(super) grad_moment: wgpu::Buffer,
     pub(super) v_star: wgpu::Buffer,
     pub(super) v_tmp: wgpu::Buffer,
     pub(super) grad_sum: wgpu::Buffer,
@@ -69,20 +71,57 @@ pub(super) struct Buffers {
     pub(super) info_readback: wgpu::Buffer,
 }
 
+/// The WGSL type of each bound buffer, by its name in `Buffers` and in the shaders.
+pub(crate) fn wgsl_type(name: &str) -> Option<&'static str> {
+    Some(match name {
+        "params" => "Params",
+        "step_u" => "StepUniform",
+        // The current state, sorted.
+        "x" | "v" => "array<vec4<f32>>",
+        "p" => "array<f32>",
+        "id" => "array<u32>",
+        // The integration's output in the previous order, which the sort reads.
+        "x_new" | "v_new" => "array<vec4<f32>>",
+        "p_tmp" => "array<f32>",
+        "id_tmp" => "array<u32>",
+        "rho" => "array<f32>",
+        // An interior particle's gradient moment (0 for the others), for the gradient scale.
+        "grad_moment" => "array<f32>",
+        // v* and the other half of the viscosity substeps' ping-pong.
+        "v_star" | "v_tmp" => "array<vec4<f32>>",
+        // G_i + B_i.
+        "grad_sum" => "array<vec4<f32>>",
+        // (s_i, a_ii).
+        "sa" => "array<vec2<f32>>",
+        "a_p" => "array<vec4<f32>>",
+        // Per-workgroup (sum, max) of a reduction.
+        "partials" => "array<vec2<f32>>",
+        "cell_count" => "array<atomic<u32>>",
+        // Region 0: cell_start (cells + 1 entries); then the scan's block sums, level by level.
+        "scan" => "array<u32>",
+        // Sorted slot → index in the previous order.
+        "order" => "array<u32>",
+        // Boundary samples sorted in their own grid (static), its cell starts, and per sample
+        // (Σ_f W_bf, Σ_f ρ_f g·(x_b − x_f) W_bf, p_b, unused).
+        "b_x" => "array<vec4<f32>>",
+        "b_start" => "array<u32>",
+        "b_state" => "array<vec4<f32>>",
+        "info" => "array<atomic<u32>>",
+        _ => return None,
+    })
+}
+
 /// Bytes of one f32 vec4 / vec2 / scalar.
 pub(super) const VEC4: u64 = 16;
 pub(super) const VEC2: u64 = 8;
 pub(super) const WORD: u64 = 4;
 
-/// The buffers, the bind groups and the scan's levels of one scene, and the layout every
-/// pipeline is built against.
+/// The buffers and the scan's levels of one scene (each family's bind group over them is
+/// made by its kernels, `shaders::Kernels::bind_groups`).
 pub(super) struct GpuData {
     pub(super) bufs: Buffers,
-    pub(super) group0: wgpu::BindGroup,
-    pub(super) group1: wgpu::BindGroup,
     pub(super) level_stride: u32,
     pub(super) levels: Vec<ScanLevel>,
-    pub(super) pipeline_layout: wgpu::PipelineLayout,
 }
 
 impl GpuData {
@@ -158,7 +197,7 @@ impl GpuData {
                 contents: bytemuck::bytes_of(&params),
                 usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
             }),
-            step: device.create_buffer(&wgpu::BufferDescriptor {
+            step_u: device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some("wgsph.step"),
                 size: std::mem::size_of::<StepUniform>() as u64,
                 usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
@@ -183,7 +222,8 @@ impl GpuData {
             p_start: empty("wgsph.p_start", WORD * n64),
             id: empty("wgsph.id", WORD * n64),
             id_tmp: init("wgsph.id_tmp", bytemuck::cast_slice(&ids)),
-            rho: empty("wgsph.rho", VEC2 * n64),
+            rho: empty("wgsph.rho", WORD * n64),
+            grad_moment: empty("wgsph.grad_moment", WORD * n64),
             v_star: empty("wgsph.v_star", VEC4 * n64),
             v_tmp: empty("wgsph.v_tmp", if viscous { VEC4 * n64 } else { 16 }),
             grad_sum: empty("wgsph.grad_sum", VEC4 * n64),
@@ -210,101 +250,10 @@ impl GpuData {
             }),
         };
 
-        let uniform = |binding: u32, dynamic: bool| wgpu::BindGroupLayoutEntry {
-            binding,
-            visibility: wgpu::ShaderStages::COMPUTE,
-            ty: wgpu::BindingType::Buffer {
-                ty: wgpu::BufferBindingType::Uniform,
-                has_dynamic_offset: dynamic,
-                min_binding_size: None,
-            },
-            count: None,
-        };
-        let mut entries = vec![uniform(0, false), uniform(1, false)];
-        for binding in 2..2 + super::context::STORAGE_BUFFERS {
-            entries.push(wgpu::BindGroupLayoutEntry {
-                binding,
-                visibility: wgpu::ShaderStages::COMPUTE,
-                ty: wgpu::BindingType::Buffer {
-                    ty: wgpu::BufferBindingType::Storage { read_only: false },
-                    has_dynamic_offset: false,
-                    min_binding_size: None,
-                },
-                count: None,
-            });
-        }
-        let layout0 = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("wgsph.layout.state"),
-            entries: &entries,
-        });
-        let layout1 = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("wgsph.layout.scan_level"),
-            entries: &[uniform(0, true)],
-        });
-        let b = &bufs;
-        let order: [&wgpu::Buffer; 24] = [
-            &b.params,
-            &b.step,
-            &b.x,
-            &b.v,
-            &b.x_new,
-            &b.v_new,
-            &b.p,
-            &b.p_tmp,
-            &b.id,
-            &b.id_tmp,
-            &b.rho,
-            &b.v_star,
-            &b.v_tmp,
-            &b.grad_sum,
-            &b.sa,
-            &b.a_p,
-            &b.partials,
-            &b.cell_count,
-            &b.scan,
-            &b.order,
-            &b.b_x,
-            &b.b_start,
-            &b.b_state,
-            &b.info,
-        ];
-        let group_entries: Vec<wgpu::BindGroupEntry> = order
-            .iter()
-            .enumerate()
-            .map(|(k, buf)| wgpu::BindGroupEntry {
-                binding: k as u32,
-                resource: buf.as_entire_binding(),
-            })
-            .collect();
-        let group0 = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("wgsph.group.state"),
-            layout: &layout0,
-            entries: &group_entries,
-        });
-        let group1 = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("wgsph.group.scan_level"),
-            layout: &layout1,
-            entries: &[wgpu::BindGroupEntry {
-                binding: 0,
-                resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
-                    buffer: &bufs.levels,
-                    offset: 0,
-                    size: Some(std::num::NonZeroU64::new(16).unwrap()),
-                }),
-            }],
-        });
-        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("wgsph.pipeline_layout"),
-            bind_group_layouts: &[Some(&layout0), Some(&layout1)],
-            immediate_size: 0,
-        });
         GpuData {
             bufs,
-            group0,
-            group1,
             level_stride,
             levels,
-            pipeline_layout,
         }
     }
 }

@@ -1,6 +1,7 @@
 //! The GPU IISPH solver: its state, construction and dispatch helpers. The device data is in
-//! `data.rs` (buffers, bind groups, the uniforms), the kernels in `shaders.rs` (one typed
-//! pipeline struct per WGSL family), the step in `step.rs`, what comes back in `readback.rs`.
+//! `data.rs` (buffers, the uniforms), each stage's kernels and their recording in
+//! `gpu/<stage>.rs` (one typed kernel struct per WGSL family, `shaders.rs` for how families
+//! compose), the step in `step.rs`, what comes back in `readback.rs`.
 //!
 //! One step is two kinds of submission:
 //! - **solve batches**: the first carries v*, the source and a_ii; each carries a batch of
@@ -51,11 +52,10 @@ pub struct GpuIisph {
     pub(super) cells: u32,
     pub(super) workgroup: u32,
     pub(super) bufs: Buffers,
-    pub(super) group0: wgpu::BindGroup,
-    pub(super) group1: wgpu::BindGroup,
     pub(super) level_stride: u32,
     pub(super) levels: Vec<ScanLevel>,
-    pub(super) pipelines: shaders::Pipelines,
+    pub(super) kernels: shaders::Kernels,
+    pub(super) groups: shaders::BindGroups,
     pub(super) info: Info,
     /// Iterations of the previous solve: the size of the next first batch.
     pub(super) last_iterations: u32,
@@ -93,14 +93,11 @@ impl GpuIisph {
         )?;
         let GpuData {
             bufs,
-            group0,
-            group1,
             level_stride,
             levels,
-            pipeline_layout,
         } = GpuData::new(&ctx, &params, sampled);
-        let device = &ctx.device;
-        let pipelines = shaders::Pipelines::new(device, &pipeline_layout, workgroup);
+        let kernels = shaders::Kernels::new(&ctx.device, workgroup);
+        let groups = kernels.bind_groups(&ctx.device, &bufs);
 
         let diagonal_scale = params.diagonal_scale();
         let dt_prev = time_settings.dt.unwrap_or(time_settings.dt_max) as f32;
@@ -119,11 +116,10 @@ impl GpuIisph {
             cells,
             workgroup,
             bufs,
-            group0,
-            group1,
             level_stride,
             levels,
-            pipelines,
+            kernels,
+            groups,
             info: Info::default(),
             last_iterations: 0,
             profiler: None,
@@ -163,18 +159,19 @@ impl GpuIisph {
     pub(super) fn write_step(&self, s: StepUniform) {
         self.ctx
             .queue
-            .write_buffer(&self.bufs.step, 0, bytemuck::bytes_of(&s));
+            .write_buffer(&self.bufs.step_u, 0, bytemuck::bytes_of(&s));
     }
 
-    /// Records one dispatch of `threads` invocations in workgroups of `size`, split over y
-    /// when there are more workgroups than one dimension allows.
+    /// Records one dispatch of `pipeline` over `threads` invocations in workgroups of
+    /// `size`, with its family's bind group, split over y when there are more workgroups than
+    /// one dimension allows.
     pub(super) fn dispatch(
         &self,
         pass: &mut wgpu::ComputePass<'_>,
+        group: &wgpu::BindGroup,
         pipeline: &wgpu::ComputePipeline,
         threads: u32,
         size: u32,
-        level: usize,
     ) {
         let groups = threads.div_ceil(size).max(1);
         let max = self.ctx.limits.max_compute_workgroups_per_dimension;
@@ -184,25 +181,48 @@ impl GpuIisph {
             (max, groups.div_ceil(max))
         };
         pass.set_pipeline(pipeline);
-        pass.set_bind_group(0, &self.group0, &[]);
-        pass.set_bind_group(1, &self.group1, &[level as u32 * self.level_stride]);
+        pass.set_bind_group(0, group, &[]);
         pass.dispatch_workgroups(gx, gy, 1);
     }
 
+    /// One invocation per fluid particle.
     pub(super) fn particles(
         &self,
         pass: &mut wgpu::ComputePass<'_>,
+        group: &wgpu::BindGroup,
         pipeline: &wgpu::ComputePipeline,
     ) {
-        self.dispatch(pass, pipeline, self.n, self.workgroup, 0);
+        self.dispatch(pass, group, pipeline, self.n, self.workgroup);
     }
 
+    /// One invocation per wall sample.
     pub(super) fn samples(
         &self,
         pass: &mut wgpu::ComputePass<'_>,
+        group: &wgpu::BindGroup,
         pipeline: &wgpu::ComputePipeline,
     ) {
-        self.dispatch(pass, pipeline, self.nb, self.workgroup, 0);
+        self.dispatch(pass, group, pipeline, self.nb, self.workgroup);
+    }
+
+    /// The first half of a reduction over the fluid: one partial per `RED_WG` particles.
+    pub(super) fn reduction(
+        &self,
+        pass: &mut wgpu::ComputePass<'_>,
+        group: &wgpu::BindGroup,
+        pipeline: &wgpu::ComputePipeline,
+    ) {
+        self.dispatch(pass, group, pipeline, self.n, RED_WG);
+    }
+
+    /// The second half: one workgroup folds the partials in a fixed order.
+    pub(super) fn fold(
+        &self,
+        pass: &mut wgpu::ComputePass<'_>,
+        group: &wgpu::BindGroup,
+        pipeline: &wgpu::ComputePipeline,
+    ) {
+        self.dispatch(pass, group, pipeline, 1, RED_WG);
     }
 }
 

@@ -8,5 +8,15 @@ mod readback;
 pub mod shaders;
 mod step;
 
+// The stages, each with its WGSL family (`shaders/<stage>.wgsl`), in the order of a step.
+pub mod boundary;
+pub mod density;
+pub mod integrate;
+pub mod jacobi;
+pub mod neighbours;
+pub mod predict;
+pub mod reduce;
+pub mod source;
+
 pub use context::{AdapterInfo, GpuContext};
 pub use iisph::GpuIisph;

@@ -1,169 +1,334 @@
-//! The WGSL modules, each a family file composed after the shared `common.wgsl`, the one
-//! bind-group declaration `bindings.wgsl` and, where a family reduces, `reduce.wgsl`.
+//! The WGSL families and how each becomes pipelines. A family is one stage's shader file (named
+//! as the stage's `cpu/<stage>.rs` and `gpu/<stage>.rs`) with the helper files it needs, its
+//! entry points, and the buffers it binds, each marked uniform, read-only or read-write. The
+//! binding declarations of its WGSL and its bind-group layout are both generated from that one
+//! list, so they cannot disagree, and `tests/shaders.rs` checks with naga that every binding
+//! is used and that every read-write one is written. The families themselves are declared
+//! with `family!` beside their host code in `gpu/<stage>.rs`.
 
-/// A compute shader family and its composed source.
+use super::data::Buffers;
+
+/// How a family binds a buffer.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Access {
+    Uniform,
+    /// Read-only storage.
+    Read,
+    /// Read-write storage (atomics are always read-write in WGSL).
+    ReadWrite,
+}
+
+/// A compute shader family: what composes its source, what it binds, its entry points.
 #[derive(Clone, Copy, Debug)]
 pub struct Family {
     pub name: &'static str,
-    pub source: &'static str,
+    /// The family's own files (helpers first), composed after `common.wgsl` and the bindings.
+    pub body: &'static str,
+    /// Group 0, in binding order: each buffer's name (as in `Buffers` and the WGSL) and access.
+    pub bindings: &'static [(&'static str, Access)],
+    /// Whether group 1 holds the scan's level uniform (with a dynamic offset).
+    pub scan_levels: bool,
     pub entry_points: &'static [&'static str],
 }
 
-/// Declares a family: its composed source (`Family`) and the struct of its pipelines, one
-/// field per entry point with the entry point's name, so a mistyped entry point is a compile
-/// error on the host and a failing naga test (`tests/shaders.rs`) against the WGSL.
+impl Family {
+    /// The composed WGSL: the shared definitions, the generated bindings, the family's files.
+    pub fn source(&self) -> String {
+        format!("{COMMON}\n{}\n{}", self.declarations(), self.body)
+    }
+
+    /// The WGSL declarations of the family's bindings.
+    pub fn declarations(&self) -> String {
+        let mut out = format!(
+            "// The `{}` family's bindings (generated, `gpu/shaders.rs`).\n",
+            self.name
+        );
+        for (k, &(name, access)) in self.bindings.iter().enumerate() {
+            let ty = super::data::wgsl_type(name)
+                .unwrap_or_else(|| panic!("family {}: no buffer named {name}", self.name));
+            let space = match access {
+                Access::Uniform => "uniform",
+                Access::Read => "storage, read",
+                Access::ReadWrite => "storage, read_write",
+            };
+            out += &format!("@group(0) @binding({k}) var<{space}> {name}: {ty};\n");
+        }
+        if self.scan_levels {
+            out += "@group(1) @binding(0) var<uniform> level: ScanLevel;\n";
+        }
+        out
+    }
+
+    /// How many storage buffers the family binds.
+    pub const fn storage_buffers(&self) -> u32 {
+        let mut count = 0;
+        let mut k = 0;
+        while k < self.bindings.len() {
+            if !matches!(self.bindings[k].1, Access::Uniform) {
+                count += 1;
+            }
+            k += 1;
+        }
+        count
+    }
+
+    /// The family's bind-group layout (group 0).
+    pub(crate) fn layout(&self, device: &wgpu::Device) -> wgpu::BindGroupLayout {
+        let entries: Vec<wgpu::BindGroupLayoutEntry> = self
+            .bindings
+            .iter()
+            .enumerate()
+            .map(|(k, &(_, access))| wgpu::BindGroupLayoutEntry {
+                binding: k as u32,
+                visibility: wgpu::ShaderStages::COMPUTE,
+                ty: wgpu::BindingType::Buffer {
+                    ty: match access {
+                        Access::Uniform => wgpu::BufferBindingType::Uniform,
+                        Access::Read => wgpu::BufferBindingType::Storage { read_only: true },
+                        Access::ReadWrite => wgpu::BufferBindingType::Storage { read_only: false },
+                    },
+                    has_dynamic_offset: false,
+                    min_binding_size: None,
+                },
+                count: None,
+            })
+            .collect();
+        device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some(&format!("wgsph.layout.{}", self.name)),
+            entries: &entries,
+        })
+    }
+
+    /// The family's bind group over `buffers`, given in binding order (the macro passes them
+    /// by field name, so a binding without a buffer does not compile).
+    pub(crate) fn bind_group(
+        &self,
+        device: &wgpu::Device,
+        layout: &wgpu::BindGroupLayout,
+        buffers: &[&wgpu::Buffer],
+    ) -> wgpu::BindGroup {
+        assert_eq!(buffers.len(), self.bindings.len());
+        let entries: Vec<wgpu::BindGroupEntry> = buffers
+            .iter()
+            .enumerate()
+            .map(|(k, buf)| wgpu::BindGroupEntry {
+                binding: k as u32,
+                resource: buf.as_entire_binding(),
+            })
+            .collect();
+        device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some(&format!("wgsph.group.{}", self.name)),
+            layout,
+            entries: &entries,
+        })
+    }
+
+    /// One pipeline per entry point, against this family's layout (and the scan's levels).
+    pub(crate) fn pipelines(
+        &self,
+        device: &wgpu::Device,
+        layout: &wgpu::BindGroupLayout,
+        levels: &wgpu::BindGroupLayout,
+        workgroup: u32,
+    ) -> Vec<wgpu::ComputePipeline> {
+        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some(&format!("wgsph.{}", self.name)),
+            source: wgpu::ShaderSource::Wgsl(self.source().into()),
+        });
+        let groups: Vec<Option<&wgpu::BindGroupLayout>> = if self.scan_levels {
+            vec![Some(layout), Some(levels)]
+        } else {
+            vec![Some(layout)]
+        };
+        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some(&format!("wgsph.pipeline_layout.{}", self.name)),
+            bind_group_layouts: &groups,
+            immediate_size: 0,
+        });
+        let constants = [("WG", workgroup as f64)];
+        self.entry_points
+            .iter()
+            .map(|entry| {
+                device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                    label: Some(&format!("wgsph.{}.{entry}", self.name)),
+                    layout: Some(&pipeline_layout),
+                    module: &module,
+                    entry_point: Some(entry),
+                    compilation_options: wgpu::PipelineCompilationOptions {
+                        constants: &constants,
+                        ..Default::default()
+                    },
+                    cache: None,
+                })
+            })
+            .collect()
+    }
+}
+
+/// Declares a family (`Family`) and the struct of its kernels: its bind-group layout and one
+/// pipeline field per entry point, named as the entry point, so a mistyped entry point is a
+/// compile error on the host and a failing naga test against the WGSL; a binding is a field
+/// of `Buffers`, so a mistyped one does not compile either.
 macro_rules! family {
-    ($konst:ident, $pipelines:ident, $name:literal, [$($file:literal),+], [$($entry:ident),* $(,)?]) => {
-        pub const $konst: Family = Family {
+    (
+        $(#[$doc:meta])*
+        $konst:ident, $kernels:ident, $name:literal,
+        files: [$($file:literal),+ $(,)?],
+        uniform: [$($uniform:ident),* $(,)?],
+        read: [$($read:ident),* $(,)?],
+        write: [$($write:ident),* $(,)?],
+        scan_levels: $levels:literal,
+        entries: [$($entry:ident),+ $(,)?] $(,)?
+    ) => {
+        $(#[$doc])*
+        pub const $konst: $crate::gpu::shaders::Family = $crate::gpu::shaders::Family {
             name: $name,
-            source: concat!(
-                include_str!("../../shaders/common.wgsl"),
-                "\n",
-                include_str!("../../shaders/bindings.wgsl"),
-                $("\n", include_str!(concat!("../../shaders/", $file)),)+
-            ),
-            entry_points: &[$(stringify!($entry)),*],
+            body: concat!($(include_str!(concat!("../../shaders/", $file)), "\n",)+),
+            bindings: &[
+                $((stringify!($uniform), $crate::gpu::shaders::Access::Uniform),)*
+                $((stringify!($read), $crate::gpu::shaders::Access::Read),)*
+                $((stringify!($write), $crate::gpu::shaders::Access::ReadWrite),)*
+            ],
+            scan_levels: $levels,
+            entry_points: &[$(stringify!($entry)),+],
         };
 
-        #[doc = concat!("The pipelines of the `", $name, "` family, one per entry point.")]
-        pub struct $pipelines {
-            $(pub $entry: wgpu::ComputePipeline,)*
+        #[doc = concat!("The kernels of the `", $name, "` family: its layout and one pipeline per entry point.")]
+        pub struct $kernels {
+            layout: wgpu::BindGroupLayout,
+            $(pub $entry: wgpu::ComputePipeline,)+
         }
 
-        impl $pipelines {
-            pub fn new(device: &wgpu::Device, layout: &wgpu::PipelineLayout, constants: &[(&str, f64)]) -> Self {
-                let module = create_module(device, &$konst);
+        impl $kernels {
+            pub(crate) fn new(device: &wgpu::Device, levels: &wgpu::BindGroupLayout, workgroup: u32) -> Self {
+                let layout = $konst.layout(device);
+                let mut pipelines = $konst.pipelines(device, &layout, levels, workgroup).into_iter();
                 Self {
-                    $($entry: create_pipeline(device, layout, &module, $name, stringify!($entry), constants),)*
+                    layout,
+                    $($entry: pipelines.next().unwrap(),)+
                 }
+            }
+
+            /// The family's bind group over the scene's buffers.
+            pub(crate) fn bind_group(&self, device: &wgpu::Device, b: &$crate::gpu::data::Buffers) -> wgpu::BindGroup {
+                $konst.bind_group(device, &self.layout, &[$(&b.$uniform,)* $(&b.$read,)* $(&b.$write,)*])
             }
         }
     };
 }
+pub(crate) use family;
 
-family!(
-    GRID,
-    GridPipelines,
-    "grid",
-    ["grid.wgsl"],
-    [count_cells, scatter, sort_cells, reorder]
-);
-family!(
-    SCAN,
-    ScanPipelines,
-    "scan",
-    ["scan.wgsl"],
-    [scan_counts, scan_level, scan_add]
-);
-family!(
-    DENSITY,
-    DensityPipelines,
-    "density",
-    ["reduce.wgsl", "density.wgsl"],
-    [
-        density,
-        boundary_weights,
-        viscosity_rate,
-        compression,
-        reduce_compression,
-        gradient_moment,
-        reduce_moment,
-        pressure_sum,
-        reduce_pressure,
-    ]
-);
-family!(
-    ADVECT,
-    AdvectPipelines,
-    "advect",
-    ["advect.wgsl"],
-    [
-        predict_gravity,
-        viscosity_to_tmp,
-        viscosity_to_star,
-        wall_contact,
-        source_diagonal,
-        state_equation,
-    ]
-);
-family!(
-    IISPH,
-    IisphPipelines,
-    "iisph",
-    ["reduce.wgsl", "iisph.wgsl"],
-    [
-        boundary_pressure,
-        pressure_accel,
-        jacobi,
-        reduce_error,
-        boundary_pressure_final,
-        pressure_accel_final,
-    ]
-);
-family!(
-    INTEGRATE,
-    IntegratePipelines,
-    "integrate",
-    ["integrate.wgsl"],
-    [integrate, confine]
-);
+use super::{boundary, density, integrate, jacobi, neighbours, predict, reduce, source};
 
-/// Every family's pipelines, built once per solver.
-pub struct Pipelines {
-    pub grid: GridPipelines,
-    pub scan: ScanPipelines,
-    pub density: DensityPipelines,
-    pub advect: AdvectPipelines,
-    pub iisph: IisphPipelines,
-    pub integrate: IntegratePipelines,
+/// Every family, in the order of a step.
+pub const FAMILIES: [Family; 8] = [
+    neighbours::NEIGHBOURS,
+    density::DENSITY,
+    boundary::BOUNDARY,
+    predict::PREDICT,
+    source::SOURCE,
+    jacobi::JACOBI,
+    integrate::INTEGRATE,
+    reduce::REDUCE,
+];
+
+/// The most storage buffers one family binds: what the adapter must allow per shader stage.
+pub const STORAGE_BUFFERS: u32 = {
+    let mut most = 0;
+    let mut k = 0;
+    while k < FAMILIES.len() {
+        let n = FAMILIES[k].storage_buffers();
+        if n > most {
+            most = n;
+        }
+        k += 1;
+    }
+    most
+};
+
+/// Every family's kernels and the scan levels' layout, built once per solver.
+pub struct Kernels {
+    pub neighbours: neighbours::NeighbourKernels,
+    pub density: density::DensityKernels,
+    pub boundary: boundary::BoundaryKernels,
+    pub predict: predict::PredictKernels,
+    pub source: source::SourceKernels,
+    pub jacobi: jacobi::JacobiKernels,
+    pub integrate: integrate::IntegrateKernels,
+    pub reduce: reduce::ReduceKernels,
+    levels: wgpu::BindGroupLayout,
 }
 
-impl Pipelines {
+/// Each family's bind group over one scene's buffers, and the scan levels' group.
+pub struct BindGroups {
+    pub neighbours: wgpu::BindGroup,
+    pub density: wgpu::BindGroup,
+    pub boundary: wgpu::BindGroup,
+    pub predict: wgpu::BindGroup,
+    pub source: wgpu::BindGroup,
+    pub jacobi: wgpu::BindGroup,
+    pub integrate: wgpu::BindGroup,
+    pub reduce: wgpu::BindGroup,
+    pub levels: wgpu::BindGroup,
+}
+
+impl Kernels {
     /// Compiles every family with the particle passes' workgroup size `workgroup` (the WGSL
     /// `override WG`).
-    pub fn new(device: &wgpu::Device, layout: &wgpu::PipelineLayout, workgroup: u32) -> Self {
-        let constants = [("WG", workgroup as f64)];
-        Pipelines {
-            grid: GridPipelines::new(device, layout, &constants),
-            scan: ScanPipelines::new(device, layout, &constants),
-            density: DensityPipelines::new(device, layout, &constants),
-            advect: AdvectPipelines::new(device, layout, &constants),
-            iisph: IisphPipelines::new(device, layout, &constants),
-            integrate: IntegratePipelines::new(device, layout, &constants),
+    pub fn new(device: &wgpu::Device, workgroup: u32) -> Self {
+        let levels = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("wgsph.layout.scan_level"),
+            entries: &[wgpu::BindGroupLayoutEntry {
+                binding: 0,
+                visibility: wgpu::ShaderStages::COMPUTE,
+                ty: wgpu::BindingType::Buffer {
+                    ty: wgpu::BufferBindingType::Uniform,
+                    has_dynamic_offset: true,
+                    min_binding_size: None,
+                },
+                count: None,
+            }],
+        });
+        let (l, wg) = (&levels, workgroup);
+        Kernels {
+            neighbours: neighbours::NeighbourKernels::new(device, l, wg),
+            density: density::DensityKernels::new(device, l, wg),
+            boundary: boundary::BoundaryKernels::new(device, l, wg),
+            predict: predict::PredictKernels::new(device, l, wg),
+            source: source::SourceKernels::new(device, l, wg),
+            jacobi: jacobi::JacobiKernels::new(device, l, wg),
+            integrate: integrate::IntegrateKernels::new(device, l, wg),
+            reduce: reduce::ReduceKernels::new(device, l, wg),
+            levels,
+        }
+    }
+
+    /// The bind groups of every family over `bufs`.
+    pub(crate) fn bind_groups(&self, device: &wgpu::Device, bufs: &Buffers) -> BindGroups {
+        BindGroups {
+            neighbours: self.neighbours.bind_group(device, bufs),
+            density: self.density.bind_group(device, bufs),
+            boundary: self.boundary.bind_group(device, bufs),
+            predict: self.predict.bind_group(device, bufs),
+            source: self.source.bind_group(device, bufs),
+            jacobi: self.jacobi.bind_group(device, bufs),
+            integrate: self.integrate.bind_group(device, bufs),
+            reduce: self.reduce.bind_group(device, bufs),
+            levels: device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("wgsph.group.scan_level"),
+                layout: &self.levels,
+                entries: &[wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
+                        buffer: &bufs.levels,
+                        offset: 0,
+                        size: Some(std::num::NonZeroU64::new(16).unwrap()),
+                    }),
+                }],
+            }),
         }
     }
 }
-
-fn create_module(device: &wgpu::Device, family: &Family) -> wgpu::ShaderModule {
-    device.create_shader_module(wgpu::ShaderModuleDescriptor {
-        label: Some(&format!("wgsph.{}", family.name)),
-        source: wgpu::ShaderSource::Wgsl(family.source.into()),
-    })
-}
-
-fn create_pipeline(
-    device: &wgpu::Device,
-    layout: &wgpu::PipelineLayout,
-    module: &wgpu::ShaderModule,
-    family: &str,
-    entry: &str,
-    constants: &[(&str, f64)],
-) -> wgpu::ComputePipeline {
-    device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-        label: Some(&format!("wgsph.{family}.{entry}")),
-        layout: Some(layout),
-        module,
-        entry_point: Some(entry),
-        compilation_options: wgpu::PipelineCompilationOptions {
-            constants,
-            ..Default::default()
-        },
-        cache: None,
-    })
-}
-
-/// Every family, in the order of a step.
-pub const FAMILIES: [Family; 6] = [GRID, SCAN, DENSITY, ADVECT, IISPH, INTEGRATE];
 
 /// The shared definitions alone (no bindings), for validation and layout tests.
 pub const COMMON: &str = include_str!("../../shaders/common.wgsl");

@@ -1,12 +1,13 @@
-//! The GPU step, recorded in the CPU path's order: the commit's sort, density and bounds
-//! (`encode_prepare`), v* (`encode_predict_velocity`), s_i and a_ii (`encode_predict`), the
-//! Jacobi batches with the final a^p and the integration (`encode_batch`), and the host's
-//! choices between them (Δt, the viscosity substeps, the batch sizes, the gradient scale).
+//! The GPU step, recorded in the CPU path's order from the stages in `gpu/<stage>.rs`: the
+//! commit's sort, density and bounds (`encode_prepare`), v*, the warm start, s_i and a_ii
+//! (`encode_predict`), the Jacobi batches with the final a^p and the integration
+//! (`encode_batch`), and the host's choices between them (Δt, the viscosity substeps, the
+//! batch sizes, the gradient scale).
 
 use glam::Vec3;
 
-use super::data::{StepUniform, VEC2, VEC4, WORD};
-use super::iisph::{GpuIisph, RED_WG};
+use super::data::{StepUniform, VEC4, WORD};
+use super::iisph::GpuIisph;
 use super::readback::*;
 use crate::cpu::iisph::{ISOLATED_DIAGONAL, MAX_RETRIES};
 use crate::error::{Error, Result};
@@ -33,145 +34,27 @@ impl GpuIisph {
             .write_buffer(&self.bufs.params, 0, bytemuck::bytes_of(&self.params));
     }
 
-    /// Sort (from x_new, v_new, p_tmp, id_tmp into the sorted state), density, the boundary
-    /// samples' sums and the viscosity bound.
+    /// The state a step starts from: the sort, density with its sums, the wall samples' sums,
+    /// the viscosity bound and the mean pressure the next Δt needs.
     pub(super) fn encode_prepare(&self, enc: &mut wgpu::CommandEncoder) {
-        enc.clear_buffer(&self.bufs.cell_count, 0, None);
-        {
-            let mut pass = self.begin_pass(enc, "wgsph.grid.count_scan", "sort");
-            self.particles(&mut pass, &self.pipelines.grid.count_cells);
-            for (k, level) in self.levels.iter().enumerate() {
-                let scan = &self.pipelines.scan;
-                let entry = if k == 0 {
-                    &scan.scan_counts
-                } else {
-                    &scan.scan_level
-                };
-                self.dispatch(&mut pass, entry, level.count, RED_WG, k);
-            }
-            for k in (0..self.levels.len() - 1).rev() {
-                self.dispatch(
-                    &mut pass,
-                    &self.pipelines.scan.scan_add,
-                    self.levels[k].count,
-                    RED_WG,
-                    k,
-                );
-            }
-        }
-        enc.clear_buffer(&self.bufs.cell_count, 0, None);
-        let mut pass = self.begin_pass(enc, "wgsph.grid.sort", "sort");
-        self.particles(&mut pass, &self.pipelines.grid.scatter);
-        self.dispatch(
-            &mut pass,
-            &self.pipelines.grid.sort_cells,
-            self.cells,
-            self.workgroup,
-            0,
-        );
-        self.particles(&mut pass, &self.pipelines.grid.reorder);
-        drop(pass);
+        self.encode_sort(enc);
         let mut pass = self.begin_pass(enc, "wgsph.density", "density, wall sums, bounds");
-        self.particles(&mut pass, &self.pipelines.density.density);
-        // The moments `density` left in rho.y, before `viscosity_rate` overwrites them.
-        self.dispatch(
-            &mut pass,
-            &self.pipelines.density.gradient_moment,
-            self.n,
-            RED_WG,
-            0,
-        );
-        self.dispatch(
-            &mut pass,
-            &self.pipelines.density.reduce_moment,
-            1,
-            RED_WG,
-            0,
-        );
-        self.samples(&mut pass, &self.pipelines.density.boundary_weights);
+        self.encode_density(&mut pass);
+        self.encode_boundary_weights(&mut pass);
         if self.params.viscosity > 0.0 {
-            self.particles(&mut pass, &self.pipelines.density.viscosity_rate);
+            self.encode_viscosity_rate(&mut pass);
         }
-        self.dispatch(
-            &mut pass,
-            &self.pipelines.density.compression,
-            self.n,
-            RED_WG,
-            0,
-        );
-        self.dispatch(
-            &mut pass,
-            &self.pipelines.density.reduce_compression,
-            1,
-            RED_WG,
-            0,
-        );
         if !self.params.is_wcsph() && self.time_settings.dt.is_none() {
-            self.dispatch(
-                &mut pass,
-                &self.pipelines.density.pressure_sum,
-                self.n,
-                RED_WG,
-                0,
-            );
-            self.dispatch(
-                &mut pass,
-                &self.pipelines.density.reduce_pressure,
-                1,
-                RED_WG,
-                0,
-            );
+            self.encode_mean_pressure(&mut pass);
         }
     }
 
-    /// v*, source and diagonal for the step in the step uniform.
+    /// v*, the warm start, the source and the diagonal for the step in the step uniform.
     pub(super) fn encode_predict(&self, enc: &mut wgpu::CommandEncoder, substeps: u32) {
         self.encode_predict_velocity(enc, substeps);
-        let mut pass = self.begin_pass(enc, "wgsph.advect.source", "source, a_ii");
-        self.particles(&mut pass, &self.pipelines.advect.source_diagonal);
-    }
-
-    /// v* = v, the viscosity substeps, then gravity and the wall contact (as
-    /// `CpuIisph::predict_velocity`).
-    pub(super) fn encode_predict_velocity(&self, enc: &mut wgpu::CommandEncoder, substeps: u32) {
-        {
-            let mut pass = self.begin_pass(enc, "wgsph.advect.predict", "v* and viscosity");
-            self.particles(&mut pass, &self.pipelines.advect.predict_gravity);
-            for k in 0..substeps {
-                let entry = if k % 2 == 0 {
-                    &self.pipelines.advect.viscosity_to_tmp
-                } else {
-                    &self.pipelines.advect.viscosity_to_star
-                };
-                self.particles(&mut pass, entry);
-            }
-        }
-        if substeps % 2 == 1 {
-            enc.copy_buffer_to_buffer(
-                &self.bufs.v_tmp,
-                0,
-                &self.bufs.v_star,
-                0,
-                VEC4 * self.n as u64,
-            );
-        }
-        let mut pass = self.begin_pass(enc, "wgsph.advect.contact", "v* and viscosity");
-        self.particles(&mut pass, &self.pipelines.advect.wall_contact);
-    }
-
-    /// `iterations` Jacobi iterations, then the passes that end a solve (they run only if
-    /// it ended in this batch).
-    pub(super) fn encode_batch(&self, enc: &mut wgpu::CommandEncoder, iterations: u32) {
-        let mut pass = self.begin_pass(enc, "wgsph.iisph.batch", "Jacobi and integrate");
-        for _ in 0..iterations {
-            self.samples(&mut pass, &self.pipelines.iisph.boundary_pressure);
-            self.particles(&mut pass, &self.pipelines.iisph.pressure_accel);
-            self.dispatch(&mut pass, &self.pipelines.iisph.jacobi, self.n, RED_WG, 0);
-            self.dispatch(&mut pass, &self.pipelines.iisph.reduce_error, 1, RED_WG, 0);
-        }
-        self.samples(&mut pass, &self.pipelines.iisph.boundary_pressure_final);
-        self.particles(&mut pass, &self.pipelines.iisph.pressure_accel_final);
-        self.particles(&mut pass, &self.pipelines.integrate.integrate);
+        let mut pass = self.begin_pass(enc, "wgsph.source", "source, a_ii");
+        self.encode_warm_start(&mut pass);
+        self.encode_source_diagonal(&mut pass);
     }
 
     /// Δt from the GPU's reduction of max|v + Δt_prev g| after the last sort.
@@ -243,10 +126,9 @@ impl GpuIisph {
             {
                 let mut pass =
                     self.begin_pass(&mut enc, "wgsph.wcsph", "state equation and integrate");
-                self.particles(&mut pass, &self.pipelines.advect.state_equation);
-                self.samples(&mut pass, &self.pipelines.iisph.boundary_pressure_final);
-                self.particles(&mut pass, &self.pipelines.iisph.pressure_accel_final);
-                self.particles(&mut pass, &self.pipelines.integrate.integrate);
+                self.encode_state_equation(&mut pass);
+                self.encode_final_pressure_accel(&mut pass);
+                self.encode_integrate(&mut pass);
             }
             let mut info = self.submit_and_read_info(enc)?;
             // The error of a WCSPH step is the compression its state equation saw.
@@ -334,7 +216,7 @@ impl Solver for GpuIisph {
         let mut enc = self.encoder("wgsph.commit");
         {
             let mut pass = self.begin_pass(&mut enc, "wgsph.integrate.confine", "confine");
-            self.particles(&mut pass, &self.pipelines.integrate.confine);
+            self.encode_confine(&mut pass);
         }
         self.encode_prepare(&mut enc);
         let after = self.submit_and_read_info(enc)?;
@@ -370,7 +252,7 @@ impl Solver for GpuIisph {
             let ids: Vec<u32> = self.read(&self.bufs.id, WORD * n64)?;
             let x: Vec<[f32; 4]> = self.read(&self.bufs.x, VEC4 * n64)?;
             let v: Vec<[f32; 4]> = self.read(&self.bufs.v, VEC4 * n64)?;
-            let rho: Vec<[f32; 2]> = self.read(&self.bufs.rho, VEC2 * n64)?;
+            let rho: Vec<f32> = self.read(&self.bufs.rho, WORD * n64)?;
             let p: Vec<f32> = self.read(&self.bufs.p, WORD * n64)?;
             let mut s = Snapshot {
                 positions: vec![Vec3::ZERO; n],
@@ -382,7 +264,7 @@ impl Solver for GpuIisph {
                 let i = ids[k] as usize;
                 s.positions[i] = Vec3::new(x[k][0], x[k][1], x[k][2]);
                 s.velocities[i] = Vec3::new(v[k][0], v[k][1], v[k][2]);
-                s.densities[i] = rho[k][0];
+                s.densities[i] = rho[k];
                 s.pressures[i] = p[k];
             }
             Ok(s)

@@ -1,0 +1,66 @@
+// The boundary samples (the twin of `cpu/boundary.rs`): their constant sums for a step and the
+// pressure extrapolated from the fluid, once per Jacobi iteration and once when the solve ends.
+
+// Per boundary sample: Σ_f W_bf and Σ_f ρ_f g·(x_b − x_f) W_bf (constant within a step).
+@compute @workgroup_size(WG)
+fn boundary_weights(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
+                    @builtin(local_invocation_id) lid: vec3<u32>) {
+    let s = invocation(wid, nwg, lid, WG);
+    if s >= params.boundary_count { return; }
+    let kn = kernel_of(params);
+    let h2 = kn.h * kn.h;
+    let xb = b_x[s].xyz;
+    let g = params.gravity.xyz;
+    let blk = block_around(params, cell_coords(params, xb));
+    var weight = 0.0;
+    var hydro = 0.0;
+    for (var row = 0u; row < block_rows(blk); row++) {
+        let span = fluid_span(blk, row);
+        for (var k = span.x; k < span.y; k++) {
+            let d = xb - x[k].xyz;
+            let r2 = dot(d, d);
+            if r2 < h2 {
+                let w = kernel_w(kn, sqrt(r2));
+                weight += w;
+                hydro += rho[k] * dot(g, d) * w;
+            }
+        }
+    }
+    b_state[s] = vec4<f32>(weight, hydro, 0.0, 0.0);
+}
+
+// p_b = max(0, [Σ_f p_f W_bf + Σ_f ρ_f g·(x_b − x_f) W_bf] / Σ_f W_bf) for samples near fluid.
+fn update_boundary_pressure(s: u32) {
+    let state = b_state[s];
+    if state.x <= 0.0 { return; }
+    let kn = kernel_of(params);
+    let h2 = kn.h * kn.h;
+    let xb = b_x[s].xyz;
+    let blk = block_around(params, cell_coords(params, xb));
+    var sum = state.y;
+    for (var row = 0u; row < block_rows(blk); row++) {
+        let span = fluid_span(blk, row);
+        for (var k = span.x; k < span.y; k++) {
+            let d = xb - x[k].xyz;
+            let r2 = dot(d, d);
+            if r2 < h2 { sum += p[k] * kernel_w(kn, sqrt(r2)); }
+        }
+    }
+    b_state[s].z = max(sum / state.x, 0.0);
+}
+
+@compute @workgroup_size(WG)
+fn boundary_pressure(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
+                     @builtin(local_invocation_id) lid: vec3<u32>) {
+    let s = invocation(wid, nwg, lid, WG);
+    if s >= params.boundary_count || !solving() { return; }
+    update_boundary_pressure(s);
+}
+
+@compute @workgroup_size(WG)
+fn boundary_pressure_final(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
+                           @builtin(local_invocation_id) lid: vec3<u32>) {
+    let s = invocation(wid, nwg, lid, WG);
+    if s >= params.boundary_count || !finishing() { return; }
+    update_boundary_pressure(s);
+}

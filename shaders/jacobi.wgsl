@@ -1,0 +1,152 @@
+// The relaxed Jacobi iteration of the pressure Poisson equation (the twin of `cpu/jacobi.rs`),
+// one pass per stage: wall pressures p_b (boundary.wgsl) → pressure acceleration a^p → (Ap),
+// update p, density error → reduction. Also the warm start and WCSPH's state equation.
+// The host records iterations in batches; each pass returns at once when the reduction has
+// marked the solve converged, so iterations after convergence are empty and the result is the
+// CPU's, without a host round trip per iteration.
+
+// The initial guess: the previous step's pressure times the warm-start factor (the twin of
+// `CpuIisph::scale_pressure`).
+@compute @workgroup_size(WG)
+fn warm_start(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
+              @builtin(local_invocation_id) lid: vec3<u32>) {
+    let i = invocation(wid, nwg, lid, WG);
+    if i >= params.fluid_count { return; }
+    p[i] = p[i] * params.warm_start;
+}
+
+// a^p_i = −Σ_j m (p_i/ρ_i² + p_j/ρ_j²) ∇W_ij − Σ_b Ψ (p_i/ρ_i² + p_b/ρ0²) ∇W_ib.
+fn update_pressure_accel(i: u32) {
+    let kn = kernel_of(params);
+    let h2 = kn.h * kn.h;
+    let m = params.particle_mass;
+    let inv_rho0_2 = 1.0 / (params.rest_density * params.rest_density);
+    let xi = x[i].xyz;
+    let rho_i = rho[i];
+    let pi = p[i] / (rho_i * rho_i);
+    let blk = block_around(params, cell_coords(params, xi));
+    var acc = vec3<f32>(0.0);
+    for (var row = 0u; row < block_rows(blk); row++) {
+        let span = fluid_span(blk, row);
+        for (var k = span.x; k < span.y; k++) {
+            let d = xi - x[k].xyz;
+            let r2 = dot(d, d);
+            if r2 < h2 && k != i {
+                let gw = d * kernel_grad_factor(kn, sqrt(r2));
+                let rho_k = rho[k];
+                acc -= m * (pi + p[k] / (rho_k * rho_k)) * gw;
+            }
+        }
+    }
+    for (var row = 0u; row < block_rows(blk); row++) {
+        let span = wall_span(blk, row);
+        for (var k = span.x; k < span.y; k++) {
+            let d = xi - b_x[k].xyz;
+            let r2 = dot(d, d);
+            if r2 < h2 {
+                let gw = d * kernel_grad_factor(kn, sqrt(r2));
+                acc -= params.boundary_psi * (pi + b_state[k].z * inv_rho0_2) * gw;
+            }
+        }
+    }
+    a_p[i] = vec4<f32>(acc, 0.0);
+}
+
+@compute @workgroup_size(WG)
+fn pressure_accel(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
+                  @builtin(local_invocation_id) lid: vec3<u32>) {
+    let i = invocation(wid, nwg, lid, WG);
+    if i >= params.fluid_count || !solving() { return; }
+    update_pressure_accel(i);
+}
+
+var<workgroup> red_flag: u32;
+
+// (Ap)_i = Δt² [a^p_i·(G_i + B_i) − Σ_j m a^p_j·∇W_ij]; p_i ← max(p_i + ω (s_i − (Ap)_i)/a_ii, 0)
+// (0 for an isolated particle); the density error e_i into this workgroup's partial.
+@compute @workgroup_size(RED_WG)
+fn jacobi(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
+          @builtin(local_invocation_id) lid: vec3<u32>) {
+    let t = lid.x;
+    if t == 0u { red_flag = atomicLoad(&info[INFO_CONVERGED]); }
+    if workgroupUniformLoad(&red_flag) != 0u { return; }
+    let i = invocation(wid, nwg, lid, RED_WG);
+    var term = 0.0;
+    var e = 0.0;
+    if i < params.fluid_count {
+        let kn = kernel_of(params);
+        let h2 = kn.h * kn.h;
+        let m = params.particle_mass;
+        let xi = x[i].xyz;
+        let ai = a_p[i].xyz;
+        let blk = block_around(params, cell_coords(params, xi));
+        var sum = dot(ai, grad_sum[i].xyz);
+        for (var row = 0u; row < block_rows(blk); row++) {
+            let span = fluid_span(blk, row);
+            for (var k = span.x; k < span.y; k++) {
+                let d = xi - x[k].xyz;
+                let r2 = dot(d, d);
+                if r2 < h2 && k != i {
+                    let gw = d * kernel_grad_factor(kn, sqrt(r2));
+                    sum -= m * dot(a_p[k].xyz, gw);
+                }
+            }
+        }
+        let ap = step_u.dt * step_u.dt * sum;
+        let coeff = sa[i];
+        let residual = coeff.x - ap;
+        let before = p[i];
+        var after = 0.0;
+        if abs(coeff.y) > step_u.tiny {
+            after = max(before + params.omega * residual / coeff.y, 0.0);
+        }
+        p[i] = after;
+        let rho0 = params.rest_density;
+        if params.error_measure == 0u {
+            e = -residual / rho0;
+            term = max(e, 0.0);
+        } else if after != 0.0 {
+            e = (coeff.y * (after - before) - residual) / rho0;
+            term = e;
+        }
+    }
+    let total = reduce_workgroup(t, term, max(e, 0.0));
+    store_partial(t, group_index(wid, nwg), total);
+}
+
+// One workgroup folds the partials in a fixed order, counts the iteration and decides
+// convergence: at least min_iterations and a mean error ≤ η (this solve's, from the host).
+@compute @workgroup_size(RED_WG)
+fn reduce_error(@builtin(local_invocation_id) lid: vec3<u32>) {
+    let t = lid.x;
+    if t == 0u { red_flag = atomicLoad(&info[INFO_CONVERGED]); }
+    if workgroupUniformLoad(&red_flag) != 0u { return; }
+    let total = fold_partials(t);
+    if t == 0u {
+        let iterations = atomicLoad(&info[INFO_ITERATIONS]) + 1u;
+        atomicStore(&info[INFO_ITERATIONS], iterations);
+        let mean = total.x / f32(params.fluid_count);
+        atomicStore(&info[INFO_ERR_MEAN], bitcast<u32>(mean));
+        atomicStore(&info[INFO_ERR_MAX], bitcast<u32>(total.y));
+        if iterations >= params.min_iterations && mean <= step_u.eta {
+            atomicStore(&info[INFO_CONVERGED], 1u);
+        }
+    }
+}
+
+@compute @workgroup_size(WG)
+fn pressure_accel_final(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
+                        @builtin(local_invocation_id) lid: vec3<u32>) {
+    let i = invocation(wid, nwg, lid, WG);
+    if i >= params.fluid_count || !finishing() { return; }
+    update_pressure_accel(i);
+}
+
+// WCSPH: p_i = max(0, EOS(ρ_i)).
+@compute @workgroup_size(WG)
+fn state_equation(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
+                  @builtin(local_invocation_id) lid: vec3<u32>) {
+    let i = invocation(wid, nwg, lid, WG);
+    if i >= params.fluid_count { return; }
+    p[i] = eos(params, rho[i]);
+}

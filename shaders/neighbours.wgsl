@@ -1,0 +1,124 @@
+// Neighbours: the grid by counting sort, stable by (cell, particle id):
+// count → multi-level scan → scatter → sort each cell's range by id → reorder.
+// The sort reads the integration output (x_new, v_new, p_tmp, id_tmp) and writes the sorted
+// state (x, v, p, id). The twin of `cpu/neighbours.rs` and `cpu::grid::Grid`.
+//
+// The scan: an exclusive prefix of the cell counts into cell_start (region 0 of `scan`).
+// Level 0 reads the atomic counts; every level writes its exclusive prefix in place and each
+// workgroup's total into the next level's region; `scan_add` then adds the scanned totals
+// back, top level down. Integer sums: the result is exact and deterministic.
+
+@compute @workgroup_size(WG)
+fn count_cells(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
+               @builtin(local_invocation_id) lid: vec3<u32>) {
+    let i = invocation(wid, nwg, lid, WG);
+    if i >= params.fluid_count { return; }
+    let c = cell_linear(params, cell_coords(params, x_new[i].xyz));
+    atomicAdd(&cell_count[c], 1u);
+}
+
+// Workgroups of this level (a split dispatch may launch a few more).
+fn blocks() -> u32 {
+    return (level.count + RED_WG - 1u) / RED_WG;
+}
+
+var<workgroup> lane: array<u32, RED_WG>;
+
+fn block_scan(value: u32, t: u32) -> u32 {
+    lane[t] = value;
+    workgroupBarrier();
+    for (var stride = 1u; stride < RED_WG; stride = stride << 1u) {
+        var add = 0u;
+        if t >= stride { add = lane[t - stride]; }
+        workgroupBarrier();
+        lane[t] = lane[t] + add;
+        workgroupBarrier();
+    }
+    // Inclusive prefix in lane[t]; exclusive is that minus the value.
+    return lane[t] - value;
+}
+
+@compute @workgroup_size(RED_WG)
+fn scan_counts(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
+               @builtin(local_invocation_id) lid: vec3<u32>) {
+    let i = invocation(wid, nwg, lid, RED_WG);
+    var value = 0u;
+    if i < params.grid_dims.w { value = atomicLoad(&cell_count[i]); }
+    let prefix = block_scan(value, lid.x);
+    if i < level.count { scan[level.offset + i] = prefix; }
+    let g = group_index(wid, nwg);
+    if lid.x == RED_WG - 1u && g < blocks() { scan[level.sums + g] = prefix + value; }
+}
+
+@compute @workgroup_size(RED_WG)
+fn scan_level(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
+              @builtin(local_invocation_id) lid: vec3<u32>) {
+    let i = invocation(wid, nwg, lid, RED_WG);
+    var value = 0u;
+    if i < level.count { value = scan[level.offset + i]; }
+    let prefix = block_scan(value, lid.x);
+    if i < level.count { scan[level.offset + i] = prefix; }
+    let g = group_index(wid, nwg);
+    if lid.x == RED_WG - 1u && g < blocks() { scan[level.sums + g] = prefix + value; }
+}
+
+@compute @workgroup_size(RED_WG)
+fn scan_add(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
+            @builtin(local_invocation_id) lid: vec3<u32>) {
+    let i = invocation(wid, nwg, lid, RED_WG);
+    if i < level.count {
+        scan[level.offset + i] += scan[level.sums + group_index(wid, nwg)];
+    }
+}
+
+// Needs cell_count zeroed after the scan: it serves as the per-cell cursor.
+@compute @workgroup_size(WG)
+fn scatter(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
+           @builtin(local_invocation_id) lid: vec3<u32>) {
+    let i = invocation(wid, nwg, lid, WG);
+    if i >= params.fluid_count { return; }
+    let c = cell_linear(params, cell_coords(params, x_new[i].xyz));
+    let slot = scan[c] + atomicAdd(&cell_count[c], 1u);
+    order[slot] = i;
+}
+
+// The scatter's order inside a cell depends on thread timing; sorting each cell's short range
+// by particle id (insertion sort, one thread per cell) makes it the CPU's (cell, id) order.
+@compute @workgroup_size(WG)
+fn sort_cells(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
+              @builtin(local_invocation_id) lid: vec3<u32>) {
+    let c = invocation(wid, nwg, lid, WG);
+    if c >= params.grid_dims.w { return; }
+    let a = scan[c];
+    let b = scan[c + 1u];
+    for (var k = a + 1u; k < b; k++) {
+        let moving = order[k];
+        let key = id_tmp[moving];
+        var j = k;
+        loop {
+            if j <= a { break; }
+            let before = order[j - 1u];
+            if id_tmp[before] <= key { break; }
+            order[j] = before;
+            j -= 1u;
+        }
+        order[j] = moving;
+    }
+}
+
+// Gathers the state into sorted order and reduces the speeds the next Δt needs.
+@compute @workgroup_size(WG)
+fn reorder(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
+           @builtin(local_invocation_id) lid: vec3<u32>) {
+    let k = invocation(wid, nwg, lid, WG);
+    if k >= params.fluid_count { return; }
+    let j = order[k];
+    x[k] = x_new[j];
+    let vk = v_new[j];
+    v[k] = vk;
+    p[k] = p_tmp[j];
+    id[k] = id_tmp[j];
+    atomicMax(&info[INFO_SPEED], bitcast<u32>(length(vk.xyz)));
+    let cfl = length(vk.xyz + step_u.dt * params.gravity.xyz);
+    atomicMax(&info[INFO_CFL_SPEED], bitcast<u32>(cfl));
+}

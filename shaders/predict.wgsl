@@ -1,0 +1,122 @@
+// Non-pressure forces (the twin of `cpu/predict.rs`): the viscosity operator's Gershgorin
+// bound, v* = v, the explicit viscosity substeps, then gravity and the wall contact.
+
+// D_i = 10 Σ_j (m/ρ_j) |∇W_ij| r_ij / (r_ij² + 0.01 h²) + the wall term (1/s per unit ν).
+@compute @workgroup_size(WG)
+fn viscosity_rate(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
+                  @builtin(local_invocation_id) lid: vec3<u32>) {
+    let i = invocation(wid, nwg, lid, WG);
+    if i >= params.fluid_count { return; }
+    let kn = kernel_of(params);
+    let h2 = kn.h * kn.h;
+    let eps = 0.01 * kn.h * kn.h;
+    let m = params.particle_mass;
+    let xi = x[i].xyz;
+    let blk = block_around(params, cell_coords(params, xi));
+    var rate = 0.0;
+    for (var row = 0u; row < block_rows(blk); row++) {
+        let span = fluid_span(blk, row);
+        for (var k = span.x; k < span.y; k++) {
+            let d = xi - x[k].xyz;
+            let r2 = dot(d, d);
+            if r2 < h2 && k != i {
+                let r = sqrt(r2);
+                let grad = d * kernel_grad_factor(kn, r);
+                rate += m / rho[k] / (r2 + eps) * length(grad) * r;
+            }
+        }
+    }
+    for (var row = 0u; row < block_rows(blk); row++) {
+        let span = wall_span(blk, row);
+        for (var k = span.x; k < span.y; k++) {
+            let d = xi - b_x[k].xyz;
+            let r2 = dot(d, d);
+            if r2 < h2 {
+                let r = sqrt(r2);
+                let grad = d * kernel_grad_factor(kn, r);
+                rate += params.boundary_psi / params.rest_density / (r2 + eps) * length(grad) * r;
+            }
+        }
+    }
+    let d_i = LAPLACIAN_FACTOR * rate;
+    atomicMax(&info[INFO_VISC_RATE], bitcast<u32>(d_i));
+}
+
+// v* = v (the viscosity substeps and then gravity follow).
+@compute @workgroup_size(WG)
+fn predict(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
+                   @builtin(local_invocation_id) lid: vec3<u32>) {
+    let i = invocation(wid, nwg, lid, WG);
+    if i >= params.fluid_count { return; }
+    // Gravity is added after the viscosity, in `wall_contact` (as `CpuIisph::predict_velocity`).
+    v_star[i] = vec4<f32>(v[i].xyz, 0.0);
+}
+
+// One explicit substep of ν Σ_j 10 (m/ρ_j) (v_ij·x_ij)/(|x_ij|² + 0.01h²) ∇W_ij plus the
+// no-slip wall term, from `from` to the returned velocity.
+fn viscosity_substep(i: u32, vi: vec3<f32>, from_tmp: bool) -> vec3<f32> {
+    let kn = kernel_of(params);
+    let h2 = kn.h * kn.h;
+    let eps = 0.01 * kn.h * kn.h;
+    let m = params.particle_mass;
+    let xi = x[i].xyz;
+    let blk = block_around(params, cell_coords(params, xi));
+    var acc = vec3<f32>(0.0);
+    for (var row = 0u; row < block_rows(blk); row++) {
+        let span = fluid_span(blk, row);
+        for (var k = span.x; k < span.y; k++) {
+            let d = xi - x[k].xyz;
+            let r2 = dot(d, d);
+            if r2 < h2 && k != i {
+                let grad = d * kernel_grad_factor(kn, sqrt(r2));
+                var vk = v_star[k].xyz;
+                if from_tmp { vk = v_tmp[k].xyz; }
+                acc += m / rho[k] / (r2 + eps) * dot(vi - vk, d) * grad;
+            }
+        }
+    }
+    for (var row = 0u; row < block_rows(blk); row++) {
+        let span = wall_span(blk, row);
+        for (var k = span.x; k < span.y; k++) {
+            let d = xi - b_x[k].xyz;
+            let r2 = dot(d, d);
+            if r2 < h2 {
+                let grad = d * kernel_grad_factor(kn, sqrt(r2));
+                acc += params.boundary_psi / params.rest_density / (r2 + eps) * dot(vi, d) * grad;
+            }
+        }
+    }
+    return vi + step_u.sub_dt * LAPLACIAN_FACTOR * params.viscosity * acc;
+}
+
+// Substeps alternate v_star → v_tmp → v_star.
+@compute @workgroup_size(WG)
+fn viscosity_to_tmp(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
+                    @builtin(local_invocation_id) lid: vec3<u32>) {
+    let i = invocation(wid, nwg, lid, WG);
+    if i >= params.fluid_count { return; }
+    v_tmp[i] = vec4<f32>(viscosity_substep(i, v_star[i].xyz, false), 0.0);
+}
+
+@compute @workgroup_size(WG)
+fn viscosity_to_star(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
+                     @builtin(local_invocation_id) lid: vec3<u32>) {
+    let i = invocation(wid, nwg, lid, WG);
+    if i >= params.fluid_count { return; }
+    v_star[i] = vec4<f32>(viscosity_substep(i, v_tmp[i].xyz, true), 0.0);
+}
+
+// Gravity, then no penetration before the solve (the twin of `CpuIisph::wall_contact`): a v*
+// that would carry a particle past a wall plane within the step keeps only the normal speed
+// that brings it onto the plane.
+@compute @workgroup_size(WG)
+fn wall_contact(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
+                @builtin(local_invocation_id) lid: vec3<u32>) {
+    let i = invocation(wid, nwg, lid, WG);
+    if i >= params.fluid_count { return; }
+    let xi = x[i].xyz;
+    let vmin = (params.domain_min.xyz - xi) * step_u.inv_dt;
+    let vmax = (params.domain_max.xyz - xi) * step_u.inv_dt;
+    let vs = v_star[i].xyz + step_u.dt * params.gravity.xyz;
+    v_star[i] = vec4<f32>(min(max(vs, vmin), vmax), 0.0);
+}

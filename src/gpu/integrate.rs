@@ -1,0 +1,32 @@
+//! Integration on the GPU, the twin of `cpu/integrate.rs`.
+
+use super::iisph::GpuIisph;
+use super::shaders::family;
+
+family!(
+    /// Symplectic Euler stopped at the walls, with the host's checks; confinement (`integrate.wgsl`).
+    INTEGRATE,
+    IntegrateKernels,
+    "integrate",
+    files: ["solve_flags.wgsl", "integrate.wgsl"],
+    uniform: [params, step_u],
+    read: [x, p, id, rho, v_star, a_p],
+    write: [x_new, v_new, p_tmp, id_tmp, info],
+    scan_levels: false,
+    entries: [integrate, confine],
+);
+
+impl GpuIisph {
+    /// x_new, v_new from v* + Δt a^p (`CpuIisph::integrate`); runs only in the batch that
+    /// ends the solve, whose read-back then carries the largest new speed for the retry test.
+    pub(super) fn encode_integrate(&self, pass: &mut wgpu::ComputePass<'_>) {
+        let (k, g) = (&self.kernels.integrate, &self.groups.integrate);
+        self.particles(pass, g, &k.integrate);
+    }
+
+    /// Puts escaped particles back inside the domain (`CpuIisph::confine`).
+    pub(super) fn encode_confine(&self, pass: &mut wgpu::ComputePass<'_>) {
+        let (k, g) = (&self.kernels.integrate, &self.groups.integrate);
+        self.particles(pass, g, &k.confine);
+    }
+}

@@ -1,0 +1,65 @@
+//! Neighbours on the GPU: the counting sort of the fluid into the grid's (cell, id) order, the
+//! twin of `cpu/neighbours.rs` (and `cpu::grid::Grid`). Later passes walk the cells around a
+//! particle in sorted order (`shaders/spans.wgsl`), so their sums add in the CPU's order.
+
+use super::iisph::{GpuIisph, RED_WG};
+use super::shaders::family;
+
+family!(
+    /// Count, multi-level scan, scatter, per-cell sort by id, reorder (`neighbours.wgsl`).
+    NEIGHBOURS,
+    NeighbourKernels,
+    "neighbours",
+    files: ["neighbours.wgsl"],
+    uniform: [params, step_u],
+    read: [x_new, v_new, p_tmp, id_tmp],
+    write: [x, v, p, id, cell_count, scan, order, info],
+    scan_levels: true,
+    entries: [count_cells, scan_counts, scan_level, scan_add, scatter, sort_cells, reorder],
+);
+
+impl GpuIisph {
+    /// Sorts the integration's output (x_new, v_new, p_tmp, id_tmp) into the state (x, v, p,
+    /// id) and reduces the speeds the next Δt needs.
+    pub(super) fn encode_sort(&self, enc: &mut wgpu::CommandEncoder) {
+        let (k, g) = (&self.kernels.neighbours, &self.groups.neighbours);
+        enc.clear_buffer(&self.bufs.cell_count, 0, None);
+        {
+            let mut pass = self.begin_pass(enc, "wgsph.neighbours.count_scan", "sort");
+            // The family's layout has the scan level in group 1: every pass sets one.
+            pass.set_bind_group(1, &self.groups.levels, &[0]);
+            self.particles(&mut pass, g, &k.count_cells);
+            for (level, l) in self.levels.iter().enumerate() {
+                let entry = if level == 0 {
+                    &k.scan_counts
+                } else {
+                    &k.scan_level
+                };
+                self.scan_dispatch(&mut pass, entry, l.count, level);
+            }
+            for level in (0..self.levels.len() - 1).rev() {
+                self.scan_dispatch(&mut pass, &k.scan_add, self.levels[level].count, level);
+            }
+        }
+        // The counts serve again as the scatter's per-cell cursors.
+        enc.clear_buffer(&self.bufs.cell_count, 0, None);
+        let mut pass = self.begin_pass(enc, "wgsph.neighbours.sort", "sort");
+        pass.set_bind_group(1, &self.groups.levels, &[0]);
+        self.particles(&mut pass, g, &k.scatter);
+        self.dispatch(&mut pass, g, &k.sort_cells, self.cells, self.workgroup);
+        self.particles(&mut pass, g, &k.reorder);
+    }
+
+    /// One dispatch of a scan level over `threads` entries.
+    fn scan_dispatch(
+        &self,
+        pass: &mut wgpu::ComputePass<'_>,
+        pipeline: &wgpu::ComputePipeline,
+        threads: u32,
+        level: usize,
+    ) {
+        let offset = level as u32 * self.level_stride;
+        pass.set_bind_group(1, &self.groups.levels, &[offset]);
+        self.dispatch(pass, &self.groups.neighbours, pipeline, threads, RED_WG);
+    }
+}

@@ -1,0 +1,25 @@
+//! What the pressure solve needs from v* on the GPU, the twin of `cpu/source.rs`.
+
+use super::iisph::GpuIisph;
+use super::shaders::family;
+
+family!(
+    /// s_i, G_i + B_i and the exact a_ii (`source.wgsl`).
+    SOURCE,
+    SourceKernels,
+    "source",
+    files: ["spans.wgsl", "wall_spans.wgsl", "source.wgsl"],
+    uniform: [params, step_u],
+    read: [x, rho, v_star, scan, b_x, b_start, b_state],
+    write: [grad_sum, sa],
+    scan_levels: false,
+    entries: [source_diagonal],
+);
+
+impl GpuIisph {
+    /// s_i and a_ii for the step in the step uniform (`CpuIisph::source_and_diagonal`).
+    pub(super) fn encode_source_diagonal(&self, pass: &mut wgpu::ComputePass<'_>) {
+        let (k, g) = (&self.kernels.source, &self.groups.source);
+        self.particles(pass, g, &k.source_diagonal);
+    }
+}
