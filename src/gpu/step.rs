@@ -175,38 +175,47 @@ impl GpuIisph {
     }
 }
 
-impl Solver for GpuIisph {
-    fn step(&mut self, dt_limit: f64) -> Result<StepStats> {
-        crate::solver::check_dt_limit(dt_limit)?;
-        let (mut dt, clamped) = self.choose_dt(dt_limit);
+impl GpuIisph {
+    /// The step of `dt` from the current state, redone with half the Δt (at most
+    /// `MAX_RETRIES` times, not below dt_min) while a particle would move more than one
+    /// spacing. Returns the Δt taken, the retries, the round trips and the last `info`.
+    fn step_with_retries(&mut self, mut dt: f32) -> Result<(f32, u32, u32, Info)> {
         let dt_min = self.time_settings.dt_min as f32;
         let spacing = self.params.spacing();
-        let mut retries = 0;
-        let mut trips = 0;
-        let info = loop {
+        let (mut retries, mut trips) = (0, 0);
+        loop {
             let (info, t) = self.solve(dt, retries > 0)?;
             trips += t;
             let moved = info.f(INFO_NEW_SPEED) * dt;
-            let ok = moved.is_finite() && moved <= spacing;
-            if ok || dt <= dt_min || retries >= MAX_RETRIES {
-                break info;
+            if (moved.is_finite() && moved <= spacing) || dt <= dt_min || retries >= MAX_RETRIES {
+                return Ok((dt, retries, trips, info));
             }
             retries += 1;
             dt = (dt * 0.5).max(dt_min);
-        };
-        let bad = info.words[INFO_BAD];
-        if bad != u32::MAX {
-            let quantity = ["position", "velocity", "pressure", "density"][(bad & 3) as usize];
-            return Err(Error::Numerical {
-                step: self.steps + 1,
-                time: self.time,
-                message: format!(
-                    "particle {} got a non-finite {quantity} (Δt = {dt:.3e} s); the last good state is kept",
-                    bad >> 2
-                ),
-            });
         }
-        // Commit: confine, sort and prepare the next step.
+    }
+
+    /// The error the integration flagged, if it met a non-finite value.
+    fn check_finite(&self, info: &Info, dt: f32) -> Result<()> {
+        let bad = info.words[INFO_BAD];
+        if bad == u32::MAX {
+            return Ok(());
+        }
+        let quantity = ["position", "velocity", "pressure", "density"][(bad & 3) as usize];
+        Err(Error::Numerical {
+            step: self.steps + 1,
+            time: self.time,
+            message: format!(
+                "particle {} got a non-finite {quantity} (Δt = {dt:.3e} s); the last good state is kept",
+                bad >> 2
+            ),
+        })
+    }
+
+    /// The integrated state becomes the current one: confined, sorted and prepared for the
+    /// next step (density, bounds), with the gradient scale the last commit's moment chose.
+    /// Returns the commit's `info`.
+    fn commit(&mut self, dt: f32) -> Result<Info> {
         self.write_step(StepUniform {
             dt,
             ..Default::default()
@@ -219,9 +228,19 @@ impl Solver for GpuIisph {
             self.encode_confine(&mut pass);
         }
         self.encode_prepare(&mut enc);
-        let after = self.submit_and_read_info(enc)?;
-        self.info = after;
+        self.info = self.submit_and_read_info(enc)?;
         self.next_gradient_scale = self.scale_after_commit();
+        Ok(self.info)
+    }
+}
+
+impl Solver for GpuIisph {
+    fn step(&mut self, dt_limit: f64) -> Result<StepStats> {
+        crate::solver::check_dt_limit(dt_limit)?;
+        let (dt, clamped) = self.choose_dt(dt_limit);
+        let (dt, retries, trips, info) = self.step_with_retries(dt)?;
+        self.check_finite(&info, dt)?;
+        let after = self.commit(dt)?;
         let iterations = info.words[INFO_ITERATIONS];
         self.last_iterations = iterations;
         self.time = crate::solver::advance_time(self.time, dt, dt_limit);

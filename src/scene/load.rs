@@ -1,0 +1,118 @@
+//! Loading a scene: from TOML text, a file, or a built-in preset (`scenes/*.toml`).
+
+use std::path::Path;
+
+use super::Scene;
+use crate::error::{Error, Result};
+
+/// A built-in scene: name, one-line description, TOML text.
+pub struct Preset {
+    pub name: &'static str,
+    pub description: &'static str,
+    pub toml: &'static str,
+}
+
+/// The built-in presets, embedded from `scenes/*.toml`. The first is the default.
+pub const PRESETS: &[Preset] = &[
+    Preset {
+        name: "dam-break",
+        description: "Lobovsky et al. 2014: a 0.3 m x 0.6 m water column collapsing in a 1.61 m tank (slab)",
+        toml: include_str!("../../scenes/dam-break.toml"),
+    },
+    Preset {
+        name: "hydrostatic",
+        description: "a 0.3 m deep water column (30 layers) settling to rest in a narrow tank",
+        toml: include_str!("../../scenes/hydrostatic.toml"),
+    },
+    Preset {
+        name: "double-dam-break",
+        description: "SPlisHSPlasH's DoubleDamBreak: two blocks in opposite corners of a 3.1 m box colliding (r = 0.025 m)",
+        toml: include_str!("../../scenes/double-dam-break.toml"),
+    },
+    Preset {
+        name: "drop",
+        description: "a cube of water falling into a shallow pool",
+        toml: include_str!("../../scenes/drop.toml"),
+    },
+];
+
+impl Scene {
+    /// Parses TOML text; `origin` names the file or preset in errors.
+    pub fn from_toml(text: &str, origin: &str) -> Result<Scene> {
+        let scene: Scene = toml::from_str(text).map_err(|e| Error::Scene {
+            origin: origin.to_string(),
+            message: describe_toml_error(text, &e),
+        })?;
+        scene.validate(origin)?;
+        Ok(scene)
+    }
+
+    /// Reads a scene file.
+    pub fn from_file(path: &Path) -> Result<Scene> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| Error::io("cannot read scene file", path, e))?;
+        Scene::from_toml(&text, &path.display().to_string())
+    }
+
+    /// A preset by name.
+    pub fn preset(name: &str) -> Option<Scene> {
+        PRESETS
+            .iter()
+            .find(|p| p.name == name)
+            .map(|p| Scene::from_toml(p.toml, p.name).expect("built-in presets are valid"))
+    }
+
+    /// A preset name or a path to a TOML file.
+    pub fn load(spec: &str) -> Result<Scene> {
+        if let Some(scene) = Scene::preset(spec) {
+            return Ok(scene);
+        }
+        let path = Path::new(spec);
+        if path.exists() {
+            return Scene::from_file(path);
+        }
+        let names: Vec<&str> = PRESETS.iter().map(|p| p.name).collect();
+        Err(Error::Scene {
+            origin: spec.to_string(),
+            message: format!(
+                "no such preset or file; presets are {} (or give a path to a .toml file)",
+                names.join(", ")
+            ),
+        })
+    }
+}
+
+/// toml's message says line and column over several lines; fold it into one line that also
+/// quotes the offending source line.
+fn describe_toml_error(text: &str, e: &toml::de::Error) -> String {
+    let msg = e.to_string();
+    let head = msg
+        .lines()
+        .next()
+        .unwrap_or("invalid TOML")
+        .trim()
+        .to_string();
+    let detail = msg
+        .lines()
+        .rev()
+        .find(|l| !l.trim().is_empty())
+        .unwrap_or("")
+        .trim()
+        .to_string();
+    let quoted = e
+        .span()
+        .and_then(|span| {
+            let start = text[..span.start.min(text.len())]
+                .rfind('\n')
+                .map_or(0, |i| i + 1);
+            text[start..].lines().next().map(|l| l.trim().to_string())
+        })
+        .filter(|l| !l.is_empty())
+        .map(|l| format!(" (`{l}`)"))
+        .unwrap_or_default();
+    if detail.is_empty() || head == detail {
+        format!("{head}{quoted}")
+    } else {
+        format!("{head}{quoted}: {detail}")
+    }
+}

@@ -1,0 +1,221 @@
+//! The checks a parsed scene must pass: each names the field, the value and what would work.
+
+use super::*;
+use crate::error::{Error, Result};
+
+/// The largest number of particles (fluid + boundary) a scene may ask for on the CPU path;
+/// beyond it the neighbour lists alone pass ~10 GiB.
+pub const MAX_PARTICLES: usize = 20_000_000;
+
+impl Scene {
+    /// Checks every value a run depends on; the message names the field, the value and what
+    /// would work.
+    pub fn validate(&self, origin: &str) -> Result<()> {
+        let fail = |message: String| {
+            Err(Error::Scene {
+                origin: origin.to_string(),
+                message,
+            })
+        };
+        let finite3 = |v: &[f64; 3]| v.iter().all(|x| x.is_finite());
+        let p = &self.physics;
+        if !(p.particle_radius.is_finite() && p.particle_radius > 0.0) {
+            return fail(format!(
+                "physics.particle_radius = {} must be a positive length in metres (e.g. 0.005)",
+                p.particle_radius
+            ));
+        }
+        if !(p.rest_density.is_finite() && p.rest_density > 0.0) {
+            return fail(format!(
+                "physics.rest_density = {} must be positive (kg/m³, water is 1000)",
+                p.rest_density
+            ));
+        }
+        if !finite3(&p.gravity) {
+            return fail(format!("physics.gravity = {:?} must be finite", p.gravity));
+        }
+        if !(p.viscosity.is_finite() && p.viscosity >= 0.0) {
+            return fail(format!(
+                "physics.viscosity = {} must be zero or positive (m²/s)",
+                p.viscosity
+            ));
+        }
+        let d = self.spacing();
+        let dom = &self.domain;
+        if !finite3(&dom.min) || !finite3(&dom.max) {
+            return fail("domain.min and domain.max must be finite".into());
+        }
+        for a in 0..3 {
+            if dom.max[a] - dom.min[a] < d {
+                return fail(format!(
+                    "domain is {:.4} m along axis {} but must be at least one particle spacing (2r = {d} m) and max > min",
+                    dom.max[a] - dom.min[a],
+                    "xyz".as_bytes()[a] as char
+                ));
+            }
+        }
+        if self.fluid.is_empty() {
+            return fail("no [[fluid]] block: add at least one".into());
+        }
+        let eps = 1e-9 * (1.0 + dom.extent().iter().fold(0.0f64, |m, &x| m.max(x.abs())));
+        for (k, f) in self.fluid.iter().enumerate() {
+            if !finite3(&f.min) || !finite3(&f.max) || !finite3(&f.velocity) {
+                return fail(format!("fluid[{k}]: min, max and velocity must be finite"));
+            }
+            for a in 0..3 {
+                let axis = "xyz".as_bytes()[a] as char;
+                if f.min[a] < dom.min[a] - eps || f.max[a] > dom.max[a] + eps {
+                    return fail(format!(
+                        "fluid[{k}] spans {axis} = [{}, {}] but the domain is [{}, {}]: keep fluid blocks inside the domain",
+                        f.min[a], f.max[a], dom.min[a], dom.max[a]
+                    ));
+                }
+                if f.max[a] - f.min[a] < d * (1.0 - 1e-6) {
+                    return fail(format!(
+                        "fluid[{k}] is {:.4} m thick along {axis}, thinner than one particle spacing (2r = {d} m): it holds no particle",
+                        f.max[a] - f.min[a]
+                    ));
+                }
+            }
+        }
+        for (k, o) in self.obstacle.iter().enumerate() {
+            if !finite3(&o.min) || !finite3(&o.max) {
+                return fail(format!("obstacle[{k}]: min and max must be finite"));
+            }
+            for a in 0..3 {
+                if o.max[a] <= o.min[a] {
+                    return fail(format!("obstacle[{k}]: max must exceed min on every axis"));
+                }
+                if o.min[a] < dom.min[a] - eps || o.max[a] > dom.max[a] + eps {
+                    return fail(format!(
+                        "obstacle[{k}] reaches outside the domain: keep obstacles inside it"
+                    ));
+                }
+            }
+        }
+        let s = &self.solver;
+        if s.method == Method::Wcsph {
+            if s.speed_of_sound.is_some() && s.stiffness.is_some() {
+                return fail("give solver.speed_of_sound or solver.stiffness, not both".into());
+            }
+            for (name, v) in [
+                ("speed_of_sound", s.speed_of_sound),
+                ("stiffness", s.stiffness),
+            ] {
+                if let Some(v) = v {
+                    if !(v.is_finite() && v > 0.0) {
+                        return fail(format!("solver.{name} = {v} must be positive"));
+                    }
+                }
+            }
+        }
+        if !(s.max_density_error.is_finite()
+            && s.max_density_error > 0.0
+            && s.max_density_error < 1.0)
+        {
+            return fail(format!(
+                "solver.max_density_error = {} must be a fraction in (0, 1), e.g. 0.001 for 0.1 %",
+                s.max_density_error
+            ));
+        }
+        if s.max_iterations == 0 || s.min_iterations > s.max_iterations {
+            return fail(format!(
+                "solver.min_iterations = {} and max_iterations = {} need 1 ≤ max and min ≤ max",
+                s.min_iterations, s.max_iterations
+            ));
+        }
+        if !(s.omega.is_finite() && s.omega > 0.0 && s.omega <= 1.0) {
+            return fail(format!(
+                "solver.omega = {} must lie in (0, 1] (0.5 is the usual)",
+                s.omega
+            ));
+        }
+        if !(s.warm_start.is_finite() && (0.0..=1.0).contains(&s.warm_start)) {
+            return fail(format!(
+                "solver.warm_start = {} must lie in [0, 1]",
+                s.warm_start
+            ));
+        }
+        let t = &self.time;
+        if !(t.end.is_finite() && t.end > 0.0) {
+            return fail(format!(
+                "time.end = {} must be a positive time in seconds",
+                t.end
+            ));
+        }
+        if !(t.pressure_cfl.is_finite() && t.pressure_cfl > 0.0 && t.pressure_cfl <= 1.0) {
+            return fail(format!(
+                "time.pressure_cfl = {} must lie in (0, 1] (0.4 is the default)",
+                t.pressure_cfl
+            ));
+        }
+        if !(t.cfl.is_finite() && t.cfl > 0.0 && t.cfl <= 1.0) {
+            return fail(format!(
+                "time.cfl = {} must lie in (0, 1] (0.4 is the default)",
+                t.cfl
+            ));
+        }
+        if !(t.dt_min.is_finite() && t.dt_min > 0.0 && t.dt_max.is_finite() && t.dt_min <= t.dt_max)
+        {
+            return fail(format!(
+                "time.dt_min = {} and time.dt_max = {} need 0 < dt_min ≤ dt_max",
+                t.dt_min, t.dt_max
+            ));
+        }
+        if let Some(dt) = t.dt {
+            if !(dt.is_finite() && dt > 0.0) {
+                return fail(format!(
+                    "time.dt = {dt} must be a positive time step in seconds"
+                ));
+            }
+        }
+        let o = &self.output;
+        if !(o.fps.is_finite() && o.fps > 0.0) {
+            return fail(format!("output.fps = {} must be positive", o.fps));
+        }
+        for a in &o.attributes {
+            if !ATTRIBUTES.contains(&a.as_str()) {
+                return fail(format!(
+                    "output.attributes has \"{a}\"; supported attributes: \"velocity\", \"density\", \"pressure\", \"id\""
+                ));
+            }
+        }
+        let r = &self.render;
+        if !(16..=8192).contains(&r.width) || !(16..=8192).contains(&r.height) {
+            return fail(format!(
+                "render.width = {} and render.height = {} must be between 16 and 8192 pixels",
+                r.width, r.height
+            ));
+        }
+        if let Some([lo, hi]) = r.range {
+            if !(lo.is_finite() && hi.is_finite() && lo < hi) {
+                return fail(format!(
+                    "render.range = [{lo}, {hi}] needs finite min < max"
+                ));
+            }
+        }
+        if !(r.fov.is_finite() && r.fov > 1.0 && r.fov < 170.0) {
+            return fail(format!(
+                "render.fov = {} must be between 1 and 170 degrees",
+                r.fov
+            ));
+        }
+        let finite3 = |v: &Option<[f64; 3]>| v.is_none_or(|v| v.iter().all(|c| c.is_finite()));
+        if !finite3(&r.eye) || !finite3(&r.target) {
+            return fail("render.eye and render.target must be finite".into());
+        }
+        if let (Some(e), Some(t)) = (r.eye, r.target) {
+            if e == t {
+                return fail("render.eye and render.target must differ".into());
+            }
+        }
+        let estimate = self.estimated_particles();
+        if estimate > MAX_PARTICLES as f64 {
+            return fail(format!(
+                "about {:.0} particles at particle_radius = {} m exceeds the limit of {MAX_PARTICLES}: use a larger radius or a smaller domain",
+                estimate, p.particle_radius
+            ));
+        }
+        Ok(())
+    }
+}

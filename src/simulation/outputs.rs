@@ -1,0 +1,202 @@
+//! What a run writes as it goes: frames (PLY, VTK with its series, PNG), `stats.csv` rows, and
+//! at the end `plots.png` and the contact sheet; and the step statistics summed per interval.
+
+use super::Simulation;
+use crate::error::Result;
+use crate::export::stats::{FrameRow, StatsWriter};
+use crate::export::{plots, ply, png, vtk, Attributes, RunFolder};
+use crate::scene::{Format, Scene};
+use crate::solver::{Snapshot, StepStats};
+
+/// The VTK series file in `frames/`.
+pub const SERIES: &str = "frames.vtk.series";
+
+/// The writers of one run folder.
+pub(super) struct Outputs {
+    folder: RunFolder,
+    attributes: Attributes,
+    stats: StatsWriter,
+    rows: Vec<FrameRow>,
+    series: vtk::Series,
+    renderer: Option<png::Renderer>,
+}
+
+impl Outputs {
+    pub(super) fn open(
+        folder: &RunFolder,
+        scene: &Scene,
+        resumed: bool,
+        next_frame: usize,
+    ) -> Result<Outputs> {
+        let stats_path = folder.root.join("stats.csv");
+        let (stats, rows) = if resumed {
+            StatsWriter::resume(&stats_path, next_frame)?
+        } else {
+            (StatsWriter::create(&stats_path)?, Vec::new())
+        };
+        let series_path = folder.root.join("frames").join(SERIES);
+        let series = if resumed {
+            vtk::Series::load(&series_path)
+        } else {
+            vtk::Series::new()
+        };
+        Ok(Outputs {
+            folder: RunFolder {
+                root: folder.root.clone(),
+            },
+            attributes: Attributes::of(&scene.output),
+            stats,
+            rows,
+            series,
+            renderer: scene
+                .output
+                .has_format(Format::Png)
+                .then(|| png::Renderer::new(scene)),
+        })
+    }
+
+    /// `plots.png`, and the contact sheet from the PNG frames on disk.
+    pub(super) fn finish(&mut self, scene: &Scene, frames: usize) -> Result<()> {
+        plots::write(
+            &self.folder.root.join("plots.png"),
+            &self.rows,
+            scene.solver.max_density_error,
+            &format!("wgsph run of '{}'", scene.name),
+        )?;
+        let n = scene.render.contact_sheet;
+        if self.renderer.is_some() && n > 0 && frames > 0 {
+            let last = frames - 1;
+            // m frames evenly spread over the run, the first and the last included.
+            let m = n.min(frames);
+            let picks: Vec<usize> = (0..m)
+                .map(|k| {
+                    if m > 1 {
+                        (k * last + (m - 1) / 2) / (m - 1)
+                    } else {
+                        last
+                    }
+                })
+                .collect();
+            let mut thumbs = Vec::new();
+            let (mut w, mut h) = (0, 0);
+            for k in picks {
+                let (rgb, fw, fh) = png::read(&self.folder.frame_path(k, "png"))?;
+                let (t, tw, th) = png::half(&rgb, fw, fh);
+                (w, h) = (tw, th);
+                thumbs.push(t);
+            }
+            let (sheet, sw, sh) = png::contact_sheet(&thumbs, w, h);
+            png::write(&self.folder.root.join("contact_sheet.png"), &sheet, sw, sh)?;
+        }
+        Ok(())
+    }
+}
+
+impl Simulation {
+    /// Writes frame `frame` of `snap` in every format the scene asks for and its stats row.
+    pub(super) fn frame(
+        &self,
+        out: Option<&mut Outputs>,
+        frame: usize,
+        snap: &Snapshot,
+        interval: &Accumulator,
+        errors: (f64, f64),
+        escaped: u64,
+    ) -> Result<()> {
+        let Some(out) = out else {
+            return Ok(());
+        };
+        let time = self.solver.time();
+        let o = &self.scene.output;
+        if o.has_format(Format::Ply) {
+            ply::write(&out.folder.frame_path(frame, "ply"), snap, &out.attributes)?;
+        }
+        if o.has_format(Format::Vtk) {
+            let path = out.folder.frame_path(frame, "vtk");
+            vtk::write(&path, snap, time, &out.attributes)?;
+            let name = path.file_name().unwrap().to_string_lossy().to_string();
+            out.series
+                .push(&out.folder.root.join("frames").join(SERIES), &name, time)?;
+        }
+        if let Some(r) = &out.renderer {
+            let rgb = r.render(snap, time);
+            png::write(
+                &out.folder.frame_path(frame, "png"),
+                &rgb,
+                r.camera.width,
+                r.camera.height,
+            )?;
+        }
+        let (ke, pe) = self.energies(snap);
+        let max_speed = snap
+            .velocities
+            .iter()
+            .map(|v| v.length())
+            .fold(0.0f32, f32::max);
+        let row = FrameRow {
+            frame,
+            time,
+            steps: self.solver.steps(),
+            dt: interval.dt_mean(),
+            iterations: interval.iterations_mean(),
+            density_error_mean: errors.0,
+            density_error_max: errors.1,
+            kinetic_energy: ke,
+            potential_energy: pe,
+            max_speed: max_speed as f64,
+            escaped,
+        };
+        out.stats.write(&row)?;
+        out.rows.push(row);
+        Ok(())
+    }
+}
+
+/// Sums of step statistics over an interval.
+#[derive(Clone, Copy, Debug, Default, serde::Serialize, serde::Deserialize)]
+pub(super) struct Accumulator {
+    pub(super) steps: u64,
+    pub(super) dt: f64,
+    pub(super) iterations: u64,
+    pub(super) iterations_max: u32,
+    pub(super) error_sum: f64,
+    pub(super) error_max: f64,
+    pub(super) cap_hits: u64,
+    pub(super) dt_min_clamps: u64,
+    pub(super) retries: u64,
+    #[serde(default)]
+    pub(super) compression_sum: f64,
+    #[serde(default)]
+    pub(super) wall_contacts: u64,
+    #[serde(default)]
+    pub(super) wall_overshoot_max: f64,
+}
+
+impl Accumulator {
+    pub(super) fn add(&mut self, s: &StepStats) {
+        self.steps += 1;
+        self.dt += s.dt;
+        self.iterations += s.iterations as u64;
+        self.iterations_max = self.iterations_max.max(s.iterations);
+        self.error_sum += s.density_error_mean;
+        self.compression_sum += s.compression_mean;
+        self.error_max = self.error_max.max(s.density_error_max);
+        self.cap_hits += s.hit_iteration_cap as u64;
+        self.dt_min_clamps += s.clamped_at_dt_min as u64;
+        self.retries += s.retries as u64;
+        self.wall_contacts += s.wall_contacts as u64;
+        self.wall_overshoot_max = self.wall_overshoot_max.max(s.wall_overshoot);
+    }
+    pub(super) fn n(&self) -> f64 {
+        self.steps.max(1) as f64
+    }
+    pub(super) fn dt_mean(&self) -> f64 {
+        self.dt / self.n()
+    }
+    pub(super) fn iterations_mean(&self) -> f64 {
+        self.iterations as f64 / self.n()
+    }
+    pub(super) fn error_mean(&self) -> f64 {
+        self.error_sum / self.n()
+    }
+}
