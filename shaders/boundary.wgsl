@@ -26,18 +26,20 @@ fn boundary_weights(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgrou
             }
         }
     }
-    b_state[s] = vec4<f32>(weight, hydro, 0.0, 0.0);
+    b_sums[s] = vec2<f32>(weight, hydro);
+    // p_b stays 0 for a sample without fluid around it.
+    b_p[s] = 0.0;
 }
 
 // p_b = max(0, [Σ_f p_f W_bf + Σ_f ρ_f g·(x_b − x_f) W_bf] / Σ_f W_bf) for samples near fluid.
 fn update_boundary_pressure(s: u32) {
-    let state = b_state[s];
-    if state.x <= 0.0 { return; }
+    let sums = b_sums[s];
+    if sums.x <= 0.0 { return; }
     let kn = kernel_of(params);
     let h2 = kn.h * kn.h;
     let xb = b_x[s].xyz;
     let blk = block_around(params, cell_coords(params, xb));
-    var sum = state.y;
+    var sum = sums.y;
     for (var row = 0u; row < block_rows(blk); row++) {
         let span = fluid_span(blk, row);
         for (var k = span.x; k < span.y; k++) {
@@ -46,7 +48,7 @@ fn update_boundary_pressure(s: u32) {
             if r2 < h2 { sum += p[k] * kernel_w(kn, sqrt(r2)); }
         }
     }
-    b_state[s].z = max(sum / state.x, 0.0);
+    b_p[s] = max(sum / sums.x, 0.0);
 }
 
 @compute @workgroup_size(WG)

@@ -45,7 +45,7 @@ fn update_pressure_accel(i: u32) {
             let r2 = dot(d, d);
             if r2 < h2 {
                 let gw = d * kernel_grad_factor(kn, sqrt(r2));
-                acc -= params.boundary_psi * (pi + b_state[k].z * inv_rho0_2) * gw;
+                acc -= params.boundary_psi * (pi + b_p[k] * inv_rho0_2) * gw;
             }
         }
     }
@@ -60,7 +60,8 @@ fn pressure_accel(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups
     update_pressure_accel(i);
 }
 
-var<workgroup> red_flag: u32;
+// The converged flag as invocation 0 read it, for the whole workgroup's early return.
+var<workgroup> converged_seen: u32;
 
 // (Ap)_i = Δt² [a^p_i·(G_i + B_i) − Σ_j m a^p_j·∇W_ij]; p_i ← max(p_i + ω (s_i − (Ap)_i)/a_ii, 0)
 // (0 for an isolated particle); the density error e_i into this workgroup's partial.
@@ -68,8 +69,8 @@ var<workgroup> red_flag: u32;
 fn jacobi(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
           @builtin(local_invocation_id) lid: vec3<u32>) {
     let t = lid.x;
-    if t == 0u { red_flag = atomicLoad(&info[INFO_CONVERGED]); }
-    if workgroupUniformLoad(&red_flag) != 0u { return; }
+    if t == 0u { converged_seen = atomicLoad(&info[INFO_CONVERGED]); }
+    if workgroupUniformLoad(&converged_seen) != 0u { return; }
     let i = invocation(wid, nwg, lid, RED_WG);
     var term = 0.0;
     var e = 0.0;
@@ -93,7 +94,7 @@ fn jacobi(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: v
             }
         }
         let ap = step_u.dt * step_u.dt * sum;
-        let coeff = sa[i];
+        let coeff = source_diag[i];
         let residual = coeff.x - ap;
         let before = p[i];
         var after = 0.0;
@@ -119,8 +120,8 @@ fn jacobi(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: v
 @compute @workgroup_size(RED_WG)
 fn reduce_error(@builtin(local_invocation_id) lid: vec3<u32>) {
     let t = lid.x;
-    if t == 0u { red_flag = atomicLoad(&info[INFO_CONVERGED]); }
-    if workgroupUniformLoad(&red_flag) != 0u { return; }
+    if t == 0u { converged_seen = atomicLoad(&info[INFO_CONVERGED]); }
+    if workgroupUniformLoad(&converged_seen) != 0u { return; }
     let total = fold_partials(t);
     if t == 0u {
         let iterations = atomicLoad(&info[INFO_ITERATIONS]) + 1u;

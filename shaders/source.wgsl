@@ -54,7 +54,7 @@ fn source_diagonal(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroup
                 let gw = d * kernel_grad_factor(kn, r);
                 grad += psi * gw;
                 flux += psi * dot(vi, gw);
-                let weight = b_state[k].x;
+                let weight = b_sums[k].x;
                 if weight > 0.0 {
                     da_wall += psi * inv_rho0_2 * (kernel_w(kn, r) / weight) * gw;
                 }
@@ -85,7 +85,7 @@ fn source_diagonal(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroup
                         let dib = xb - xi;
                         let rib2 = dot(dib, dib);
                         if rjb2 < h2 && rib2 < h2 {
-                            let weight = b_state[k].x;
+                            let weight = b_sums[k].x;
                             if weight > 0.0 {
                                 let w_bi = kernel_w(kn, sqrt(rib2)) / weight;
                                 let gjb = djb * kernel_grad_factor(kn, sqrt(rjb2));
@@ -98,5 +98,5 @@ fn source_diagonal(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroup
             }
         }
     }
-    sa[i] = vec2<f32>(s, dt * dt * sum);
+    source_diag[i] = vec2<f32>(s, dt * dt * sum);
 }

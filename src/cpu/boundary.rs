@@ -158,7 +158,7 @@ impl super::iisph::CpuIisph {
     pub(super) fn rebuild_boundary(&mut self) {
         self.active.rebuild(
             &self.xb,
-            &mut self.fb,
+            &mut self.wall_nbrs,
             &self.x,
             &self.rho,
             self.params.gravity(),

@@ -13,12 +13,12 @@ impl CpuIisph {
         let m = self.params.particle_mass;
         let w0 = self.kernel.w_zero();
         let psi = self.psi;
-        let (w_fluid, fb) = (&self.w_fluid, &self.fb);
+        let (w_fluid, wall_nbrs) = (&self.w_fluid, &self.wall_nbrs);
         (0..self.x.len())
             .into_par_iter()
             .map(|i| {
                 let fluid = w_fluid[i];
-                let boundary: f32 = fb.of(i).iter().map(|p| p.w).sum();
+                let boundary: f32 = wall_nbrs.of(i).iter().map(|p| p.w).sum();
                 let rho = m * (w0 + fluid) + psi * boundary;
                 (rho, m / rho)
             })
@@ -36,7 +36,13 @@ impl CpuIisph {
     /// fluid and wall neighbours, V = m/ρ0) and how many they are, summed in fixed chunks.
     /// Reads the wall lists before `ActiveBoundary::rebuild` renumbers them.
     pub(super) fn gradient_moment(&mut self) -> (f64, u32) {
-        let (x, xb, ff, fb, rho) = (&self.x, &self.xb, &self.ff, &self.fb, &self.rho);
+        let (x, xb, fluid_nbrs, wall_nbrs, rho) = (
+            &self.x,
+            &self.xb,
+            &self.fluid_nbrs,
+            &self.wall_nbrs,
+            &self.rho,
+        );
         let rho0 = self.params.rest_density;
         let volume = self.params.particle_mass / rho0;
         let interior = crate::kernel::INTERIOR_DENSITY * rho0;
@@ -49,10 +55,10 @@ impl CpuIisph {
                         continue;
                     }
                     let mut sum = 0.0f32;
-                    for pair in ff.of(i) {
+                    for pair in fluid_nbrs.of(i) {
                         sum -= pair.grad.dot(x[i] - x[pair.k as usize]);
                     }
-                    for pair in fb.of(i) {
+                    for pair in wall_nbrs.of(i) {
                         sum -= pair.grad.dot(x[i] - xb[pair.k as usize]);
                     }
                     acc.0 += crate::kernel::gradient_moment(volume, sum) as f64;

@@ -45,8 +45,10 @@ pub struct CpuIisph {
 
     // Per-step data.
     pub(super) grid: Grid,
-    pub(super) ff: Csr<FluidPair>,
-    pub(super) fb: Csr,
+    /// Each particle's fluid neighbours j (with ∇W_ij) and its wall neighbours b (with W_ib
+    /// and ∇W_ib), in sorted-slot order.
+    pub(super) fluid_nbrs: Csr<FluidPair>,
+    pub(super) wall_nbrs: Csr,
     /// Σ_j W_ij over each particle's fluid neighbours, from the list build.
     pub(super) w_fluid: Vec<f32>,
     /// p_i / ρ_i², for the pressure acceleration's neighbour sums.
@@ -133,8 +135,8 @@ impl CpuIisph {
             id: (0..n as u32).collect(),
             p: sampled.fluid_pressures.clone(),
             grid: Grid::new(&params),
-            ff: Csr::default(),
-            fb: Csr::default(),
+            fluid_nbrs: Csr::default(),
+            wall_nbrs: Csr::default(),
             w_fluid: Vec::new(),
             p_over_rho2: Vec::new(),
             rho: Vec::new(),

@@ -72,10 +72,10 @@ impl CpuIisph {
         let n = self.x.len();
         let m = self.params.particle_mass;
         let (omega, rho0) = (self.params.omega, self.params.rest_density);
-        let (s, aii, ff, gs, ap, rho) = (
+        let (s, aii, fluid_nbrs, gs, ap, rho) = (
             &self.s,
             &self.aii,
-            &self.ff,
+            &self.fluid_nbrs,
             &self.grad_sum,
             &self.a_p,
             &self.rho,
@@ -91,7 +91,7 @@ impl CpuIisph {
             .for_each(|(c, (((p, err), q), partial))| {
                 for k in 0..p.len() {
                     let i = c * ERROR_CHUNK + k;
-                    let residual = s[i] - operator_row(i, dt, m, ff, gs, ap);
+                    let residual = s[i] - operator_row(i, dt, m, fluid_nbrs, gs, ap);
                     let before = p[k];
                     p[k] = if aii[i].abs() > tiny {
                         (p[k] + omega * residual / aii[i]).max(0.0)
@@ -136,14 +136,19 @@ impl CpuIisph {
         let m = self.params.particle_mass;
         let inv_rho0_2 = 1.0 / (self.params.rest_density * self.params.rest_density);
         let psi = self.psi;
-        let (ff, fb, q, pb) = (&self.ff, &self.fb, &self.p_over_rho2, &self.active.pressure);
+        let (fluid_nbrs, wall_nbrs, q, pb) = (
+            &self.fluid_nbrs,
+            &self.wall_nbrs,
+            &self.p_over_rho2,
+            &self.active.pressure,
+        );
         self.a_p.par_iter_mut().enumerate().for_each(|(i, a)| {
             let pi = q[i];
             let mut acc = Vec3::ZERO;
-            for pair in ff.of(i) {
+            for pair in fluid_nbrs.of(i) {
                 acc -= m * (pi + q[pair.k as usize]) * pair.grad;
             }
-            for pair in fb.of(i) {
+            for pair in wall_nbrs.of(i) {
                 acc -= psi * (pi + pb[pair.k as usize] * inv_rho0_2) * pair.grad;
             }
             *a = acc;
@@ -153,12 +158,12 @@ impl CpuIisph {
     /// (Ap)_i into `out` for the current a^p.
     pub(super) fn apply_operator(&self, dt: f32, out: &mut Vec<f32>) {
         let m = self.params.particle_mass;
-        let (ff, gs, ap) = (&self.ff, &self.grad_sum, &self.a_p);
+        let (fluid_nbrs, gs, ap) = (&self.fluid_nbrs, &self.grad_sum, &self.a_p);
         out.clear();
         out.par_extend(
             (0..self.x.len())
                 .into_par_iter()
-                .map(|i| operator_row(i, dt, m, ff, gs, ap)),
+                .map(|i| operator_row(i, dt, m, fluid_nbrs, gs, ap)),
         );
     }
 
@@ -186,12 +191,12 @@ pub(super) fn operator_row(
     i: usize,
     dt: f32,
     m: f32,
-    ff: &Csr<FluidPair>,
+    fluid_nbrs: &Csr<FluidPair>,
     grad_sum: &[Vec3],
     a_p: &[Vec3],
 ) -> f32 {
     let mut sum = a_p[i].dot(grad_sum[i]);
-    for pair in ff.of(i) {
+    for pair in fluid_nbrs.of(i) {
         sum -= m * a_p[pair.k as usize].dot(pair.grad);
     }
     dt * dt * sum

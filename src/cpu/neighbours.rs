@@ -219,7 +219,7 @@ impl CpuIisph {
 
     /// The fluid → fluid lists (with Σ_j W_ij for the density) and the fluid → wall lists.
     pub(super) fn build_lists(&mut self) {
-        self.ff.build(
+        self.fluid_nbrs.build(
             &self.kernel,
             &self.x,
             &self.grid,
@@ -227,7 +227,7 @@ impl CpuIisph {
             true,
             Some(&mut self.w_fluid),
         );
-        self.fb
+        self.wall_nbrs
             .build(&self.kernel, &self.x, &self.bgrid, &self.xb, false, None);
     }
 }

@@ -20,17 +20,18 @@ impl CpuIisph {
         }
         let rho0 = self.params.rest_density;
         let eps = 0.01 * self.kernel.h * self.kernel.h;
-        let (x, m_rho, ff, fb) = (&self.x, &self.m_over_rho, &self.ff, &self.fb);
+        let (x, m_rho, fluid_nbrs, wall_nbrs) =
+            (&self.x, &self.m_over_rho, &self.fluid_nbrs, &self.wall_nbrs);
         let xb = &self.active.positions;
         let psi = self.psi;
         self.visc_rate
             .par_extend((0..x.len()).into_par_iter().map(|i| {
                 let mut rate = 0.0f32;
-                for pair in ff.of(i) {
+                for pair in fluid_nbrs.of(i) {
                     let r2 = (x[i] - x[pair.k as usize]).length_squared();
                     rate += m_rho[pair.k as usize] / (r2 + eps) * pair.grad.length() * r2.sqrt();
                 }
-                for pair in fb.of(i) {
+                for pair in wall_nbrs.of(i) {
                     let r2 = (x[i] - xb[pair.k as usize]).length_squared();
                     rate += psi / rho0 / (r2 + eps) * pair.grad.length() * r2.sqrt();
                 }
@@ -82,21 +83,26 @@ impl CpuIisph {
         let eps = 0.01 * self.kernel.h * self.kernel.h;
         let psi = self.psi;
         for _ in 0..substeps {
-            let (x, m_rho, ff, fb, vs) =
-                (&self.x, &self.m_over_rho, &self.ff, &self.fb, &self.v_star);
+            let (x, m_rho, fluid_nbrs, wall_nbrs, vs) = (
+                &self.x,
+                &self.m_over_rho,
+                &self.fluid_nbrs,
+                &self.wall_nbrs,
+                &self.v_star,
+            );
             let xb = &self.active.positions;
             self.scratch_v3.clear();
             self.scratch_v3
                 .par_extend((0..x.len()).into_par_iter().map(|i| {
                     let mut acc = Vec3::ZERO;
-                    for pair in ff.of(i) {
+                    for pair in fluid_nbrs.of(i) {
                         let j = pair.k as usize;
                         let xij = x[i] - x[j];
                         acc += m_rho[j] / (xij.length_squared() + eps)
                             * (vs[i] - vs[j]).dot(xij)
                             * pair.grad;
                     }
-                    for pair in fb.of(i) {
+                    for pair in wall_nbrs.of(i) {
                         let xib = x[i] - xb[pair.k as usize];
                         acc +=
                             psi / rho0 / (xib.length_squared() + eps) * vs[i].dot(xib) * pair.grad;

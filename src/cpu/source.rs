@@ -14,7 +14,8 @@ impl CpuIisph {
         let m = self.params.particle_mass;
         let rho0 = self.params.rest_density;
         let psi = self.psi;
-        let (ff, fb, vs, rho) = (&self.ff, &self.fb, &self.v_star, &self.rho);
+        let (fluid_nbrs, wall_nbrs, vs, rho) =
+            (&self.fluid_nbrs, &self.wall_nbrs, &self.v_star, &self.rho);
         self.s.resize(n, 0.0);
         self.grad_sum.resize(n, Vec3::ZERO);
         self.s
@@ -24,11 +25,11 @@ impl CpuIisph {
             .for_each(|(i, (s, g))| {
                 let mut grad = Vec3::ZERO;
                 let mut flux = 0.0f32;
-                for pair in ff.of(i) {
+                for pair in fluid_nbrs.of(i) {
                     grad += m * pair.grad;
                     flux += m * (vs[i] - vs[pair.k as usize]).dot(pair.grad);
                 }
-                for pair in fb.of(i) {
+                for pair in wall_nbrs.of(i) {
                     grad += psi * pair.grad;
                     flux += psi * vs[i].dot(pair.grad);
                 }
@@ -51,7 +52,8 @@ impl CpuIisph {
         let m = self.params.particle_mass;
         let inv_rho0_2 = 1.0 / (self.params.rest_density * self.params.rest_density);
         let psi = self.psi;
-        let (ff, fb, rho, gs) = (&self.ff, &self.fb, &self.rho, &self.grad_sum);
+        let (fluid_nbrs, wall_nbrs, rho, gs) =
+            (&self.fluid_nbrs, &self.wall_nbrs, &self.rho, &self.grad_sum);
         let (wb, wall_fluid) = (&self.active.weight, &self.active.fluid);
         let dt2 = dt * dt;
         self.diagonal_generation = self.diagonal_generation.wrapping_add(1);
@@ -59,13 +61,13 @@ impl CpuIisph {
         self.aii.clear();
         self.aii.par_extend((0..n).into_par_iter().map(|i| {
             let inv_rho2 = 1.0 / (rho[i] * rho[i]);
-            let fi = fb.of(i);
+            let fi = wall_nbrs.of(i);
             let mut da_i = -gs[i] * inv_rho2;
             for pair in fi {
                 da_i -= psi * inv_rho0_2 * wall_share(pair.w, wb[pair.k as usize]) * pair.grad;
             }
             let mut sum = gs[i].dot(da_i);
-            for pair in ff.of(i) {
+            for pair in fluid_nbrs.of(i) {
                 sum -= m * pair.grad.dot(m * inv_rho2 * pair.grad);
             }
             if fi.is_empty() {
@@ -83,7 +85,7 @@ impl CpuIisph {
                     stamp.resize(n, u64::MAX);
                     grad.resize(n, Vec3::ZERO);
                 }
-                for pair in ff.of(i) {
+                for pair in fluid_nbrs.of(i) {
                     stamp[pair.k as usize] = key;
                     grad[pair.k as usize] = pair.grad;
                 }

@@ -12,7 +12,7 @@ family!(
     files: ["spans.wgsl", "solve_flags.wgsl", "boundary.wgsl"],
     uniform: [params, step_u],
     read: [x, p, rho, scan, b_x],
-    write: [b_state, info],
+    write: [b_sums, b_p, info],
     scan_levels: false,
     entries: [boundary_weights, boundary_pressure, boundary_pressure_final],
 );

@@ -57,7 +57,7 @@ pub(crate) struct Buffers {
     pub(super) v_star: wgpu::Buffer,
     pub(super) v_tmp: wgpu::Buffer,
     pub(super) grad_sum: wgpu::Buffer,
-    pub(super) sa: wgpu::Buffer,
+    pub(super) source_diag: wgpu::Buffer,
     pub(super) a_p: wgpu::Buffer,
     pub(super) partials: wgpu::Buffer,
     pub(super) cell_count: wgpu::Buffer,
@@ -65,7 +65,8 @@ pub(crate) struct Buffers {
     pub(super) order: wgpu::Buffer,
     pub(super) b_x: wgpu::Buffer,
     pub(super) b_start: wgpu::Buffer,
-    pub(super) b_state: wgpu::Buffer,
+    pub(super) b_sums: wgpu::Buffer,
+    pub(super) b_p: wgpu::Buffer,
     pub(super) info: wgpu::Buffer,
     pub(super) levels: wgpu::Buffer,
     pub(super) info_readback: wgpu::Buffer,
@@ -92,7 +93,7 @@ pub(crate) fn wgsl_type(name: &str) -> Option<&'static str> {
         // G_i + B_i.
         "grad_sum" => "array<vec4<f32>>",
         // (s_i, a_ii).
-        "sa" => "array<vec2<f32>>",
+        "source_diag" => "array<vec2<f32>>",
         "a_p" => "array<vec4<f32>>",
         // Per-workgroup (sum, max) of a reduction.
         "partials" => "array<vec2<f32>>",
@@ -101,11 +102,12 @@ pub(crate) fn wgsl_type(name: &str) -> Option<&'static str> {
         "scan" => "array<u32>",
         // Sorted slot → index in the previous order.
         "order" => "array<u32>",
-        // Boundary samples sorted in their own grid (static), its cell starts, and per sample
-        // (Σ_f W_bf, Σ_f ρ_f g·(x_b − x_f) W_bf, p_b, unused).
+        // Boundary samples sorted in their own grid (static) and its cell starts; per sample
+        // (Σ_f W_bf, Σ_f ρ_f g·(x_b − x_f) W_bf), constant within a step, and p_b.
         "b_x" => "array<vec4<f32>>",
         "b_start" => "array<u32>",
-        "b_state" => "array<vec4<f32>>",
+        "b_sums" => "array<vec2<f32>>",
+        "b_p" => "array<f32>",
         "info" => "array<atomic<u32>>",
         _ => return None,
     })
@@ -227,7 +229,7 @@ impl GpuData {
             v_star: empty("wgsph.v_star", VEC4 * n64),
             v_tmp: empty("wgsph.v_tmp", if viscous { VEC4 * n64 } else { 16 }),
             grad_sum: empty("wgsph.grad_sum", VEC4 * n64),
-            sa: empty("wgsph.sa", VEC2 * n64),
+            source_diag: empty("wgsph.source_diag", VEC2 * n64),
             a_p: empty("wgsph.a_p", VEC4 * n64),
             partials: empty("wgsph.partials", VEC2 * n.div_ceil(RED_WG) as u64),
             cell_count: empty("wgsph.cell_count", WORD * cells as u64),
@@ -235,7 +237,8 @@ impl GpuData {
             order: empty("wgsph.order", WORD * n64),
             b_x: init("wgsph.b_x", bytemuck::cast_slice(&vec4s(&xb))),
             b_start: init("wgsph.b_start", bytemuck::cast_slice(&bgrid.cell_start)),
-            b_state: empty("wgsph.b_state", VEC4 * nb as u64),
+            b_sums: empty("wgsph.b_sums", VEC2 * nb as u64),
+            b_p: empty("wgsph.b_p", WORD * nb as u64),
             info: empty("wgsph.info", WORD * INFO_WORDS as u64),
             levels: device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
                 label: Some("wgsph.levels"),

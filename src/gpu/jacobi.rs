@@ -12,7 +12,7 @@ family!(
     "jacobi",
     files: ["spans.wgsl", "wall_spans.wgsl", "workgroup_sum.wgsl", "solve_flags.wgsl", "jacobi.wgsl"],
     uniform: [params, step_u],
-    read: [x, rho, grad_sum, sa, scan, b_x, b_start, b_state],
+    read: [x, rho, grad_sum, source_diag, scan, b_x, b_start, b_p],
     write: [p, a_p, partials, info],
     scan_levels: false,
     entries: [

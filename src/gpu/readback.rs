@@ -216,7 +216,7 @@ impl GpuIisph {
         let ids: Vec<u32> = self.read(&self.bufs.id, WORD * n)?;
         let cell_start: Vec<u32> = self.read(&self.bufs.scan, WORD * (self.cells as u64 + 1))?;
         let rho: Vec<f32> = self.read(&self.bufs.rho, WORD * n)?;
-        let sa: Vec<[f32; 2]> = self.read(&self.bufs.sa, VEC2 * n)?;
+        let source_diag: Vec<[f32; 2]> = self.read(&self.bufs.source_diag, VEC2 * n)?;
         let pressure: Vec<f32> = self.read(&self.bufs.p, WORD * n)?;
         let a_p: Vec<[f32; 4]> = self.read(&self.bufs.a_p, VEC4 * n)?;
         let positions: Vec<[f32; 4]> = self.read(&self.bufs.x, VEC4 * n)?;
@@ -228,8 +228,8 @@ impl GpuIisph {
                 .map(|a| Vec3::new(a[0], a[1], a[2]))
                 .collect(),
             density: rho,
-            source: sa.iter().map(|a| a[0]).collect(),
-            diagonal: sa.iter().map(|a| a[1]).collect(),
+            source: source_diag.iter().map(|a| a[0]).collect(),
+            diagonal: source_diag.iter().map(|a| a[1]).collect(),
             pressure,
             pressure_accel: a_p.iter().map(|a| Vec3::new(a[0], a[1], a[2])).collect(),
             iterations: 0,

@@ -10,8 +10,8 @@ family!(
     "source",
     files: ["spans.wgsl", "wall_spans.wgsl", "source.wgsl"],
     uniform: [params, step_u],
-    read: [x, rho, v_star, scan, b_x, b_start, b_state],
-    write: [grad_sum, sa],
+    read: [x, rho, v_star, scan, b_x, b_start, b_sums],
+    write: [grad_sum, source_diag],
     scan_levels: false,
     entries: [source_diagonal],
 );
