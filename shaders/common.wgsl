@@ -29,8 +29,6 @@ struct Params {
     stiffness: f32,
     sound_speed: f32,
     boundary_psi: f32,        // Ψ_b of the wall samples (kg)
-    _pad1: u32,
-    _pad2: u32,
 }
 
 // What changes from step to step (written by the host before a submission).
@@ -47,8 +45,6 @@ struct StepUniform {
     inv_dt: f32,
     // η of this solve (tighter for the first step, see `cpu::iisph::solve_bounds`).
     eta: f32,
-    _pad1: u32,
-    _pad2: u32,
 }
 
 // One level of the multi-level exclusive scan.
@@ -56,7 +52,6 @@ struct ScanLevel {
     count: u32,
     offset: u32,
     sums: u32,
-    _pad: u32,
 }
 
 // Slots of the `info` buffer (u32 each; maxima of non-negative floats as their bit patterns,

@@ -1,23 +1,25 @@
-//! `Params`: the constants of one run, laid out `#[repr(C)]` with 16-byte rows so the same bytes
-//! can serve as the GPU uniform (its WGSL twin will live in `shaders/common.wgsl`).
+//! `Params`: the constants of one run. `encase` lays them out as the GPU uniform (its WGSL twin
+//! is `Params` in `shaders/common.wgsl`; `tests/shaders.rs` checks every member's bytes).
+
+use glam::{UVec4, Vec4};
 
 use crate::kernel::CubicSpline;
 use crate::sampling::lattice_mass;
 use crate::scene::Scene;
 
-/// Run constants shared by both paths. Vectors are padded to four components.
-#[repr(C)]
-#[derive(Clone, Copy, Debug, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+/// Run constants shared by both paths.
+#[derive(Clone, Copy, Debug, PartialEq, encase::ShaderType)]
 pub struct Params {
     /// Gravity (m/s²), w unused.
-    pub gravity: [f32; 4],
+    pub gravity: Vec4,
     /// Lower corner of the neighbour grid (m), w = cell size (m, equal to the support radius).
-    pub grid_origin: [f32; 4],
+    pub grid_origin: Vec4,
     /// Cells along x, y, z; w = total cells.
-    pub grid_dims: [u32; 4],
-    /// Domain box (m): a particle that leaves it is put back inside and counted as escaped.
-    pub domain_min: [f32; 4],
-    pub domain_max: [f32; 4],
+    pub grid_dims: UVec4,
+    /// Domain box (m): a particle that leaves it is put back inside and counted as escaped;
+    /// w unused.
+    pub domain_min: Vec4,
+    pub domain_max: Vec4,
     /// Particle radius r (m).
     pub particle_radius: f32,
     /// Support radius h = 4r (m).
@@ -62,8 +64,6 @@ pub struct Params {
     /// The boundary samples' pseudo-mass Ψ_b (kg): the walls are frozen fluid, Ψ_b = m
     /// (`sampling`), one value both paths read.
     pub boundary_psi: f32,
-    /// Pads the struct to a multiple of 16 bytes, as a WGSL uniform needs.
-    pub _pad: [u32; 2],
 }
 
 pub const METHOD_IISPH: u32 = 0;
@@ -92,21 +92,21 @@ impl Params {
         let g = scene.physics.gravity;
         let s = &scene.solver;
         Params {
-            gravity: [g[0] as f32, g[1] as f32, g[2] as f32, 0.0],
-            grid_origin: origin,
-            grid_dims: dims,
-            domain_min: [
+            gravity: Vec4::new(g[0] as f32, g[1] as f32, g[2] as f32, 0.0),
+            grid_origin: Vec4::from_array(origin),
+            grid_dims: UVec4::from_array(dims),
+            domain_min: Vec4::new(
                 scene.domain.min[0] as f32,
                 scene.domain.min[1] as f32,
                 scene.domain.min[2] as f32,
                 0.0,
-            ],
-            domain_max: [
+            ),
+            domain_max: Vec4::new(
                 scene.domain.max[0] as f32,
                 scene.domain.max[1] as f32,
                 scene.domain.max[2] as f32,
                 0.0,
-            ],
+            ),
             particle_radius: r,
             support_radius: h,
             particle_mass: lattice_mass(&kernel, d, rho0),
@@ -132,7 +132,6 @@ impl Params {
             stiffness: s.eos_stiffness(scene) as f32,
             sound_speed: s.sound_speed(scene) as f32,
             boundary_psi: lattice_mass(&kernel, d, rho0),
-            _pad: [0; 2],
         }
         .with_kernel_constants()
     }
@@ -194,6 +193,6 @@ impl Params {
     }
 
     pub fn gravity(&self) -> glam::Vec3 {
-        glam::Vec3::new(self.gravity[0], self.gravity[1], self.gravity[2])
+        self.gravity.truncate()
     }
 }

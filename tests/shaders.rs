@@ -124,19 +124,72 @@ fn layout(module: &naga::Module, name: &str) -> (u32, Vec<(String, u32)>) {
     panic!("struct {name} not found");
 }
 
-macro_rules! offset_of_all {
-    ($t:ty, [$($field:ident),*]) => {
-        vec![$((stringify!($field).to_string(), std::mem::offset_of!($t, $field) as u32)),*]
-    };
+/// Checks that `encase` lays `$value` out as naga lays out the WGSL struct `$name`: the same
+/// size, one WGSL member per Rust field, and each field's bytes at its member's offset (every
+/// field holds a different value, so a swapped or shifted member shows), in whole 16-byte rows.
+macro_rules! check_uniform {
+    ($module:expr, $name:literal, $value:expr, [$($field:ident),+ $(,)?]) => {{
+        let value = $value;
+        let (size, members) = layout($module, $name);
+        assert_eq!(
+            encase::ShaderType::size(&value).get(),
+            size as u64,
+            "{} size",
+            $name
+        );
+        let bytes = wgsph::gpu::iisph::uniform_bytes(&value);
+        // Whole 16-byte rows: a row past the buffer's end would read as zeros.
+        assert_eq!(bytes.len(), (size as usize).next_multiple_of(16), "{} bytes", $name);
+        let fields = [$(stringify!($field)),+];
+        assert_eq!(members.len(), fields.len(), "{}: members {members:?}", $name);
+        $(
+            let (_, offset) = members
+                .iter()
+                .find(|(n, _)| n == stringify!($field))
+                .unwrap_or_else(|| panic!("{}.{} missing in WGSL", $name, stringify!($field)));
+            let field = bytemuck::bytes_of(&value.$field);
+            let at = *offset as usize;
+            assert_eq!(&bytes[at..at + field.len()], field, "{}.{}", $name, stringify!($field));
+        )+
+    }};
 }
 
 #[test]
 fn wgsl_structs_match_their_rust_twins() {
+    use glam::{UVec4, Vec4};
     let module = parse(COMMON, "common");
-    let (size, members) = layout(&module, "Params");
-    assert_eq!(size as usize, std::mem::size_of::<wgsph::Params>());
-    let rust = offset_of_all!(
-        wgsph::Params,
+    check_uniform!(
+        &module,
+        "Params",
+        wgsph::Params {
+            gravity: Vec4::new(1.0, 2.0, 3.0, 4.0),
+            grid_origin: Vec4::new(5.0, 6.0, 7.0, 8.0),
+            grid_dims: UVec4::new(9, 10, 11, 12),
+            domain_min: Vec4::new(13.0, 14.0, 15.0, 16.0),
+            domain_max: Vec4::new(17.0, 18.0, 19.0, 20.0),
+            particle_radius: 21.0,
+            support_radius: 22.0,
+            particle_mass: 23.0,
+            rest_density: 24.0,
+            viscosity: 25.0,
+            omega: 26.0,
+            max_density_error: 27.0,
+            warm_start: 28.0,
+            gradient_correction: 29.0,
+            error_measure: 30,
+            min_iterations: 31,
+            max_iterations: 32,
+            fluid_count: 33,
+            boundary_count: 34,
+            inv_cell_size: 35.0,
+            kernel_k: 36.0,
+            kernel_l: 37.0,
+            method: 38,
+            equation: 39,
+            stiffness: 40.0,
+            sound_speed: 41.0,
+            boundary_psi: 42.0,
+        },
         [
             gravity,
             grid_origin,
@@ -164,39 +217,32 @@ fn wgsl_structs_match_their_rust_twins() {
             equation,
             stiffness,
             sound_speed,
-            boundary_psi
+            boundary_psi,
         ]
     );
-    for (name, offset) in &rust {
-        let wgsl = members
-            .iter()
-            .find(|(n, _)| n == name)
-            .unwrap_or_else(|| panic!("Params.{name} missing in WGSL"));
-        assert_eq!(wgsl.1, *offset, "Params.{name}");
-    }
-    // The padding members are the only ones without a Rust name.
-    assert_eq!(members.len(), rust.len() + 2);
-
-    let (size, members) = layout(&module, "StepUniform");
-    assert_eq!(
-        size as usize,
-        std::mem::size_of::<wgsph::gpu::iisph::StepUniform>()
-    );
-    let rust = offset_of_all!(
-        wgsph::gpu::iisph::StepUniform,
+    check_uniform!(
+        &module,
+        "StepUniform",
+        wgsph::gpu::iisph::StepUniform {
+            dt: 1.0,
+            sub_dt: 2.0,
+            tiny: 3.0,
+            finish: 4,
+            inv_dt: 5.0,
+            eta: 6.0,
+        },
         [dt, sub_dt, tiny, finish, inv_dt, eta]
     );
-    // Then two padding words.
-    assert_eq!(members[..rust.len()], rust[..]);
-    assert_eq!(members.len(), rust.len() + 2);
-
-    let (size, members) = layout(&module, "ScanLevel");
-    assert_eq!(
-        size as usize,
-        std::mem::size_of::<wgsph::gpu::iisph::ScanLevel>()
+    check_uniform!(
+        &module,
+        "ScanLevel",
+        wgsph::gpu::iisph::ScanLevel {
+            count: 1,
+            offset: 2,
+            sums: 3,
+        },
+        [count, offset, sums]
     );
-    let rust = offset_of_all!(wgsph::gpu::iisph::ScanLevel, [count, offset, sums, _pad]);
-    assert_eq!(members, rust);
 }
 
 /// The value of the WGSL constant `name` in `module`, as u32 or f32 bits.

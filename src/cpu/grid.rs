@@ -30,10 +30,9 @@ pub struct Grid {
 
 impl Grid {
     pub fn new(params: &Params) -> Grid {
-        let o = params.grid_origin;
         let d = params.grid_dims;
         Grid {
-            origin: Vec3::new(o[0], o[1], o[2]),
+            origin: params.grid_origin.truncate(),
             inv_cell_size: params.inv_cell_size,
             dims: [d[0], d[1], d[2]],
             cell_start: vec![0; d[3] as usize + 1],

@@ -55,8 +55,8 @@ impl CpuIisph {
     /// Puts particles that left the domain back ½ spacing inside it, removing the velocity
     /// component that carried them out. Returns how many.
     pub(super) fn confine(&mut self) -> u32 {
-        let lo = Vec3::from_slice(&self.params.domain_min[..3]);
-        let hi = Vec3::from_slice(&self.params.domain_max[..3]);
+        let lo = self.params.domain_min.truncate();
+        let hi = self.params.domain_max.truncate();
         let inset = self.params.particle_radius;
         self.x_new
             .par_iter_mut()

@@ -129,8 +129,8 @@ impl CpuIisph {
 
     /// The domain's wall planes (lower and upper corner) and 1/Δt.
     pub(super) fn contact_planes(&self, dt: f32) -> (Vec3, Vec3, f32) {
-        let lo = Vec3::from_slice(&self.params.domain_min[..3]);
-        let hi = Vec3::from_slice(&self.params.domain_max[..3]);
+        let lo = self.params.domain_min.truncate();
+        let hi = self.params.domain_max.truncate();
         (lo, hi, 1.0 / dt)
     }
 }

@@ -13,9 +13,8 @@ use crate::error::{Error, Result};
 use crate::params::Params;
 use crate::sampling::Sampled;
 
-/// The per-submission uniform (twin of `StepUniform` in `common.wgsl`).
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Default, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+/// The per-submission uniform (twin of `StepUniform` in `common.wgsl`, laid out by `encase`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, encase::ShaderType)]
 pub struct StepUniform {
     pub dt: f32,
     pub sub_dt: f32,
@@ -25,17 +24,29 @@ pub struct StepUniform {
     pub inv_dt: f32,
     /// η of this solve (`cpu::iisph::solve_bounds`: tighter for the first).
     pub eta: f32,
-    pub _pad: [u32; 2],
 }
 
-/// One level of the multi-level scan (twin of `ScanLevel` in `common.wgsl`).
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Default, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+/// One level of the multi-level scan (twin of `ScanLevel` in `common.wgsl`, laid out by
+/// `encase`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, encase::ShaderType)]
 pub struct ScanLevel {
     pub count: u32,
     pub offset: u32,
     pub sums: u32,
-    pub _pad: u32,
+}
+
+/// The bytes of a uniform struct as WGSL lays it out (`encase`: members at their WGSL
+/// offsets), zero-padded to a multiple of 16 bytes. The padding matters: drivers may load a
+/// uniform in 16-byte rows, and with robust buffer access a row that runs past the buffer's end
+/// reads as zeros, whole (lavapipe read a 24-byte `StepUniform`'s `inv_dt` and `eta` as 0).
+pub fn uniform_bytes<T: encase::ShaderType + encase::internal::WriteInto>(value: &T) -> Vec<u8> {
+    let mut buffer = encase::UniformBuffer::new(Vec::new());
+    buffer
+        .write(value)
+        .expect("a uniform struct fits a growable buffer");
+    let mut bytes = buffer.into_inner();
+    bytes.resize(bytes.len().next_multiple_of(16), 0);
+    bytes
 }
 
 /// The device buffers, each named as the WGSL binds it (`wgsl_type` gives its type there).
@@ -151,7 +162,6 @@ impl GpuData {
                 count,
                 offset,
                 sums: next,
-                _pad: 0,
             });
             next += blocks;
             if blocks == 1 {
@@ -162,11 +172,18 @@ impl GpuData {
         }
         let scan_len = next as u64;
         let level_stride = ctx.limits.min_uniform_buffer_offset_alignment.max(16);
-        let mut level_bytes = vec![0u8; level_stride as usize * levels.len()];
+        // One level per `level_stride` bytes, for the dynamic offset of each scan pass.
+        let mut level_buffer =
+            encase::DynamicUniformBuffer::new_with_alignment(Vec::new(), level_stride as u64);
         for (k, l) in levels.iter().enumerate() {
-            let at = k * level_stride as usize;
-            level_bytes[at..at + 16].copy_from_slice(bytemuck::bytes_of(l));
+            let at = level_buffer
+                .write(l)
+                .expect("a uniform struct fits a growable buffer");
+            assert_eq!(at, k as u64 * level_stride as u64);
         }
+        let mut level_bytes = level_buffer.into_inner();
+        // The last level's row is read whole too (see `uniform_bytes`).
+        level_bytes.resize(levels.len() * level_stride as usize, 0);
 
         let storage = wgpu::BufferUsages::STORAGE
             | wgpu::BufferUsages::COPY_SRC
@@ -196,12 +213,12 @@ impl GpuData {
         let bufs = Buffers {
             params: device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
                 label: Some("wgsph.params"),
-                contents: bytemuck::bytes_of(&params),
+                contents: &uniform_bytes(&params),
                 usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
             }),
             step_u: device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some("wgsph.step"),
-                size: std::mem::size_of::<StepUniform>() as u64,
+                size: uniform_bytes(&StepUniform::default()).len() as u64,
                 usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
                 mapped_at_creation: false,
             }),

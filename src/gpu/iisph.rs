@@ -25,7 +25,7 @@ use crate::sampling::Sampled;
 use crate::scene::TimeSettings;
 
 use super::data::{check_fits, Buffers, GpuData};
-pub use super::data::{ScanLevel, StepUniform};
+pub use super::data::{uniform_bytes, ScanLevel, StepUniform};
 pub use super::readback::INFO_SLOTS;
 use super::readback::{Info, Profiler};
 
@@ -159,7 +159,7 @@ impl GpuIisph {
     pub(super) fn write_step(&self, s: StepUniform) {
         self.ctx
             .queue
-            .write_buffer(&self.bufs.step_u, 0, bytemuck::bytes_of(&s));
+            .write_buffer(&self.bufs.step_u, 0, &super::data::uniform_bytes(&s));
     }
 
     /// Records one dispatch of `pipeline` over `threads` invocations in workgroups of

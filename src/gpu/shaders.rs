@@ -322,7 +322,10 @@ impl Kernels {
                     resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
                         buffer: &bufs.levels,
                         offset: 0,
-                        size: Some(std::num::NonZeroU64::new(16).unwrap()),
+                        size: std::num::NonZeroU64::new(
+                            super::data::uniform_bytes(&super::data::ScanLevel::default()).len()
+                                as u64,
+                        ),
                     }),
                 }],
             }),

@@ -6,7 +6,7 @@
 
 use glam::Vec3;
 
-use super::data::{StepUniform, VEC4, WORD};
+use super::data::{uniform_bytes, StepUniform, VEC4, WORD};
 use super::iisph::GpuIisph;
 use super::readback::*;
 use crate::cpu::iisph::{ISOLATED_DIAGONAL, MAX_RETRIES};
@@ -31,7 +31,7 @@ impl GpuIisph {
         self.params.kernel_l = self.params.kernel_scaled(scale).constants().1;
         self.ctx
             .queue
-            .write_buffer(&self.bufs.params, 0, bytemuck::bytes_of(&self.params));
+            .write_buffer(&self.bufs.params, 0, &uniform_bytes(&self.params));
     }
 
     /// The state a step starts from: the sort, density with its sums, the wall samples' sums,
@@ -102,7 +102,6 @@ impl GpuIisph {
             finish: 0,
             inv_dt: 1.0 / dt,
             eta,
-            _pad: [0; 2],
         };
         let max_it = max_iterations.max(1);
         let first = self
