@@ -463,15 +463,28 @@ fn bench_prints_rows_with_costs_and_stages() {
     assert_eq!(row["fluid_particles"], 90);
     assert_eq!(row["steps"], 3);
     assert!(row["ms_per_step"].as_f64().unwrap() > 0.0);
-    let shares: f64 = row["stages"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|s| s[1].as_f64().unwrap())
-        .sum();
+    // Every stage of the CPU step, each a share of the step's wall time; disjoint, so they sum
+    // to at most 1. (How much of the step they cover is a timing, which a loaded machine moves:
+    // benchmarks report it, this test does not assert it.)
+    let stages = row["stages"].as_array().unwrap();
+    let names: Vec<&str> = stages.iter().map(|s| s[0].as_str().unwrap()).collect();
+    assert_eq!(
+        names,
+        [
+            "sort",
+            "neighbour lists",
+            "density",
+            "active boundary",
+            "viscosity bound",
+            "v*, source, a_ii",
+            "Jacobi",
+            "integrate"
+        ]
+    );
+    let shares: Vec<f64> = stages.iter().map(|s| s[1].as_f64().unwrap()).collect();
     assert!(
-        shares > 0.5 && shares <= 1.0 + 1e-6,
-        "the stages cover the step time: {shares}"
+        shares.iter().all(|&s| s >= 0.0) && shares.iter().sum::<f64>() <= 1.0 + 1e-6,
+        "stage shares {shares:?}"
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
