@@ -78,9 +78,6 @@ pub struct CpuIisph {
 
     /// Wall seconds spent per stage since construction (for `bench`).
     pub(super) timers: StageTimers,
-    /// Counts `compute_diagonal` calls: the marks in its scratch arrays carry it, so none
-    /// needs clearing.
-    pub(super) diagonal_generation: u32,
     /// The last integration's wall contacts: (particles stopped on a wall plane, deepest
     /// overshoot they were stopped from, m).
     pub(super) contacts: (u32, f32),
@@ -162,7 +159,6 @@ impl CpuIisph {
             bgrid,
             active: ActiveBoundary::default(),
             timers: StageTimers::default(),
-            diagonal_generation: 0,
             contacts: (0, 0.0),
         };
         solver.dt_prev = solver

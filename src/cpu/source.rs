@@ -1,6 +1,8 @@
 //! The source and diagonal stage: s_i and a_ii of the PPE for a step's v*. The GPU twin is
 //! `gpu/source.rs` with `shaders/source.wgsl`.
 
+use std::sync::atomic::{AtomicU32, Ordering};
+
 use glam::Vec3;
 use rayon::prelude::*;
 
@@ -56,8 +58,9 @@ impl CpuIisph {
             (&self.fluid_nbrs, &self.wall_nbrs, &self.rho, &self.grad_sum);
         let (wb, wall_fluid) = (&self.active.weight, &self.active.fluid);
         let dt2 = dt * dt;
-        self.diagonal_generation = self.diagonal_generation.wrapping_add(1);
-        let generation = (self.diagonal_generation as u64) << 32;
+        // A key no other call in this process uses, whichever solver makes it: the scratch is
+        // per thread, shared by every solver that runs on the thread.
+        let generation = (DIAGONAL_GENERATION.fetch_add(1, Ordering::Relaxed) as u64) << 32;
         self.aii.clear();
         self.aii.par_extend((0..n).into_par_iter().map(|i| {
             let inv_rho2 = 1.0 / (rho[i] * rho[i]);
@@ -134,6 +137,12 @@ pub(super) fn wall_share(w: f32, weight: f32) -> f32 {
 pub fn density_term(rho0: f32, rho: f32) -> f32 {
     (rho0 - rho).min(0.0)
 }
+
+/// The generation of the next a_ii computation, process-wide. (It was a per-solver count, so
+/// two solvers at the same step, sharing a thread, could take each other's marks for their own:
+/// results then depended on thread scheduling when several solvers ran at once, as the tests
+/// do.)
+static DIAGONAL_GENERATION: AtomicU32 = AtomicU32::new(0);
 
 thread_local! {
     /// Per thread: the mark (generation << 32 | i) and ∇W_ij of particle i's fluid neighbours
