@@ -1,5 +1,6 @@
-// The boundary samples (the twin of `cpu/boundary.rs`): their constant sums for a step and the
-// pressure extrapolated from the fluid, once per Jacobi iteration and once when the solve ends.
+// The boundary samples (the twin of `cpu/boundary.rs`): their constant sums for a step with
+// their wall → fluid lists, and the pressure extrapolated from the fluid over those lists, once
+// per Jacobi iteration and once when the solve ends.
 
 // Per boundary sample: Σ_f W_bf and Σ_f ρ_f g·(x_b − x_f) W_bf (constant within a step).
 @compute @workgroup_size(WG)
@@ -12,8 +13,10 @@ fn boundary_weights(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgrou
     let xb = b_x[s].xyz;
     let g = params.gravity.xyz;
     let blk = block_around(params, cell_coords(params, xb));
+    let nb = params.boundary_count;
     var weight = 0.0;
     var hydro = 0.0;
+    var nf = 0u;
     for (var row = 0u; row < block_rows(blk); row++) {
         let span = fluid_span(blk, row);
         for (var k = span.x; k < span.y; k++) {
@@ -23,9 +26,12 @@ fn boundary_weights(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgrou
                 let w = kernel_w(kn, sqrt(r2));
                 weight += w;
                 hydro += rho[k] * dot(g, d) * w;
+                nf += 1u;
+                if nf <= LIST_WF { list_wf[nf * nb + s] = k; }
             }
         }
     }
+    list_wf[s] = select(LIST_OVERFLOW, nf, nf <= LIST_WF);
     b_sums[s] = vec2<f32>(weight, hydro);
     // p_b stays 0 for a sample without fluid around it.
     b_p[s] = 0.0;
@@ -40,12 +46,22 @@ fn update_boundary_pressure(s: u32) {
     let xb = b_x[s].xyz;
     let blk = block_around(params, cell_coords(params, xb));
     var sum = sums.y;
-    for (var row = 0u; row < block_rows(blk); row++) {
-        let span = fluid_span(blk, row);
-        for (var k = span.x; k < span.y; k++) {
+    let count = list_wf[s];
+    if count != LIST_OVERFLOW {
+        let nb = params.boundary_count;
+        for (var t = 1u; t <= count; t++) {
+            let k = list_wf[t * nb + s];
             let d = xb - x[k].xyz;
-            let r2 = dot(d, d);
-            if r2 < h2 { sum += p[k] * kernel_w(kn, sqrt(r2)); }
+            sum += p[k] * kernel_w(kn, sqrt(dot(d, d)));
+        }
+    } else {
+        for (var row = 0u; row < block_rows(blk); row++) {
+            let span = fluid_span(blk, row);
+            for (var k = span.x; k < span.y; k++) {
+                let d = xb - x[k].xyz;
+                let r2 = dot(d, d);
+                if r2 < h2 { sum += p[k] * kernel_w(kn, sqrt(r2)); }
+            }
         }
     }
     b_p[s] = max(sum / sums.x, 0.0);

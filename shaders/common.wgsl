@@ -81,6 +81,15 @@ const INTERIOR_DENSITY: f32 = 0.995;
 const RED_WG: u32 = 256u;
 override WG: u32 = 64u;
 
+// Neighbour lists (`lists.wgsl`): per particle or sample, a count in row 0 and up to this many
+// indices in rows 1.. (row r of item i at r · items + i, so neighbouring threads read
+// neighbouring words). A count of LIST_OVERFLOW marks an item with more neighbours than its
+// list holds; its passes walk the cells instead (same terms, same order).
+const LIST_FF: u32 = 64u;           // fluid → fluid
+const LIST_FW: u32 = 48u;           // fluid → wall
+const LIST_WF: u32 = 48u;           // wall → fluid
+const LIST_OVERFLOW: u32 = 0xffffffffu;
+
 // Viscosity's discrete Laplacian factor 2(d + 2) in three dimensions.
 const LAPLACIAN_FACTOR: f32 = 10.0;
 

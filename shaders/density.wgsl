@@ -3,6 +3,7 @@
 // Loops visit the 3 × 3 × 3 cells z outermost, one x-span per (y, z), slots in sorted order
 // (`spans.wgsl`): the order of the CPU's neighbour lists, so sums are added in the same order.
 
+// It also writes this step's fluid → fluid and fluid → wall lists (`lists.wgsl`).
 // Also, for an interior particle (ρ ≥ INTERIOR_DENSITY ρ0), its gradient moment
 // tr(−Σ_j V_j x_ji ⊗ ∇W_ij)/3 with V = m/ρ0 over fluid and wall neighbours (the twin of
 // `CpuIisph::gradient_moment`), into `grad_moment`; the interior
@@ -16,9 +17,13 @@ fn density(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: 
     let h2 = kn.h * kn.h;
     let xi = x[i].xyz;
     let blk = block_around(params, cell_coords(params, xi));
+    let n = params.fluid_count;
     var fluid = 0.0;
     var boundary = 0.0;
     var moment = 0.0;
+    // The neighbour lists of this step, in the walk's order.
+    var nf = 0u;
+    var nw = 0u;
     for (var row = 0u; row < block_rows(blk); row++) {
         let span = fluid_span(blk, row);
         for (var k = span.x; k < span.y; k++) {
@@ -28,6 +33,8 @@ fn density(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: 
                 let r = sqrt(r2);
                 fluid += kernel_w(kn, r);
                 moment -= dot(d * kernel_grad_factor(kn, r), d);
+                nf += 1u;
+                if nf <= LIST_FF { list_ff[nf * n + i] = k; }
             }
         }
     }
@@ -40,9 +47,13 @@ fn density(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: 
                 let r = sqrt(r2);
                 boundary += kernel_w(kn, r);
                 moment -= dot(d * kernel_grad_factor(kn, r), d);
+                nw += 1u;
+                if nw <= LIST_FW { list_fw[nw * n + i] = k; }
             }
         }
     }
+    list_ff[i] = select(LIST_OVERFLOW, nf, nf <= LIST_FF);
+    list_fw[i] = select(LIST_OVERFLOW, nw, nw <= LIST_FW);
     let m = params.particle_mass;
     let rho_i = m * (kn.k + fluid) + params.boundary_psi * boundary;
     var own = 0.0;

@@ -15,37 +15,66 @@ fn warm_start(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nw
     p[i] = p[i] * params.warm_start;
 }
 
-// a^p_i = −Σ_j m (p_i/ρ_i² + p_j/ρ_j²) ∇W_ij − Σ_b Ψ (p_i/ρ_i² + p_b/ρ0²) ∇W_ib.
+// The pair terms, one function each, so the list and the walk add the very same values.
+// m (p_i/ρ_i² + p_k/ρ_k²) ∇W_ik for fluid neighbour k (pi = p_i/ρ_i²).
+fn fluid_push(kn: Kernel, xi: vec3<f32>, pi: f32, k: u32) -> vec3<f32> {
+    let d = xi - x[k].xyz;
+    let gw = d * kernel_grad_factor(kn, sqrt(dot(d, d)));
+    let rho_k = rho[k];
+    return params.particle_mass * (pi + p[k] / (rho_k * rho_k)) * gw;
+}
+
+// Ψ (p_i/ρ_i² + p_b/ρ0²) ∇W_ib for wall neighbour b.
+fn wall_push(kn: Kernel, xi: vec3<f32>, pi: f32, b: u32) -> vec3<f32> {
+    let inv_rho0_2 = 1.0 / (params.rest_density * params.rest_density);
+    let d = xi - b_x[b].xyz;
+    let gw = d * kernel_grad_factor(kn, sqrt(dot(d, d)));
+    return params.boundary_psi * (pi + b_p[b] * inv_rho0_2) * gw;
+}
+
+// m a^p_k·∇W_ik for fluid neighbour k.
+fn accel_flux(kn: Kernel, xi: vec3<f32>, k: u32) -> f32 {
+    let d = xi - x[k].xyz;
+    let gw = d * kernel_grad_factor(kn, sqrt(dot(d, d)));
+    return params.particle_mass * dot(a_p[k].xyz, gw);
+}
+
+// a^p_i = −Σ_j m (p_i/ρ_i² + p_j/ρ_j²) ∇W_ij − Σ_b Ψ (p_i/ρ_i² + p_b/ρ0²) ∇W_ib, over this
+// step's lists (or the cells, for a particle whose list overflowed).
 fn update_pressure_accel(i: u32) {
     let kn = kernel_of(params);
     let h2 = kn.h * kn.h;
-    let m = params.particle_mass;
-    let inv_rho0_2 = 1.0 / (params.rest_density * params.rest_density);
+    let n = params.fluid_count;
     let xi = x[i].xyz;
     let rho_i = rho[i];
     let pi = p[i] / (rho_i * rho_i);
     let blk = block_around(params, cell_coords(params, xi));
     var acc = vec3<f32>(0.0);
-    for (var row = 0u; row < block_rows(blk); row++) {
-        let span = fluid_span(blk, row);
-        for (var k = span.x; k < span.y; k++) {
-            let d = xi - x[k].xyz;
-            let r2 = dot(d, d);
-            if r2 < h2 && k != i {
-                let gw = d * kernel_grad_factor(kn, sqrt(r2));
-                let rho_k = rho[k];
-                acc -= m * (pi + p[k] / (rho_k * rho_k)) * gw;
+    let nf = list_ff[i];
+    if nf != LIST_OVERFLOW {
+        for (var t = 1u; t <= nf; t++) {
+            acc -= fluid_push(kn, xi, pi, list_ff[t * n + i]);
+        }
+    } else {
+        for (var row = 0u; row < block_rows(blk); row++) {
+            let span = fluid_span(blk, row);
+            for (var k = span.x; k < span.y; k++) {
+                let d = xi - x[k].xyz;
+                if dot(d, d) < h2 && k != i { acc -= fluid_push(kn, xi, pi, k); }
             }
         }
     }
-    for (var row = 0u; row < block_rows(blk); row++) {
-        let span = wall_span(blk, row);
-        for (var k = span.x; k < span.y; k++) {
-            let d = xi - b_x[k].xyz;
-            let r2 = dot(d, d);
-            if r2 < h2 {
-                let gw = d * kernel_grad_factor(kn, sqrt(r2));
-                acc -= params.boundary_psi * (pi + b_p[k] * inv_rho0_2) * gw;
+    let nw = list_fw[i];
+    if nw != LIST_OVERFLOW {
+        for (var t = 1u; t <= nw; t++) {
+            acc -= wall_push(kn, xi, pi, list_fw[t * n + i]);
+        }
+    } else {
+        for (var row = 0u; row < block_rows(blk); row++) {
+            let span = wall_span(blk, row);
+            for (var k = span.x; k < span.y; k++) {
+                let d = xi - b_x[k].xyz;
+                if dot(d, d) < h2 { acc -= wall_push(kn, xi, pi, k); }
             }
         }
     }
@@ -77,19 +106,22 @@ fn jacobi(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: v
     if i < params.fluid_count {
         let kn = kernel_of(params);
         let h2 = kn.h * kn.h;
-        let m = params.particle_mass;
+        let n = params.fluid_count;
         let xi = x[i].xyz;
         let ai = a_p[i].xyz;
-        let blk = block_around(params, cell_coords(params, xi));
         var sum = dot(ai, grad_sum[i].xyz);
-        for (var row = 0u; row < block_rows(blk); row++) {
-            let span = fluid_span(blk, row);
-            for (var k = span.x; k < span.y; k++) {
-                let d = xi - x[k].xyz;
-                let r2 = dot(d, d);
-                if r2 < h2 && k != i {
-                    let gw = d * kernel_grad_factor(kn, sqrt(r2));
-                    sum -= m * dot(a_p[k].xyz, gw);
+        let nf = list_ff[i];
+        if nf != LIST_OVERFLOW {
+            for (var s = 1u; s <= nf; s++) {
+                sum -= accel_flux(kn, xi, list_ff[s * n + i]);
+            }
+        } else {
+            let blk = block_around(params, cell_coords(params, xi));
+            for (var row = 0u; row < block_rows(blk); row++) {
+                let span = fluid_span(blk, row);
+                for (var k = span.x; k < span.y; k++) {
+                    let d = xi - x[k].xyz;
+                    if dot(d, d) < h2 && k != i { sum -= accel_flux(kn, xi, k); }
                 }
             }
         }

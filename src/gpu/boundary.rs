@@ -9,10 +9,10 @@ family!(
     BOUNDARY,
     BoundaryKernels,
     "boundary",
-    files: ["spans.wgsl", "solve_flags.wgsl", "boundary.wgsl"],
+    files: ["spans.wgsl", "lists.wgsl", "solve_flags.wgsl", "boundary.wgsl"],
     uniform: [params, step_u],
     read: [x, p, rho, scan, b_x],
-    write: [b_sums, b_p, info],
+    write: [b_sums, b_p, list_wf, info],
     scan_levels: false,
     entries: [boundary_weights, boundary_pressure, boundary_pressure_final],
 );

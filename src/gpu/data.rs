@@ -78,6 +78,9 @@ pub(crate) struct Buffers {
     pub(super) b_start: wgpu::Buffer,
     pub(super) b_sums: wgpu::Buffer,
     pub(super) b_p: wgpu::Buffer,
+    pub(super) list_ff: wgpu::Buffer,
+    pub(super) list_fw: wgpu::Buffer,
+    pub(super) list_wf: wgpu::Buffer,
     pub(super) info: wgpu::Buffer,
     pub(super) levels: wgpu::Buffer,
     pub(super) info_readback: wgpu::Buffer,
@@ -120,9 +123,18 @@ pub(crate) fn wgsl_type(name: &str) -> Option<&'static str> {
         "b_sums" => "array<vec2<f32>>",
         "b_p" => "array<f32>",
         "info" => "array<atomic<u32>>",
+        // This step's neighbour lists: fluid → fluid, fluid → wall, wall → fluid (row 0 the
+        // count, rows 1.. the indices, strided by the item count; see `lists.wgsl`).
+        "list_ff" | "list_fw" | "list_wf" => "array<u32>",
         _ => return None,
     })
 }
+
+/// Capacities of the neighbour lists (twins of `LIST_FF`, `LIST_FW`, `LIST_WF` in
+/// `common.wgsl`; `tests/shaders.rs` checks them).
+pub const LIST_FF: u32 = 64;
+pub const LIST_FW: u32 = 48;
+pub const LIST_WF: u32 = 48;
 
 /// Bytes of one f32 vec4 / vec2 / scalar.
 pub(super) const VEC4: u64 = 16;
@@ -256,6 +268,9 @@ impl GpuData {
             b_start: init("wgsph.b_start", bytemuck::cast_slice(&bgrid.cell_start)),
             b_sums: empty("wgsph.b_sums", VEC2 * nb as u64),
             b_p: empty("wgsph.b_p", WORD * nb as u64),
+            list_ff: empty("wgsph.list_ff", WORD * (1 + LIST_FF) as u64 * n64),
+            list_fw: empty("wgsph.list_fw", WORD * (1 + LIST_FW) as u64 * n64),
+            list_wf: empty("wgsph.list_wf", WORD * (1 + LIST_WF) as u64 * nb as u64),
             info: empty("wgsph.info", WORD * INFO_WORDS as u64),
             levels: device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
                 label: Some("wgsph.levels"),

@@ -8,10 +8,10 @@ family!(
     DENSITY,
     DensityKernels,
     "density",
-    files: ["spans.wgsl", "wall_spans.wgsl", "workgroup_sum.wgsl", "density.wgsl"],
+    files: ["spans.wgsl", "wall_spans.wgsl", "lists.wgsl", "workgroup_sum.wgsl", "density.wgsl"],
     uniform: [params],
     read: [x, scan, b_x, b_start],
-    write: [rho, grad_moment, partials, info],
+    write: [rho, grad_moment, list_ff, list_fw, partials, info],
     scan_levels: false,
     entries: [density, gradient_moment, reduce_moment, compression, reduce_compression],
 );

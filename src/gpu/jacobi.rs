@@ -10,9 +10,9 @@ family!(
     JACOBI,
     JacobiKernels,
     "jacobi",
-    files: ["spans.wgsl", "wall_spans.wgsl", "workgroup_sum.wgsl", "solve_flags.wgsl", "jacobi.wgsl"],
+    files: ["spans.wgsl", "wall_spans.wgsl", "lists.wgsl", "workgroup_sum.wgsl", "solve_flags.wgsl", "jacobi.wgsl"],
     uniform: [params, step_u],
-    read: [x, rho, grad_sum, source_diag, scan, b_x, b_start, b_p],
+    read: [x, rho, grad_sum, source_diag, scan, b_x, b_start, b_p, list_ff, list_fw],
     write: [p, a_p, partials, info],
     scan_levels: false,
     entries: [
