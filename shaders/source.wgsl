@@ -9,12 +9,109 @@ fn density_term(rho0: f32, rho_i: f32) -> f32 {
 
 // s_i = density_term(ρ0, ρ_i) − Δt Σ_j m (v*_i − v*_j)·∇W_ij − Δt Σ_b Ψ v*_i·∇W_ib, G_i + B_i, and
 // the exact diagonal a_ii (see `CpuIisph::compute_diagonal` for the derivation):
-//   a_ii = Δt² [(G_i + B_i)·∂a_i/∂p_i − Σ_j m ∇W_ij·∂a_j/∂p_i].
+//   a_ii = Δt² [(G_i + B_i)·∂a_i/∂p_i − Σ_j m ∇W_ij·∂a_j/∂p_i],
+// over this step's lists and summed in the CPU's order: the wall samples' part of ∂a_j/∂p_i
+// as Σ_b∈N(i) Ψ w_bi / ρ0² Σ_j∈N(b)∩N(i) ∇W_ij·∇W_jb, with N(b) b's wall → fluid list.
 @compute @workgroup_size(WG)
 fn source_diagonal(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
                    @builtin(local_invocation_id) lid: vec3<u32>) {
     let i = invocation(wid, nwg, lid, WG);
     if i >= params.fluid_count { return; }
+    let n = params.fluid_count;
+    let nb = params.boundary_count;
+    let nf = list_ff[i];
+    let nw = list_fw[i];
+    var overflow = nf == LIST_OVERFLOW || nw == LIST_OVERFLOW;
+    if !overflow {
+        for (var t = 1u; t <= nw; t++) {
+            overflow = overflow || list_wf[list_fw[t * n + i]] == LIST_OVERFLOW;
+        }
+    }
+    if overflow {
+        source_diagonal_walk(i);
+        return;
+    }
+    let kn = kernel_of(params);
+    let h2 = kn.h * kn.h;
+    let m = params.particle_mass;
+    let psi = params.boundary_psi;
+    let rho0 = params.rest_density;
+    let inv_rho0_2 = 1.0 / (rho0 * rho0);
+    let dt = step_u.dt;
+    let xi = x[i].xyz;
+    let vi = v_star[i].xyz;
+    let rho_i = rho[i];
+    let inv_rho2 = 1.0 / (rho_i * rho_i);
+
+    var grad = vec3<f32>(0.0);
+    var flux = 0.0;
+    for (var t = 1u; t <= nf; t++) {
+        let k = list_ff[t * n + i];
+        let d = xi - x[k].xyz;
+        let gw = d * kernel_grad_factor(kn, sqrt(dot(d, d)));
+        grad += m * gw;
+        flux += m * dot(vi - v_star[k].xyz, gw);
+    }
+    for (var t = 1u; t <= nw; t++) {
+        let b = list_fw[t * n + i];
+        let d = xi - b_x[b].xyz;
+        let gw = d * kernel_grad_factor(kn, sqrt(dot(d, d)));
+        grad += psi * gw;
+        flux += psi * dot(vi, gw);
+    }
+    let s = density_term(rho0, rho_i) - dt * flux;
+    grad_sum[i] = vec4<f32>(grad, 0.0);
+
+    // ∂a_i/∂p_i, then (G_i + B_i)·∂a_i/∂p_i and the fluid part of Σ_j m ∇W_ij·∂a_j/∂p_i.
+    var da_i = -grad * inv_rho2;
+    for (var t = 1u; t <= nw; t++) {
+        let b = list_fw[t * n + i];
+        let d = xi - b_x[b].xyz;
+        let r = sqrt(dot(d, d));
+        da_i -= psi * inv_rho0_2 * wall_share(kernel_w(kn, r), b_sums[b].x) * (d * kernel_grad_factor(kn, r));
+    }
+    var sum = dot(grad, da_i);
+    for (var t = 1u; t <= nf; t++) {
+        let d = xi - x[list_ff[t * n + i]].xyz;
+        let gw = d * kernel_grad_factor(kn, sqrt(dot(d, d)));
+        sum -= m * dot(gw, m * inv_rho2 * gw);
+    }
+    // The wall part: for each of i's samples b, its fluid neighbours j that are also i's.
+    var wall = 0.0;
+    for (var t = 1u; t <= nw; t++) {
+        let b = list_fw[t * n + i];
+        let xb = b_x[b].xyz;
+        let db = xi - xb;
+        let c = psi * inv_rho0_2 * wall_share(kernel_w(kn, sqrt(dot(db, db))), b_sums[b].x);
+        var part = 0.0;
+        let count = list_wf[b];
+        for (var u = 1u; u <= count; u++) {
+            let j = list_wf[u * nb + b];
+            let dij = xi - x[j].xyz;
+            let rij2 = dot(dij, dij);
+            if rij2 < h2 && j != i {
+                let gij = dij * kernel_grad_factor(kn, sqrt(rij2));
+                let dbj = xb - x[j].xyz;
+                let gbj = dbj * kernel_grad_factor(kn, sqrt(dot(dbj, dbj)));
+                part -= dot(gij, gbj);
+            }
+        }
+        wall += c * part;
+    }
+    source_diag[i] = vec2<f32>(s, dt * dt * (sum + m * wall));
+}
+
+// w_bi = W_bi / Σ_f W_bf, 0 for a sample whose weights sum to 0 (the twin of
+// `cpu::source::wall_share`).
+fn wall_share(w: f32, weight: f32) -> f32 {
+    if weight > 0.0 { return w / weight; }
+    return 0.0;
+}
+
+// The same from the cell walk, for a particle one of whose lists (or one of whose wall samples'
+// lists) overflowed: the terms of `source_diagonal`, a_ii summed per fluid neighbour j over the
+// wall samples near j.
+fn source_diagonal_walk(i: u32) {
     let kn = kernel_of(params);
     let h2 = kn.h * kn.h;
     let m = params.particle_mass;
