@@ -2,12 +2,35 @@
 // their wall → fluid lists, and the pressure extrapolated from the fluid over those lists, once
 // per Jacobi iteration and once when the solve ends.
 
-// Per boundary sample: Σ_f W_bf and Σ_f ρ_f g·(x_b − x_f) W_bf (constant within a step).
+// The active samples: those `density` marked, with a fluid particle within the support, in
+// `active_samples` (in no particular order: each sample's results are its own, so the order changes
+// nothing), their count in active_count[0].
+@compute @workgroup_size(WG)
+fn compact_active(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
+                  @builtin(local_invocation_id) lid: vec3<u32>) {
+    let s = invocation(wid, nwg, lid, WG);
+    if s >= params.boundary_count { return; }
+    if atomicLoad(&b_active[s]) != 0u {
+        active_samples[atomicAdd(&active_count[0], 1u)] = s;
+    }
+}
+
+// The active sample of this invocation of an indirect dispatch, or none.
+fn active_sample(wid: vec3<u32>, nwg: vec3<u32>, lid: vec3<u32>) -> u32 {
+    let t = invocation(wid, nwg, lid, WG);
+    if t >= atomicLoad(&active_count[0]) { return NO_SAMPLE; }
+    return active_samples[t];
+}
+
+const NO_SAMPLE: u32 = 0xffffffffu;
+
+// Per active sample: Σ_f W_bf and Σ_f ρ_f g·(x_b − x_f) W_bf (constant within a step). The other
+// samples' sums, lists and p_b are never read: only samples in a fluid particle's wall list are.
 @compute @workgroup_size(WG)
 fn boundary_weights(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
                     @builtin(local_invocation_id) lid: vec3<u32>) {
-    let s = invocation(wid, nwg, lid, WG);
-    if s >= params.boundary_count { return; }
+    let s = active_sample(wid, nwg, lid);
+    if s == NO_SAMPLE { return; }
     let kn = kernel_of(params);
     let h2 = kn.h * kn.h;
     let xb = b_x[s].xyz;
@@ -70,15 +93,15 @@ fn update_boundary_pressure(s: u32) {
 @compute @workgroup_size(WG)
 fn boundary_pressure(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
                      @builtin(local_invocation_id) lid: vec3<u32>) {
-    let s = invocation(wid, nwg, lid, WG);
-    if s >= params.boundary_count || !solving() { return; }
+    let s = active_sample(wid, nwg, lid);
+    if s == NO_SAMPLE || !solving() { return; }
     update_boundary_pressure(s);
 }
 
 @compute @workgroup_size(WG)
 fn boundary_pressure_final(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
                            @builtin(local_invocation_id) lid: vec3<u32>) {
-    let s = invocation(wid, nwg, lid, WG);
-    if s >= params.boundary_count || !finishing() { return; }
+    let s = active_sample(wid, nwg, lid);
+    if s == NO_SAMPLE || !finishing() { return; }
     update_boundary_pressure(s);
 }

@@ -49,6 +49,7 @@ fn density(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: 
                 moment -= dot(d * kernel_grad_factor(kn, r), d);
                 nw += 1u;
                 if nw <= LIST_FW { list_fw[nw * n + i] = k; }
+                atomicStore(&b_active[k], 1u);
             }
         }
     }

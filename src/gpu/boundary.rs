@@ -12,16 +12,41 @@ family!(
     files: ["spans.wgsl", "lists.wgsl", "solve_flags.wgsl", "boundary.wgsl"],
     uniform: [params, step_u],
     read: [x, p, rho, scan, b_x],
-    write: [b_sums, b_p, list_wf, info],
+    write: [b_sums, b_p, list_wf, b_active, active_samples, active_count, info],
     scan_levels: false,
-    entries: [boundary_weights, boundary_pressure, boundary_pressure_final],
+    entries: [compact_active, boundary_weights, boundary_pressure, boundary_pressure_final],
+);
+
+family!(
+    /// The indirect dispatch's workgroups over the active samples (`active_args.wgsl`).
+    ACTIVE_ARGS,
+    ActiveArgsKernels,
+    "active_args",
+    files: ["active_args.wgsl"],
+    uniform: [],
+    read: [],
+    write: [active_count, active_args],
+    scan_levels: false,
+    entries: [active_dispatch],
 );
 
 impl GpuIisph {
-    /// The samples' sums over the fluid, constant within a step (`ActiveBoundary::rebuild`).
+    /// The active samples (those `density` marked) compacted with their dispatch size, then
+    /// their sums over the fluid, constant within a step (`ActiveBoundary::rebuild`). Needs
+    /// `b_active` and `active_count` cleared before `density`.
     pub(super) fn encode_boundary_weights(&self, pass: &mut wgpu::ComputePass<'_>) {
         let (k, g) = (&self.kernels.boundary, &self.groups.boundary);
-        self.samples(pass, g, &k.boundary_weights);
+        self.samples(pass, g, &k.compact_active);
+        let args = &self.kernels.active_args;
+        self.dispatch(pass, &self.groups.active_args, &args.active_dispatch, 1, 1);
+        self.active_samples(pass, &k.boundary_weights);
+    }
+
+    /// A pass over the active samples, sized on the device (indirect).
+    fn active_samples(&self, pass: &mut wgpu::ComputePass<'_>, pipeline: &wgpu::ComputePipeline) {
+        pass.set_pipeline(pipeline);
+        pass.set_bind_group(0, &self.groups.boundary, &[]);
+        pass.dispatch_workgroups_indirect(&self.bufs.active_args, 0);
     }
 
     /// p_b from the fluid's pressures (`ActiveBoundary::update_pressure`): in an iteration
@@ -31,12 +56,12 @@ impl GpuIisph {
         pass: &mut wgpu::ComputePass<'_>,
         finishing: bool,
     ) {
-        let (k, g) = (&self.kernels.boundary, &self.groups.boundary);
+        let k = &self.kernels.boundary;
         let entry = if finishing {
             &k.boundary_pressure_final
         } else {
             &k.boundary_pressure
         };
-        self.samples(pass, g, entry);
+        self.active_samples(pass, entry);
     }
 }

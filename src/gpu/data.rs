@@ -81,6 +81,10 @@ pub(crate) struct Buffers {
     pub(super) list_ff: wgpu::Buffer,
     pub(super) list_fw: wgpu::Buffer,
     pub(super) list_wf: wgpu::Buffer,
+    pub(super) b_active: wgpu::Buffer,
+    pub(super) active_samples: wgpu::Buffer,
+    pub(super) active_count: wgpu::Buffer,
+    pub(super) active_args: wgpu::Buffer,
     pub(super) info: wgpu::Buffer,
     pub(super) levels: wgpu::Buffer,
     pub(super) info_readback: wgpu::Buffer,
@@ -126,6 +130,12 @@ pub(crate) fn wgsl_type(name: &str) -> Option<&'static str> {
         // This step's neighbour lists: fluid → fluid, fluid → wall, wall → fluid (row 0 the
         // count, rows 1.. the indices, strided by the item count; see `lists.wgsl`).
         "list_ff" | "list_fw" | "list_wf" => "array<u32>",
+        // Per sample: whether a fluid particle is within the support this step (`density`
+        // marks them); the active samples compacted, their count, and the indirect dispatch's
+        // workgroups (x, y, z) over them.
+        "b_active" | "active_count" => "array<atomic<u32>>",
+        "active_args" => "array<u32>",
+        "active_samples" => "array<u32>",
         _ => return None,
     })
 }
@@ -271,6 +281,15 @@ impl GpuData {
             list_ff: empty("wgsph.list_ff", WORD * (1 + LIST_FF) as u64 * n64),
             list_fw: empty("wgsph.list_fw", WORD * (1 + LIST_FW) as u64 * n64),
             list_wf: empty("wgsph.list_wf", WORD * (1 + LIST_WF) as u64 * nb as u64),
+            b_active: empty("wgsph.b_active", WORD * nb as u64),
+            active_samples: empty("wgsph.active_samples", WORD * nb as u64),
+            active_count: empty("wgsph.active_count", WORD),
+            active_args: device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("wgsph.active_args"),
+                size: 4 * WORD,
+                usage: storage | wgpu::BufferUsages::INDIRECT,
+                mapped_at_creation: false,
+            }),
             info: empty("wgsph.info", WORD * INFO_WORDS as u64),
             levels: device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
                 label: Some("wgsph.levels"),

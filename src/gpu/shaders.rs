@@ -221,10 +221,11 @@ pub(crate) use family;
 use super::{boundary, density, integrate, jacobi, neighbours, predict, reduce, source};
 
 /// Every family, in the order of a step.
-pub const FAMILIES: [Family; 8] = [
+pub const FAMILIES: [Family; 9] = [
     neighbours::NEIGHBOURS,
     density::DENSITY,
     boundary::BOUNDARY,
+    boundary::ACTIVE_ARGS,
     predict::PREDICT,
     source::SOURCE,
     jacobi::JACOBI,
@@ -251,6 +252,7 @@ pub struct Kernels {
     pub neighbours: neighbours::NeighbourKernels,
     pub density: density::DensityKernels,
     pub boundary: boundary::BoundaryKernels,
+    pub active_args: boundary::ActiveArgsKernels,
     pub predict: predict::PredictKernels,
     pub source: source::SourceKernels,
     pub jacobi: jacobi::JacobiKernels,
@@ -264,6 +266,7 @@ pub struct BindGroups {
     pub neighbours: wgpu::BindGroup,
     pub density: wgpu::BindGroup,
     pub boundary: wgpu::BindGroup,
+    pub active_args: wgpu::BindGroup,
     pub predict: wgpu::BindGroup,
     pub source: wgpu::BindGroup,
     pub jacobi: wgpu::BindGroup,
@@ -294,6 +297,7 @@ impl Kernels {
             neighbours: neighbours::NeighbourKernels::new(device, l, wg),
             density: density::DensityKernels::new(device, l, wg),
             boundary: boundary::BoundaryKernels::new(device, l, wg),
+            active_args: boundary::ActiveArgsKernels::new(device, l, wg),
             predict: predict::PredictKernels::new(device, l, wg),
             source: source::SourceKernels::new(device, l, wg),
             jacobi: jacobi::JacobiKernels::new(device, l, wg),
@@ -309,6 +313,7 @@ impl Kernels {
             neighbours: self.neighbours.bind_group(device, bufs),
             density: self.density.bind_group(device, bufs),
             boundary: self.boundary.bind_group(device, bufs),
+            active_args: self.active_args.bind_group(device, bufs),
             predict: self.predict.bind_group(device, bufs),
             source: self.source.bind_group(device, bufs),
             jacobi: self.jacobi.bind_group(device, bufs),

@@ -38,6 +38,9 @@ impl GpuIisph {
     /// the viscosity bound and the mean pressure the next Δt needs.
     pub(super) fn encode_prepare(&self, enc: &mut wgpu::CommandEncoder) {
         self.encode_sort(enc);
+        // The active wall samples are marked afresh by this step's density.
+        enc.clear_buffer(&self.bufs.b_active, 0, None);
+        enc.clear_buffer(&self.bufs.active_count, 0, None);
         let mut pass = self.begin_pass(enc, "wgsph.density", "density, wall sums, bounds");
         self.encode_density(&mut pass);
         self.encode_boundary_weights(&mut pass);
