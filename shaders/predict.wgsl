@@ -1,7 +1,42 @@
 // Non-pressure forces (the twin of `cpu/predict.rs`): the viscosity operator's Gershgorin
 // bound, v* = v, the explicit viscosity substeps, then gravity and the wall contact.
 
-// D_i = 10 Σ_j (m/ρ_j) |∇W_ij| r_ij / (r_ij² + 0.01 h²) + the wall term (1/s per unit ν).
+// The pair terms of the viscosity rate and of one substep, one function each, so the lists
+// and the cell walk add the very same values.
+fn rate_fluid(kn: Kernel, xi: vec3<f32>, k: u32) -> f32 {
+    let d = xi - x[k].xyz;
+    let r2 = dot(d, d);
+    let r = sqrt(r2);
+    let grad = d * kernel_grad_factor(kn, r);
+    return params.particle_mass / rho[k] / (r2 + 0.01 * kn.h * kn.h) * length(grad) * r;
+}
+
+fn rate_wall(kn: Kernel, xi: vec3<f32>, b: u32) -> f32 {
+    let d = xi - b_x[b].xyz;
+    let r2 = dot(d, d);
+    let r = sqrt(r2);
+    let grad = d * kernel_grad_factor(kn, r);
+    return params.boundary_psi / params.rest_density / (r2 + 0.01 * kn.h * kn.h) * length(grad) * r;
+}
+
+fn viscous_fluid(kn: Kernel, xi: vec3<f32>, vi: vec3<f32>, k: u32, from_tmp: bool) -> vec3<f32> {
+    let d = xi - x[k].xyz;
+    let r2 = dot(d, d);
+    let grad = d * kernel_grad_factor(kn, sqrt(r2));
+    var vk = v_star[k].xyz;
+    if from_tmp { vk = v_tmp[k].xyz; }
+    return params.particle_mass / rho[k] / (r2 + 0.01 * kn.h * kn.h) * dot(vi - vk, d) * grad;
+}
+
+fn viscous_wall(kn: Kernel, xi: vec3<f32>, vi: vec3<f32>, b: u32) -> vec3<f32> {
+    let d = xi - b_x[b].xyz;
+    let r2 = dot(d, d);
+    let grad = d * kernel_grad_factor(kn, sqrt(r2));
+    return params.boundary_psi / params.rest_density / (r2 + 0.01 * kn.h * kn.h) * dot(vi, d) * grad;
+}
+
+// D_i = 10 Σ_j (m/ρ_j) |∇W_ij| r_ij / (r_ij² + 0.01 h²) + the wall term (1/s per unit ν), over
+// this step's lists (the cells for a particle whose list overflowed).
 @compute @workgroup_size(WG)
 fn viscosity_rate(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
                   @builtin(local_invocation_id) lid: vec3<u32>) {
@@ -9,32 +44,31 @@ fn viscosity_rate(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups
     if i >= params.fluid_count { return; }
     let kn = kernel_of(params);
     let h2 = kn.h * kn.h;
-    let eps = 0.01 * kn.h * kn.h;
-    let m = params.particle_mass;
+    let n = params.fluid_count;
     let xi = x[i].xyz;
     let blk = block_around(params, cell_coords(params, xi));
     var rate = 0.0;
-    for (var row = 0u; row < block_rows(blk); row++) {
-        let span = fluid_span(blk, row);
-        for (var k = span.x; k < span.y; k++) {
-            let d = xi - x[k].xyz;
-            let r2 = dot(d, d);
-            if r2 < h2 && k != i {
-                let r = sqrt(r2);
-                let grad = d * kernel_grad_factor(kn, r);
-                rate += m / rho[k] / (r2 + eps) * length(grad) * r;
+    let nf = list_ff[i];
+    if nf != LIST_OVERFLOW {
+        for (var t = 1u; t <= nf; t++) { rate += rate_fluid(kn, xi, list_ff[t * n + i]); }
+    } else {
+        for (var row = 0u; row < block_rows(blk); row++) {
+            let span = fluid_span(blk, row);
+            for (var k = span.x; k < span.y; k++) {
+                let d = xi - x[k].xyz;
+                if dot(d, d) < h2 && k != i { rate += rate_fluid(kn, xi, k); }
             }
         }
     }
-    for (var row = 0u; row < block_rows(blk); row++) {
-        let span = wall_span(blk, row);
-        for (var k = span.x; k < span.y; k++) {
-            let d = xi - b_x[k].xyz;
-            let r2 = dot(d, d);
-            if r2 < h2 {
-                let r = sqrt(r2);
-                let grad = d * kernel_grad_factor(kn, r);
-                rate += params.boundary_psi / params.rest_density / (r2 + eps) * length(grad) * r;
+    let nw = list_fw[i];
+    if nw != LIST_OVERFLOW {
+        for (var t = 1u; t <= nw; t++) { rate += rate_wall(kn, xi, list_fw[t * n + i]); }
+    } else {
+        for (var row = 0u; row < block_rows(blk); row++) {
+            let span = wall_span(blk, row);
+            for (var k = span.x; k < span.y; k++) {
+                let d = xi - b_x[k].xyz;
+                if dot(d, d) < h2 { rate += rate_wall(kn, xi, k); }
             }
         }
     }
@@ -57,32 +91,31 @@ fn predict(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: 
 fn viscosity_substep(i: u32, vi: vec3<f32>, from_tmp: bool) -> vec3<f32> {
     let kn = kernel_of(params);
     let h2 = kn.h * kn.h;
-    let eps = 0.01 * kn.h * kn.h;
-    let m = params.particle_mass;
+    let n = params.fluid_count;
     let xi = x[i].xyz;
     let blk = block_around(params, cell_coords(params, xi));
     var acc = vec3<f32>(0.0);
-    for (var row = 0u; row < block_rows(blk); row++) {
-        let span = fluid_span(blk, row);
-        for (var k = span.x; k < span.y; k++) {
-            let d = xi - x[k].xyz;
-            let r2 = dot(d, d);
-            if r2 < h2 && k != i {
-                let grad = d * kernel_grad_factor(kn, sqrt(r2));
-                var vk = v_star[k].xyz;
-                if from_tmp { vk = v_tmp[k].xyz; }
-                acc += m / rho[k] / (r2 + eps) * dot(vi - vk, d) * grad;
+    let nf = list_ff[i];
+    if nf != LIST_OVERFLOW {
+        for (var t = 1u; t <= nf; t++) { acc += viscous_fluid(kn, xi, vi, list_ff[t * n + i], from_tmp); }
+    } else {
+        for (var row = 0u; row < block_rows(blk); row++) {
+            let span = fluid_span(blk, row);
+            for (var k = span.x; k < span.y; k++) {
+                let d = xi - x[k].xyz;
+                if dot(d, d) < h2 && k != i { acc += viscous_fluid(kn, xi, vi, k, from_tmp); }
             }
         }
     }
-    for (var row = 0u; row < block_rows(blk); row++) {
-        let span = wall_span(blk, row);
-        for (var k = span.x; k < span.y; k++) {
-            let d = xi - b_x[k].xyz;
-            let r2 = dot(d, d);
-            if r2 < h2 {
-                let grad = d * kernel_grad_factor(kn, sqrt(r2));
-                acc += params.boundary_psi / params.rest_density / (r2 + eps) * dot(vi, d) * grad;
+    let nw = list_fw[i];
+    if nw != LIST_OVERFLOW {
+        for (var t = 1u; t <= nw; t++) { acc += viscous_wall(kn, xi, vi, list_fw[t * n + i]); }
+    } else {
+        for (var row = 0u; row < block_rows(blk); row++) {
+            let span = wall_span(blk, row);
+            for (var k = span.x; k < span.y; k++) {
+                let d = xi - b_x[k].xyz;
+                if dot(d, d) < h2 { acc += viscous_wall(kn, xi, vi, k); }
             }
         }
     }
