@@ -2,19 +2,6 @@
 // their wall → fluid lists, and the pressure extrapolated from the fluid over those lists, once
 // per Jacobi iteration and once when the solve ends.
 
-// The active samples: those `density` marked, with a fluid particle within the support, in
-// `active_samples` (in no particular order: each sample's results are its own, so the order changes
-// nothing), their count in active_count[0].
-@compute @workgroup_size(WG)
-fn compact_active(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
-                  @builtin(local_invocation_id) lid: vec3<u32>) {
-    let s = invocation(wid, nwg, lid, WG);
-    if s >= params.boundary_count { return; }
-    if atomicLoad(&b_active[s]) != 0u {
-        active_samples[atomicAdd(&active_count[0], 1u)] = s;
-    }
-}
-
 // The active sample of this invocation of an indirect dispatch, or none.
 fn active_sample(wid: vec3<u32>, nwg: vec3<u32>, lid: vec3<u32>) -> u32 {
     let t = invocation(wid, nwg, lid, WG);

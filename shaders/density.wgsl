@@ -3,7 +3,8 @@
 // Loops visit the 3 × 3 × 3 cells z outermost, one x-span per (y, z), slots in sorted order
 // (`spans.wgsl`): the order of the CPU's neighbour lists, so sums are added in the same order.
 
-// It also writes this step's fluid → fluid and fluid → wall lists (`lists.wgsl`).
+// It also writes this step's fluid → fluid and fluid → wall lists (`lists.wgsl`) and lists the
+// active wall samples, those within a fluid particle's support, for `boundary.wgsl`.
 // Also, for an interior particle (ρ ≥ INTERIOR_DENSITY ρ0), its gradient moment
 // tr(−Σ_j V_j x_ji ⊗ ∇W_ij)/3 with V = m/ρ0 over fluid and wall neighbours (the twin of
 // `CpuIisph::gradient_moment`), into `grad_moment`; the interior
@@ -49,7 +50,11 @@ fn density(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: 
                 moment -= dot(d * kernel_grad_factor(kn, r), d);
                 nw += 1u;
                 if nw <= LIST_FW { list_fw[nw * n + i] = k; }
-                atomicStore(&b_active[k], 1u);
+                // The first particle to reach a sample makes it active (in no particular
+                // order: each sample's results are its own, so the order changes nothing).
+                if atomicExchange(&b_active[k], 1u) == 0u {
+                    active_samples[atomicAdd(&active_count[0], 1u)] = k;
+                }
             }
         }
     }

@@ -11,10 +11,10 @@ family!(
     "boundary",
     files: ["spans.wgsl", "lists.wgsl", "solve_flags.wgsl", "boundary.wgsl"],
     uniform: [params, step_u],
-    read: [x, p, rho, scan, b_x],
-    write: [b_sums, b_p, list_wf, b_active, active_samples, active_count, info],
+    read: [x, p, rho, scan, b_x, active_samples],
+    write: [b_sums, b_p, list_wf, active_count, info],
     scan_levels: false,
-    entries: [compact_active, boundary_weights, boundary_pressure, boundary_pressure_final],
+    entries: [boundary_weights, boundary_pressure, boundary_pressure_final],
 );
 
 family!(
@@ -31,12 +31,11 @@ family!(
 );
 
 impl GpuIisph {
-    /// The active samples (those `density` marked) compacted with their dispatch size, then
-    /// their sums over the fluid, constant within a step (`ActiveBoundary::rebuild`). Needs
+    /// The size of the passes over the active samples (those `density` listed), then their
+    /// sums over the fluid, constant within a step (`ActiveBoundary::rebuild`). Needs
     /// `b_active` and `active_count` cleared before `density`.
     pub(super) fn encode_boundary_weights(&self, pass: &mut wgpu::ComputePass<'_>) {
-        let (k, g) = (&self.kernels.boundary, &self.groups.boundary);
-        self.samples(pass, g, &k.compact_active);
+        let k = &self.kernels.boundary;
         let args = &self.kernels.active_args;
         self.dispatch(pass, &self.groups.active_args, &args.active_dispatch, 1, 1);
         self.active_samples(pass, &k.boundary_weights);

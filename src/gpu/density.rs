@@ -11,7 +11,7 @@ family!(
     files: ["spans.wgsl", "wall_spans.wgsl", "lists.wgsl", "workgroup_sum.wgsl", "density.wgsl"],
     uniform: [params],
     read: [x, scan, b_x, b_start],
-    write: [rho, grad_moment, list_ff, list_fw, b_active, partials, info],
+    write: [rho, grad_moment, list_ff, list_fw, b_active, active_samples, active_count, partials, info],
     scan_levels: false,
     entries: [density, gradient_moment, reduce_moment, compression, reduce_compression],
 );

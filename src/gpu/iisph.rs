@@ -195,16 +195,6 @@ impl GpuIisph {
         self.dispatch(pass, group, pipeline, self.n, self.workgroup);
     }
 
-    /// One invocation per wall sample.
-    pub(super) fn samples(
-        &self,
-        pass: &mut wgpu::ComputePass<'_>,
-        group: &wgpu::BindGroup,
-        pipeline: &wgpu::ComputePipeline,
-    ) {
-        self.dispatch(pass, group, pipeline, self.nb, self.workgroup);
-    }
-
     /// The first half of a reduction over the fluid: one partial per `RED_WG` particles.
     pub(super) fn reduction(
         &self,
