@@ -84,10 +84,11 @@ override WG: u32 = 64u;
 // Neighbour lists (`lists.wgsl`): per particle or sample, a count in row 0 and up to this many
 // indices in rows 1.. (row r of item i at r · items + i, so neighbouring threads read
 // neighbouring words). A count of LIST_OVERFLOW marks an item with more neighbours than its
-// list holds; its passes walk the cells instead (same terms, same order).
-const LIST_FF: u32 = 64u;           // fluid → fluid
-const LIST_FW: u32 = 48u;           // fluid → wall
-const LIST_WF: u32 = 48u;           // wall → fluid
+// list holds; its passes walk the cells instead (same terms, same order). The buffers are sized
+// for these defaults; a pipeline may lower them (a test forces the walk that way).
+override LIST_FF: u32 = 48u;        // fluid → fluid (26 on the lattice)
+override LIST_FW: u32 = 48u;        // fluid → wall (19 in a lattice corner)
+override LIST_WF: u32 = 32u;        // wall → fluid (9 at a lattice face)
 const LIST_OVERFLOW: u32 = 0xffffffffu;
 
 // Viscosity's discrete Laplacian factor 2(d + 2) in three dimensions.

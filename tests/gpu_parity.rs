@@ -133,6 +133,25 @@ fn stages_match_the_cpu_with_a_three_level_scan() {
     per_stage(SPARSE, "sparse");
 }
 
+/// With lists of one entry nearly every particle and wall sample overflows its list, so every
+/// pass takes the cell walk that stands in for it: the stages still match the CPU.
+#[test]
+fn the_cell_walk_for_overflowed_lists_matches_the_cpu() {
+    let Some(ctx) = gpu() else { return };
+    let sc = scene(SMALL);
+    let (sampled, params) = disordered(&sc, 0.2, 0.2);
+    let mut cpu = CpuIisph::new(params, sc.time.clone(), &sampled);
+    let options = wgsph::gpu::shaders::KernelOptions {
+        list_capacity: [1, 1, 1],
+        ..Default::default()
+    };
+    let mut gpu = GpuIisph::with_options(ctx, params, sc.time.clone(), &sampled, options).unwrap();
+    let dt = 2e-3;
+    let c = cpu.probe_solve(dt);
+    let g = gpu.probe_solve(dt).unwrap();
+    compare_stages("overflowed lists", &c, &g, params.rest_density);
+}
+
 #[test]
 fn one_whole_step_matches_the_cpu() {
     let Some(ctx) = gpu() else { return };

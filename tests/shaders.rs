@@ -245,6 +245,19 @@ fn wgsl_structs_match_their_rust_twins() {
     );
 }
 
+/// The default of the WGSL override `name` in `module`.
+fn override_default(module: &naga::Module, name: &str) -> naga::Literal {
+    let (_, o) = module
+        .overrides
+        .iter()
+        .find(|(_, o)| o.name.as_deref() == Some(name))
+        .unwrap_or_else(|| panic!("override {name} missing in common.wgsl"));
+    match module.global_expressions[o.init.expect("a default")] {
+        naga::Expression::Literal(l) => l,
+        ref e => panic!("{name} is not a literal: {e:?}"),
+    }
+}
+
 /// The value of the WGSL constant `name` in `module`, as u32 or f32 bits.
 fn constant(module: &naga::Module, name: &str) -> naga::Literal {
     let (_, c) = module
@@ -283,4 +296,16 @@ fn shared_constants_match_their_rust_twins() {
         constant(&module, "INTERIOR_DENSITY"),
         naga::Literal::F32(wgsph::kernel::INTERIOR_DENSITY)
     );
+    // The neighbour lists' capacities size their buffers on the host.
+    for (name, capacity) in [
+        ("LIST_FF", wgsph::gpu::iisph::LIST_FF),
+        ("LIST_FW", wgsph::gpu::iisph::LIST_FW),
+        ("LIST_WF", wgsph::gpu::iisph::LIST_WF),
+    ] {
+        assert_eq!(
+            override_default(&module, name),
+            naga::Literal::U32(capacity),
+            "{name}"
+        );
+    }
 }

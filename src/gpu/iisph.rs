@@ -25,7 +25,7 @@ use crate::sampling::Sampled;
 use crate::scene::TimeSettings;
 
 use super::data::{check_fits, Buffers, GpuData};
-pub use super::data::{uniform_bytes, ScanLevel, StepUniform};
+pub use super::data::{uniform_bytes, ScanLevel, StepUniform, LIST_FF, LIST_FW, LIST_WF};
 pub use super::readback::INFO_SLOTS;
 use super::readback::{Info, Profiler};
 
@@ -81,6 +81,30 @@ impl GpuIisph {
         sampled: &Sampled,
         workgroup: u32,
     ) -> Result<GpuIisph> {
+        let options = shaders::KernelOptions {
+            workgroup,
+            ..Default::default()
+        };
+        Self::with_options(ctx, params, time_settings, sampled, options)
+    }
+
+    /// With the kernels' overridable constants (for tests: lists so short that every pass
+    /// walks the cells instead). Refuses list capacities above the defaults the buffers hold.
+    pub fn with_options(
+        ctx: GpuContext,
+        params: Params,
+        time_settings: TimeSettings,
+        sampled: &Sampled,
+        options: shaders::KernelOptions,
+    ) -> Result<GpuIisph> {
+        let most = shaders::KernelOptions::default().list_capacity;
+        if options.list_capacity.iter().zip(most).any(|(c, m)| *c > m) {
+            return Err(crate::error::Error::Unsupported(format!(
+                "list capacities {:?} exceed the buffers' {most:?}",
+                options.list_capacity
+            )));
+        }
+        let workgroup = options.workgroup;
         let n = sampled.fluid_positions.len() as u32;
         let nb = sampled.boundary_positions.len() as u32;
         let cells = params.grid_dims[3];
@@ -96,7 +120,7 @@ impl GpuIisph {
             level_stride,
             levels,
         } = GpuData::new(&ctx, &params, sampled);
-        let kernels = shaders::Kernels::new(&ctx.device, workgroup);
+        let kernels = shaders::Kernels::new(&ctx.device, &options);
         let groups = kernels.bind_groups(&ctx.device, &bufs);
 
         let diagonal_scale = params.diagonal_scale();

@@ -129,7 +129,7 @@ impl Family {
         device: &wgpu::Device,
         layout: &wgpu::BindGroupLayout,
         levels: &wgpu::BindGroupLayout,
-        workgroup: u32,
+        options: &KernelOptions,
     ) -> Vec<wgpu::ComputePipeline> {
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some(&format!("wgsph.{}", self.name)),
@@ -145,7 +145,13 @@ impl Family {
             bind_group_layouts: &groups,
             immediate_size: 0,
         });
-        let constants = [("WG", workgroup as f64)];
+        let [ff, fw, wf] = options.list_capacity;
+        let constants = [
+            ("WG", options.workgroup as f64),
+            ("LIST_FF", ff as f64),
+            ("LIST_FW", fw as f64),
+            ("LIST_WF", wf as f64),
+        ];
         self.entry_points
             .iter()
             .map(|entry| {
@@ -200,9 +206,9 @@ macro_rules! family {
         }
 
         impl $kernels {
-            pub(crate) fn new(device: &wgpu::Device, levels: &wgpu::BindGroupLayout, workgroup: u32) -> Self {
+            pub(crate) fn new(device: &wgpu::Device, levels: &wgpu::BindGroupLayout, options: &$crate::gpu::shaders::KernelOptions) -> Self {
                 let layout = $konst.layout(device);
-                let mut pipelines = $konst.pipelines(device, &layout, levels, workgroup).into_iter();
+                let mut pipelines = $konst.pipelines(device, &layout, levels, options).into_iter();
                 Self {
                     layout,
                     $($entry: pipelines.next().unwrap(),)+
@@ -247,6 +253,28 @@ pub const STORAGE_BUFFERS: u32 = {
     most
 };
 
+/// The pipeline-overridable constants: the particle passes' workgroup size (`WG`) and the
+/// neighbour lists' capacities (`LIST_FF`, `LIST_FW`, `LIST_WF`, at most the defaults the
+/// buffers are sized for).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct KernelOptions {
+    pub workgroup: u32,
+    pub list_capacity: [u32; 3],
+}
+
+impl Default for KernelOptions {
+    fn default() -> Self {
+        KernelOptions {
+            workgroup: super::iisph::DEFAULT_WORKGROUP,
+            list_capacity: [
+                super::data::LIST_FF,
+                super::data::LIST_FW,
+                super::data::LIST_WF,
+            ],
+        }
+    }
+}
+
 /// Every family's kernels and the scan levels' layout, built once per solver.
 pub struct Kernels {
     pub neighbours: neighbours::NeighbourKernels,
@@ -276,9 +304,8 @@ pub struct BindGroups {
 }
 
 impl Kernels {
-    /// Compiles every family with the particle passes' workgroup size `workgroup` (the WGSL
-    /// `override WG`).
-    pub fn new(device: &wgpu::Device, workgroup: u32) -> Self {
+    /// Compiles every family with `options`' overridable constants.
+    pub fn new(device: &wgpu::Device, options: &KernelOptions) -> Self {
         let levels = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("wgsph.layout.scan_level"),
             entries: &[wgpu::BindGroupLayoutEntry {
@@ -292,7 +319,7 @@ impl Kernels {
                 count: None,
             }],
         });
-        let (l, wg) = (&levels, workgroup);
+        let (l, wg) = (&levels, options);
         Kernels {
             neighbours: neighbours::NeighbourKernels::new(device, l, wg),
             density: density::DensityKernels::new(device, l, wg),
