@@ -31,6 +31,8 @@ pub struct BenchRow {
     /// GPU path: host round trips per step (Jacobi batches + commit) and what one costs.
     pub round_trips_per_step: f64,
     pub round_trip_ms: Option<f64>,
+    /// Device bytes of the scene per fluid particle (None on the CPU).
+    pub device_bytes_per_particle: Option<f64>,
     /// Share of the step's wall time per stage: CPU wall time per stage, or GPU device time
     /// per stage from timestamp queries (the rest is host work and waiting).
     pub stages: Vec<(String, f64)>,
@@ -110,6 +112,10 @@ pub fn bench(scene: &Scene, backend: Backend, warmup: u64, steps: u64) -> Result
         dt_mean: dt / steps_f,
         round_trips_per_step: trips as f64 / steps_f,
         round_trip_ms: sim.solver.round_trip_seconds(50).map(|s| 1e3 * s),
+        device_bytes_per_particle: sim
+            .solver
+            .device_bytes()
+            .map(|b| b as f64 / n.max(1) as f64),
         stages,
     })
 }
@@ -129,11 +135,11 @@ pub fn stage_table(rows: &[BenchRow]) -> String {
 /// A Markdown table of rows.
 pub fn table(rows: &[BenchRow]) -> String {
     let mut s = String::from(
-        "| backend | device | fluid | boundary | ms/step | iterations/step | ms/iteration | particle-steps/s | mean Δt (ms) | round trips/step | ms/round trip |\n|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
+        "| backend | device | fluid | boundary | ms/step | iterations/step | ms/iteration | particle-steps/s | mean Δt (ms) | round trips/step | ms/round trip | device bytes/particle |\n|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
     );
     for r in rows {
         s += &format!(
-            "| {} | {} | {} | {} | {:.2} | {:.2} | {:.3} | {:.3e} | {:.3} | {:.2} | {} |\n",
+            "| {} | {} | {} | {} | {:.2} | {:.2} | {:.3} | {:.3e} | {:.3} | {:.2} | {} | {} |\n",
             r.backend,
             r.device,
             r.fluid_particles,
@@ -144,7 +150,9 @@ pub fn table(rows: &[BenchRow]) -> String {
             r.particle_steps_per_second,
             1e3 * r.dt_mean,
             r.round_trips_per_step,
-            r.round_trip_ms.map_or("–".into(), |t| format!("{t:.3}"))
+            r.round_trip_ms.map_or("–".into(), |t| format!("{t:.3}")),
+            r.device_bytes_per_particle
+                .map_or("–".into(), |b| format!("{b:.0}"))
         );
     }
     s

@@ -87,6 +87,10 @@ pub trait Solver: Send {
     fn round_trip_seconds(&self, _trips: u32) -> Option<f64> {
         None
     }
+    /// Bytes the scene holds on the device (None on the CPU).
+    fn device_bytes(&self) -> Option<u64> {
+        None
+    }
 }
 
 /// The per-stage arrays of one solve in sorted order, for parity tests between the paths.

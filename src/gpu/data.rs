@@ -90,6 +90,92 @@ pub(crate) struct Buffers {
     pub(super) info_readback: wgpu::Buffer,
 }
 
+impl Buffers {
+    /// Bytes allocated on the device for the scene. (The pattern names every field, so a new
+    /// buffer that is not counted does not compile.)
+    pub(super) fn total_bytes(&self) -> u64 {
+        let Buffers {
+            params,
+            step_u,
+            x,
+            v,
+            x_new,
+            v_new,
+            p,
+            p_tmp,
+            p_start,
+            id,
+            id_tmp,
+            rho,
+            grad_moment,
+            v_star,
+            v_tmp,
+            grad_sum,
+            source_diag,
+            a_p,
+            partials,
+            cell_count,
+            scan,
+            order,
+            b_x,
+            b_start,
+            b_sums,
+            b_p,
+            list_ff,
+            list_fw,
+            list_wf,
+            b_active,
+            active_samples,
+            active_count,
+            active_args,
+            info,
+            levels,
+            info_readback,
+        } = self;
+        [
+            params,
+            step_u,
+            x,
+            v,
+            x_new,
+            v_new,
+            p,
+            p_tmp,
+            p_start,
+            id,
+            id_tmp,
+            rho,
+            grad_moment,
+            v_star,
+            v_tmp,
+            grad_sum,
+            source_diag,
+            a_p,
+            partials,
+            cell_count,
+            scan,
+            order,
+            b_x,
+            b_start,
+            b_sums,
+            b_p,
+            list_ff,
+            list_fw,
+            list_wf,
+            b_active,
+            active_samples,
+            active_count,
+            active_args,
+            info,
+            levels,
+            info_readback,
+        ]
+        .iter()
+        .map(|b| b.size())
+        .sum()
+    }
+}
+
 /// The WGSL type of each bound buffer, by its name in `Buffers` and in the shaders.
 pub(crate) fn wgsl_type(name: &str) -> Option<&'static str> {
     Some(match name {
@@ -316,17 +402,19 @@ impl GpuData {
 /// the numbers.
 pub(super) fn check_fits(max: u64, adapter: &str, n: u64, nb: u64, cells: u64) -> Result<()> {
     let mib = |b: u64| b as f64 / (1024.0 * 1024.0);
+    // The largest buffer per item: a fluid particle's neighbour list, a sample's list (or its
+    // position), two scan words per cell.
+    let per_fluid = WORD * (1 + LIST_FF.max(LIST_FW)) as u64;
+    let per_sample = (WORD * (1 + LIST_WF) as u64).max(VEC4);
+    let per_cell = 2 * WORD;
     let need = [
-        ("fluid particles", n, VEC4 * n),
-        ("boundary samples", nb, VEC4 * nb),
-        ("grid cells", cells, WORD * (cells + 1) * 2),
+        ("fluid particles", n, n * per_fluid, per_fluid),
+        ("boundary samples", nb, nb * per_sample, per_sample),
+        ("grid cells", cells, (cells + 1) * per_cell, per_cell),
     ];
-    for (what, count, bytes) in need {
+    for (what, count, bytes, each) in need {
         if bytes > max {
-            let fit = match what {
-                "fluid particles" | "boundary samples" => max / VEC4,
-                _ => max / (2 * WORD),
-            };
+            let fit = max / each;
             return Err(Error::Unsupported(format!(
                 "the scene has {count} {what}, which need {:.1} MiB in one buffer; adapter {} binds at most {:.1} MiB, so at most {fit} fit: use a larger particle_radius or a smaller domain",
                 mib(bytes),

@@ -160,6 +160,11 @@ impl GpuIisph {
         Ok(solver)
     }
 
+    /// Bytes the scene holds on the device.
+    pub fn device_bytes(&self) -> u64 {
+        self.bufs.total_bytes()
+    }
+
     pub fn params(&self) -> &Params {
         &self.params
     }
@@ -247,14 +252,15 @@ mod tests {
     #[test]
     fn a_scene_too_large_for_the_adapter_is_refused_with_the_numbers() {
         let max = 128 << 20;
-        assert!(check_fits(max, "test adapter", 1_000_000, 500_000, 100_000).is_ok());
+        // 196 bytes per fluid particle (its 48-entry list), 132 per sample (a 32-entry list).
+        assert!(check_fits(max, "test adapter", 684_784, 1_016_800, 100_000).is_ok());
         let e = check_fits(max, "test adapter", 9_000_000, 500_000, 100_000)
             .unwrap_err()
             .to_string();
         assert!(
             e.contains("9000000 fluid particles")
                 && e.contains("128.0 MiB")
-                && e.contains("at most 8388608 fit"),
+                && e.contains("at most 684784 fit"),
             "{e}"
         );
         let e = check_fits(max, "test adapter", 1000, 10_000_000, 100)

@@ -362,6 +362,10 @@ impl Solver for GpuIisph {
             .map_or_else(Vec::new, |p| p.totals.borrow().clone())
     }
 
+    fn device_bytes(&self) -> Option<u64> {
+        Some(GpuIisph::device_bytes(self))
+    }
+
     fn round_trip_seconds(&self, trips: u32) -> Option<f64> {
         GpuIisph::round_trip_seconds(self, trips).ok()
     }
