@@ -4,11 +4,15 @@
 # under 10 minutes.
 #
 #   scripts/gpu-check.sh pack   on a build machine: builds the release binary and the GPU test
-#                               executables, strips them, and downloads the Vulkan loader's
-#                               Debian packages into .gpu-check/ (ignored by git; carry it).
-#   scripts/gpu-check.sh [OUT]  on the GPU machine: sets up the loader, runs the GPU tests with
-#                               WGSPH_REQUIRE_GPU=1, then `wgsph bench`; the table goes to
-#                               stdout and, with OUT, to OUT/gpu-check.md.
+#                               executables, strips them, and downloads the Debian packages of
+#                               the Vulkan loader and the GL dispatch libraries it needs into
+#                               .gpu-check/ (ignored by git; carry it).
+#   scripts/gpu-check.sh [OUT]  on the GPU machine: unpacks the loader into / where the system
+#                               has none, runs the GPU tests with WGSPH_REQUIRE_GPU=1, then
+#                               `wgsph bench` even if a test failed. Everything goes to stdout
+#                               and, with OUT, to OUT/gpu-check.log, the table to OUT/gpu-check.md.
+#                               It stops the benchmark after BENCH_LIMIT seconds (default 300),
+#                               so the whole check stays under 8 minutes.
 #
 # Without .gpu-check/bin it builds with cargo (needs the crates: network or a vendored copy).
 # Environment: BENCH_SIZES (fluid particle counts, default 100000,1000000,4000000),
@@ -23,35 +27,46 @@ if [[ "${1:-}" == "pack" ]]; then
     cp target/release/wgsph "$PACK/bin/"
     # The test executables that need an adapter.
     for t in gpu_parity; do
+        # The test harness itself (not the wgsph binary cargo also builds for the tests).
         exe=$(cargo test --release --no-run --test "$t" --message-format=json 2>/dev/null |
-            python3 -c 'import json,sys
+            T="$t" python3 -c 'import json,os,sys
 for l in sys.stdin:
     m=json.loads(l)
-    if m.get("reason")=="compiler-artifact" and m.get("executable"): print(m["executable"])' | tail -1)
+    if (m.get("reason")=="compiler-artifact" and m.get("executable")
+            and m["target"]["name"]==os.environ["T"] and m["profile"]["test"]):
+        print(m["executable"])' | tail -1)
         cp "$exe" "$PACK/bin/$t"
     done
     strip "$PACK"/bin/* || true
-    (cd "$PACK/deb" && apt-get download libvulkan1 2>/dev/null) ||
-        echo "note: could not download libvulkan1; the GPU machine must have a Vulkan loader"
+    # amd64 packages whatever this machine is, from their own package lists.
+    o='-oAPT::Architecture=amd64 -oAPT::Architectures=amd64 -oDir::State::Lists=/tmp/amd64'
+    mkdir -p /tmp/amd64/partial
+    # shellcheck disable=SC2086
+    { apt-get $o update -qq &&
+        (cd "$PACK/deb" && apt-get $o download libvulkan1 libglvnd0 libglx0 libegl1 libgl1 libopengl0); } ||
+        echo "note: could not download the loader packages; the GPU machine must have a Vulkan loader"
     grep -qx "/$PACK/" .git/info/exclude 2>/dev/null || echo "/$PACK/" >> .git/info/exclude
     du -sh "$PACK"
     exit 0
 fi
 
 OUT=${1:-}
+if [[ -n "$OUT" ]]; then
+    mkdir -p "$OUT"
+    exec > >(tee "$OUT/gpu-check.log") 2>&1
+fi
 export XDG_RUNTIME_DIR=${XDG_RUNTIME_DIR:-/tmp}
 export WGSPH_REQUIRE_GPU=1
 export WGPU_BACKEND=${WGPU_BACKEND:-vulkan}
+export VK_LOADER_DEBUG=${VK_LOADER_DEBUG:-error,warn}
 
-# Vulkan loader: the system's, else the one unpacked from the brought .deb files.
+# Vulkan loader: the system's, else the one unpacked into / from the brought .deb files.
 if ! ldconfig -p 2>/dev/null | grep -q 'libvulkan.so.1'; then
     debs=("$PACK"/deb/*.deb)
     if [[ -e "${debs[0]}" ]]; then
-        mkdir -p /tmp/vulkan-loader
-        for f in "${debs[@]}"; do dpkg-deb -x "$f" /tmp/vulkan-loader; done
-        lib=$(dirname "$(find /tmp/vulkan-loader -name 'libvulkan.so.1*' | head -1)")
-        export LD_LIBRARY_PATH="$lib${LD_LIBRARY_PATH:+:$LD_LIBRARY_PATH}"
-        echo "Vulkan loader: unpacked into $lib"
+        for f in "${debs[@]}"; do dpkg -x "$f" /; done
+        ldconfig
+        echo "Vulkan loader: unpacked ${#debs[@]} packages into /"
     else
         echo "error: no Vulkan loader on this machine and none brought in $PACK/deb (run '$0 pack' where apt works)" >&2
         exit 1
@@ -83,18 +98,23 @@ else
 fi
 
 echo "== GPU tests"
+tests_ok=1
 if [[ ${#TESTS[@]} -gt 0 ]]; then
-    for t in "${TESTS[@]}"; do "$t" --test-threads=1; done
+    for t in "${TESTS[@]}"; do "$t" --test-threads=1 || tests_ok=0; done
 else
-    cargo test --release --test gpu_parity -- --test-threads=1
+    cargo test --release --test gpu_parity -- --test-threads=1 || tests_ok=0
 fi
+[[ $tests_ok == 1 ]] || echo "== GPU tests FAILED (the benchmark runs anyway)"
 
 echo "== GPU benchmark"
 SIZES=${BENCH_SIZES:-100000,1000000,4000000}
 STEPS=${BENCH_STEPS:-20}
-table=$("$WGSPH" bench double-dam-break --backend gpu --particles "$SIZES" --steps "$STEPS" --warmup 5)
+bench_ok=1
+table=$(timeout "${BENCH_LIMIT:-300}" "$WGSPH" bench double-dam-break --backend gpu \
+    --particles "$SIZES" --steps "$STEPS" --warmup 5) || bench_ok=0
 echo "$table"
+[[ $bench_ok == 1 ]] || echo "== GPU benchmark FAILED or ran past BENCH_LIMIT"
 if [[ -n "$OUT" ]]; then
-    mkdir -p "$OUT"
     printf '%s\n' "$table" > "$OUT/gpu-check.md"
 fi
+[[ $tests_ok == 1 && $bench_ok == 1 ]]
