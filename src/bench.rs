@@ -33,6 +33,9 @@ pub struct BenchRow {
     pub round_trip_ms: Option<f64>,
     /// Device bytes of the scene per fluid particle (None on the CPU).
     pub device_bytes_per_particle: Option<f64>,
+    /// Compute dispatches recorded per step (None on the CPU): 4 per Jacobi iteration issued
+    /// (wall pressure, a^p, the update with its partial sums, their fold), the rest per step.
+    pub dispatches_per_step: Option<f64>,
     /// Share of the step's wall time per stage: CPU wall time per stage, or GPU device time
     /// per stage from timestamp queries (the rest is host work and waiting).
     pub stages: Vec<(String, f64)>,
@@ -59,6 +62,7 @@ pub fn bench(scene: &Scene, backend: Backend, warmup: u64, steps: u64) -> Result
     }
     let (mut iterations, mut dt, mut trips) = (0u64, 0.0, 0u64);
     let before = sim.solver.stage_seconds();
+    let dispatches_before = sim.solver.dispatches();
     let start = Instant::now();
     for _ in 0..steps {
         let st = sim.solver.step(f64::INFINITY)?;
@@ -67,6 +71,11 @@ pub fn bench(scene: &Scene, backend: Backend, warmup: u64, steps: u64) -> Result
         trips += st.round_trips as u64;
     }
     let seconds = start.elapsed().as_secs_f64();
+    let dispatches = sim
+        .solver
+        .dispatches()
+        .zip(dispatches_before)
+        .map(|(after, before)| (after - before) as f64 / steps.max(1) as f64);
     let mut stages: Vec<(String, f64)> = sim
         .solver
         .stage_seconds()
@@ -116,6 +125,7 @@ pub fn bench(scene: &Scene, backend: Backend, warmup: u64, steps: u64) -> Result
             .solver
             .device_bytes()
             .map(|b| b as f64 / n.max(1) as f64),
+        dispatches_per_step: dispatches,
         stages,
     })
 }
@@ -135,11 +145,11 @@ pub fn stage_table(rows: &[BenchRow]) -> String {
 /// A Markdown table of rows.
 pub fn table(rows: &[BenchRow]) -> String {
     let mut s = String::from(
-        "| backend | device | fluid | boundary | ms/step | iterations/step | ms/iteration | particle-steps/s | mean Δt (ms) | round trips/step | ms/round trip | device bytes/particle |\n|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
+        "| backend | device | fluid | boundary | ms/step | iterations/step | ms/iteration | particle-steps/s | mean Δt (ms) | round trips/step | ms/round trip | dispatches/step | device bytes/particle |\n|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
     );
     for r in rows {
         s += &format!(
-            "| {} | {} | {} | {} | {:.2} | {:.2} | {:.3} | {:.3e} | {:.3} | {:.2} | {} | {} |\n",
+            "| {} | {} | {} | {} | {:.2} | {:.2} | {:.3} | {:.3e} | {:.3} | {:.2} | {} | {} | {} |\n",
             r.backend,
             r.device,
             r.fluid_particles,
@@ -151,6 +161,8 @@ pub fn table(rows: &[BenchRow]) -> String {
             1e3 * r.dt_mean,
             r.round_trips_per_step,
             r.round_trip_ms.map_or("–".into(), |t| format!("{t:.3}")),
+            r.dispatches_per_step
+                .map_or("–".into(), |d| format!("{d:.1}")),
             r.device_bytes_per_particle
                 .map_or("–".into(), |b| format!("{b:.0}"))
         );

@@ -91,6 +91,11 @@ pub trait Solver: Send {
     fn device_bytes(&self) -> Option<u64> {
         None
     }
+    /// Compute dispatches recorded so far (None on the CPU). A Jacobi batch records its
+    /// iterations' dispatches whether or not the solve converges before them.
+    fn dispatches(&self) -> Option<u64> {
+        None
+    }
 }
 
 /// The per-stage arrays of one solve in sorted order, for parity tests between the paths.

@@ -46,6 +46,7 @@ impl GpuIisph {
         pass.set_pipeline(pipeline);
         pass.set_bind_group(0, &self.groups.boundary, &[]);
         pass.dispatch_workgroups_indirect(&self.bufs.active_args, 0);
+        self.dispatches.set(self.dispatches.get() + 1);
     }
 
     /// p_b from the fluid's pressures (`ActiveBoundary::update_pressure`): in an iteration

@@ -60,6 +60,8 @@ pub struct GpuIisph {
     /// Iterations of the previous solve: the size of the next first batch.
     pub(super) last_iterations: u32,
     pub(super) profiler: Option<Profiler>,
+    /// Dispatches recorded since construction (for `bench`).
+    pub(super) dispatches: std::cell::Cell<u64>,
 }
 
 impl GpuIisph {
@@ -147,6 +149,7 @@ impl GpuIisph {
             info: Info::default(),
             last_iterations: 0,
             profiler: None,
+            dispatches: std::cell::Cell::new(0),
         };
         solver.write_step(StepUniform {
             dt: dt_prev,
@@ -212,6 +215,7 @@ impl GpuIisph {
         pass.set_pipeline(pipeline);
         pass.set_bind_group(0, group, &[]);
         pass.dispatch_workgroups(gx, gy, 1);
+        self.dispatches.set(self.dispatches.get() + 1);
     }
 
     /// One invocation per fluid particle.

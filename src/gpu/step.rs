@@ -366,6 +366,10 @@ impl Solver for GpuIisph {
         Some(GpuIisph::device_bytes(self))
     }
 
+    fn dispatches(&self) -> Option<u64> {
+        Some(self.dispatches.get())
+    }
+
     fn round_trip_seconds(&self, trips: u32) -> Option<f64> {
         GpuIisph::round_trip_seconds(self, trips).ok()
     }
