@@ -87,8 +87,8 @@ override WG: u32 = 64u;
 // list holds; its passes walk the cells instead (same terms, same order). The buffers are sized
 // for these defaults; a pipeline may lower them (a test forces the walk that way).
 override LIST_FF: u32 = 48u;        // fluid → fluid (26 on the lattice)
-override LIST_FW: u32 = 48u;        // fluid → wall (19 in a lattice corner)
-override LIST_WF: u32 = 32u;        // wall → fluid (9 at a lattice face)
+override LIST_FW: u32 = 32u;        // fluid → wall (19 in a lattice corner)
+override LIST_WF: u32 = 20u;        // wall → fluid (9 at a lattice face)
 const LIST_OVERFLOW: u32 = 0xffffffffu;
 
 // Viscosity's discrete Laplacian factor 2(d + 2) in three dimensions.

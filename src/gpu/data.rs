@@ -229,8 +229,8 @@ pub(crate) fn wgsl_type(name: &str) -> Option<&'static str> {
 /// Capacities of the neighbour lists (twins of `LIST_FF`, `LIST_FW`, `LIST_WF` in
 /// `common.wgsl`; `tests/shaders.rs` checks them).
 pub const LIST_FF: u32 = 48;
-pub const LIST_FW: u32 = 48;
-pub const LIST_WF: u32 = 32;
+pub const LIST_FW: u32 = 32;
+pub const LIST_WF: u32 = 20;
 
 /// Bytes of one f32 vec4 / vec2 / scalar.
 pub(super) const VEC4: u64 = 16;

@@ -256,7 +256,7 @@ mod tests {
     #[test]
     fn a_scene_too_large_for_the_adapter_is_refused_with_the_numbers() {
         let max = 128 << 20;
-        // 196 bytes per fluid particle (its 48-entry list), 132 per sample (a 32-entry list).
+        // 196 bytes per fluid particle (its 48-entry list), 84 per sample (a 20-entry list).
         assert!(check_fits(max, "test adapter", 684_784, 1_016_800, 100_000).is_ok());
         let e = check_fits(max, "test adapter", 9_000_000, 500_000, 100_000)
             .unwrap_err()
