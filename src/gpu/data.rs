@@ -247,7 +247,14 @@ pub(super) struct GpuData {
 
 impl GpuData {
     /// Uploads a sampled scene (the caller has checked that it fits).
-    pub(super) fn new(ctx: &GpuContext, params: &Params, sampled: &Sampled) -> GpuData {
+    /// `list_capacity`: the entries of the fluid → fluid, fluid → wall and wall → fluid lists.
+    pub(super) fn new(
+        ctx: &GpuContext,
+        params: &Params,
+        sampled: &Sampled,
+        list_capacity: [u32; 3],
+    ) -> GpuData {
+        let [cap_ff, cap_fw, cap_wf] = list_capacity.map(|c| (1 + c) as u64);
         let n = sampled.fluid_positions.len() as u32;
         let nb = sampled.boundary_positions.len() as u32;
         let cells = params.grid_dims[3];
@@ -364,9 +371,9 @@ impl GpuData {
             b_start: init("wgsph.b_start", bytemuck::cast_slice(&bgrid.cell_start)),
             b_sums: empty("wgsph.b_sums", VEC2 * nb as u64),
             b_p: empty("wgsph.b_p", WORD * nb as u64),
-            list_ff: empty("wgsph.list_ff", WORD * (1 + LIST_FF) as u64 * n64),
-            list_fw: empty("wgsph.list_fw", WORD * (1 + LIST_FW) as u64 * n64),
-            list_wf: empty("wgsph.list_wf", WORD * (1 + LIST_WF) as u64 * nb as u64),
+            list_ff: empty("wgsph.list_ff", WORD * cap_ff * n64),
+            list_fw: empty("wgsph.list_fw", WORD * cap_fw * n64),
+            list_wf: empty("wgsph.list_wf", WORD * cap_wf * nb as u64),
             b_active: empty("wgsph.b_active", WORD * nb as u64),
             active_samples: empty("wgsph.active_samples", WORD * nb as u64),
             active_count: empty("wgsph.active_count", WORD),
@@ -402,11 +409,9 @@ impl GpuData {
 /// the numbers.
 pub(super) fn check_fits(max: u64, adapter: &str, n: u64, nb: u64, cells: u64) -> Result<()> {
     let mib = |b: u64| b as f64 / (1024.0 * 1024.0);
-    // The largest buffer per item: a fluid particle's neighbour list, a sample's list (or its
-    // position), two scan words per cell.
-    let per_fluid = WORD * (1 + LIST_FF.max(LIST_FW)) as u64;
-    let per_sample = (WORD * (1 + LIST_WF) as u64).max(VEC4);
-    let per_cell = 2 * WORD;
+    // The largest buffer per item that cannot shrink (the neighbour lists shrink to fit, see
+    // `GpuIisph::with_options`): a position, two scan words per cell.
+    let (per_fluid, per_sample, per_cell) = (VEC4, VEC4, 2 * WORD);
     let need = [
         ("fluid particles", n, n * per_fluid, per_fluid),
         ("boundary samples", nb, nb * per_sample, per_sample),

@@ -62,6 +62,8 @@ pub struct GpuIisph {
     pub(super) profiler: Option<Profiler>,
     /// Dispatches recorded since construction (for `bench`).
     pub(super) dispatches: std::cell::Cell<u64>,
+    /// Capacities of the fluid → fluid, fluid → wall and wall → fluid lists.
+    pub(super) list_capacity: [u32; 3],
 }
 
 impl GpuIisph {
@@ -91,37 +93,39 @@ impl GpuIisph {
     }
 
     /// With the kernels' overridable constants (for tests: lists so short that every pass
-    /// walks the cells instead). Refuses list capacities above the defaults the buffers hold.
+    /// walks the cells instead). List capacities above the defaults are lowered to them, and
+    /// any list whose buffer would exceed the adapter's largest binding is shortened to fit
+    /// (to none at all: then every pass walks the cells, as before the lists).
     pub fn with_options(
         ctx: GpuContext,
         params: Params,
         time_settings: TimeSettings,
         sampled: &Sampled,
-        options: shaders::KernelOptions,
+        mut options: shaders::KernelOptions,
     ) -> Result<GpuIisph> {
-        let most = shaders::KernelOptions::default().list_capacity;
-        if options.list_capacity.iter().zip(most).any(|(c, m)| *c > m) {
-            return Err(crate::error::Error::Unsupported(format!(
-                "list capacities {:?} exceed the buffers' {most:?}",
-                options.list_capacity
-            )));
-        }
-        let workgroup = options.workgroup;
         let n = sampled.fluid_positions.len() as u32;
         let nb = sampled.boundary_positions.len() as u32;
         let cells = params.grid_dims[3];
+        let max = ctx.max_binding();
         check_fits(
-            ctx.max_binding(),
+            max,
             &ctx.info.to_string(),
             n as u64,
             nb as u64,
             cells as u64,
         )?;
+        let most = shaders::KernelOptions::default().list_capacity;
+        let items = [n, n, nb];
+        for k in 0..3 {
+            options.list_capacity[k] =
+                list_capacity_within(max, items[k]).min(options.list_capacity[k].min(most[k]));
+        }
+        let workgroup = options.workgroup;
         let GpuData {
             bufs,
             level_stride,
             levels,
-        } = GpuData::new(&ctx, &params, sampled);
+        } = GpuData::new(&ctx, &params, sampled, options.list_capacity);
         let kernels = shaders::Kernels::new(&ctx.device, &options);
         let groups = kernels.bind_groups(&ctx.device, &bufs);
 
@@ -150,6 +154,7 @@ impl GpuIisph {
             last_iterations: 0,
             profiler: None,
             dispatches: std::cell::Cell::new(0),
+            list_capacity: options.list_capacity,
         };
         solver.write_step(StepUniform {
             dt: dt_prev,
@@ -161,6 +166,12 @@ impl GpuIisph {
         solver.info = solver.submit_and_read_info(enc)?;
         solver.next_gradient_scale = solver.scale_after_commit();
         Ok(solver)
+    }
+
+    /// The list capacities the kernels run with (the defaults, or what the adapter's largest
+    /// binding allows).
+    pub fn list_capacity(&self) -> [u32; 3] {
+        self.list_capacity
     }
 
     /// Bytes the scene holds on the device.
@@ -249,22 +260,39 @@ impl GpuIisph {
     }
 }
 
+/// The most entries a list of `items` rows (count row included) may hold within `max` bytes.
+fn list_capacity_within(max: u64, items: u32) -> u32 {
+    let rows = max / (super::data::WORD * items.max(1) as u64);
+    rows.saturating_sub(1).min(u32::MAX as u64) as u32
+}
+
 #[cfg(test)]
 mod tests {
     use super::super::data::check_fits;
+    use super::list_capacity_within;
+
+    /// Lists shrink to the adapter's largest binding: 128 MiB holds 48 entries and a count for
+    /// 684,784 items, fewer for more, none at all for 33.6 M.
+    #[test]
+    fn lists_are_shortened_to_fit_the_largest_binding() {
+        let max = 128 << 20;
+        assert_eq!(list_capacity_within(max, 684_784), 48);
+        assert_eq!(list_capacity_within(max, 1_000_000), 32);
+        assert_eq!(list_capacity_within(max, 8_388_608), 3);
+        assert_eq!(list_capacity_within(max, 33_554_432), 0);
+    }
 
     #[test]
     fn a_scene_too_large_for_the_adapter_is_refused_with_the_numbers() {
         let max = 128 << 20;
-        // 196 bytes per fluid particle (its 48-entry list), 84 per sample (a 20-entry list).
-        assert!(check_fits(max, "test adapter", 684_784, 1_016_800, 100_000).is_ok());
+        assert!(check_fits(max, "test adapter", 1_000_000, 500_000, 100_000).is_ok());
         let e = check_fits(max, "test adapter", 9_000_000, 500_000, 100_000)
             .unwrap_err()
             .to_string();
         assert!(
             e.contains("9000000 fluid particles")
                 && e.contains("128.0 MiB")
-                && e.contains("at most 684784 fit"),
+                && e.contains("at most 8388608 fit"),
             "{e}"
         );
         let e = check_fits(max, "test adapter", 1000, 10_000_000, 100)
