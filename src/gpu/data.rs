@@ -49,132 +49,63 @@ pub fn uniform_bytes<T: encase::ShaderType + encase::internal::WriteInto>(value:
     bytes
 }
 
-/// The device buffers, each named as the WGSL binds it (`wgsl_type` gives its type there).
-/// Fluid arrays are in the grid's (cell, id) order unless named otherwise.
-pub(crate) struct Buffers {
-    pub(super) params: wgpu::Buffer,
-    pub(super) step_u: wgpu::Buffer,
-    pub(super) x: wgpu::Buffer,
-    pub(super) v: wgpu::Buffer,
-    pub(super) x_new: wgpu::Buffer,
-    pub(super) v_new: wgpu::Buffer,
-    pub(super) p: wgpu::Buffer,
-    pub(super) p_tmp: wgpu::Buffer,
-    pub(super) p_start: wgpu::Buffer,
-    pub(super) id: wgpu::Buffer,
-    pub(super) id_tmp: wgpu::Buffer,
-    pub(super) rho: wgpu::Buffer,
-    pub(super) grad_moment: wgpu::Buffer,
-    pub(super) v_star: wgpu::Buffer,
-    pub(super) v_tmp: wgpu::Buffer,
-    pub(super) grad_sum: wgpu::Buffer,
-    pub(super) source_diag: wgpu::Buffer,
-    pub(super) a_p: wgpu::Buffer,
-    pub(super) partials: wgpu::Buffer,
-    pub(super) cell_count: wgpu::Buffer,
-    pub(super) scan: wgpu::Buffer,
-    pub(super) order: wgpu::Buffer,
-    pub(super) b_x: wgpu::Buffer,
-    pub(super) b_start: wgpu::Buffer,
-    pub(super) b_sums: wgpu::Buffer,
-    pub(super) b_p: wgpu::Buffer,
-    pub(super) list_ff: wgpu::Buffer,
-    pub(super) list_fw: wgpu::Buffer,
-    pub(super) list_wf: wgpu::Buffer,
-    pub(super) b_active: wgpu::Buffer,
-    pub(super) active_samples: wgpu::Buffer,
-    pub(super) active_count: wgpu::Buffer,
-    pub(super) active_args: wgpu::Buffer,
-    pub(super) info: wgpu::Buffer,
-    pub(super) levels: wgpu::Buffer,
-    pub(super) info_readback: wgpu::Buffer,
+/// Declares `Buffers`, one `wgpu::Buffer` field per name, and `total_bytes` over all of them,
+/// so no buffer goes uncounted.
+macro_rules! buffers {
+    ($($field:ident),+ $(,)?) => {
+        /// The device buffers, each named as the WGSL binds it (`wgsl_type` gives its type
+        /// there). Fluid arrays are in the grid's (cell, id) order unless named otherwise.
+        pub(crate) struct Buffers {
+            $(pub(super) $field: wgpu::Buffer,)+
+        }
+
+        impl Buffers {
+            /// Bytes allocated on the device for the scene.
+            pub(super) fn total_bytes(&self) -> u64 {
+                [$(&self.$field),+].iter().map(|b| b.size()).sum()
+            }
+        }
+    };
 }
 
-impl Buffers {
-    /// Bytes allocated on the device for the scene. (The pattern names every field, so a new
-    /// buffer that is not counted does not compile.)
-    pub(super) fn total_bytes(&self) -> u64 {
-        let Buffers {
-            params,
-            step_u,
-            x,
-            v,
-            x_new,
-            v_new,
-            p,
-            p_tmp,
-            p_start,
-            id,
-            id_tmp,
-            rho,
-            grad_moment,
-            v_star,
-            v_tmp,
-            grad_sum,
-            source_diag,
-            a_p,
-            partials,
-            cell_count,
-            scan,
-            order,
-            b_x,
-            b_start,
-            b_sums,
-            b_p,
-            list_ff,
-            list_fw,
-            list_wf,
-            b_active,
-            active_samples,
-            active_count,
-            active_args,
-            info,
-            levels,
-            info_readback,
-        } = self;
-        [
-            params,
-            step_u,
-            x,
-            v,
-            x_new,
-            v_new,
-            p,
-            p_tmp,
-            p_start,
-            id,
-            id_tmp,
-            rho,
-            grad_moment,
-            v_star,
-            v_tmp,
-            grad_sum,
-            source_diag,
-            a_p,
-            partials,
-            cell_count,
-            scan,
-            order,
-            b_x,
-            b_start,
-            b_sums,
-            b_p,
-            list_ff,
-            list_fw,
-            list_wf,
-            b_active,
-            active_samples,
-            active_count,
-            active_args,
-            info,
-            levels,
-            info_readback,
-        ]
-        .iter()
-        .map(|b| b.size())
-        .sum()
-    }
-}
+buffers!(
+    params,
+    step_u,
+    x,
+    v,
+    x_new,
+    v_new,
+    p,
+    p_tmp,
+    p_start,
+    id,
+    id_tmp,
+    rho,
+    grad_moment,
+    v_star,
+    v_tmp,
+    grad_sum,
+    source_diag,
+    a_p,
+    partials,
+    cell_count,
+    scan,
+    order,
+    b_x,
+    b_start,
+    b_sums,
+    b_p,
+    list_ff,
+    list_fw,
+    list_wf,
+    b_active,
+    active_samples,
+    active_count,
+    active_args,
+    info,
+    levels,
+    info_readback,
+);
 
 /// The WGSL type of each bound buffer, by its name in `Buffers` and in the shaders.
 pub(crate) fn wgsl_type(name: &str) -> Option<&'static str> {
