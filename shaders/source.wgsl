@@ -27,10 +27,6 @@ fn source_diagonal(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroup
             overflow = overflow || list_wf[list_fw[t * n + i]] == LIST_OVERFLOW;
         }
     }
-    if overflow {
-        source_diagonal_walk(i);
-        return;
-    }
     let kn = kernel_of(params);
     let h2 = kn.h * kn.h;
     let m = params.particle_mass;
@@ -42,6 +38,85 @@ fn source_diagonal(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroup
     let vi = v_star[i].xyz;
     let rho_i = rho[i];
     let inv_rho2 = 1.0 / (rho_i * rho_i);
+    if overflow {
+        // From the cell walk instead, for a particle one of whose lists (or one of whose wall
+        // samples' lists) overflowed: the same terms, a_ii summed per fluid neighbour j over
+        // the wall samples near j.
+        let blk = block_around(params, cell_coords(params, xi));
+
+        var grad = vec3<f32>(0.0);
+        var flux = 0.0;
+        for (var row = 0u; row < block_rows(blk); row++) {
+            let span = fluid_span(blk, row);
+            for (var k = span.x; k < span.y; k++) {
+                let d = xi - x[k].xyz;
+                let r2 = dot(d, d);
+                if r2 < h2 && k != i {
+                    let gw = d * kernel_grad_factor(kn, sqrt(r2));
+                    grad += m * gw;
+                    flux += m * dot(vi - v_star[k].xyz, gw);
+                }
+            }
+        }
+        // The boundary part of G_i + B_i and of ∂a_i/∂p_i.
+        var da_wall = vec3<f32>(0.0);
+        for (var row = 0u; row < block_rows(blk); row++) {
+            let span = wall_span(blk, row);
+            for (var k = span.x; k < span.y; k++) {
+                let d = xi - b_x[k].xyz;
+                let r2 = dot(d, d);
+                if r2 < h2 {
+                    let r = sqrt(r2);
+                    let gw = d * kernel_grad_factor(kn, r);
+                    grad += psi * gw;
+                    flux += psi * dot(vi, gw);
+                    let weight = b_sums[k].x;
+                    if weight > 0.0 {
+                        da_wall += psi * inv_rho0_2 * (kernel_w(kn, r) / weight) * gw;
+                    }
+                }
+            }
+        }
+        let s = density_term(rho0, rho_i) - dt * flux;
+        grad_sum[i] = vec4<f32>(grad, 0.0);
+
+        var sum = dot(grad, -grad * inv_rho2 - da_wall);
+        for (var row = 0u; row < block_rows(blk); row++) {
+            let span = fluid_span(blk, row);
+            for (var j = span.x; j < span.y; j++) {
+                let xj = x[j].xyz;
+                let d = xi - xj;
+                let r2 = dot(d, d);
+                if r2 < h2 && j != i {
+                    let gw = d * kernel_grad_factor(kn, sqrt(r2));
+                    var da_j = m * inv_rho2 * gw;
+                    // Wall samples near j whose extrapolated pressure depends on p_i.
+                    let bj = block_around(params, cell_coords(params, xj));
+                    for (var row_bj = 0u; row_bj < block_rows(bj); row_bj++) {
+                        let span_bj = wall_span(bj, row_bj);
+                        for (var k = span_bj.x; k < span_bj.y; k++) {
+                            let xb = b_x[k].xyz;
+                            let djb = xj - xb;
+                            let rjb2 = dot(djb, djb);
+                            let dib = xb - xi;
+                            let rib2 = dot(dib, dib);
+                            if rjb2 < h2 && rib2 < h2 {
+                                let weight = b_sums[k].x;
+                                if weight > 0.0 {
+                                    let w_bi = kernel_w(kn, sqrt(rib2)) / weight;
+                                    let gjb = djb * kernel_grad_factor(kn, sqrt(rjb2));
+                                    da_j -= psi * inv_rho0_2 * w_bi * gjb;
+                                }
+                            }
+                        }
+                    }
+                    sum -= m * dot(gw, da_j);
+                }
+            }
+        }
+        source_diag[i] = vec2<f32>(s, dt * dt * sum);
+        return;
+    }
 
     var grad = vec3<f32>(0.0);
     var flux = 0.0;
@@ -106,94 +181,4 @@ fn source_diagonal(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroup
 fn wall_share(w: f32, weight: f32) -> f32 {
     if weight > 0.0 { return w / weight; }
     return 0.0;
-}
-
-// The same from the cell walk, for a particle one of whose lists (or one of whose wall samples'
-// lists) overflowed: the terms of `source_diagonal`, a_ii summed per fluid neighbour j over the
-// wall samples near j.
-fn source_diagonal_walk(i: u32) {
-    let kn = kernel_of(params);
-    let h2 = kn.h * kn.h;
-    let m = params.particle_mass;
-    let psi = params.boundary_psi;
-    let rho0 = params.rest_density;
-    let inv_rho0_2 = 1.0 / (rho0 * rho0);
-    let dt = step_u.dt;
-    let xi = x[i].xyz;
-    let vi = v_star[i].xyz;
-    let rho_i = rho[i];
-    let inv_rho2 = 1.0 / (rho_i * rho_i);
-    let blk = block_around(params, cell_coords(params, xi));
-
-    var grad = vec3<f32>(0.0);
-    var flux = 0.0;
-    for (var row = 0u; row < block_rows(blk); row++) {
-        let span = fluid_span(blk, row);
-        for (var k = span.x; k < span.y; k++) {
-            let d = xi - x[k].xyz;
-            let r2 = dot(d, d);
-            if r2 < h2 && k != i {
-                let gw = d * kernel_grad_factor(kn, sqrt(r2));
-                grad += m * gw;
-                flux += m * dot(vi - v_star[k].xyz, gw);
-            }
-        }
-    }
-    // The boundary part of G_i + B_i and of ∂a_i/∂p_i.
-    var da_wall = vec3<f32>(0.0);
-    for (var row = 0u; row < block_rows(blk); row++) {
-        let span = wall_span(blk, row);
-        for (var k = span.x; k < span.y; k++) {
-            let d = xi - b_x[k].xyz;
-            let r2 = dot(d, d);
-            if r2 < h2 {
-                let r = sqrt(r2);
-                let gw = d * kernel_grad_factor(kn, r);
-                grad += psi * gw;
-                flux += psi * dot(vi, gw);
-                let weight = b_sums[k].x;
-                if weight > 0.0 {
-                    da_wall += psi * inv_rho0_2 * (kernel_w(kn, r) / weight) * gw;
-                }
-            }
-        }
-    }
-    let s = density_term(rho0, rho_i) - dt * flux;
-    grad_sum[i] = vec4<f32>(grad, 0.0);
-
-    var sum = dot(grad, -grad * inv_rho2 - da_wall);
-    for (var row = 0u; row < block_rows(blk); row++) {
-        let span = fluid_span(blk, row);
-        for (var j = span.x; j < span.y; j++) {
-            let xj = x[j].xyz;
-            let d = xi - xj;
-            let r2 = dot(d, d);
-            if r2 < h2 && j != i {
-                let gw = d * kernel_grad_factor(kn, sqrt(r2));
-                var da_j = m * inv_rho2 * gw;
-                // Wall samples near j whose extrapolated pressure depends on p_i.
-                let bj = block_around(params, cell_coords(params, xj));
-                for (var row_bj = 0u; row_bj < block_rows(bj); row_bj++) {
-                    let span_bj = wall_span(bj, row_bj);
-                    for (var k = span_bj.x; k < span_bj.y; k++) {
-                        let xb = b_x[k].xyz;
-                        let djb = xj - xb;
-                        let rjb2 = dot(djb, djb);
-                        let dib = xb - xi;
-                        let rib2 = dot(dib, dib);
-                        if rjb2 < h2 && rib2 < h2 {
-                            let weight = b_sums[k].x;
-                            if weight > 0.0 {
-                                let w_bi = kernel_w(kn, sqrt(rib2)) / weight;
-                                let gjb = djb * kernel_grad_factor(kn, sqrt(rjb2));
-                                da_j -= psi * inv_rho0_2 * w_bi * gjb;
-                            }
-                        }
-                    }
-                }
-                sum -= m * dot(gw, da_j);
-            }
-        }
-    }
-    source_diag[i] = vec2<f32>(s, dt * dt * sum);
 }
