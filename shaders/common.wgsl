@@ -29,6 +29,7 @@ struct Params {
     stiffness: f32,
     sound_speed: f32,
     boundary_psi: f32,        // Ψ_b of the wall samples (kg)
+    kernel_shape: u32,        // 0 cubic spline, 1 Wendland C2
 }
 
 // What changes from step to step (written by the host before a submission).
@@ -98,15 +99,21 @@ struct Kernel {
     h: f32,
     k: f32,
     l: f32,
+    wendland: bool,
 }
 
 fn kernel_of(p: Params) -> Kernel {
-    return Kernel(p.support_radius, p.kernel_k, p.kernel_l);
+    return Kernel(p.support_radius, p.kernel_k, p.kernel_l, p.kernel_shape == 1u);
 }
 
-// Cubic spline W(r), support h (the twin of `CubicSpline::w`).
+// W(r), support h: the cubic spline or Wendland C2 (the twin of `Kernel::w`).
 fn kernel_w(kn: Kernel, r: f32) -> f32 {
     let q = r / kn.h;
+    if kn.wendland {
+        if q > 1.0 { return 0.0; }
+        let f = 1.0 - q;
+        return kn.k * f * f * f * f * (1.0 + 4.0 * q);
+    }
     if q <= 0.5 {
         let q2 = q * q;
         return kn.k * (6.0 * q2 * q - 6.0 * q2 + 1.0);
@@ -117,11 +124,15 @@ fn kernel_w(kn: Kernel, r: f32) -> f32 {
     return 0.0;
 }
 
-// F(r) with ∇W(x) = F(r) x (the twin of `CubicSpline::grad_factor`).
+// F(r) with ∇W(x) = F(r) x (the twin of `Kernel::grad_factor`).
 fn kernel_grad_factor(kn: Kernel, r: f32) -> f32 {
     let q = r / kn.h;
     if r <= 1.0e-9 || q > 1.0 {
         return 0.0;
+    }
+    if kn.wendland {
+        let f = 1.0 - q;
+        return -kn.l * f * f * f / (kn.h * kn.h);
     }
     let per_x = kn.l / (r * kn.h);
     if q <= 0.5 {

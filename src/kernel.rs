@@ -1,21 +1,36 @@
-//! The cubic spline kernel in the normalisation SPlisHSPlasH uses: support radius h (W = 0 for
-//! r ≥ h), q = r / h,
-//!   W(q) = k (6q³ − 6q² + 1)   for q ≤ ½,
-//!   W(q) = 2k (1 − q)³         for ½ < q ≤ 1,   with k = 8 / (π h³).
+//! The smoothing kernels, support radius h (W = 0 for r ≥ h), q = r / h.
+//!
+//! The cubic spline in the normalisation SPlisHSPlasH uses (the default):
+//!
+//! ```text
+//! W(q) = k (6q³ − 6q² + 1)    for q ≤ ½,
+//! W(q) = 2k (1 − q)³          for ½ < q ≤ 1,   with k = 8 / (π h³).
+//! ```
+//!
+//! Wendland's C2 kernel (`physics.kernel = "wendland"`), whose ∇W = −20 k (1 − q)³ x / h² has
+//! no pairing mode: a cubic lattice under pressure stays put (with the cubic spline an inviscid
+//! column at rest does not, see the README):
+//!
+//! ```text
+//! W(q) = k (1 − q)⁴ (1 + 4q)  for q ≤ 1,       with k = 21 / (2π h³).
+//! ```
+//!
 //! The WGSL twin lives in `shaders/common.wgsl`; keep both in step.
 
 use glam::Vec3;
 
-/// Cubic spline kernel with precomputed constants for one support radius.
+/// A smoothing kernel with precomputed constants for one support radius.
 #[derive(Clone, Copy, Debug)]
-pub struct CubicSpline {
+pub struct Kernel {
     /// Support radius h (m).
     pub h: f32,
     k: f32,
     l: f32,
+    /// Wendland C2 instead of the cubic spline.
+    wendland: bool,
 }
 
-impl CubicSpline {
+impl Kernel {
     /// The same kernel with ∇W multiplied by `scale` (a constant kernel-gradient correction,
     /// see `lattice_gradient_correction`).
     pub fn with_gradient_scale(mut self, scale: f32) -> Self {
@@ -28,20 +43,54 @@ impl CubicSpline {
         (self.k, self.l)
     }
 
+    /// The cubic spline.
     pub fn new(support_radius: f32) -> Self {
         let h = support_radius;
         let h3 = h * h * h;
-        CubicSpline {
+        Kernel {
             h,
             k: 8.0 / (std::f32::consts::PI * h3),
             l: 48.0 / (std::f32::consts::PI * h3),
+            wendland: false,
         }
+    }
+
+    /// Wendland's C2 kernel (l = 20 k: ∇W = −l (1 − q)³ x / h²).
+    pub fn wendland(support_radius: f32) -> Self {
+        let h = support_radius;
+        let k = 21.0 / (2.0 * std::f32::consts::PI * h * h * h);
+        Kernel {
+            h,
+            k,
+            l: 20.0 * k,
+            wendland: true,
+        }
+    }
+
+    /// The kernel of `shape`.
+    pub fn of_shape(shape: crate::scene::KernelShape, support_radius: f32) -> Self {
+        match shape {
+            crate::scene::KernelShape::Cubic => Kernel::new(support_radius),
+            crate::scene::KernelShape::Wendland => Kernel::wendland(support_radius),
+        }
+    }
+
+    /// Whether this is Wendland's C2 kernel.
+    pub fn is_wendland(&self) -> bool {
+        self.wendland
     }
 
     /// W(r) for a distance r (1/m³).
     #[inline]
     pub fn w(&self, r: f32) -> f32 {
         let q = r / self.h;
+        if self.wendland {
+            if q > 1.0 {
+                return 0.0;
+            }
+            let f = 1.0 - q;
+            return self.k * f * f * f * f * (1.0 + 4.0 * q);
+        }
         if q <= 0.5 {
             let q2 = q * q;
             self.k * (6.0 * q2 * q - 6.0 * q2 + 1.0)
@@ -57,6 +106,9 @@ impl CubicSpline {
     /// q = r/h computed once (the list build evaluates both for every pair).
     #[inline]
     pub fn w_and_grad_factor(&self, r: f32) -> (f32, f32) {
+        if self.wendland {
+            return (self.w(r), self.grad_factor(r));
+        }
         let q = r / self.h;
         if q > 1.0 {
             return (0.0, 0.0);
@@ -101,6 +153,10 @@ impl CubicSpline {
         if r <= 1.0e-9 || q > 1.0 {
             return 0.0;
         }
+        if self.wendland {
+            let f = 1.0 - q;
+            return -self.l * f * f * f / (self.h * self.h);
+        }
         let per_x = self.l / (r * self.h);
         if q <= 0.5 {
             per_x * q * (3.0 * q - 2.0)
@@ -118,7 +174,7 @@ impl CubicSpline {
 /// pressures 2 % low. Scaling ∇W by c (Bonet and Lok's gradient correction with the matrix of
 /// the ideal lattice, a scalar by symmetry) keeps ∇W antisymmetric, so momentum is conserved
 /// and the PPE keeps its structure.
-pub fn lattice_gradient_correction(kernel: &CubicSpline, spacing: f32) -> f32 {
+pub fn lattice_gradient_correction(kernel: &Kernel, spacing: f32) -> f32 {
     let reach = (kernel.h / spacing).ceil() as i32 + 1;
     let (mut w, mut xg) = (0.0f64, 0.0f64);
     for z in -reach..=reach {

@@ -3,7 +3,7 @@
 
 use glam::{UVec4, Vec4};
 
-use crate::kernel::CubicSpline;
+use crate::kernel::Kernel;
 use crate::sampling::lattice_mass;
 use crate::scene::Scene;
 
@@ -64,6 +64,8 @@ pub struct Params {
     /// The boundary samples' pseudo-mass Ψ_b (kg): the walls are frozen fluid, Ψ_b = m
     /// (`sampling`), one value both paths read.
     pub boundary_psi: f32,
+    /// 0 the cubic spline, 1 Wendland C2.
+    pub kernel_shape: u32,
 }
 
 pub const METHOD_IISPH: u32 = 0;
@@ -75,7 +77,7 @@ impl Params {
         let r = scene.physics.particle_radius as f32;
         let d = 2.0 * r;
         let h = 4.0 * r;
-        let kernel = CubicSpline::new(h);
+        let kernel = Kernel::of_shape(scene.physics.kernel, h);
         let rho0 = scene.physics.rest_density as f32;
         // The grid covers the domain plus the wall layers plus one cell of slack.
         let pad = crate::sampling::WALL_LAYERS as f64 * d as f64 + h as f64;
@@ -132,6 +134,7 @@ impl Params {
             stiffness: s.eos_stiffness(scene) as f32,
             sound_speed: s.sound_speed(scene) as f32,
             boundary_psi: lattice_mass(&kernel, d, rho0),
+            kernel_shape: kernel.is_wendland() as u32,
         }
         .with_kernel_constants()
     }
@@ -148,14 +151,19 @@ impl Params {
 
     /// The cubic spline with the lattice's gradient correction: the kernel of the first step
     /// and of the constants derived from the ideal lattice (`diagonal_scale`).
-    pub fn kernel(&self) -> CubicSpline {
+    pub fn kernel(&self) -> Kernel {
         self.kernel_scaled(self.gradient_correction)
     }
 
     /// The cubic spline with ∇W scaled by `scale` (the solvers follow the particle arrangement
     /// with `kernel::next_gradient_scale`, starting from `gradient_correction`).
-    pub fn kernel_scaled(&self, scale: f32) -> CubicSpline {
-        CubicSpline::new(self.support_radius).with_gradient_scale(scale)
+    pub fn kernel_scaled(&self, scale: f32) -> Kernel {
+        let kernel = if self.kernel_shape == 1 {
+            Kernel::wendland(self.support_radius)
+        } else {
+            Kernel::new(self.support_radius)
+        };
+        kernel.with_gradient_scale(scale)
     }
 
     /// |a_ii| of an interior lattice particle per unit Δt²: (m/ρ0)² Σ_k |∇W(x_k)|² over the

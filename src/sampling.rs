@@ -13,7 +13,7 @@
 
 use glam::Vec3;
 
-use crate::kernel::CubicSpline;
+use crate::kernel::Kernel;
 use crate::scene::{Aabb, Scene};
 
 /// Layers of boundary samples behind each wall plane. The support radius is 2d, so a fluid
@@ -252,7 +252,7 @@ pub fn resting_pressure(scene: &Scene, positions: &[Vec3], velocities: &[Vec3]) 
 
 /// The particle mass m for which an interior particle of a lattice with spacing d has ρ = ρ0:
 /// m = ρ0 / Σ_k W(k d) over the lattice sites within the support.
-pub fn lattice_mass(kernel: &CubicSpline, spacing: f32, rest_density: f32) -> f32 {
+pub fn lattice_mass(kernel: &Kernel, spacing: f32, rest_density: f32) -> f32 {
     let reach = (kernel.h / spacing).ceil() as i32 + 1;
     let mut sum = 0.0f64;
     for z in -reach..=reach {

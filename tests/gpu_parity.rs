@@ -133,6 +133,17 @@ fn stages_match_the_cpu_with_a_three_level_scan() {
     per_stage(SPARSE, "sparse");
 }
 
+/// The same with Wendland's C2 kernel (`physics.kernel = "wendland"`).
+#[test]
+fn stages_match_the_cpu_with_the_wendland_kernel() {
+    let text = SMALL.replace(
+        "viscosity = 0.01",
+        "viscosity = 0.01\nkernel = \"wendland\"",
+    );
+    assert!(text.contains("wendland"));
+    per_stage(&text, "wendland");
+}
+
 /// With lists of one entry nearly every particle and wall sample overflows its list, so every
 /// pass takes the cell walk that stands in for it: the stages still match the CPU.
 #[test]

@@ -5,6 +5,7 @@
 
 mod common;
 
+use wgsph::scene::KernelShape;
 use wgsph::{Scene, Snapshot, Solver};
 
 /// What a still column measured at its end.
@@ -49,9 +50,15 @@ fn layer_error(snap: &Snapshot, height: f64, d: f64, margin: f64, rho_g: f64) ->
 /// time settings (ν = 0.01), run for 2 s with frames every 1/30 s bounding the steps as a run
 /// does.
 fn still_column(across: usize) -> Column {
+    still_column_with(across, 0.01, KernelShape::Cubic)
+}
+
+/// The same column with viscosity `nu` and the kernel `kernel`.
+fn still_column_with(across: usize, nu: f64, kernel: KernelShape) -> Column {
     let (d, layers) = (0.01f64, 30);
     let h = layers as f64 * d;
-    let scene = common::column_scene(across, layers, 0.01, 2.0);
+    let mut scene = common::column_scene(across, layers, nu, 2.0);
+    scene.physics.kernel = kernel;
     let (mut s, params) = common::cpu_solver(&scene);
     let start = s.snapshot().unwrap();
     let top: Vec<usize> = (0..start.positions.len())
@@ -86,7 +93,7 @@ fn still_column(across: usize) -> Column {
         surface: (mean_top(&end) - mean_top(&start)) / d,
     };
     eprintln!(
-        "{across} × {across} × {layers}, ν = 0.01, 2 s: max speed {:.4} m/s, layer pressure within {:.2} % of ρ0 g H, {:.2} iterations/step after 0.5 s ({} at the cap), surface {:+.3} d",
+        "{across} × {across} × {layers}, ν = {nu}, {kernel:?}, 2 s: max speed {:.4} m/s, layer pressure within {:.2} % of ρ0 g H, {:.2} iterations/step after 0.5 s ({} at the cap), surface {:+.3} d",
         c.vmax,
         100.0 * c.layer_error,
         c.iterations,
@@ -117,6 +124,30 @@ fn still_columns_stay_at_rest_at_the_default_settings() {
             "{across} across: {} iterations",
             c.iterations
         );
+        assert!(
+            c.surface.abs() < 0.1,
+            "{across} across: surface moved {} d",
+            c.surface
+        );
+    }
+}
+
+/// Inviscid still water with Wendland's C2 kernel, at the bar and the 1 % goal: after
+/// 2 s below 1 cm/s, every layer within 1 % of ρ0 g H, no step at the cap after 0.5 s, the
+/// surface within 0.1 spacing. Measured: 5.3 and 4.0 mm/s, 0.47 and 0.21 %, +0.024 and
+/// +0.009 d (4 and 10 across). With the cubic spline the same columns reach 0.19 and 0.12 m/s
+/// and 13 and 8 % (README, Known problems): its cubic lattice is unstable under pressure.
+#[test]
+fn inviscid_columns_stay_at_rest_with_the_wendland_kernel() {
+    for across in [4, 10] {
+        let c = still_column_with(across, 0.0, KernelShape::Wendland);
+        assert!(c.vmax < 0.01, "{across} across: max speed {} m/s", c.vmax);
+        assert!(
+            c.layer_error < 0.01,
+            "{across} across: a layer is {} of ρ0 g H off hydrostatic",
+            c.layer_error
+        );
+        assert_eq!(c.capped, 0, "{across} across: steps at the iteration cap");
         assert!(
             c.surface.abs() < 0.1,
             "{across} across: surface moved {} d",

@@ -1,7 +1,7 @@
 //! Invariants of the cubic spline kernel.
 
 use glam::Vec3;
-use wgsph::kernel::CubicSpline;
+use wgsph::kernel::Kernel;
 
 /// Lattice sums over the sites within the support of the origin, at spacing d and h = 2d.
 fn lattice(d: f32) -> Vec<Vec3> {
@@ -19,7 +19,7 @@ fn lattice(d: f32) -> Vec<Vec3> {
 #[test]
 fn partition_of_unity_on_the_lattice() {
     let d = 0.01f32;
-    let k = CubicSpline::new(2.0 * d);
+    let k = Kernel::new(2.0 * d);
     let sum: f64 = lattice(d)
         .iter()
         .map(|x| (d * d * d * k.w(x.length())) as f64)
@@ -32,7 +32,7 @@ fn partition_of_unity_on_the_lattice() {
 #[test]
 fn gradients_cancel_on_the_lattice() {
     let d = 0.01f32;
-    let k = CubicSpline::new(2.0 * d);
+    let k = Kernel::new(2.0 * d);
     let mut sum = Vec3::ZERO;
     let mut scale = 0.0f32;
     for x in lattice(d) {
@@ -51,7 +51,7 @@ fn gradients_cancel_on_the_lattice() {
 #[test]
 fn kernel_is_nonnegative_compact_and_normalised() {
     let h = 0.02f32;
-    let k = CubicSpline::new(h);
+    let k = Kernel::new(h);
     let n = 20_000;
     let mut integral = 0.0f64;
     for s in 0..n {
@@ -79,7 +79,7 @@ fn kernel_is_nonnegative_compact_and_normalised() {
 #[test]
 fn gradient_matches_finite_differences() {
     let h = 0.02f32;
-    let k = CubicSpline::new(h);
+    let k = Kernel::new(h);
     for &(x, y, z) in &[
         (0.003, 0.001, -0.002),
         (0.008, -0.006, 0.004),
@@ -107,7 +107,7 @@ fn gradient_matches_finite_differences() {
 #[test]
 fn corrected_gradient_is_exact_for_linear_fields_on_the_lattice() {
     let d = 0.01f32;
-    let raw = CubicSpline::new(2.0 * d);
+    let raw = Kernel::new(2.0 * d);
     let c = wgsph::kernel::lattice_gradient_correction(&raw, d);
     // The uncorrected cubic spline at h = 2d over-estimates gradients by 2.0 % (f64: 1.0201).
     assert!((1.0 / c - 1.0201).abs() < 1e-3, "1/c = {}", 1.0 / c);
@@ -125,7 +125,7 @@ fn corrected_gradient_is_exact_for_linear_fields_on_the_lattice() {
 /// (both branches, r = 0, the edge and beyond).
 #[test]
 fn fused_w_and_gradient_equal_the_separate_ones_exactly() {
-    let k = CubicSpline::new(0.02).with_gradient_scale(1.0201);
+    let k = Kernel::new(0.02).with_gradient_scale(1.0201);
     for i in 0..=20_000 {
         let r = 0.02 * 1.1 * i as f32 / 20_000.0;
         let (w, g) = k.w_and_grad_factor(r);

@@ -189,6 +189,7 @@ fn wgsl_structs_match_their_rust_twins() {
             stiffness: 40.0,
             sound_speed: 41.0,
             boundary_psi: 42.0,
+            kernel_shape: 43,
         },
         [
             gravity,
@@ -218,6 +219,7 @@ fn wgsl_structs_match_their_rust_twins() {
             stiffness,
             sound_speed,
             boundary_psi,
+            kernel_shape,
         ]
     );
     check_uniform!(

@@ -15,7 +15,7 @@ use glam::Vec3;
 use super::boundary::ActiveBoundary;
 use super::grid::{permute, Grid};
 use super::neighbours::{Csr, FluidPair};
-use crate::kernel::CubicSpline;
+use crate::kernel::Kernel;
 use crate::params::Params;
 use crate::sampling::Sampled;
 use crate::scene::{ErrorMeasure, TimeSettings};
@@ -25,7 +25,7 @@ use crate::solver::StageData;
 /// the buffers have grown.
 pub struct CpuIisph {
     pub(super) params: Params,
-    pub(super) kernel: CubicSpline,
+    pub(super) kernel: Kernel,
     pub(super) time_settings: TimeSettings,
     pub(super) time: f64,
     pub(super) steps: u64,

@@ -8,7 +8,7 @@ use rayon::prelude::*;
 
 use super::grid::Grid;
 use super::iisph::CpuIisph;
-use crate::kernel::CubicSpline;
+use crate::kernel::Kernel;
 
 /// One neighbour of a particle: its index in the other set, W and ∇W at x_i − x_k (the
 /// fluid → wall lists, whose W the wall pressure and a_ii need).
@@ -88,7 +88,7 @@ impl<P: Neighbour> Csr<P> {
     /// (what summing the stored W of its pairs would give, bit for bit).
     pub fn build(
         &mut self,
-        kernel: &CubicSpline,
+        kernel: &Kernel,
         queries: &[Vec3],
         grid: &Grid,
         others: &[Vec3],

@@ -56,6 +56,18 @@ pub struct Physics {
     /// Kinematic viscosity ν (m²/s, default 0: the viscosity pass is off).
     #[serde(default)]
     pub viscosity: f64,
+    /// The smoothing kernel: "cubic" (the cubic spline, default) or "wendland" (Wendland C2).
+    #[serde(default)]
+    pub kernel: KernelShape,
+}
+
+/// The smoothing kernel (`kernel::Kernel`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum KernelShape {
+    #[default]
+    Cubic,
+    Wendland,
 }
 
 /// What the Jacobi loop compares with η.
