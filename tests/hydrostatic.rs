@@ -103,6 +103,23 @@ fn still_column_with(across: usize, nu: f64, kernel: KernelShape) -> Column {
     c
 }
 
+/// The bar of a column at rest: below 1 cm/s, every layer within `layer_bound` (of ρ0 g H) of
+/// ρ0 g (H − y), no step at the cap after 0.5 s, the surface within 0.1 spacing.
+fn assert_at_rest(c: &Column, across: usize, layer_bound: f64) {
+    assert!(c.vmax < 0.01, "{across} across: max speed {} m/s", c.vmax);
+    assert!(
+        c.layer_error < layer_bound,
+        "{across} across: a layer is {} of ρ0 g H off hydrostatic",
+        c.layer_error
+    );
+    assert_eq!(c.capped, 0, "{across} across: steps at the iteration cap");
+    assert!(
+        c.surface.abs() < 0.1,
+        "{across} across: surface moved {} d",
+        c.surface
+    );
+}
+
 /// The bar for still water at the default settings: after 2 s the fastest particle
 /// below 1 cm/s, every layer's mean pressure within 2 % (of ρ0 g H) of ρ0 g (H − y), no step at
 /// the cap after 0.5 s, the surface within 0.1 spacing of where it started. Measured: 3.6 and
@@ -112,22 +129,11 @@ fn still_column_with(across: usize, nu: f64, kernel: KernelShape) -> Column {
 fn still_columns_stay_at_rest_at_the_default_settings() {
     for across in [4, 10] {
         let c = still_column(across);
-        assert!(c.vmax < 0.01, "{across} across: max speed {} m/s", c.vmax);
-        assert!(
-            c.layer_error < 0.02,
-            "{across} across: a layer is {} of ρ0 g H off hydrostatic",
-            c.layer_error
-        );
-        assert_eq!(c.capped, 0, "{across} across: steps at the iteration cap");
+        assert_at_rest(&c, across, 0.02);
         assert!(
             c.iterations < 5.0,
             "{across} across: {} iterations",
             c.iterations
-        );
-        assert!(
-            c.surface.abs() < 0.1,
-            "{across} across: surface moved {} d",
-            c.surface
         );
     }
 }
@@ -140,18 +146,10 @@ fn still_columns_stay_at_rest_at_the_default_settings() {
 #[test]
 fn inviscid_columns_stay_at_rest_with_the_wendland_kernel() {
     for across in [4, 10] {
-        let c = still_column_with(across, 0.0, KernelShape::Wendland);
-        assert!(c.vmax < 0.01, "{across} across: max speed {} m/s", c.vmax);
-        assert!(
-            c.layer_error < 0.01,
-            "{across} across: a layer is {} of ρ0 g H off hydrostatic",
-            c.layer_error
-        );
-        assert_eq!(c.capped, 0, "{across} across: steps at the iteration cap");
-        assert!(
-            c.surface.abs() < 0.1,
-            "{across} across: surface moved {} d",
-            c.surface
+        assert_at_rest(
+            &still_column_with(across, 0.0, KernelShape::Wendland),
+            across,
+            0.01,
         );
     }
 }
