@@ -55,6 +55,30 @@ pub struct Snapshot {
     pub pressures: Vec<f32>,
 }
 
+impl Snapshot {
+    /// The fluid in id order from arrays in the solver's sorted order: slot k holds particle
+    /// `ids[k]`, whose (x, v, ρ, p) `at(k)` gives.
+    pub fn from_sorted(ids: &[u32], at: impl Fn(usize) -> (Vec3, Vec3, f32, f32)) -> Snapshot {
+        let n = ids.len();
+        let mut s = Snapshot {
+            positions: vec![Vec3::ZERO; n],
+            velocities: vec![Vec3::ZERO; n],
+            densities: vec![0.0; n],
+            pressures: vec![0.0; n],
+        };
+        for (k, &id) in ids.iter().enumerate() {
+            let i = id as usize;
+            (
+                s.positions[i],
+                s.velocities[i],
+                s.densities[i],
+                s.pressures[i],
+            ) = at(k);
+        }
+        s
+    }
+}
+
 /// A simulation backend: the CPU reference path or the GPU path.
 pub trait Solver: Send {
     /// Advances by one step of at most `dt_limit` seconds (the frame scheduler's bound).

@@ -1,7 +1,8 @@
 //! Water at rest stays at rest at the default settings: still columns 30 layers deep (r = 5 mm,
 //! ν = 0.01 m²/s) of 4 × 4 and 10 × 10 particles across keep the hydrostatic pressure, stop
 //! moving and keep their surface, with no step at the iteration cap; and the `hydrostatic`
-//! preset (10 × 4 across, 3 s) does too, with its energy falling and η met every step.
+//! preset (10 × 4 across, 3 s) does too, with its energy falling and η met every step. With
+//! `physics.kernel = "wendland"` the same columns come to rest without viscosity.
 
 mod common;
 

@@ -3,7 +3,6 @@
 //! → integrate (`integrate.rs`), retried with half the Δt when a particle would jump more than
 //! a spacing → sort, lists, density and the active walls for the next step (`prepare`).
 
-use glam::Vec3;
 use rayon::prelude::*;
 
 use super::iisph::{CpuIisph, StageTimers, MAX_RETRIES};
@@ -157,21 +156,9 @@ impl Solver for CpuIisph {
     }
 
     fn snapshot(&self) -> Result<Snapshot> {
-        let n = self.x.len();
-        let mut s = Snapshot {
-            positions: vec![Vec3::ZERO; n],
-            velocities: vec![Vec3::ZERO; n],
-            densities: vec![0.0; n],
-            pressures: vec![0.0; n],
-        };
-        for k in 0..n {
-            let i = self.id[k] as usize;
-            s.positions[i] = self.x[k];
-            s.velocities[i] = self.v[k];
-            s.densities[i] = self.rho[k];
-            s.pressures[i] = self.p[k];
-        }
-        Ok(s)
+        Ok(Snapshot::from_sorted(&self.id, |k| {
+            (self.x[k], self.v[k], self.rho[k], self.p[k])
+        }))
     }
 
     fn state(&self) -> Result<SolverState> {

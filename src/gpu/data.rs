@@ -163,6 +163,11 @@ pub const LIST_FF: u32 = 48;
 pub const LIST_FW: u32 = 32;
 pub const LIST_WF: u32 = 20;
 
+/// Points as the vec4 rows the device stores them in (w = 0).
+pub(super) fn vec4s(v: &[Vec3]) -> Vec<[f32; 4]> {
+    v.iter().map(|p| [p.x, p.y, p.z, 0.0]).collect()
+}
+
 /// Bytes of one f32 vec4 / vec2 / scalar.
 pub(super) const VEC4: u64 = 16;
 pub(super) const VEC2: u64 = 8;
@@ -252,8 +257,6 @@ impl GpuData {
             })
         };
         let n64 = n as u64;
-        let vec4s =
-            |v: &[Vec3]| -> Vec<[f32; 4]> { v.iter().map(|p| [p.x, p.y, p.z, 0.0]).collect() };
         let ids: Vec<u32> = (0..n).collect();
         let viscous = params.viscosity > 0.0;
         let bufs = Buffers {

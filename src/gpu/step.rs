@@ -6,7 +6,7 @@
 
 use glam::Vec3;
 
-use super::data::{uniform_bytes, StepUniform, VEC4, WORD};
+use super::data::{uniform_bytes, vec4s, StepUniform, VEC4, WORD};
 use super::iisph::GpuIisph;
 use super::readback::*;
 use crate::cpu::iisph::{ISOLATED_DIAGONAL, MAX_RETRIES};
@@ -267,29 +267,16 @@ impl Solver for GpuIisph {
     }
 
     fn snapshot(&self) -> Result<Snapshot> {
-        let n = self.n as usize;
-        {
-            let n64 = n as u64;
-            let ids: Vec<u32> = self.read(&self.bufs.id, WORD * n64)?;
-            let x: Vec<[f32; 4]> = self.read(&self.bufs.x, VEC4 * n64)?;
-            let v: Vec<[f32; 4]> = self.read(&self.bufs.v, VEC4 * n64)?;
-            let rho: Vec<f32> = self.read(&self.bufs.rho, WORD * n64)?;
-            let p: Vec<f32> = self.read(&self.bufs.p, WORD * n64)?;
-            let mut s = Snapshot {
-                positions: vec![Vec3::ZERO; n],
-                velocities: vec![Vec3::ZERO; n],
-                densities: vec![0.0; n],
-                pressures: vec![0.0; n],
-            };
-            for k in 0..n {
-                let i = ids[k] as usize;
-                s.positions[i] = Vec3::new(x[k][0], x[k][1], x[k][2]);
-                s.velocities[i] = Vec3::new(v[k][0], v[k][1], v[k][2]);
-                s.densities[i] = rho[k];
-                s.pressures[i] = p[k];
-            }
-            Ok(s)
-        }
+        let n64 = self.n as u64;
+        let ids: Vec<u32> = self.read(&self.bufs.id, WORD * n64)?;
+        let x: Vec<[f32; 4]> = self.read(&self.bufs.x, VEC4 * n64)?;
+        let v: Vec<[f32; 4]> = self.read(&self.bufs.v, VEC4 * n64)?;
+        let rho: Vec<f32> = self.read(&self.bufs.rho, WORD * n64)?;
+        let p: Vec<f32> = self.read(&self.bufs.p, WORD * n64)?;
+        let xyz = |a: [f32; 4]| Vec3::new(a[0], a[1], a[2]);
+        Ok(Snapshot::from_sorted(&ids, |k| {
+            (xyz(x[k]), xyz(v[k]), rho[k], p[k])
+        }))
     }
 
     fn state(&self) -> Result<SolverState> {
@@ -305,8 +292,6 @@ impl Solver for GpuIisph {
     fn restore(&mut self, state: &SolverState) -> Result<()> {
         let n = self.n as usize;
         state.check_count(n)?;
-        let vec4s =
-            |v: &[Vec3]| -> Vec<[f32; 4]> { v.iter().map(|p| [p.x, p.y, p.z, 0.0]).collect() };
         let q = &self.ctx.queue;
         q.write_buffer(
             &self.bufs.x_new,
