@@ -1,5 +1,5 @@
 // Shared by every family: the uniform structs (twins of Rust's `Params`, `StepUniform` and
-// `ScanLevel`), the cubic spline, cell maths and dispatch indexing. No bindings here.
+// `ScanLevel`), the kernels, cell maths and dispatch indexing. No bindings here.
 
 struct Params {
     gravity: vec4<f32>,

@@ -1,18 +1,18 @@
 //! The smoothing kernels, support radius h (W = 0 for r ≥ h), q = r / h.
 //!
-//! The cubic spline in the normalisation SPlisHSPlasH uses (the default):
+//! Wendland's C2 kernel (the default, `physics.kernel = "wendland"`), whose
+//! ∇W = −20 k (1 − q)³ x / h² has no pairing mode: a cubic lattice under pressure stays put
+//! (with the cubic spline an inviscid column at rest does not, see the README):
+//!
+//! ```text
+//! W(q) = k (1 − q)⁴ (1 + 4q)  for q ≤ 1,       with k = 21 / (2π h³).
+//! ```
+//!
+//! The cubic spline in the normalisation SPlisHSPlasH uses (`physics.kernel = "cubic"`):
 //!
 //! ```text
 //! W(q) = k (6q³ − 6q² + 1)    for q ≤ ½,
 //! W(q) = 2k (1 − q)³          for ½ < q ≤ 1,   with k = 8 / (π h³).
-//! ```
-//!
-//! Wendland's C2 kernel (`physics.kernel = "wendland"`), whose ∇W = −20 k (1 − q)³ x / h² has
-//! no pairing mode: a cubic lattice under pressure stays put (with the cubic spline an inviscid
-//! column at rest does not, see the README):
-//!
-//! ```text
-//! W(q) = k (1 − q)⁴ (1 + 4q)  for q ≤ 1,       with k = 21 / (2π h³).
 //! ```
 //!
 //! The WGSL twin lives in `shaders/common.wgsl`; keep both in step.
@@ -171,9 +171,9 @@ impl Kernel {
 /// c = Σ_k W(x_k) / Σ_k (−x_k,x ∂W/∂x(x_k)), summed over a cubic lattice of spacing d.
 /// The discrete operators −Σ_j V_j (x_j − x_i) ⊗ ∇W_ij equal c⁻¹ I there instead of I; for the
 /// cubic spline at h = 2d, c⁻¹ = 1.0201, so an uncorrected hydrostatic column settles with
-/// pressures 2 % low. Scaling ∇W by c (Bonet and Lok's gradient correction with the matrix of
-/// the ideal lattice, a scalar by symmetry) keeps ∇W antisymmetric, so momentum is conserved
-/// and the PPE keeps its structure.
+/// pressures 2 % low; for Wendland C2, c⁻¹ = 0.9502 (5 % high). Scaling ∇W by c (Bonet and
+/// Lok's gradient correction with the matrix of the ideal lattice, a scalar by symmetry) keeps
+/// ∇W antisymmetric, so momentum is conserved and the PPE keeps its structure.
 pub fn lattice_gradient_correction(kernel: &Kernel, spacing: f32) -> f32 {
     let reach = (kernel.h / spacing).ceil() as i32 + 1;
     let (mut w, mut xg) = (0.0f64, 0.0f64);

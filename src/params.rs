@@ -149,13 +149,34 @@ impl Params {
         2.0 * self.particle_radius
     }
 
-    /// The cubic spline with the lattice's gradient correction: the kernel of the first step
+    /// The scene's kernel with the lattice's gradient correction: the kernel of the first step
     /// and of the constants derived from the ideal lattice (`diagonal_scale`).
     pub fn kernel(&self) -> Kernel {
         self.kernel_scaled(self.gradient_correction)
     }
 
-    /// The cubic spline with ∇W scaled by `scale` (the solvers follow the particle arrangement
+    /// Whether the gradient scale follows the arrangement (the cubic spline) or stays the
+    /// lattice's (Wendland C2; see `next_gradient_scale`).
+    pub fn adapts_gradient_scale(&self) -> bool {
+        self.kernel_shape == 0
+    }
+
+    /// The gradient scale the next step takes, from the current one and the interior
+    /// particles' moment sum (`kernel::next_gradient_scale`). Only the cubic spline adapts:
+    /// Wendland C2 keeps the lattice's correction. Measured on a block that collapsed and
+    /// settled in a narrow tank (3,000 particles, ν = 0.01, 1–4 s), the interior pressure
+    /// gradient came to 0.986–0.990 ρ0 g with Wendland's fixed scale and 0.961–0.965 ρ0 g with
+    /// it adapted (cubic: 0.980–0.984 adapted, 1.016–1.023 fixed), and the adapted scale (8 %
+    /// above the lattice's in the hard cases' small dam break) let an impact at CFL 0.1 lift the
+    /// mechanical energy above E0; the still columns are the same either way.
+    pub fn next_gradient_scale(&self, current: f32, moment_sum: f64, interior: u32) -> f32 {
+        if !self.adapts_gradient_scale() {
+            return self.gradient_correction;
+        }
+        crate::kernel::next_gradient_scale(current, moment_sum, interior, self.gradient_correction)
+    }
+
+    /// The scene's kernel with ∇W scaled by `scale` (the solvers follow the particle arrangement
     /// with `kernel::next_gradient_scale`, starting from `gradient_correction`).
     pub fn kernel_scaled(&self, scale: f32) -> Kernel {
         let kernel = if self.kernel_shape == 1 {

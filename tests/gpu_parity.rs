@@ -133,15 +133,12 @@ fn stages_match_the_cpu_with_a_three_level_scan() {
     per_stage(SPARSE, "sparse");
 }
 
-/// The same with Wendland's C2 kernel (`physics.kernel = "wendland"`).
+/// The same with the cubic spline (`physics.kernel = "cubic"`; the default is Wendland C2).
 #[test]
-fn stages_match_the_cpu_with_the_wendland_kernel() {
-    let text = SMALL.replace(
-        "viscosity = 0.01",
-        "viscosity = 0.01\nkernel = \"wendland\"",
-    );
-    assert!(text.contains("wendland"));
-    per_stage(&text, "wendland");
+fn stages_match_the_cpu_with_the_cubic_spline() {
+    let text = SMALL.replace("viscosity = 0.01", "viscosity = 0.01\nkernel = \"cubic\"");
+    assert!(text.contains("cubic"));
+    per_stage(&text, "cubic");
 }
 
 /// With lists of one entry nearly every particle and wall sample overflows its list, so every
@@ -198,7 +195,7 @@ fn one_whole_step_matches_the_cpu() {
 }
 
 /// A column walled in on every side, at rest: the hydrostatic first guess, the pressure
-/// time-step limit (it binds: √(2 p̄/ρ0) ≈ 1 m/s) and the adapted gradient scale.
+/// time-step limit (it binds: √(2 p̄/ρ0) ≈ 1 m/s) and the gradient scale.
 const TANK: &str = r#"
 name = "parity-tank"
 [domain]
@@ -216,7 +213,8 @@ end = 1.0
 
 /// The pieces of the still-water solver on both paths: the first guess is the same pressure
 /// field bit for bit; the gradient scale each path derives from the moment of a disordered
-/// state agrees to f32 rounding of the sums (the CPU adds f64 chunks, the GPU f32 trees); the
+/// state (the cubic spline's; Wendland C2's stays the lattice's) agrees to f32 rounding of the
+/// sums (the CPU adds f64 chunks, the GPU f32 trees); the
 /// time steps that the pressure limit sets agree over 20 steps, as do the iterations and the
 /// pressures; and the first solve's tighter η takes the same iterations.
 #[test]
@@ -251,9 +249,18 @@ fn first_guess_gradient_scale_and_pressure_limit_match_the_cpu() {
     }
     eprintln!("tank, 20 steps: max |Δp| = {dp:.3e} Pa (ρ0 g H = 981 Pa)");
     assert!(dp < 1e-3 * 981.0, "pressures differ by {dp} Pa");
-    // A disordered block: a moment away from the lattice's.
+    // A disordered block: a moment away from the lattice's moves the cubic spline's scale;
+    // Wendland C2 keeps the lattice's on both paths.
     let Some(ctx) = common::gpu() else { return };
     let sc = scene(SMALL);
+    let (sampled, params) = disordered(&sc, 0.2, 0.2);
+    let cpu = CpuIisph::new(params, sc.time.clone(), &sampled);
+    let gpu = GpuIisph::new(ctx, params, sc.time.clone(), &sampled).unwrap();
+    assert_eq!(cpu.next_gradient_scale(), params.gradient_correction);
+    assert_eq!(gpu.next_gradient_scale(), params.gradient_correction);
+    let Some(ctx) = common::gpu() else { return };
+    let sc = scene(&SMALL.replace("viscosity = 0.01", "viscosity = 0.01\nkernel = \"cubic\""));
+    assert_eq!(sc.physics.kernel, wgsph::scene::KernelShape::Cubic);
     let (sampled, params) = disordered(&sc, 0.2, 0.2);
     let cpu = CpuIisph::new(params, sc.time.clone(), &sampled);
     let gpu = GpuIisph::new(ctx, params, sc.time.clone(), &sampled).unwrap();

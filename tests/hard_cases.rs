@@ -42,7 +42,7 @@ fn energy(s: &Snapshot, p: &Params) -> f64 {
         .sum()
 }
 
-fn dam_break(cfl: f64) -> wgsph::Scene {
+fn dam_break(cfl: f64, kernel: &str) -> wgsph::Scene {
     scene(&format!(
         r#"
 name = "cfl"
@@ -54,6 +54,7 @@ min = [0.0, 0.0, 0.0]
 max = [0.2, 0.15, 0.04]
 [physics]
 particle_radius = 0.005
+kernel = "{kernel}"
 [time]
 end = 0.6
 cfl = {cfl}
@@ -81,12 +82,12 @@ struct LargeStep {
     overshoot: f64,
 }
 
-/// Large time steps: CFL 0.1 → 1.0 on a small dam break that hits the far wall. Symptoms:
-/// iterations, particles through walls, speeds, energy, NaN.
-fn large_time_steps() -> Vec<LargeStep> {
+/// Large time steps: CFL 0.1 → 1.0 on a small dam break that hits the far wall, with the
+/// kernel `kernel`. Symptoms: iterations, particles through walls, speeds, energy, NaN.
+fn large_time_steps(kernel: &str) -> Vec<LargeStep> {
     let mut out = Vec::new();
     for cfl in [0.1, 0.4, 1.0] {
-        let sc = dam_break(cfl);
+        let sc = dam_break(cfl, kernel);
         let (mut s, params) = solver(&sc, false).unwrap();
         let d = params.spacing();
         let (mut steps, mut it, mut capped) = (0u32, 0u64, 0u32);
@@ -139,7 +140,7 @@ fn large_time_steps() -> Vec<LargeStep> {
                 && x.cmple(Vec3::new(0.6, 0.3, 0.04)).all()));
         }
         eprintln!(
-            "CFL {cfl}: {steps} steps, {:.2} iterations/step, {capped} at the cap, max |v| {:.3} m/s on the floor, {:.3} m/s in the run-up jet, energy rise per step ≤ {:.1e} (at t = {:.3} s), overall ≤ {:.1e} of E0 − E_min; {} wall contacts (deepest overshoot stopped {:.3} d), {} put back",
+            "{kernel}, CFL {cfl}: {steps} steps, {:.2} iterations/step, {capped} at the cap, max |v| {:.3} m/s on the floor, {:.3} m/s in the run-up jet, energy rise per step ≤ {:.1e} (at t = {:.3} s), overall ≤ {:.1e} of E0 − E_min; {} wall contacts (deepest overshoot stopped {:.3} d), {} put back",
             it as f64 / steps as f64,
             r.vmax_surge,
             r.vmax_jet,
@@ -158,55 +159,80 @@ fn large_time_steps() -> Vec<LargeStep> {
 /// VALIDATION.md: no particle faster than the flow can be, and nothing through the walls.
 /// While the surge runs along the floor the bound is the Ritter front speed 2√(g h0) =
 /// 2.43 m/s (1.1× allowed). After it hits the far wall the run-up jet concentrates energy in
-/// few particles (3.0 m/s at CFL 0.1 and 0.4), so there the bound is on the whole fluid: its
-/// mechanical energy never exceeds E0. No particle is put back from a wall, and the wall
-/// contact only stops micro-overshoots: at CFL ≤ 0.4 the pressure solve itself holds every
-/// particle to within 1 % of a spacing of the wall planes. CFL 1 is measured and printed
-/// (README, Known problems: its impact step adds 6 % of the flow's energy at once).
-#[test]
-fn large_time_steps_keep_speeds_bounded_and_nothing_passes_walls() {
+/// few particles (about 3 m/s), so there the bound is on the whole fluid: its mechanical energy
+/// never exceeds E0. No particle is put back from a wall, and the wall contact only stops
+/// micro-overshoots. CFL 1 is measured and printed (README, Known problems). Both kernels, each
+/// held to what it was measured to do (README, hard cases): `overshoot` is the deepest step
+/// past a wall plane the contact may stop at CFL ≤ 0.4 (spacings), `shrink` how much the
+/// largest one-step energy rise must fall from CFL 0.4 to 0.1.
+fn assert_large_time_steps(kernel: &str, overshoot: f64, shrink: f64) {
     let ritter = 2.0 * (9.81f32 * 0.15).sqrt();
-    let runs = large_time_steps();
+    let runs = large_time_steps(kernel);
     for r in &runs {
         let cfl = r.cfl;
         assert!(
             r.vmax_surge <= 1.1 * ritter,
-            "CFL {cfl}: surge speed {} exceeds 1.1 · 2√(g h0) = {}",
+            "{kernel}, CFL {cfl}: surge speed {} exceeds 1.1 · 2√(g h0) = {}",
             r.vmax_surge,
             1.1 * ritter
         );
         // f64 sums of f32 states: rounding is far below 1e-6 of the energy.
-        assert!(r.rise_total < 1e-6, "CFL {cfl}: energy rose above E0");
-        assert_eq!(r.escaped, 0, "CFL {cfl}: particles passed the walls");
+        assert!(
+            r.rise_total < 1e-6,
+            "{kernel}, CFL {cfl}: energy rose above E0"
+        );
+        assert_eq!(
+            r.escaped, 0,
+            "{kernel}, CFL {cfl}: particles passed the walls"
+        );
     }
     for r in runs.iter().filter(|r| r.cfl <= 0.4) {
         let cfl = r.cfl;
-        assert!(r.overshoot < 0.01, "CFL {cfl}: overshoot {} d", r.overshoot);
+        assert!(
+            r.overshoot < overshoot,
+            "{kernel}, CFL {cfl}: overshoot {} d",
+            r.overshoot
+        );
         assert!(
             r.rise_step < 5e-3,
-            "CFL {cfl}: step energy rise {}",
+            "{kernel}, CFL {cfl}: step energy rise {}",
             r.rise_step
         );
     }
     // The largest one-step rise comes in the run-up and its impact (t ≈ 0.27–0.42 s) and
-    // shrinks with Δt at least linearly: measured 6.0e-4 at CFL 0.1 and 3.1e-3 at 0.4 (the full
-    // warm start dissipates less than the old 0.5, which lost 8.6 % of the flow's energy in the
-    // first 0.04 s and showed 1.3e-3 at CFL 0.4).
+    // shrinks with Δt.
     assert!(
-        runs[0].rise_step < 0.25 * runs[1].rise_step,
-        "the step energy rise does not shrink with Δt: {} at CFL 0.1, {} at 0.4",
+        runs[0].rise_step * shrink < runs[1].rise_step,
+        "{kernel}: the step energy rise does not shrink {shrink}× with Δt: {} at CFL 0.1, {} at 0.4",
         runs[0].rise_step,
         runs[1].rise_step
     );
-    // The jet's speed converges with Δt. Measured 2.97 / 2.88 / 3.17 m/s at CFL 0.1 / 0.4 / 1
-    // (3.00 / 3.07 / 2.76 with the old half warm start; 3.33 / 2.96 at CFL 0.1 / 0.4 with the
-    // first solve 100× rather than 30× tighter): the fastest particle of a thin sheet, so
-    // within 15 %.
+    // The jet's speed converges with Δt: the fastest particle of a thin sheet, so within 15 %.
     let (jet01, jet04) = (runs[0].vmax_jet, runs[1].vmax_jet);
     assert!(
         (jet04 / jet01 - 1.0).abs() < 0.15,
-        "jet {jet01} m/s at CFL 0.1, {jet04} at CFL 0.4"
+        "{kernel}: jet {jet01} m/s at CFL 0.1, {jet04} at CFL 0.4"
     );
+}
+
+/// The default kernel, Wendland C2. Measured at CFL 0.1 / 0.4 / 1: deepest overshoot stopped
+/// 0.000 / 0.012 / 0.080 d; the largest one-step energy rise 1.8e-3 / 4.6e-3 / 5.9e-3 of
+/// E0 − E_min, in the impact on the far wall's foot (2.6× from CFL 0.4 to 0.1, where the cubic
+/// spline's falls 5×); jet 3.11 / 2.71 / 3.22 m/s.
+#[test]
+fn large_time_steps_keep_speeds_bounded_and_nothing_passes_walls() {
+    assert_large_time_steps("wendland", 0.015, 2.0);
+}
+
+/// The cubic spline (`physics.kernel = "cubic"`). Measured at CFL 0.1 / 0.4 / 1: deepest
+/// overshoot stopped 0.001 / 0.008 / 0.023 d; the largest one-step energy rise 6.0e-4 /
+/// 3.1e-3 / 1.2e-2 of E0 − E_min (the full warm start dissipates less than the old 0.5, which
+/// lost 8.6 % of the flow's energy in the first 0.04 s and showed 1.3e-3 at CFL 0.4); jet
+/// 2.97 / 2.88 / 3.17 m/s (3.00 / 3.07 / 2.76 with the old half warm start; 3.33 / 2.96 at
+/// CFL 0.1 / 0.4 with the first solve 100× rather than 30× tighter).
+#[test]
+fn large_time_steps_with_the_cubic_spline() {
+    assert_large_time_steps("cubic", 0.01, 4.0);
 }
 
 /// A column of `layers`, `across` × `across` particles wide (ν = 0.01), at the default solver

@@ -1,8 +1,8 @@
 //! Water at rest stays at rest at the default settings: still columns 30 layers deep (r = 5 mm,
-//! ν = 0.01 m²/s) of 4 × 4 and 10 × 10 particles across keep the hydrostatic pressure, stop
-//! moving and keep their surface, with no step at the iteration cap; and the `hydrostatic`
-//! preset (10 × 4 across, 3 s) does too, with its energy falling and η met every step. With
-//! `physics.kernel = "wendland"` the same columns come to rest without viscosity.
+//! ν = 0 and 0.01 m²/s) of 4 × 4 and 10 × 10 particles across keep the hydrostatic pressure,
+//! stop moving and keep their surface, with no step at the iteration cap; and the
+//! `hydrostatic` preset (10 × 4 across, 3 s) does too, with its energy falling and η met every
+//! step. With `physics.kernel = "cubic"` the viscous columns do, the inviscid ones do not.
 
 mod common;
 
@@ -47,15 +47,10 @@ fn layer_error(snap: &Snapshot, height: f64, d: f64, margin: f64, rho_g: f64) ->
     worst
 }
 
-/// A column `across` × `across` particles wide and 30 layers deep at the default solver and
-/// time settings (ν = 0.01), run for 2 s with frames every 1/30 s bounding the steps as a run
-/// does.
-fn still_column(across: usize) -> Column {
-    still_column_with(across, 0.01, KernelShape::Cubic)
-}
-
-/// The same column with viscosity `nu` and the kernel `kernel`.
-fn still_column_with(across: usize, nu: f64, kernel: KernelShape) -> Column {
+/// A column `across` × `across` particles wide and 30 layers deep with viscosity `nu`, the
+/// kernel `kernel` and the default solver and time settings, run for 2 s with frames every
+/// 1/30 s bounding the steps as a run does.
+fn still_column(across: usize, nu: f64, kernel: KernelShape) -> Column {
     let (d, layers) = (0.01f64, 30);
     let h = layers as f64 * d;
     let mut scene = common::column_scene(across, layers, nu, 2.0);
@@ -121,38 +116,34 @@ fn assert_at_rest(c: &Column, across: usize, layer_bound: f64) {
     );
 }
 
-/// The bar for still water at the default settings: after 2 s the fastest particle
-/// below 1 cm/s, every layer's mean pressure within 2 % (of ρ0 g H) of ρ0 g (H − y), no step at
-/// the cap after 0.5 s, the surface within 0.1 spacing of where it started. Measured: 3.6 and
-/// 6.8 mm/s, 1.4 and 0.9 %, 2.0 iterations per step, −0.05 d (4 and 10 across); before, the
-/// 10 × 10 column ended 47 % off and at 0.73 m/s, with 60 iterations per step.
+/// Still water at the default settings (Wendland C2), with and without viscosity, at the
+/// issue's bar and its 1 % goal: after 2 s the fastest particle below 1 cm/s, every layer's
+/// mean pressure within 1 % (of ρ0 g H) of ρ0 g (H − y), no step at the cap after 0.5 s, the
+/// surface within 0.1 spacing of where it started. Measured (4 and 10 across): ν = 0: 5.3 and
+/// 4.0 mm/s, 0.47 and 0.21 %, +0.024 and +0.009 d; ν = 0.01: below 0.1 mm/s, 0.30 and
+/// 0.20 %; 2.0 iterations per step. Before, the 10 × 10 column with ν = 0.01 ended 47 % off
+/// and at 0.73 m/s, with 60 iterations per step.
 #[test]
 fn still_columns_stay_at_rest_at_the_default_settings() {
-    for across in [4, 10] {
-        let c = still_column(across);
-        assert_at_rest(&c, across, 0.02);
-        assert!(
-            c.iterations < 5.0,
-            "{across} across: {} iterations",
-            c.iterations
-        );
+    for nu in [0.0, 0.01] {
+        for across in [4, 10] {
+            let c = still_column(across, nu, KernelShape::default());
+            assert_at_rest(&c, across, 0.01);
+            assert!(
+                c.iterations < 5.0,
+                "{across} across, ν = {nu}: {} iterations",
+                c.iterations
+            );
+        }
     }
 }
 
-/// Inviscid still water with Wendland's C2 kernel, at the bar and the 1 % goal: after
-/// 2 s below 1 cm/s, every layer within 1 % of ρ0 g H, no step at the cap after 0.5 s, the
-/// surface within 0.1 spacing. Measured: 5.3 and 4.0 mm/s, 0.47 and 0.21 %, +0.024 and
-/// +0.009 d (4 and 10 across). With the cubic spline the same columns reach 0.19 and 0.12 m/s
-/// and 13 and 8 % (README, Known problems): its cubic lattice is unstable under pressure.
+/// The cubic spline (`physics.kernel = "cubic"`) with viscosity, at the 2 % bar.
+/// Measured: 3.6 mm/s, 1.36 %, −0.053 d (4 across). Without viscosity it reaches 0.19 m/s and
+/// 13 % (README, Known problems): its cubic lattice is unstable under pressure.
 #[test]
-fn inviscid_columns_stay_at_rest_with_the_wendland_kernel() {
-    for across in [4, 10] {
-        assert_at_rest(
-            &still_column_with(across, 0.0, KernelShape::Wendland),
-            across,
-            0.01,
-        );
-    }
+fn a_viscous_column_stays_at_rest_with_the_cubic_spline() {
+    assert_at_rest(&still_column(4, 0.01, KernelShape::Cubic), 4, 0.02);
 }
 
 #[test]

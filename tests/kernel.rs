@@ -1,7 +1,12 @@
-//! Invariants of the cubic spline kernel.
+//! Invariants of the smoothing kernels: Wendland C2 (the default) and the cubic spline.
 
 use glam::Vec3;
 use wgsph::kernel::Kernel;
+
+/// Both kernels at support radius h, with a name for the messages.
+fn kernels(h: f32) -> [(&'static str, Kernel); 2] {
+    [("wendland", Kernel::wendland(h)), ("cubic", Kernel::new(h))]
+}
 
 /// Lattice sums over the sites within the support of the origin, at spacing d and h = 2d.
 fn lattice(d: f32) -> Vec<Vec3> {
@@ -19,87 +24,95 @@ fn lattice(d: f32) -> Vec<Vec3> {
 #[test]
 fn partition_of_unity_on_the_lattice() {
     let d = 0.01f32;
-    let k = Kernel::new(2.0 * d);
-    let sum: f64 = lattice(d)
-        .iter()
-        .map(|x| (d * d * d * k.w(x.length())) as f64)
-        .sum();
-    // At h = 2d the cubic spline's lattice quadrature is exact to ~1e-5 (computed in f64:
-    // 1.000004); the rest is f32 rounding of 27 terms.
-    assert!((sum - 1.0).abs() < 1e-4, "Σ V W = {sum}");
+    // Lattice quadrature of ∫ W = 1 at h = 2d, computed in f64: the cubic spline's is exact to
+    // ~1e-5 (1.000004); Wendland C2's support holds fewer sites and over-counts by 3.4 %
+    // (1.033843), which is why the mass comes from the lattice sum (`sampling`), not from d³.
+    for ((name, k), expected) in kernels(2.0 * d).into_iter().zip([1.033843, 1.000004]) {
+        let sum: f64 = lattice(d)
+            .iter()
+            .map(|x| (d * d * d * k.w(x.length())) as f64)
+            .sum();
+        // The rest is f32 rounding of 27 terms.
+        assert!((sum - expected).abs() < 1e-4, "{name}: Σ V W = {sum}");
+    }
 }
 
 #[test]
 fn gradients_cancel_on_the_lattice() {
     let d = 0.01f32;
-    let k = Kernel::new(2.0 * d);
-    let mut sum = Vec3::ZERO;
-    let mut scale = 0.0f32;
-    for x in lattice(d) {
-        let g = k.grad_w(x);
-        sum += g;
-        scale += g.length();
+    for (name, k) in kernels(2.0 * d) {
+        let mut sum = Vec3::ZERO;
+        let mut scale = 0.0f32;
+        for x in lattice(d) {
+            let g = k.grad_w(x);
+            sum += g;
+            scale += g.length();
+        }
+        // Exact cancellation by symmetry; f32 rounding of terms of size `scale` remains.
+        assert!(
+            sum.length() <= 1e-6 * scale,
+            "{name}: Σ ∇W = {sum:?} against Σ|∇W| = {scale}"
+        );
+        assert!(scale > 0.0);
     }
-    // Exact cancellation by symmetry; f32 rounding of terms of size `scale` remains.
-    assert!(
-        sum.length() <= 1e-6 * scale,
-        "Σ ∇W = {sum:?} against Σ|∇W| = {scale}"
-    );
-    assert!(scale > 0.0);
 }
 
 #[test]
 fn kernel_is_nonnegative_compact_and_normalised() {
     let h = 0.02f32;
-    let k = Kernel::new(h);
-    let n = 20_000;
-    let mut integral = 0.0f64;
-    for s in 0..n {
-        let r = (s as f32 + 0.5) / n as f32 * 1.2 * h;
-        let w = k.w(r);
-        assert!(w >= 0.0, "W({r}) = {w}");
-        if r >= h {
-            assert_eq!(w, 0.0, "W must vanish beyond the support");
-            assert_eq!(k.grad_factor(r), 0.0);
+    for (name, k) in kernels(h) {
+        let n = 20_000;
+        let mut integral = 0.0f64;
+        for s in 0..n {
+            let r = (s as f32 + 0.5) / n as f32 * 1.2 * h;
+            let w = k.w(r);
+            assert!(w >= 0.0, "{name}: W({r}) = {w}");
+            assert!(k.grad_factor(r) <= 0.0, "{name}: F({r}) > 0");
+            if r >= h {
+                assert_eq!(w, 0.0, "{name}: W must vanish beyond the support");
+                assert_eq!(k.grad_factor(r), 0.0);
+            }
+            integral += 4.0
+                * std::f64::consts::PI
+                * (r as f64).powi(2)
+                * w as f64
+                * (1.2 * h as f64 / n as f64);
         }
-        integral += 4.0
-            * std::f64::consts::PI
-            * (r as f64).powi(2)
-            * w as f64
-            * (1.2 * h as f64 / n as f64);
+        // Midpoint quadrature with 20k radial cells: error far below 1e-4.
+        assert!((integral - 1.0).abs() < 1e-4, "{name}: ∫ W dV = {integral}");
+        // Continuous at q = ½ (the cubic spline's knot) and vanishing at the edge.
+        let a = k.w(0.5 * h * (1.0 - 1e-6));
+        let b = k.w(0.5 * h * (1.0 + 1e-6));
+        assert!((a - b).abs() <= 1e-4 * a, "{name}");
+        assert!(k.w(h * (1.0 - 1e-3)) <= 1e-6 * k.w_zero(), "{name}");
     }
-    // Midpoint quadrature with 20k radial cells: error far below 1e-4.
-    assert!((integral - 1.0).abs() < 1e-4, "∫ W dV = {integral}");
-    // Continuous at q = ½.
-    let a = k.w(0.5 * h * (1.0 - 1e-6));
-    let b = k.w(0.5 * h * (1.0 + 1e-6));
-    assert!((a - b).abs() <= 1e-4 * a);
 }
 
 #[test]
 fn gradient_matches_finite_differences() {
     let h = 0.02f32;
-    let k = Kernel::new(h);
-    for &(x, y, z) in &[
-        (0.003, 0.001, -0.002),
-        (0.008, -0.006, 0.004),
-        (0.012, 0.004, 0.001),
-        (-0.002, 0.015, 0.003),
-    ] {
-        let p = Vec3::new(x, y, z);
-        let g = k.grad_w(p);
-        let e = 1e-5f32;
-        for a in 0..3 {
-            let mut dp = Vec3::ZERO;
-            dp[a] = e;
-            let fd = (k.w((p + dp).length()) - k.w((p - dp).length())) / (2.0 * e);
-            // Central differences in f32 with step 1e-5 m: relative error ~1e-3 of the
-            // gradient's magnitude (W ~ 1e5, so rounding of W alone is ~1e-2 / 2e-5).
-            assert!(
-                (fd - g[a]).abs() <= 2e-3 * g.length(),
-                "axis {a}: fd {fd} vs {}",
-                g[a]
-            );
+    for (name, k) in kernels(h) {
+        for &(x, y, z) in &[
+            (0.003, 0.001, -0.002),
+            (0.008, -0.006, 0.004),
+            (0.012, 0.004, 0.001),
+            (-0.002, 0.015, 0.003),
+        ] {
+            let p = Vec3::new(x, y, z);
+            let g = k.grad_w(p);
+            let e = 1e-5f32;
+            for a in 0..3 {
+                let mut dp = Vec3::ZERO;
+                dp[a] = e;
+                let fd = (k.w((p + dp).length()) - k.w((p - dp).length())) / (2.0 * e);
+                // Central differences in f32 with step 1e-5 m: relative error ~1e-3 of the
+                // gradient's magnitude (W ~ 1e5, so rounding of W alone is ~1e-2 / 2e-5).
+                assert!(
+                    (fd - g[a]).abs() <= 2e-3 * g.length(),
+                    "{name}, axis {a}: fd {fd} vs {}",
+                    g[a]
+                );
+            }
         }
     }
 }
@@ -107,29 +120,41 @@ fn gradient_matches_finite_differences() {
 #[test]
 fn corrected_gradient_is_exact_for_linear_fields_on_the_lattice() {
     let d = 0.01f32;
-    let raw = Kernel::new(2.0 * d);
-    let c = wgsph::kernel::lattice_gradient_correction(&raw, d);
-    // The uncorrected cubic spline at h = 2d over-estimates gradients by 2.0 % (f64: 1.0201).
-    assert!((1.0 / c - 1.0201).abs() < 1e-3, "1/c = {}", 1.0 / c);
-    let k = raw.with_gradient_scale(c);
-    // Gradient of the linear field f = x from the standard SPH difference form, V = 1/Σ W.
-    let v = 1.0 / lattice(d).iter().map(|x| k.w(x.length())).sum::<f32>();
-    let g: f32 = lattice(d)
-        .iter()
-        .map(|x| v * (x.x - 0.0) * -k.grad_w(*x).x)
-        .sum();
-    assert!((g - 1.0).abs() < 1e-5, "∂x/∂x = {g}");
+    // Uncorrected at h = 2d (f64): Wendland C2 under-estimates gradients by 5.0 % (1/c =
+    // 0.95016), the cubic spline over-estimates them by 2.0 % (1.0201).
+    for ((name, raw), expected) in kernels(2.0 * d).into_iter().zip([0.95016, 1.0201]) {
+        let c = wgsph::kernel::lattice_gradient_correction(&raw, d);
+        assert!(
+            (1.0 / c - expected).abs() < 1e-3,
+            "{name}: 1/c = {}",
+            1.0 / c
+        );
+        let k = raw.with_gradient_scale(c);
+        // Gradient of the linear field f = x from the standard SPH difference form, V = 1/Σ W.
+        let v = 1.0 / lattice(d).iter().map(|x| k.w(x.length())).sum::<f32>();
+        let g: f32 = lattice(d)
+            .iter()
+            .map(|x| v * (x.x - 0.0) * -k.grad_w(*x).x)
+            .sum();
+        assert!((g - 1.0).abs() < 1e-5, "{name}: ∂x/∂x = {g}");
+    }
 }
 
 /// The list build's fused evaluation is `w` and `grad_factor` bit for bit, across the support
 /// (both branches, r = 0, the edge and beyond).
 #[test]
 fn fused_w_and_gradient_equal_the_separate_ones_exactly() {
-    let k = Kernel::new(0.02).with_gradient_scale(1.0201);
-    for i in 0..=20_000 {
-        let r = 0.02 * 1.1 * i as f32 / 20_000.0;
-        let (w, g) = k.w_and_grad_factor(r);
-        assert_eq!(w.to_bits(), k.w(r).to_bits(), "W at r = {r}");
-        assert_eq!(g.to_bits(), k.grad_factor(r).to_bits(), "F at r = {r}");
+    for (name, k) in kernels(0.02) {
+        let k = k.with_gradient_scale(1.0201);
+        for i in 0..=20_000 {
+            let r = 0.02 * 1.1 * i as f32 / 20_000.0;
+            let (w, g) = k.w_and_grad_factor(r);
+            assert_eq!(w.to_bits(), k.w(r).to_bits(), "{name}: W at r = {r}");
+            assert_eq!(
+                g.to_bits(),
+                k.grad_factor(r).to_bits(),
+                "{name}: F at r = {r}"
+            );
+        }
     }
 }

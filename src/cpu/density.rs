@@ -23,13 +23,14 @@ impl CpuIisph {
                 (rho, m / rho)
             })
             .unzip_into_vecs(&mut self.rho, &mut self.m_over_rho);
-        let (moment, interior) = self.gradient_moment();
-        self.next_gradient_scale = crate::kernel::next_gradient_scale(
-            self.gradient_scale,
-            moment,
-            interior,
-            self.params.gradient_correction,
-        );
+        let (moment, interior) = if self.params.adapts_gradient_scale() {
+            self.gradient_moment()
+        } else {
+            (0.0, 0)
+        };
+        self.next_gradient_scale =
+            self.params
+                .next_gradient_scale(self.gradient_scale, moment, interior);
     }
 
     /// Σ of the interior particles' gradient moments (`kernel::gradient_moment`, over their

@@ -15,13 +15,12 @@ use crate::solver::{Snapshot, Solver, SolverState, StageData, StepStats};
 
 impl GpuIisph {
     /// The gradient scale the next commit takes, from the moment the last one summed (the host
-    /// half of `kernel::next_gradient_scale`, the same call as the CPU path's).
+    /// half of `Params::next_gradient_scale`, the same call as the CPU path's).
     pub(super) fn scale_after_commit(&self) -> f32 {
-        crate::kernel::next_gradient_scale(
+        self.params.next_gradient_scale(
             self.gradient_scale,
             self.info.f(INFO_MOMENT_SUM) as f64,
             self.info.words[INFO_INTERIOR],
-            self.params.gradient_correction,
         )
     }
 

@@ -56,7 +56,7 @@ pub struct Physics {
     /// Kinematic viscosity ν (m²/s, default 0: the viscosity pass is off).
     #[serde(default)]
     pub viscosity: f64,
-    /// The smoothing kernel: "cubic" (the cubic spline, default) or "wendland" (Wendland C2).
+    /// The smoothing kernel: "wendland" (Wendland C2, default) or "cubic" (the cubic spline).
     #[serde(default)]
     pub kernel: KernelShape,
 }
@@ -65,9 +65,11 @@ pub struct Physics {
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Deserialize, Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum KernelShape {
+    /// Wendland C2: its lattice is stable under pressure, so inviscid still water stays at rest.
     #[default]
-    Cubic,
     Wendland,
+    /// The cubic spline (SPlisHSPlasH's default); an inviscid column at rest does not stay so.
+    Cubic,
 }
 
 /// What the Jacobi loop compares with η.
