@@ -46,6 +46,8 @@ struct StepUniform {
     inv_dt: f32,
     // η of this solve (tighter for the first step, see `cpu::iisph::solve_bounds`).
     eta: f32,
+    // The fewest iterations of this solve (more for deep fluid, `solve_bounds`).
+    min_iterations: u32,
 }
 
 // One level of the multi-level exclusive scan.

@@ -148,7 +148,8 @@ fn jacobi(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: v
 }
 
 // One workgroup folds the partials in a fixed order, counts the iteration and decides
-// convergence: at least min_iterations and a mean error ≤ η (this solve's, from the host).
+// convergence: at least the solve's fewest iterations and a mean error ≤ η (both this
+// solve's, from the host).
 @compute @workgroup_size(RED_WG)
 fn reduce_error(@builtin(local_invocation_id) lid: vec3<u32>) {
     let t = lid.x;
@@ -161,7 +162,7 @@ fn reduce_error(@builtin(local_invocation_id) lid: vec3<u32>) {
         let mean = total.x / f32(params.fluid_count);
         atomicStore(&info[INFO_ERR_MEAN], bitcast<u32>(mean));
         atomicStore(&info[INFO_ERR_MAX], bitcast<u32>(total.y));
-        if iterations >= params.min_iterations && mean <= step_u.eta {
+        if iterations >= step_u.min_iterations && mean <= step_u.eta {
             atomicStore(&info[INFO_CONVERGED], 1u);
         }
     }

@@ -232,8 +232,9 @@ fn wgsl_structs_match_their_rust_twins() {
             finish: 4,
             inv_dt: 5.0,
             eta: 6.0,
+            min_iterations: 7,
         },
-        [dt, sub_dt, tiny, finish, inv_dt, eta]
+        [dt, sub_dt, tiny, finish, inv_dt, eta, min_iterations]
     );
     check_uniform!(
         &module,

@@ -30,6 +30,9 @@ pub struct CpuIisph {
     pub(super) time: f64,
     pub(super) steps: u64,
     pub(super) dt_prev: f32,
+    /// The mean pressure at this step's start (IISPH): the pressure time-step limit and the
+    /// fewest iterations (`solve_bounds`).
+    pub(super) pressure_mean: f32,
     /// |a_ii| of an interior lattice particle per unit Δt².
     pub(super) diagonal_scale: f32,
     /// The kernel-gradient scale of the current neighbour lists, and the one the next lists
@@ -96,7 +99,10 @@ pub const ISOLATED_DIAGONAL: f32 = 1e-4;
 /// Halvings of Δt tried when a step would move a particle more than one spacing.
 pub const MAX_RETRIES: u32 = 10;
 
-pub use super::jacobi::{solve_bounds, FIRST_SOLVE_CAP_FACTOR, FIRST_SOLVE_TIGHTENING};
+pub use super::jacobi::{
+    solve_bounds, SolveBounds, FIRST_SOLVE_CAP_FACTOR, FIRST_SOLVE_TIGHTENING,
+    LAYERS_PER_ITERATION,
+};
 pub use super::source::density_term;
 
 impl CpuIisph {
@@ -124,6 +130,7 @@ impl CpuIisph {
             time: 0.0,
             steps: 0,
             dt_prev: 0.0,
+            pressure_mean: 0.0,
             diagonal_scale,
             gradient_scale: params.gradient_correction,
             next_gradient_scale: params.gradient_correction,

@@ -25,15 +25,51 @@ pub const FIRST_SOLVE_CAP_FACTOR: u32 = 10;
 /// 4.6 % of what the flow could release within the first 0.05 s, and the surge front ran 2–3 %
 /// ahead. Measured on the default dam break: 100 times tighter hit the 1,000-iteration cap
 /// (a second of the run) for the same front within 0.2 %; 30 times took about 800.
-pub fn solve_bounds(params: &Params, steps: u64) -> (f32, u32) {
-    if steps == 0 {
+///
+/// The fewest iterations grow with the depth of the fluid, read from the mean pressure p̄ at
+/// the step's start: one per `LAYERS_PER_ITERATION` layers of D = 2 p̄ / (ρ0 |g| d), the
+/// depth in spacings of a column at rest (`min_iterations` at least). The warm-started solve
+/// must damp the pressure waves a deep column's settling surface sends down it, and 2
+/// iterations per step did not: measured on still 10 × 10 columns (2 s, default settings
+/// otherwise), 80 layers with ν = 0.01 then ended 3.2 % off ρ0 g (H − y) with the surface
+/// 0.25 d up (its lattice had collapsed), and 120 layers 6.7 % off with 3; inviscid, 80
+/// layers needed 6 (4 left 1.4 cm/s) and 120 layers took 8 to stay within 0.1 %. The scene's
+/// 30-layer column keeps 2, as does the default dam break outside its impacts.
+pub fn solve_bounds(params: &Params, steps: u64, pressure_mean: f32) -> SolveBounds {
+    let (eta, cap) = if steps == 0 {
         (
             params.max_density_error * FIRST_SOLVE_TIGHTENING,
             params.max_iterations.saturating_mul(FIRST_SOLVE_CAP_FACTOR),
         )
     } else {
         (params.max_density_error, params.max_iterations)
+    };
+    let weight = params.rest_density * params.gravity().length() * params.spacing();
+    let depth = if weight > 0.0 && pressure_mean > 0.0 {
+        2.0 * pressure_mean / weight
+    } else {
+        0.0
+    };
+    let by_depth = (depth / LAYERS_PER_ITERATION).round().min(cap as f32) as u32;
+    SolveBounds {
+        eta,
+        min: params.min_iterations.max(by_depth).min(cap),
+        cap,
     }
+}
+
+/// Layers of depth per iteration of the fewest a solve takes (`solve_bounds`).
+pub const LAYERS_PER_ITERATION: f32 = 15.0;
+
+/// What one pressure solve may do, on both paths (`solve_bounds`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SolveBounds {
+    /// η: the mean compression that ends the solve.
+    pub eta: f32,
+    /// The fewest iterations.
+    pub min: u32,
+    /// The most.
+    pub cap: u32,
 }
 
 impl CpuIisph {
@@ -41,8 +77,8 @@ impl CpuIisph {
     pub(super) fn solve_pressure(&mut self, dt: f32) -> (u32, f64, f64, bool) {
         self.scale_pressure(self.params.warm_start);
         let tiny = ISOLATED_DIAGONAL * self.diagonal_scale * dt * dt;
-        let (eta, cap) = solve_bounds(&self.params, self.steps);
-        let eta = eta as f64;
+        let bounds = solve_bounds(&self.params, self.steps, self.pressure_mean);
+        let (eta, cap) = (bounds.eta as f64, bounds.cap);
         let mut iterations = 0;
         let mut mean = 0.0;
         let mut max = 0.0;
@@ -51,7 +87,7 @@ impl CpuIisph {
         while iterations < cap {
             (mean, max) = self.jacobi_iteration(dt, tiny, signed);
             iterations += 1;
-            if iterations >= self.params.min_iterations && mean <= eta {
+            if iterations >= bounds.min && mean <= eta {
                 converged = true;
                 break;
             }

@@ -42,8 +42,9 @@ impl CpuIisph {
             .par_iter()
             .map(|&v| (v + dt_prev * g).length())
             .reduce(|| 0.0f32, f32::max);
-        // Only an IISPH step by CFL reads p̄ (the GPU skips the same reduction).
-        let pressure_mean = if self.params.is_wcsph() || self.time_settings.dt.is_some() {
+        // Only IISPH reads p̄: for the time-step limit and the fewest iterations (the GPU
+        // skips the same reduction for WCSPH).
+        self.pressure_mean = if self.params.is_wcsph() {
             0.0
         } else {
             self.mean_pressure()
@@ -52,7 +53,7 @@ impl CpuIisph {
             &self.time_settings,
             &self.params,
             vmax,
-            pressure_mean,
+            self.pressure_mean,
             dt_limit,
         )
     }

@@ -24,6 +24,8 @@ pub struct StepUniform {
     pub inv_dt: f32,
     /// η of this solve (`cpu::iisph::solve_bounds`: tighter for the first).
     pub eta: f32,
+    /// The fewest iterations of this solve (`cpu::iisph::solve_bounds`: more for deep fluid).
+    pub min_iterations: u32,
 }
 
 /// One level of the multi-level scan (twin of `ScanLevel` in `common.wgsl`, laid out by

@@ -46,7 +46,7 @@ impl GpuIisph {
         if self.params.viscosity > 0.0 {
             self.encode_viscosity_rate(&mut pass);
         }
-        if !self.params.is_wcsph() && self.time_settings.dt.is_none() {
+        if !self.params.is_wcsph() {
             self.encode_mean_pressure(&mut pass);
         }
     }
@@ -92,7 +92,11 @@ impl GpuIisph {
     /// and the number of round trips.
     pub(super) fn solve(&mut self, dt: f32, restore: bool) -> Result<(Info, u32)> {
         let substeps = self.substeps(dt);
-        let (eta, max_iterations) = crate::cpu::iisph::solve_bounds(&self.params, self.steps);
+        let bounds = crate::cpu::iisph::solve_bounds(
+            &self.params,
+            self.steps,
+            self.info.f(INFO_PRESSURE_MEAN),
+        );
         let mut uniform = StepUniform {
             dt,
             sub_dt: if substeps > 0 {
@@ -103,13 +107,11 @@ impl GpuIisph {
             tiny: ISOLATED_DIAGONAL * self.diagonal_scale * dt * dt,
             finish: 0,
             inv_dt: 1.0 / dt,
-            eta,
+            eta: bounds.eta,
+            min_iterations: bounds.min,
         };
-        let max_it = max_iterations.max(1);
-        let first = self
-            .last_iterations
-            .max(self.params.min_iterations)
-            .clamp(1, max_it);
+        let max_it = bounds.cap.max(1);
+        let first = self.last_iterations.max(bounds.min).clamp(1, max_it);
         let mut issued = 0u32;
         let mut trips = 0u32;
         let mut enc = self.encoder("wgsph.solve");
