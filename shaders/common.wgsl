@@ -76,6 +76,8 @@ const INFO_OVERSHOOT: u32 = 13u;      // the deepest overshoot it prevented (m)
 const INFO_PRESSURE_MEAN: u32 = 14u;  // mean p after the sort (the pressure time-step limit)
 const INFO_MOMENT_SUM: u32 = 15u;     // Σ of the interior particles' gradient moments
 const INFO_INTERIOR: u32 = 16u;       // how many particles are interior
+const INFO_HEIGHT_TOP: u32 = 17u;     // max (u − lo) of the fluid's heights u = x·up after the sort
+const INFO_HEIGHT_BOTTOM: u32 = 18u;  // max (hi − u) (`cpu::iisph::up_range`)
 
 // A particle is interior for the gradient moment at ρ ≥ this · ρ0 (`kernel::INTERIOR_DENSITY`).
 const INTERIOR_DENSITY: f32 = 0.995;

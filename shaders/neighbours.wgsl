@@ -106,6 +106,20 @@ fn sort_cells(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nw
     }
 }
 
+// A particle's height offsets (u − lo, hi − u) along up = −ĝ, u = x·up, lo and hi the
+// domain's lowest and highest along up, clamped at 0 (the twin of `cpu::iisph::height_offsets`).
+fn height_offsets(x: vec3<f32>) -> vec2<f32> {
+    let g = params.gravity.xyz;
+    var up = vec3<f32>(0.0);
+    if length(g) > 0.0 { up = -g / length(g); }
+    let a = params.domain_min.xyz * up;
+    let b = params.domain_max.xyz * up;
+    let lo = min(a, b);
+    let hi = max(a, b);
+    let u = x.x * up.x + x.y * up.y + x.z * up.z;
+    return vec2<f32>(max(u - (lo.x + lo.y + lo.z), 0.0), max((hi.x + hi.y + hi.z) - u, 0.0));
+}
+
 // Gathers the state into sorted order and reduces the speeds the next Δt needs.
 @compute @workgroup_size(WG)
 fn reorder(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
@@ -121,4 +135,7 @@ fn reorder(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: 
     atomicMax(&info[INFO_SPEED], bitcast<u32>(length(vk.xyz)));
     let cfl = length(vk.xyz + step_u.dt * params.gravity.xyz);
     atomicMax(&info[INFO_CFL_SPEED], bitcast<u32>(cfl));
+    let h = height_offsets(x[k].xyz);
+    atomicMax(&info[INFO_HEIGHT_TOP], bitcast<u32>(h.x));
+    atomicMax(&info[INFO_HEIGHT_BOTTOM], bitcast<u32>(h.y));
 }

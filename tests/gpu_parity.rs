@@ -466,3 +466,27 @@ dt = 0.001
     assert!((oc - og).abs() <= 1e-3 * params.spacing() as f64);
     assert!(dx <= 1e-3 * params.spacing(), "positions differ by {dx}");
 }
+
+/// The depth rule for the fewest iterations (`solve_bounds`) on both paths: an 80-layer column
+/// at rest takes 5 per step on each, the same count every step, with the same Δt.
+#[test]
+fn a_deep_column_takes_the_same_fewest_iterations_on_both_paths() {
+    let Some(ctx) = gpu() else { return };
+    let sc = common::column_scene(4, 80, 0.01, 1.0);
+    let (sampled, params) = sampled_params(&sc);
+    let mut cpu = CpuIisph::new(params, sc.time.clone(), &sampled);
+    let mut gpu = GpuIisph::new(ctx, params, sc.time.clone(), &sampled).unwrap();
+    for step in 0..10 {
+        let (x, y) = (cpu.step(1.0).unwrap(), gpu.step(1.0).unwrap());
+        assert_eq!(x.iterations, y.iterations, "step {step}");
+        assert!(
+            (x.dt - y.dt).abs() <= 1e-6 * x.dt,
+            "step {step}: Δt {} vs {}",
+            x.dt,
+            y.dt
+        );
+        if step > 0 {
+            assert_eq!(x.iterations, 5, "step {step}");
+        }
+    }
+}

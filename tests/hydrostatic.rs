@@ -51,7 +51,12 @@ fn layer_error(snap: &Snapshot, height: f64, d: f64, margin: f64, rho_g: f64) ->
 /// kernel `kernel` and the default solver and time settings, run for 2 s with frames every
 /// 1/30 s bounding the steps as a run does.
 fn still_column(across: usize, nu: f64, kernel: KernelShape) -> Column {
-    let (d, layers) = (0.01f64, 30);
+    still_column_of(across, 30, nu, kernel)
+}
+
+/// The same with `layers` layers.
+fn still_column_of(across: usize, layers: usize, nu: f64, kernel: KernelShape) -> Column {
+    let d = 0.01f64;
     let h = layers as f64 * d;
     let mut scene = common::column_scene(across, layers, nu, 2.0);
     scene.physics.kernel = kernel;
@@ -144,6 +149,17 @@ fn still_columns_stay_at_rest_at_the_default_settings() {
 #[test]
 fn a_viscous_column_stays_at_rest_with_the_cubic_spline() {
     assert_at_rest(&still_column(4, 0.01, KernelShape::Cubic), 4, 0.02);
+}
+
+/// A deep column (80 layers, 4 × 4 across, ν = 0.01) at the default settings: at the same bar
+/// and the 1 % goal, in a few iterations per step (the issue asks for at most 40). The fewest
+/// iterations grow with depth (`solve_bounds`: 5 here); with 2 per step the same column ended
+/// 3.2 % off ρ0 g (H − y), its lattice collapsed. Measured: below 0.1 mm/s, 0.22 %, +0.010 d.
+#[test]
+fn a_deep_column_stays_at_rest_in_a_few_iterations() {
+    let c = still_column_of(4, 80, 0.01, KernelShape::default());
+    assert_at_rest(&c, 4, 0.01);
+    assert!(c.iterations <= 6.0, "{} iterations per step", c.iterations);
 }
 
 #[test]

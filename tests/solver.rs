@@ -142,3 +142,65 @@ fn runs_are_deterministic() {
         "two runs of the same scene must give identical frames"
     );
 }
+
+/// The fewest iterations of a solve grow with the fluid's depth in layers, one per 15,
+/// rounded, never below `min_iterations` nor above the cap. The depth is the smaller of
+/// 2 p̄ / (ρ0 |g| d) and height / d + 1, and 0 without gravity; the height comes from the two
+/// offsets both paths reduce. The first solve keeps its tighter η and larger cap.
+#[test]
+fn the_fewest_iterations_follow_the_depth() {
+    use wgsph::cpu::iisph::{
+        fluid_depth, fluid_height, height_offsets, solve_bounds, up_range, LAYERS_PER_ITERATION,
+    };
+    let scene = common::column_scene(4, 10, 0.0, 1.0);
+    let (_, params) = common::cpu_solver(&scene);
+    assert_eq!(LAYERS_PER_ITERATION, 15.0);
+    assert_eq!(params.min_iterations, 2);
+    for (layers, expected) in [
+        (0.0, 2),
+        (10.0, 2),
+        (30.0, 2),
+        (37.0, 2),
+        (38.0, 3),
+        (80.0, 5),
+        (120.0, 8),
+    ] {
+        assert_eq!(
+            solve_bounds(&params, 5, layers).min,
+            expected,
+            "{layers} layers"
+        );
+    }
+    let (first, later) = (
+        solve_bounds(&params, 0, 80.0),
+        solve_bounds(&params, 1, 80.0),
+    );
+    assert_eq!((first.min, later.min), (5, 5));
+    assert!(first.eta < later.eta && first.cap > later.cap);
+    assert_eq!(later.cap, params.max_iterations);
+    assert_eq!(solve_bounds(&params, 5, 1e6).min, params.max_iterations);
+
+    // Depth: a column at rest (p̄ = ρ0 g H / 2) of 80 layers, centres 79 d apart, reads 80;
+    // the same mean pressure in fluid 10 layers high (an impact) reads 10.
+    let d = params.spacing();
+    let weight = params.rest_density * params.gravity().length() * d;
+    let p80 = 0.5 * 80.0 * weight;
+    assert!((fluid_depth(&params, p80, 79.0 * d) - 80.0).abs() < 1e-3);
+    assert!((fluid_depth(&params, p80, 9.0 * d) - 10.0).abs() < 1e-3);
+    assert!((fluid_depth(&params, 0.5 * 30.0 * weight, 79.0 * d) - 30.0).abs() < 1e-3);
+    assert_eq!(fluid_depth(&params, 0.0, 79.0 * d), 0.0);
+    // Height along gravity from the offsets: two particles 0.3 m apart vertically.
+    let (up, lo, hi) = up_range(&params);
+    assert_eq!(up, glam::Vec3::Y);
+    let (a, b) = (
+        height_offsets(glam::Vec3::new(0.01, 0.02, 0.03), up, lo, hi),
+        height_offsets(glam::Vec3::new(0.02, 0.32, 0.01), up, lo, hi),
+    );
+    let height = fluid_height(&params, a.0.max(b.0), a.1.max(b.1));
+    assert!((height - 0.3).abs() < 1e-6, "height {height}");
+    // Without gravity there is no depth.
+    let mut flat = scene.clone();
+    flat.physics.gravity = [0.0; 3];
+    let (_, p0) = common::cpu_solver(&flat);
+    assert_eq!(fluid_depth(&p0, 1e4, 1.0), 0.0);
+}

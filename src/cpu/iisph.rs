@@ -30,9 +30,9 @@ pub struct CpuIisph {
     pub(super) time: f64,
     pub(super) steps: u64,
     pub(super) dt_prev: f32,
-    /// The mean pressure at this step's start (IISPH): the pressure time-step limit and the
-    /// fewest iterations (`solve_bounds`).
-    pub(super) pressure_mean: f32,
+    /// The fluid's depth in layers at this step's start (IISPH, `fluid_depth`): the fewest
+    /// iterations of its solve (`solve_bounds`).
+    pub(super) depth: f32,
     /// |a_ii| of an interior lattice particle per unit Δt².
     pub(super) diagonal_scale: f32,
     /// The kernel-gradient scale of the current neighbour lists, and the one the next lists
@@ -100,8 +100,8 @@ pub const ISOLATED_DIAGONAL: f32 = 1e-4;
 pub const MAX_RETRIES: u32 = 10;
 
 pub use super::jacobi::{
-    solve_bounds, SolveBounds, FIRST_SOLVE_CAP_FACTOR, FIRST_SOLVE_TIGHTENING,
-    LAYERS_PER_ITERATION,
+    fluid_depth, fluid_height, height_offsets, solve_bounds, up_range, SolveBounds,
+    FIRST_SOLVE_CAP_FACTOR, FIRST_SOLVE_TIGHTENING, LAYERS_PER_ITERATION,
 };
 pub use super::source::density_term;
 
@@ -130,7 +130,7 @@ impl CpuIisph {
             time: 0.0,
             steps: 0,
             dt_prev: 0.0,
-            pressure_mean: 0.0,
+            depth: 0.0,
             diagonal_scale,
             gradient_scale: params.gradient_correction,
             next_gradient_scale: params.gradient_correction,

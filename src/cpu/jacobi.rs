@@ -26,16 +26,15 @@ pub const FIRST_SOLVE_CAP_FACTOR: u32 = 10;
 /// ahead. Measured on the default dam break: 100 times tighter hit the 1,000-iteration cap
 /// (a second of the run) for the same front within 0.2 %; 30 times took about 800.
 ///
-/// The fewest iterations grow with the depth of the fluid, read from the mean pressure p̄ at
-/// the step's start: one per `LAYERS_PER_ITERATION` layers of D = 2 p̄ / (ρ0 |g| d), the
-/// depth in spacings of a column at rest (`min_iterations` at least). The warm-started solve
+/// The fewest iterations grow with the depth of the fluid in layers (`fluid_depth`): one per
+/// `LAYERS_PER_ITERATION` layers, rounded (`min_iterations` at least). The warm-started solve
 /// must damp the pressure waves a deep column's settling surface sends down it, and 2
 /// iterations per step did not: measured on still 10 × 10 columns (2 s, default settings
 /// otherwise), 80 layers with ν = 0.01 then ended 3.2 % off ρ0 g (H − y) with the surface
 /// 0.25 d up (its lattice had collapsed), and 120 layers 6.7 % off with 3; inviscid, 80
 /// layers needed 6 (4 left 1.4 cm/s) and 120 layers took 8 to stay within 0.1 %. The scene's
 /// 30-layer column keeps 2, as does the default dam break outside its impacts.
-pub fn solve_bounds(params: &Params, steps: u64, pressure_mean: f32) -> SolveBounds {
+pub fn solve_bounds(params: &Params, steps: u64, depth: f32) -> SolveBounds {
     let (eta, cap) = if steps == 0 {
         (
             params.max_density_error * FIRST_SOLVE_TIGHTENING,
@@ -44,18 +43,60 @@ pub fn solve_bounds(params: &Params, steps: u64, pressure_mean: f32) -> SolveBou
     } else {
         (params.max_density_error, params.max_iterations)
     };
-    let weight = params.rest_density * params.gravity().length() * params.spacing();
-    let depth = if weight > 0.0 && pressure_mean > 0.0 {
-        2.0 * pressure_mean / weight
-    } else {
-        0.0
-    };
     let by_depth = (depth / LAYERS_PER_ITERATION).round().min(cap as f32) as u32;
     SolveBounds {
         eta,
         min: params.min_iterations.max(by_depth).min(cap),
         cap,
     }
+}
+
+/// The depth of the fluid in layers at a step's start, from its mean pressure p̄ and its
+/// height (the extent of the fluid particles' centres along gravity): the smaller of
+/// 2 p̄ / (ρ0 |g| d), the depth of a column at rest with that mean pressure, and height / d + 1,
+/// its layers. The pressure alone also reads an impact's dynamic pressure as depth: a 0.1 m
+/// block thrown at a wall at 4 m/s then took 11 iterations per step and ended pressed 0.05 d
+/// from the wall plane (0.12 d with 2). 0 without gravity.
+pub fn fluid_depth(params: &Params, pressure_mean: f32, height: f32) -> f32 {
+    let weight = params.rest_density * params.gravity().length() * params.spacing();
+    if weight > 0.0 && pressure_mean > 0.0 {
+        (2.0 * pressure_mean / weight).min(height / params.spacing() + 1.0)
+    } else {
+        0.0
+    }
+}
+
+/// The upward direction −ĝ (zero without gravity) and the lowest and highest the domain
+/// reaches along it. Both paths reduce each particle's height u = x·up as the two
+/// non-negative offsets u − lo and hi − u (maxima; the GPU's `atomicMax` on their bits), and
+/// `fluid_height` turns the two maxima into the fluid's height.
+pub fn up_range(params: &Params) -> (glam::Vec3, f32, f32) {
+    let g = params.gravity();
+    let up = if g.length() > 0.0 {
+        -g / g.length()
+    } else {
+        glam::Vec3::ZERO
+    };
+    let (a, b) = (
+        params.domain_min.truncate() * up,
+        params.domain_max.truncate() * up,
+    );
+    let (lo, hi) = (a.min(b), a.max(b));
+    (up, lo.x + lo.y + lo.z, hi.x + hi.y + hi.z)
+}
+
+/// One particle's height offsets (u − lo, hi − u), clamped at 0, as both paths compute them.
+#[inline]
+pub fn height_offsets(x: glam::Vec3, up: glam::Vec3, lo: f32, hi: f32) -> (f32, f32) {
+    let u = x.x * up.x + x.y * up.y + x.z * up.z;
+    ((u - lo).max(0.0), (hi - u).max(0.0))
+}
+
+/// The fluid's height along gravity from the largest offsets `top` = max (u − lo) and
+/// `bottom` = max (hi − u): max u − min u.
+pub fn fluid_height(params: &Params, top: f32, bottom: f32) -> f32 {
+    let (_, lo, hi) = up_range(params);
+    (top + bottom - (hi - lo)).max(0.0)
 }
 
 /// Layers of depth per iteration of the fewest a solve takes (`solve_bounds`).
@@ -77,7 +118,7 @@ impl CpuIisph {
     pub(super) fn solve_pressure(&mut self, dt: f32) -> (u32, f64, f64, bool) {
         self.scale_pressure(self.params.warm_start);
         let tiny = ISOLATED_DIAGONAL * self.diagonal_scale * dt * dt;
-        let bounds = solve_bounds(&self.params, self.steps, self.pressure_mean);
+        let bounds = solve_bounds(&self.params, self.steps, self.depth);
         let (eta, cap) = (bounds.eta as f64, bounds.cap);
         let mut iterations = 0;
         let mut mean = 0.0;

@@ -59,6 +59,18 @@ impl CpuIisph {
         let sum: f64 = self.partial.iter().map(|c| c.0).sum();
         (sum / n as f64) as f32
     }
+
+    /// The fluid's height along gravity (`jacobi::fluid_height`, from the same offsets the
+    /// GPU reduces).
+    pub(super) fn fluid_height(&self) -> f32 {
+        let (up, lo, hi) = super::jacobi::up_range(&self.params);
+        let (top, bottom) = self
+            .x
+            .par_iter()
+            .map(|&x| super::jacobi::height_offsets(x, up, lo, hi))
+            .reduce(|| (0.0, 0.0), |a, b| (a.0.max(b.0), a.1.max(b.1)));
+        super::jacobi::fluid_height(&self.params, top, bottom)
+    }
 }
 
 #[cfg(test)]

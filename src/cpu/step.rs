@@ -42,18 +42,21 @@ impl CpuIisph {
             .par_iter()
             .map(|&v| (v + dt_prev * g).length())
             .reduce(|| 0.0f32, f32::max);
-        // Only IISPH reads p̄: for the time-step limit and the fewest iterations (the GPU
-        // skips the same reduction for WCSPH).
-        self.pressure_mean = if self.params.is_wcsph() {
+        // Only IISPH reads p̄: for the time-step limit and, with the fluid's height, the
+        // fewest iterations (the GPU skips the same reductions for WCSPH).
+        let pressure_mean = if self.params.is_wcsph() {
+            self.depth = 0.0;
             0.0
         } else {
-            self.mean_pressure()
+            let p = self.mean_pressure();
+            self.depth = super::jacobi::fluid_depth(&self.params, p, self.fluid_height());
+            p
         };
         crate::solver::choose_dt(
             &self.time_settings,
             &self.params,
             vmax,
-            self.pressure_mean,
+            pressure_mean,
             dt_limit,
         )
     }

@@ -29,9 +29,11 @@ pub(super) const INFO_OVERSHOOT: usize = 13;
 pub(super) const INFO_PRESSURE_MEAN: usize = 14;
 pub(super) const INFO_MOMENT_SUM: usize = 15;
 pub(super) const INFO_INTERIOR: usize = 16;
+pub(super) const INFO_HEIGHT_TOP: usize = 17;
+pub(super) const INFO_HEIGHT_BOTTOM: usize = 18;
 
 /// Every `info` slot by its WGSL name, for the test that holds `common.wgsl` to them.
-pub const INFO_SLOTS: [(&str, usize); 17] = [
+pub const INFO_SLOTS: [(&str, usize); 19] = [
     ("INFO_CFL_SPEED", INFO_CFL_SPEED),
     ("INFO_SPEED", INFO_SPEED),
     ("INFO_VISC_RATE", INFO_VISC_RATE),
@@ -49,6 +51,8 @@ pub const INFO_SLOTS: [(&str, usize); 17] = [
     ("INFO_PRESSURE_MEAN", INFO_PRESSURE_MEAN),
     ("INFO_MOMENT_SUM", INFO_MOMENT_SUM),
     ("INFO_INTERIOR", INFO_INTERIOR),
+    ("INFO_HEIGHT_TOP", INFO_HEIGHT_TOP),
+    ("INFO_HEIGHT_BOTTOM", INFO_HEIGHT_BOTTOM),
 ];
 
 /// What the host last read from `info`.

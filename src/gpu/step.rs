@@ -72,6 +72,18 @@ impl GpuIisph {
         )
     }
 
+    /// The fluid's depth in layers from the last commit's mean pressure and height offsets
+    /// (`cpu::iisph::fluid_depth`, as on the CPU).
+    pub(super) fn depth(&self) -> f32 {
+        use crate::cpu::iisph::{fluid_depth, fluid_height};
+        let height = fluid_height(
+            &self.params,
+            self.info.f(INFO_HEIGHT_TOP),
+            self.info.f(INFO_HEIGHT_BOTTOM),
+        );
+        fluid_depth(&self.params, self.info.f(INFO_PRESSURE_MEAN), height)
+    }
+
     /// Explicit viscosity substeps for a step of `dt` (as on the CPU).
     pub(super) fn substeps(&self, dt: f32) -> u32 {
         let nu = self.params.viscosity;
@@ -92,11 +104,7 @@ impl GpuIisph {
     /// and the number of round trips.
     pub(super) fn solve(&mut self, dt: f32, restore: bool) -> Result<(Info, u32)> {
         let substeps = self.substeps(dt);
-        let bounds = crate::cpu::iisph::solve_bounds(
-            &self.params,
-            self.steps,
-            self.info.f(INFO_PRESSURE_MEAN),
-        );
+        let bounds = crate::cpu::iisph::solve_bounds(&self.params, self.steps, self.depth());
         let mut uniform = StepUniform {
             dt,
             sub_dt: if substeps > 0 {
