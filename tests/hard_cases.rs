@@ -338,8 +338,9 @@ end = 0.15
 fn a_fast_block_hits_a_wall_without_nan_loss_or_penetration() {
     let (escaped, worst, xmax, overshoot) = impact();
     // The wall's samples hold the fluid off the plane (the contact could only stop a particle
-    // on the plane itself, and the clamp inside it): measured 0.125 spacings at the end (0.36
-    // before the first solve was tightened 30× rather than 100×), asserted 0.05.
+    // on the plane itself, and the clamp inside it): measured 0.38 spacings at the end with
+    // Wendland C2 (the cubic spline: 0.125; 0.36 before the first solve was tightened 30×
+    // rather than 100×), asserted 0.05.
     assert!(
         xmax < 0.4 - 0.05 * 0.01,
         "the fluid reached x = {xmax}, within 0.05 spacings of the wall at 0.4"
