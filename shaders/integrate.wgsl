@@ -36,6 +36,16 @@ fn integrate(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg
             vn[a] = (hi[a] - xi[a]) * step_u.inv_dt;
         }
     }
+    // The obstacles' faces likewise (the CPU's `stop_at_obstacle`).
+    for (var k = 0u; k < obstacle_count(); k++) {
+        let e = box_entry(k, xi, xn);
+        let a = u32(e.x);
+        if a < 3u {
+            depth = max(depth, abs(xn[a] - e.y));
+            xn[a] = e.y;
+            vn[a] = (e.y - xi[a]) * step_u.inv_dt;
+        }
+    }
     if depth > 0.0 {
         atomicAdd(&info[INFO_CONTACTS], 1u);
         atomicMax(&info[INFO_OVERSHOOT], bitcast<u32>(depth));

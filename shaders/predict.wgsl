@@ -151,5 +151,13 @@ fn wall_contact(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) 
     let vmin = (params.domain_min.xyz - xi) * step_u.inv_dt;
     let vmax = (params.domain_max.xyz - xi) * step_u.inv_dt;
     let vs = v_star[i].xyz + step_u.dt * params.gravity.xyz;
-    v_star[i] = vec4<f32>(min(max(vs, vmin), vmax), 0.0);
+    var vc = min(max(vs, vmin), vmax);
+    // The obstacles (`CpuIisph::wall_contact`): a v* whose step would end inside a box keeps,
+    // along the axis of the face it enters through, the speed that reaches the face.
+    for (var k = 0u; k < obstacle_count(); k++) {
+        let e = box_entry(k, xi, xi + step_u.dt * vc);
+        let a = u32(e.x);
+        if a < 3u { vc[a] = (e.y - xi[a]) * step_u.inv_dt; }
+    }
+    v_star[i] = vec4<f32>(vc, 0.0);
 }

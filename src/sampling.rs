@@ -34,6 +34,9 @@ pub struct Sampled {
     pub removed_in_obstacles: usize,
     /// Fluid particles dropped because another block already had a particle there.
     pub removed_overlaps: usize,
+    /// The obstacles' boxes (lower, upper corner), in scene order: the wall contact stops
+    /// fluid on their faces as on the domain's planes.
+    pub obstacles: Vec<(Vec3, Vec3)>,
 }
 
 /// Lattice coordinates along one axis for a block [lo, hi]: lo + (k + ½) d, as many as fit.
@@ -167,6 +170,14 @@ pub fn sample(scene: &Scene) -> Sampled {
         boundary_positions: sample_boundary(scene),
         removed_in_obstacles,
         removed_overlaps,
+        obstacles: scene
+            .obstacle
+            .iter()
+            .map(|o| {
+                let v = |a: [f64; 3]| Vec3::new(a[0] as f32, a[1] as f32, a[2] as f32);
+                (v(o.min), v(o.max))
+            })
+            .collect(),
     }
 }
 

@@ -422,34 +422,91 @@ fn wcsph_matches_the_cpu() {
     assert!((ec - eg).abs() <= 1e-3 * ec);
 }
 
-/// The wall contact, on both paths: a block thrown at 4 m/s against a wall, 40 steps of 1 ms.
-/// The contacts happen in the same steps and the states agree.
-#[test]
-fn wall_contact_matches_the_cpu() {
-    let Some(ctx) = gpu() else { return };
-    let sc = scene(
+/// A block thrown at 4 m/s along x, with 1 ms steps, in a domain `length` long with the scene
+/// text `extra` added.
+fn contact_scene(length: f64, extra: &str) -> String {
+    format!(
         r#"
 name = "impact"
 [domain]
 min = [0.0, 0.0, 0.0]
-max = [0.2, 0.1, 0.04]
+max = [{length}, 0.1, 0.04]
 [[fluid]]
 min = [0.1, 0.0, 0.0]
 max = [0.18, 0.06, 0.04]
 velocity = [4.0, 0.0, 0.0]
+{extra}
 [physics]
 particle_radius = 0.005
 [time]
 end = 1.0
 dt = 0.001
-"#,
+"#
+    )
+}
+
+/// The wall contact, on both paths: a block thrown at 4 m/s against a wall, 40 steps of 1 ms.
+/// The contacts happen in the same steps and the states agree.
+#[test]
+fn wall_contact_matches_the_cpu() {
+    contact_matches_the_cpu(&contact_scene(0.2, ""), "impact", 40, None);
+}
+
+/// The same against an obstacle that stands off the floor (its face, top, bottom and edges): a
+/// block thrown at 3 m/s, 100 steps of 2 ms.
+#[test]
+fn obstacle_contact_matches_the_cpu() {
+    let text = r#"
+name = "obstacle-impact"
+[domain]
+min = [0.0, 0.0, 0.0]
+max = [0.5, 0.3, 0.04]
+[[fluid]]
+min = [0.05, 0.04, 0.0]
+max = [0.15, 0.16, 0.04]
+velocity = [3.0, 0.5, 0.0]
+[[obstacle]]
+min = [0.25, 0.06, 0.0]
+max = [0.32, 0.12, 0.04]
+[physics]
+particle_radius = 0.005
+[time]
+end = 1.0
+dt = 0.002
+"#;
+    let bounds = (
+        glam::Vec3::new(0.25, 0.06, 0.0),
+        glam::Vec3::new(0.32, 0.12, 0.04),
     );
+    contact_matches_the_cpu(text, "obstacle impact", 100, Some(bounds));
+}
+
+/// The contact on both paths for the scene `text`: the same contacts in the same steps and the
+/// same states; with an `obstacle` box, no particle inside it.
+fn contact_matches_the_cpu(
+    text: &str,
+    label: &str,
+    steps: usize,
+    obstacle: Option<(glam::Vec3, glam::Vec3)>,
+) {
+    let Some(ctx) = gpu() else { return };
+    let sc = scene(text);
     let (sampled, params) = sampled_params(&sc);
     let mut cpu = CpuIisph::new(params, sc.time.clone(), &sampled);
     let mut gpu = GpuIisph::new(ctx, params, sc.time.clone(), &sampled).unwrap();
     let (mut cc, mut cg, mut oc, mut og) = (0u32, 0u32, 0.0f64, 0.0f64);
-    for _ in 0..40 {
+    for step in 0..steps {
         let (a, b) = (cpu.step(1.0).unwrap(), gpu.step(1.0).unwrap());
+        if let Some((lo, hi)) = obstacle {
+            let snap = gpu.snapshot().unwrap();
+            for x in &snap.positions {
+                let inside = (0..3).all(|k| x[k] > lo[k] && x[k] < hi[k]);
+                assert!(
+                    !inside,
+                    "step {step}: a particle inside the obstacle at {x:?}"
+                );
+            }
+        }
         cc += a.wall_contacts;
         cg += b.wall_contacts;
         oc = oc.max(a.wall_overshoot);
@@ -459,7 +516,7 @@ dt = 0.001
     let (sa, sb) = (cpu.snapshot().unwrap(), gpu.snapshot().unwrap());
     let dx = max_difference(&sa.positions, &sb.positions);
     eprintln!(
-        "impact, 40 steps: wall contacts {cc} / {cg}, deepest overshoot stopped {oc:.3e} / {og:.3e} m (cpu / gpu), max |Δx| = {dx:.3e} m"
+        "{label}, {steps} steps: wall contacts {cc} / {cg}, deepest overshoot stopped {oc:.3e} / {og:.3e} m (cpu / gpu), max |Δx| = {dx:.3e} m"
     );
     assert!(cc > 0, "the scene must exercise the contact");
     assert_eq!(cc, cg);

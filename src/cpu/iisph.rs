@@ -33,6 +33,8 @@ pub struct CpuIisph {
     /// The fluid's depth in layers at this step's start (IISPH, `fluid_depth`): the fewest
     /// iterations of its solve (`solve_bounds`).
     pub(super) depth: f32,
+    /// The obstacles' boxes for the wall contact (`Sampled::obstacles`).
+    pub(super) obstacles: Vec<(Vec3, Vec3)>,
     /// |a_ii| of an interior lattice particle per unit Δt².
     pub(super) diagonal_scale: f32,
     /// The kernel-gradient scale of the current neighbour lists, and the one the next lists
@@ -131,6 +133,7 @@ impl CpuIisph {
             steps: 0,
             dt_prev: 0.0,
             depth: 0.0,
+            obstacles: sampled.obstacles.clone(),
             diagonal_scale,
             gradient_scale: params.gradient_correction,
             next_gradient_scale: params.gradient_correction,

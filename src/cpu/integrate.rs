@@ -15,7 +15,7 @@ impl CpuIisph {
         self.v_new.resize(n, Vec3::ZERO);
         self.x_new.resize(n, Vec3::ZERO);
         let (lo, hi, inv_dt) = self.contact_planes(dt);
-        let (x, vs, ap) = (&self.x, &self.v_star, &self.a_p);
+        let (x, vs, ap, boxes) = (&self.x, &self.v_star, &self.a_p, &self.obstacles);
         let (count, depth, vmax) = self
             .x_new
             .par_iter_mut()
@@ -24,7 +24,10 @@ impl CpuIisph {
             .map(|(i, (xn, vn))| {
                 *vn = vs[i] + dt * ap[i];
                 *xn = x[i] + dt * *vn;
-                let depth = stop_at_walls(lo, hi, inv_dt, x[i], xn, vn);
+                let mut depth = stop_at_walls(lo, hi, inv_dt, x[i], xn, vn);
+                for &(bl, bh) in boxes {
+                    depth = depth.max(stop_at_obstacle(bl, bh, inv_dt, x[i], xn, vn));
+                }
                 ((depth > 0.0) as u32, depth, vn.length())
             })
             .reduce(
@@ -77,6 +80,59 @@ impl CpuIisph {
                 out as u32
             })
             .sum()
+    }
+}
+
+/// Where a step from `x` (outside the box [lo, hi] or on its surface) to `xn` enters the box's
+/// interior: the axis and the face (its coordinate) it crosses last, the slabs' entry test
+/// (the segment enters the box where it has entered all three slabs). None when `xn` is not
+/// inside or `x` already was. The crossing fractions t = |face − x| / |xn − x| are compared
+/// cross-multiplied, without a division (WGSL's may be 2.5 ulp off, and at an edge the face
+/// chosen must not depend on it); the same arithmetic as `obstacles.wgsl`'s `box_entry`.
+#[inline]
+pub fn box_entry(lo: Vec3, hi: Vec3, x: Vec3, xn: Vec3) -> Option<(usize, f32)> {
+    let inside = |p: Vec3| (0..3).all(|a| p[a] > lo[a] && p[a] < hi[a]);
+    if !inside(xn) || inside(x) {
+        return None;
+    }
+    // The best so far: axis, face, |face − x|, |xn − x| along it.
+    let mut best: Option<(usize, f32, f32, f32)> = None;
+    for a in 0..3 {
+        let face = if x[a] <= lo[a] {
+            lo[a]
+        } else if x[a] >= hi[a] {
+            hi[a]
+        } else {
+            continue;
+        };
+        let (gap, step) = ((face - x[a]).abs(), (xn[a] - x[a]).abs());
+        if best.is_none_or(|b| gap * b.3 > b.2 * step) {
+            best = Some((a, face, gap, step));
+        }
+    }
+    best.map(|(a, face, _, _)| (a, face))
+}
+
+/// No penetration of an obstacle, after the solve: a step that would end inside the box stops
+/// on the face it entered through, with the normal velocity that took it there (as
+/// `stop_at_walls` for the domain). Returns how deep past the face it would have gone (m).
+#[inline]
+pub(super) fn stop_at_obstacle(
+    lo: Vec3,
+    hi: Vec3,
+    inv_dt: f32,
+    x: Vec3,
+    xn: &mut Vec3,
+    v: &mut Vec3,
+) -> f32 {
+    match box_entry(lo, hi, x, *xn) {
+        Some((a, face)) => {
+            let depth = (xn[a] - face).abs();
+            xn[a] = face;
+            v[a] = (face - x[a]) * inv_dt;
+            depth
+        }
+        None => 0.0,
     }
 }
 

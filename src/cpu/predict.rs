@@ -64,11 +64,12 @@ impl CpuIisph {
         if nu == 0.0 {
             // No viscosity: gravity and the wall contact in one pass.
             let (lo, hi, inv_dt) = self.contact_planes(dt);
+            let boxes = &self.obstacles;
             self.v_star.par_extend(
                 self.v
                     .par_iter()
                     .zip(&self.x)
-                    .map(|(&v, &x)| contact_velocity(v + dt * g, x, lo, hi, inv_dt)),
+                    .map(|(&v, &x)| contact(v + dt * g, x, lo, hi, boxes, dt, inv_dt)),
             );
             return;
         }
@@ -121,10 +122,11 @@ impl CpuIisph {
     pub(super) fn wall_contact(&mut self, dt: f32) {
         let (lo, hi, inv_dt) = self.contact_planes(dt);
         let g = self.params.gravity();
+        let boxes = &self.obstacles;
         self.v_star
             .par_iter_mut()
             .zip(self.x.par_iter())
-            .for_each(|(v, &x)| *v = contact_velocity(*v + dt * g, x, lo, hi, inv_dt));
+            .for_each(|(v, &x)| *v = contact(*v + dt * g, x, lo, hi, boxes, dt, inv_dt));
     }
 
     /// The domain's wall planes (lower and upper corner) and 1/Δt.
@@ -133,6 +135,43 @@ impl CpuIisph {
         let hi = self.params.domain_max.truncate();
         (lo, hi, 1.0 / dt)
     }
+}
+
+/// The v* contact with the wall planes `lo`, `hi`, then with each obstacle's box in order.
+#[inline]
+fn contact(
+    v: Vec3,
+    x: Vec3,
+    lo: Vec3,
+    hi: Vec3,
+    boxes: &[(Vec3, Vec3)],
+    dt: f32,
+    inv_dt: f32,
+) -> Vec3 {
+    let mut v = contact_velocity(v, x, lo, hi, inv_dt);
+    for &(bl, bh) in boxes {
+        v = obstacle_contact_velocity(v, x, bl, bh, dt, inv_dt);
+    }
+    v
+}
+
+/// The v* contact with an obstacle's box: a v* whose step would end inside the box keeps,
+/// along the axis of the face it would enter through, only the speed that brings it onto that
+/// face (`integrate::box_entry`).
+#[inline]
+pub(super) fn obstacle_contact_velocity(
+    v: Vec3,
+    x: Vec3,
+    lo: Vec3,
+    hi: Vec3,
+    dt: f32,
+    inv_dt: f32,
+) -> Vec3 {
+    let mut v = v;
+    if let Some((a, face)) = super::integrate::box_entry(lo, hi, x, x + dt * v) {
+        v[a] = (face - x[a]) * inv_dt;
+    }
+    v
 }
 
 /// The v* contact with the wall planes `lo`, `hi`: each component keeps at most the speed that

@@ -95,6 +95,7 @@ buffers!(
     order,
     b_x,
     b_start,
+    obstacles,
     b_sums,
     b_p,
     list_ff,
@@ -142,6 +143,7 @@ pub(crate) fn wgsl_type(name: &str) -> Option<&'static str> {
         // Boundary samples sorted in their own grid (static) and its cell starts; per sample
         // (Σ_f W_bf, Σ_f ρ_f g·(x_b − x_f) W_bf), constant within a step, and p_b.
         "b_x" => "array<vec4<f32>>",
+        "obstacles" => "array<vec4<f32>>",
         "b_start" => "array<u32>",
         "b_sums" => "array<vec2<f32>>",
         "b_p" => "array<f32>",
@@ -168,6 +170,19 @@ pub const LIST_WF: u32 = 20;
 /// Points as the vec4 rows the device stores them in (w = 0).
 pub(super) fn vec4s(v: &[Vec3]) -> Vec<[f32; 4]> {
     v.iter().map(|p| [p.x, p.y, p.z, 0.0]).collect()
+}
+
+/// The obstacles' boxes as (lower, upper) vec4 pairs for `obstacles.wgsl`; without obstacles
+/// one empty box (lower = upper = 0, inside nothing), as a binding cannot be empty.
+pub(super) fn obstacle_boxes(sampled: &Sampled) -> Vec<[f32; 4]> {
+    if sampled.obstacles.is_empty() {
+        return vec![[0.0; 4]; 2];
+    }
+    sampled
+        .obstacles
+        .iter()
+        .flat_map(|&(lo, hi)| vec4s(&[lo, hi]))
+        .collect()
 }
 
 /// Bytes of one f32 vec4 / vec2 / scalar.
@@ -305,6 +320,10 @@ impl GpuData {
             order: empty("wgsph.order", WORD * n64),
             b_x: init("wgsph.b_x", bytemuck::cast_slice(&vec4s(&xb))),
             b_start: init("wgsph.b_start", bytemuck::cast_slice(&bgrid.cell_start)),
+            obstacles: init(
+                "wgsph.obstacles",
+                bytemuck::cast_slice(&obstacle_boxes(sampled)),
+            ),
             b_sums: empty("wgsph.b_sums", VEC2 * nb as u64),
             b_p: empty("wgsph.b_p", WORD * nb as u64),
             list_ff: empty("wgsph.list_ff", WORD * cap_ff * n64),
