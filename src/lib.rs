@@ -16,6 +16,7 @@ pub mod export;
 pub mod gpu;
 pub mod kernel;
 pub mod params;
+pub mod probes;
 pub mod sampling;
 pub mod scene;
 pub mod simulation;

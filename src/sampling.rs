@@ -69,7 +69,11 @@ pub fn sample_fluid(scene: &Scene) -> (Vec<Vec3>, Vec<Vec3>, usize, usize) {
             for &y in &ys {
                 for &x in &xs {
                     let p = [x, y, z];
-                    if scene.obstacle.iter().any(|o| inside_solid(o, p, 0.5 * d)) {
+                    if scene
+                        .obstacle
+                        .iter()
+                        .any(|o| inside_solid(&o.aabb(), p, 0.5 * d))
+                    {
                         in_obstacles += 1;
                         continue;
                     }
@@ -214,7 +218,10 @@ pub fn resting_pressure(scene: &Scene, positions: &[Vec3], velocities: &[Vec3]) 
         p[axis] += dir * d;
         p[axis] < scene.domain.min[axis]
             || p[axis] > scene.domain.max[axis]
-            || scene.obstacle.iter().any(|o| inside_solid(o, p, 0.5 * d))
+            || scene
+                .obstacle
+                .iter()
+                .any(|o| inside_solid(&o.aabb(), p, 0.5 * d))
     };
     // For each axis, the runs of contiguous sites along it: (first, last) site of each
     // particle's run.

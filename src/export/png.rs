@@ -153,7 +153,7 @@ impl Renderer {
             ColorBy::Speed => ([0.0, (scene.drop_speed() as f32).max(1e-3)], "speed (m/s)"),
         };
         let mut boxes = vec![scene.domain];
-        boxes.extend(scene.obstacle.iter().copied());
+        boxes.extend(scene.obstacle.iter().map(|o| o.aabb()));
         Renderer {
             camera: Camera::look_at(eye, target, fov, r.width, r.height),
             color_by: r.color_by,

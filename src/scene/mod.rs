@@ -237,6 +237,8 @@ pub struct OutputSettings {
     /// Point attributes written besides positions in PLY and VTK frames: any of "velocity",
     /// "density", "pressure", "id" (default all four).
     pub attributes: Vec<String>,
+    /// Probes are sampled every this many simulated seconds (0: after every step).
+    pub probe_dt: f64,
 }
 
 /// Point attributes a frame can carry.
@@ -327,8 +329,87 @@ impl Default for OutputSettings {
             fps: 30.0,
             formats: vec![Format::Ply],
             attributes: ATTRIBUTES.iter().map(|a| a.to_string()).collect(),
+            probe_dt: 0.0,
         }
     }
+}
+
+/// A static box inside the domain (m); force probes name it.
+#[derive(Clone, Debug, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct Obstacle {
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub name: Option<String>,
+    pub min: [f64; 3],
+    pub max: [f64; 3],
+}
+
+impl Obstacle {
+    pub fn aabb(&self) -> Aabb {
+        Aabb {
+            min: self.min,
+            max: self.max,
+        }
+    }
+}
+
+/// What a probe measures.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ProbeKind {
+    /// The pressure the fluid exerts at a point or on a sensor disc on a face (Pa).
+    Pressure,
+    /// The free-surface height above the floor along the vertical line through a point (m).
+    Height,
+    /// The interpolated fluid velocity at a point (m/s, three columns).
+    Velocity,
+    /// The pressure force on a named obstacle (N, three columns).
+    Force,
+}
+
+impl ProbeKind {
+    pub const NAMES: [&'static str; 4] = ["pressure", "height", "velocity", "force"];
+
+    pub fn parse(s: &str) -> Option<ProbeKind> {
+        Some(match s {
+            "pressure" => ProbeKind::Pressure,
+            "height" => ProbeKind::Height,
+            "velocity" => ProbeKind::Velocity,
+            "force" => ProbeKind::Force,
+            _ => return None,
+        })
+    }
+}
+
+impl Probe {
+    /// The probe's kind (validated scenes always have one).
+    pub fn kind(&self) -> ProbeKind {
+        ProbeKind::parse(&self.kind).expect("a validated scene's probe kind")
+    }
+}
+
+/// A sensor (`[[probe]]`), sampled every step or every `output.probe_dt`.
+#[derive(Clone, Debug, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct Probe {
+    /// Unique; letters, digits, '_' and '-'.
+    pub name: String,
+    /// "pressure", "height", "velocity" or "force" (`Probe::kind`; read as text so that a
+    /// wrong one is an error naming the probe).
+    pub kind: String,
+    /// The point (pressure, velocity), or a point on the vertical line (height); unused for
+    /// force.
+    #[serde(default)]
+    pub at: [f64; 3],
+    /// Pressure on a face: the face's normal, into the fluid (only fluid on that side counts).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub normal: Option<[f64; 3]>,
+    /// Pressure: the sensor disc's radius (m; default one particle spacing).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub radius: Option<f64>,
+    /// Force: the obstacle whose pressure force is summed.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub obstacle: Option<String>,
 }
 
 /// A whole scene as read from TOML.
@@ -342,7 +423,10 @@ pub struct Scene {
     pub fluid: Vec<FluidBlock>,
     /// Static boxes inside the domain, sampled like the walls.
     #[serde(default)]
-    pub obstacle: Vec<Aabb>,
+    pub obstacle: Vec<Obstacle>,
+    /// Sensors sampled during the run into `probes.csv`.
+    #[serde(default)]
+    pub probe: Vec<Probe>,
     pub physics: Physics,
     #[serde(default)]
     pub solver: SolverSettings,

@@ -93,6 +93,102 @@ impl Scene {
                 }
             }
         }
+        let valid_name = |n: &str| {
+            !n.is_empty()
+                && n.chars()
+                    .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
+        };
+        let mut obstacle_names = std::collections::HashSet::new();
+        for (k, o) in self.obstacle.iter().enumerate() {
+            if let Some(n) = &o.name {
+                if !valid_name(n) {
+                    return fail(format!(
+                        "obstacle[{k}].name = {n:?}: use letters, digits, '_' and '-'"
+                    ));
+                }
+                if !obstacle_names.insert(n.as_str()) {
+                    return fail(format!(
+                        "obstacle[{k}].name = {n:?} is used twice: give each obstacle its own name"
+                    ));
+                }
+            }
+        }
+        let mut probe_names = std::collections::HashSet::new();
+        for (k, pr) in self.probe.iter().enumerate() {
+            let n = &pr.name;
+            if !valid_name(n) {
+                return fail(format!(
+                    "probe[{k}].name = {n:?}: use letters, digits, '_' and '-' (e.g. \"P1\")"
+                ));
+            }
+            if !probe_names.insert(n.as_str()) {
+                return fail(format!(
+                    "probe {n:?} is named twice: give each probe its own name"
+                ));
+            }
+            let Some(kind) = ProbeKind::parse(&pr.kind) else {
+                return fail(format!(
+                    "probe {n:?}: kind = {:?} is not one of {:?}",
+                    pr.kind,
+                    ProbeKind::NAMES
+                ));
+            };
+            if kind != ProbeKind::Force {
+                if !finite3(&pr.at) {
+                    return fail(format!("probe {n:?}: `at` must be finite"));
+                }
+                // A height gauge's line only needs x and z inside.
+                let axes: &[usize] = if kind == ProbeKind::Height {
+                    &[0, 2]
+                } else {
+                    &[0, 1, 2]
+                };
+                for &a in axes {
+                    if pr.at[a] < dom.min[a] - eps || pr.at[a] > dom.max[a] + eps {
+                        return fail(format!(
+                            "probe {n:?}: at = {:?} is outside the domain ({:?} to {:?}): put it inside",
+                            pr.at, dom.min, dom.max
+                        ));
+                    }
+                }
+            } else {
+                match &pr.obstacle {
+                    None => {
+                        return fail(format!(
+                            "probe {n:?} is a force probe but names no obstacle: add obstacle = \"NAME\" and give that obstacle the name"
+                        ))
+                    }
+                    Some(o) if !obstacle_names.contains(o.as_str()) => {
+                        let known: Vec<&str> = obstacle_names.iter().copied().collect();
+                        return fail(format!(
+                            "probe {n:?} names obstacle {o:?}, which no obstacle is called (named obstacles: {known:?})"
+                        ));
+                    }
+                    _ => {}
+                }
+            }
+            if let Some(nv) = pr.normal {
+                let len = nv.iter().map(|c| c * c).sum::<f64>().sqrt();
+                if !(len.is_finite() && len > 0.0) {
+                    return fail(format!(
+                        "probe {n:?}: normal = {nv:?} must be a non-zero direction (into the fluid)"
+                    ));
+                }
+            }
+            if let Some(r) = pr.radius {
+                if !(r.is_finite() && r > 0.0) {
+                    return fail(format!(
+                        "probe {n:?}: radius = {r} must be a positive length (m)"
+                    ));
+                }
+            }
+        }
+        let pdt = self.output.probe_dt;
+        if !(pdt.is_finite() && pdt >= 0.0) {
+            return fail(format!(
+                "output.probe_dt = {pdt} must be 0 (every step) or a positive time (s)"
+            ));
+        }
         let s = &self.solver;
         if s.method == Method::Wcsph {
             if s.speed_of_sound.is_some() && s.stiffness.is_some() {

@@ -215,7 +215,14 @@ impl Simulation {
         let mut escaped = run0.escaped;
         let mut frame = run0.next_frame;
         let mut out = match folder {
-            Some(f) => Some(Outputs::open(f, &self.scene, resumed, frame)?),
+            Some(f) => Some(Outputs::open(
+                f,
+                &self.scene,
+                &self.params,
+                resumed,
+                frame,
+                self.solver.time(),
+            )?),
             None => None,
         };
         if !resumed {
@@ -223,8 +230,13 @@ impl Simulation {
             let snap = self.solver.snapshot()?;
             let errs = initial_density_error(&snap, self.params.rest_density);
             self.frame(out.as_mut(), 0, &snap, &interval, errs, escaped)?;
+            if let Some(o) = out.as_mut() {
+                o.probe_row(0.0, &snap)?;
+            }
             frame = 1;
         }
+        let probe_dt = self.scene.output.probe_dt;
+        let mut next_probe = outputs::next_probe_time(self.solver.time(), probe_dt);
         let mut next_checkpoint = opts
             .checkpoint_every
             .map(|every| ((self.solver.time() / every).floor() + 1.0) * every);
@@ -249,8 +261,22 @@ impl Simulation {
             acc.add(&st);
             interval.add(&st);
             let t = self.solver.time();
-            if frame <= last_frame && t >= next_frame_time - TIME_TOLERANCE {
-                let snap = self.solver.snapshot()?;
+            let probe_due =
+                out.as_ref().is_some_and(|o| o.has_probes()) && t >= next_probe - TIME_TOLERANCE;
+            let frame_due = frame <= last_frame && t >= next_frame_time - TIME_TOLERANCE;
+            let snap = if probe_due || frame_due {
+                Some(self.solver.snapshot()?)
+            } else {
+                None
+            };
+            if probe_due {
+                if let (Some(o), Some(s)) = (out.as_mut(), &snap) {
+                    o.probe_row(t, s)?;
+                }
+                next_probe = outputs::next_probe_time(t, probe_dt);
+            }
+            if frame_due {
+                let snap = snap.expect("taken for the frame");
                 let errs = (interval.error_mean(), interval.error_max);
                 self.frame(out.as_mut(), frame, &snap, &interval, errs, escaped)?;
                 let wall = wall0 + start.elapsed().as_secs_f64();

@@ -19,15 +19,33 @@ pub(super) struct Outputs {
     rows: Vec<FrameRow>,
     series: vtk::Series,
     renderer: Option<png::Renderer>,
+    /// The scene's probes and `probes.csv`.
+    pub(super) probes: Option<(crate::probes::ProbeSet, crate::probes::ProbeWriter)>,
 }
 
 impl Outputs {
+    /// `time`: where the run (re)starts; a resumed run's `probes.csv` keeps its rows up to it.
     pub(super) fn open(
         folder: &RunFolder,
         scene: &Scene,
+        params: &crate::params::Params,
         resumed: bool,
         next_frame: usize,
+        time: f64,
     ) -> Result<Outputs> {
+        let probes = match crate::probes::ProbeSet::new(scene, params) {
+            Some(set) => {
+                let path = folder.root.join("probes.csv");
+                let header = set.header();
+                let w = if resumed {
+                    crate::probes::ProbeWriter::resume(&path, &header, time)?
+                } else {
+                    crate::probes::ProbeWriter::create(&path, &header)?
+                };
+                Some((set, w))
+            }
+            None => None,
+        };
         let stats_path = folder.root.join("stats.csv");
         let (stats, rows) = if resumed {
             StatsWriter::resume(&stats_path, next_frame)?
@@ -52,6 +70,7 @@ impl Outputs {
                 .output
                 .has_format(Format::Png)
                 .then(|| png::Renderer::new(scene)),
+            probes,
         })
     }
 
@@ -89,6 +108,31 @@ impl Outputs {
             png::write(&self.folder.root.join("contact_sheet.png"), &sheet, sw, sh)?;
         }
         Ok(())
+    }
+}
+
+/// The k of the first probe time k · probe_dt after `time` (probes sample at the first step
+/// that reaches it; every step with probe_dt = 0).
+pub(super) fn next_probe_time(time: f64, probe_dt: f64) -> f64 {
+    if probe_dt > 0.0 {
+        ((time + super::TIME_TOLERANCE) / probe_dt).floor() * probe_dt + probe_dt
+    } else {
+        time
+    }
+}
+
+impl Outputs {
+    /// Samples the probes on `snap` at `time` into `probes.csv`.
+    pub(super) fn probe_row(&mut self, time: f64, snap: &Snapshot) -> Result<()> {
+        if let Some((set, w)) = &mut self.probes {
+            let values = set.sample(snap);
+            w.row(time, &values)?;
+        }
+        Ok(())
+    }
+
+    pub(super) fn has_probes(&self) -> bool {
+        self.probes.is_some()
     }
 }
 

@@ -1,0 +1,254 @@
+//! Probes (`[[probe]]`): analytic checks on fluid at rest, `probes.csv` across a resume, bad
+//! probe input, and the two paths against each other.
+
+mod common;
+use common::{run_ok, temp_dir, wgsph, write_scene};
+
+use std::path::Path;
+
+/// `probes.csv` as (header, rows of numbers).
+fn read_probes(dir: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
+    let text = std::fs::read_to_string(dir.join("probes.csv")).unwrap();
+    let mut lines = text.lines();
+    let header = lines.next().unwrap().split(',').map(String::from).collect();
+    let rows = lines
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    (header, rows)
+}
+
+fn column(header: &[String], name: &str) -> usize {
+    header.iter().position(|h| h == name).unwrap()
+}
+
+/// A 0.2 m column at rest, 10 × 10 across, with a floor sensor, a height gauge and a velocity
+/// probe; and beside it (`obstacle`) the same tank with a box on the floor under 0.15 m of
+/// water and a force probe on it.
+const COLUMN: &str = r#"
+name = "probe-column"
+[domain]
+min = [0.0, 0.0, 0.0]
+max = [0.1, 0.3, 0.1]
+[[fluid]]
+min = [0.0, 0.0, 0.0]
+max = [0.1, 0.2, 0.1]
+[physics]
+particle_radius = 0.005
+viscosity = 0.01
+[time]
+end = 0.3
+[output]
+fps = 10
+probe_dt = 0.05
+[[probe]]
+name = "floor"
+kind = "pressure"
+at = [0.05, 0.0, 0.05]
+normal = [0.0, 1.0, 0.0]
+radius = 0.0045
+[[probe]]
+name = "gauge"
+kind = "height"
+at = [0.05, 0.0, 0.05]
+[[probe]]
+name = "mid"
+kind = "velocity"
+at = [0.05, 0.1, 0.05]
+"#;
+
+const OBSTACLE: &str = r#"
+name = "probe-obstacle"
+[domain]
+min = [0.0, 0.0, 0.0]
+max = [0.2, 0.3, 0.1]
+[[fluid]]
+min = [0.0, 0.0, 0.0]
+max = [0.2, 0.2, 0.1]
+[[obstacle]]
+name = "block"
+min = [0.05, 0.0, 0.03]
+max = [0.15, 0.05, 0.07]
+[physics]
+particle_radius = 0.005
+viscosity = 0.01
+[time]
+end = 0.3
+[output]
+fps = 10
+probe_dt = 0.05
+[[probe]]
+name = "F"
+kind = "force"
+obstacle = "block"
+"#;
+
+fn run(text: &str, name: &str, backend: &str) -> std::path::PathBuf {
+    let dir = temp_dir(name);
+    let scene = write_scene(&dir, text);
+    let out = dir.join("out");
+    run_ok(&[
+        "run",
+        scene.to_str().unwrap(),
+        "--backend",
+        backend,
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+    ]);
+    out
+}
+
+/// VALIDATION: a floor sensor under a column at rest reads ρ0 g H within 2 %, a height gauge
+/// reads H within d/2, the fluid's velocity is nil; a force probe on a box under 0.15 m of
+/// water reads the weight of the water above its top within 3 % (the sides cancel, the bottom
+/// is flush with the floor and dry).
+#[test]
+fn probes_read_water_at_rest() {
+    let out = run(COLUMN, "probes-column", "cpu");
+    let (h, rows) = read_probes(&out);
+    assert_eq!(
+        h,
+        ["time", "floor", "gauge", "mid_x", "mid_y", "mid_z"].map(String::from)
+    );
+    // The initial state and every 0.05 s.
+    assert_eq!(rows.len(), 7, "rows at t = 0, 0.05, …, 0.3");
+    let rho_g_h = 1000.0 * 9.81 * 0.2;
+    let last = rows.last().unwrap();
+    let (p, gauge) = (last[column(&h, "floor")], last[column(&h, "gauge")]);
+    let v = [3, 4, 5].map(|k| last[k]);
+    eprintln!(
+        "column at rest, 0.3 s: floor {p:.1} Pa (ρ0 g H = {rho_g_h:.1}), gauge {gauge:.5} m (H = 0.2), mid velocity {v:?}"
+    );
+    assert!((p / rho_g_h - 1.0).abs() < 0.02, "floor sensor {p} Pa");
+    assert!((gauge - 0.2).abs() < 0.005, "gauge {gauge} m");
+    assert!(v.iter().all(|c| c.abs() < 0.01), "velocity {v:?}");
+
+    let out = run(OBSTACLE, "probes-obstacle", "cpu");
+    let (h, rows) = read_probes(&out);
+    assert_eq!(h, ["time", "F_x", "F_y", "F_z"].map(String::from));
+    let last = rows.last().unwrap();
+    let weight = 1000.0 * 9.81 * 0.15 * (0.1 * 0.04);
+    let f = [1, 2, 3].map(|k| last[k]);
+    eprintln!("box under 0.15 m of water: force {f:?} N (weight above its top {weight:.3} N)");
+    assert!((-f[1] / weight - 1.0).abs() < 0.03, "F_y = {} N", f[1]);
+    assert!(f[0].abs() < 0.03 * weight && f[2].abs() < 0.03 * weight);
+}
+
+/// A run stopped at 0.1 s and resumed to 0.3 s writes the `probes.csv` of a run made in one go.
+#[test]
+fn probes_continue_exactly_across_a_resume() {
+    let whole = run(COLUMN, "probes-whole", "cpu");
+    let dir = temp_dir("probes-part");
+    let scene = write_scene(&dir, COLUMN);
+    let part = dir.join("out");
+    run_ok(&[
+        "run",
+        scene.to_str().unwrap(),
+        "--backend",
+        "cpu",
+        "--out",
+        part.to_str().unwrap(),
+        "--quiet",
+        "--end-time",
+        "0.1",
+    ]);
+    run_ok(&[
+        "run",
+        "--resume",
+        part.to_str().unwrap(),
+        "--quiet",
+        "--end-time",
+        "0.3",
+    ]);
+    let (a, b) = (
+        std::fs::read(whole.join("probes.csv")).unwrap(),
+        std::fs::read(part.join("probes.csv")).unwrap(),
+    );
+    assert!(a == b, "probes.csv differs after the resume");
+}
+
+/// Bad probe input: one `error:` line naming the probe and what would work.
+#[test]
+fn bad_probes_are_errors_that_name_them() {
+    let base = COLUMN.split("[[probe]]").next().unwrap().to_string();
+    for (probe, expect) in [
+        (
+            "[[probe]]\nname = \"P1\"\nkind = \"temperature\"\nat = [0.05, 0.1, 0.05]",
+            vec!["P1", "temperature", "pressure", "force"],
+        ),
+        (
+            "[[probe]]\nname = \"P2\"\nkind = \"pressure\"\nat = [0.5, 0.1, 0.05]",
+            vec!["P2", "outside the domain"],
+        ),
+        (
+            "[[probe]]\nname = \"F\"\nkind = \"force\"",
+            vec!["\"F\"", "names no obstacle"],
+        ),
+        (
+            "[[probe]]\nname = \"F\"\nkind = \"force\"\nobstacle = \"wall\"",
+            vec!["\"F\"", "\"wall\""],
+        ),
+        (
+            "[[probe]]\nname = \"A\"\nkind = \"height\"\nat = [0.05, 0.0, 0.05]\n[[probe]]\nname = \"A\"\nkind = \"velocity\"\nat = [0.05, 0.1, 0.05]",
+            vec!["\"A\"", "twice"],
+        ),
+        (
+            "[[probe]]\nname = \"a b\"\nkind = \"height\"\nat = [0.05, 0.0, 0.05]",
+            vec!["a b", "letters, digits"],
+        ),
+    ] {
+        let dir = temp_dir("probes-bad");
+        let scene = write_scene(&dir, &format!("{base}{probe}\n"));
+        let o = wgsph()
+            .args(["run", scene.to_str().unwrap(), "--backend", "cpu", "--quiet"])
+            .args(["--out", dir.join("out").to_str().unwrap()])
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(!o.status.success(), "{probe}: accepted");
+        for e in expect {
+            assert!(err.contains(e), "{probe}: {err} lacks {e}");
+        }
+        assert!(!dir.join("out").exists(), "{probe}: wrote output");
+    }
+}
+
+/// The GPU path's probes agree with the CPU's to the parity tolerances of the state they
+/// read, and two GPU runs write the same bytes.
+#[test]
+fn gpu_probes_match_the_cpu() {
+    if common::gpu().is_none() {
+        return;
+    }
+    let cpu = run(COLUMN, "probes-cpu", "cpu");
+    let g1 = run(COLUMN, "probes-gpu1", "gpu");
+    let g2 = run(COLUMN, "probes-gpu2", "gpu");
+    let (a, b) = (
+        std::fs::read(g1.join("probes.csv")).unwrap(),
+        std::fs::read(g2.join("probes.csv")).unwrap(),
+    );
+    assert!(a == b, "two GPU runs wrote different probes.csv");
+    let ((hc, rc), (hg, rg)) = (read_probes(&cpu), read_probes(&g1));
+    assert_eq!(hc, hg);
+    assert_eq!(rc.len(), rg.len());
+    for (x, y) in rc.iter().zip(&rg) {
+        // Sample times: the steps' Δt agree to f32 rounding of their reductions.
+        assert!(
+            (x[0] - y[0]).abs() < 1e-6,
+            "sample times {} vs {}",
+            x[0],
+            y[0]
+        );
+        // Pressure within 1e-3 of ρ0 g H, height within 1e-3 d, velocity within 1 mm/s.
+        assert!(
+            (x[1] - y[1]).abs() < 1e-3 * 1962.0,
+            "floor {} vs {}",
+            x[1],
+            y[1]
+        );
+        assert!((x[2] - y[2]).abs() < 1e-5, "gauge {} vs {}", x[2], y[2]);
+        for k in 3..6 {
+            assert!((x[k] - y[k]).abs() < 1e-3, "velocity {} vs {}", x[k], y[k]);
+        }
+    }
+}
