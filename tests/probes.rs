@@ -122,6 +122,8 @@ fn probes_read_water_at_rest() {
     assert!((p / rho_g_h - 1.0).abs() < 0.02, "floor sensor {p} Pa");
     assert!((gauge - 0.2).abs() < 0.005, "gauge {gauge} m");
     assert!(v.iter().all(|c| c.abs() < 0.01), "velocity {v:?}");
+    let png = std::fs::read(out.join("probes.png")).unwrap();
+    assert_eq!(&png[1..4], b"PNG", "probes.png is a PNG");
 
     let out = run(OBSTACLE, "probes-obstacle", "cpu");
     let (h, rows) = read_probes(&out);

@@ -76,6 +76,13 @@ impl Outputs {
 
     /// `plots.png`, and the contact sheet from the PNG frames on disk.
     pub(super) fn finish(&mut self, scene: &Scene, frames: usize) -> Result<()> {
+        if let Some((set, _)) = &self.probes {
+            crate::probes::plot(
+                &self.folder.root.join("probes.csv"),
+                &self.folder.root.join("probes.png"),
+                set,
+            )?;
+        }
         plots::write(
             &self.folder.root.join("plots.png"),
             &self.rows,
