@@ -9,9 +9,9 @@
 //!   is the mean over the sensor's disc (its centre and six points at 0.6 r). No fluid within
 //!   h: the sensor is dry and reads 0. Negative values read 0 (the solver's p ≥ 0).
 //! - **height** along the vertical line through (x, z): the fluid fraction
-//!   c(y) = Σ_f (m / ρ_f) W(q − x_f) is sampled every d/8 from the domain's top down; the
-//!   height is where c first reaches ½, linearly interpolated, above the domain's floor; 0 when
-//!   dry.
+//!   c(y) = Σ_f (m / ρ_f) W(q − x_f) is sampled every d/8 upward from d/2 above the floor; the
+//!   height is where c first falls below ½, linearly interpolated: the top of the water
+//!   standing on the floor, not spray or a jet above an air gap. 0 when dry.
 //! - **velocity** at a point: Σ_f (m/ρ_f) v_f W / Σ_f (m/ρ_f) W (Shepard); 0 when dry.
 //! - **force** on a named obstacle: the pressure (as above, with the face's outward normal)
 //!   integrated over its six faces on a grid of d/2, each point's p dA pushing into the
@@ -216,28 +216,29 @@ impl ProbeSet {
         c
     }
 
-    /// The free-surface height above the floor on the vertical line through `at` (m).
+    /// The free-surface height above the floor on the vertical line through `at` (m): the
+    /// top of the water standing on the floor there, where the fluid fraction, sampled upward
+    /// every d/8 from d/2 above the floor, first falls below ½ (linearly interpolated). Spray
+    /// or a jet above an air gap does not count; 0 when the fraction at d/2 is below ½.
     fn height(&self, s: &Snapshot, bins: &Bins, at: Vec3) -> f32 {
         let step = self.spacing / 8.0;
         let (lo, hi) = (self.domain_min.y, self.domain_max.y);
-        let mut y = hi;
-        let mut c_prev = 0.0f32;
-        while y >= lo {
-            let c = self.fraction(s, bins, Vec3::new(at.x, y, at.z));
-            if c >= 0.5 {
-                // Linear between the sample above (c_prev < ½) and this one.
-                let above = (y + step).min(hi);
-                let f = if c > c_prev {
-                    (0.5 - c_prev) / (c - c_prev)
-                } else {
-                    1.0
-                };
-                return above - f * (above - y) - lo;
-            }
-            c_prev = c;
-            y -= step;
+        let mut y = lo + 0.5 * self.spacing;
+        let mut c_prev = self.fraction(s, bins, Vec3::new(at.x, y, at.z));
+        if c_prev < 0.5 {
+            return 0.0;
         }
-        0.0
+        while y < hi {
+            let yn = (y + step).min(hi);
+            let c = self.fraction(s, bins, Vec3::new(at.x, yn, at.z));
+            if c < 0.5 {
+                // Linear between the sample below (c_prev ≥ ½) and this one.
+                let f = (c_prev - 0.5) / (c_prev - c);
+                return y + f * (yn - y) - lo;
+            }
+            (y, c_prev) = (yn, c);
+        }
+        hi - lo
     }
 
     /// The Shepard-interpolated velocity at q; 0 when dry.

@@ -30,6 +30,11 @@ pub const PRESETS: &[Preset] = &[
         toml: include_str!("../../scenes/double-dam-break.toml"),
     },
     Preset {
+        name: "lobovsky",
+        description: "Lobovsky et al. 2014 in the full 0.15 m wide tank, with their pressure sensors and height gauges as probes",
+        toml: include_str!("../../scenes/lobovsky.toml"),
+    },
+    Preset {
         name: "drop",
         description: "a cube of water falling into a shallow pool",
         toml: include_str!("../../scenes/drop.toml"),
