@@ -22,6 +22,7 @@ pub mod scene;
 pub mod simulation;
 pub mod solver;
 pub mod sweep;
+pub mod validate;
 
 pub use error::{Error, Result};
 pub use params::Params;

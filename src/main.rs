@@ -34,6 +34,32 @@ enum Command {
     Bench(BenchArgs),
     /// Local (WCSPH) against global (IISPH) pressure: a grid of runs, speed against error.
     Sweep(SweepArgs),
+    /// Run a validation case and compare it with the experiment (validation.csv, .md, .png).
+    Validate(ValidateArgs),
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum Case {
+    /// Lobovsky et al. 2014, H = 0.3 m: water levels H1–H4, pressure at 3 and 15 mm.
+    Lobovsky,
+}
+
+#[derive(clap::Args)]
+struct ValidateArgs {
+    /// The case.
+    #[arg(value_enum)]
+    case: Case,
+    /// Output folder (default: out/validate-<case>); the run goes into its `run/`.
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Replace an earlier validation in a non-empty output folder.
+    #[arg(long)]
+    overwrite: bool,
+    /// Particle radius (m), overriding the preset's 5 mm (10 mm runs in seconds).
+    #[arg(long)]
+    particle_radius: Option<f64>,
+    #[arg(long, value_enum, default_value = "cpu")]
+    backend: BackendArg,
 }
 
 #[derive(clap::Args)]
@@ -159,6 +185,7 @@ fn main() -> ExitCode {
         },
         Command::Bench(args) => bench(args),
         Command::Sweep(args) => sweep(args),
+        Command::Validate(args) => validate(args),
         Command::Scenes => {
             for p in PRESETS {
                 println!("{:<18} {}", p.name, p.description);
@@ -181,6 +208,59 @@ fn backend_of(b: BackendArg) -> Backend {
         BackendArg::Gpu => Backend::Gpu,
         BackendArg::Auto => Backend::Auto,
     }
+}
+
+fn validate(args: ValidateArgs) -> wgsph::Result<()> {
+    let Case::Lobovsky = args.case;
+    let mut scene = Scene::load("lobovsky")?;
+    if let Some(r) = args.particle_radius {
+        scene.physics.particle_radius = r;
+    }
+    scene.validate("lobovsky (with command-line overrides)")?;
+    let out = args
+        .out
+        .unwrap_or_else(|| PathBuf::from("out").join("validate-lobovsky"));
+    let root = RunFolder::create(&out, args.overwrite)?;
+    let folder = RunFolder::create(&root.root.join("run"), false)?;
+    let r = scene.physics.particle_radius;
+    let mut sim = Simulation::new(scene, backend_of(args.backend))?;
+    eprintln!(
+        "wgsph: validating against Lobovsky et al. 2014: {} fluid particles, r = {r} m, to t = {} s",
+        sim.solver.fluid_count(),
+        sim.scene.time.end
+    );
+    let summary = sim.run(Some(&folder), &mut |_| {})?;
+    let probes = folder.root.join("probes.csv");
+    let text = std::fs::read_to_string(&probes).map_err(|e| wgsph::Error::Output {
+        path: probes.clone(),
+        message: e.to_string(),
+    })?;
+    let (rows, traces) = wgsph::validate::compare(&text)?;
+    let note = format!(
+        "`wgsph validate lobovsky` at r = {r} m on the {} path: {} fluid particles, {} steps, {:.1} wall seconds.",
+        summary.backend, summary.fluid_particles, summary.steps, summary.wall_seconds
+    );
+    wgsph::validate::write(&root.root, &rows, &traces, &note)?;
+    for row in &rows {
+        println!(
+            "{:<3} {:<60} simulation {:>8.4}  experiment {:>8.4}  difference {:+.4}{}",
+            row.probe,
+            row.metric,
+            row.simulation,
+            row.experiment,
+            row.difference,
+            match row.passes() {
+                Some(true) => "  pass",
+                Some(false) => "  FAIL",
+                None => "",
+            }
+        );
+    }
+    eprintln!(
+        "validation.csv, validation.md and validation.png are in {}",
+        root.root.display()
+    );
+    Ok(())
 }
 
 fn sweep(args: SweepArgs) -> wgsph::Result<()> {

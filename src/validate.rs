@@ -1,0 +1,281 @@
+//! `wgsph validate lobovsky`: the `lobovsky` preset's probes against Lobovsky et al. 2014
+//! (H = 0.3 m; `tests/data/lobovsky2014_H300_*.csv`, provenance in their headers), in
+//! T = t √(g/H): the water levels at H1–H4 (mean absolute difference over T ≤ 7, bound 0.05 H
+//! at H1–H3) and the pressure at the end wall's 3 and 15 mm sensors (the first impact, p first
+//! above 0.2 ρ0 g H, bound 5 % in T; the mean over T ∈ [peak + 0.5, peak + 2.5] after the
+//! experiment's peak, bound 20 %). Writes `validation.csv`, `validation.md` and
+//! `validation.png`.
+
+use std::path::Path;
+
+use crate::error::{Error, Result};
+
+const H: f64 = 0.3;
+const G: f64 = 9.81;
+const WATER_LEVELS: &str = include_str!("../tests/data/lobovsky2014_H300_water_levels.csv");
+const PRESSURES: &str = include_str!("../tests/data/lobovsky2014_H300_pressure_peak_event5.csv");
+
+/// One compared quantity.
+#[derive(Clone, Debug)]
+pub struct Row {
+    /// The gauge or sensor.
+    pub probe: String,
+    pub metric: String,
+    pub simulation: f64,
+    pub experiment: f64,
+    /// The compared difference (absolute for levels, relative for pressure) and its bound.
+    pub difference: f64,
+    pub bound: Option<f64>,
+}
+
+impl Row {
+    pub fn passes(&self) -> Option<bool> {
+        self.bound.map(|b| self.difference.abs() <= b)
+    }
+}
+
+/// A simulated and an experimental trace of one probe, in T and in units of H or ρ0 g H.
+pub struct Trace {
+    pub probe: String,
+    pub simulation: Vec<(f64, f64)>,
+    pub experiment: Vec<(f64, f64)>,
+}
+
+fn read_csv(text: &str) -> (Vec<String>, Vec<Vec<f64>>) {
+    let mut lines = text.lines().filter(|l| !l.starts_with('#'));
+    let header = lines
+        .next()
+        .unwrap_or_default()
+        .split(',')
+        .map(String::from)
+        .collect();
+    let rows = lines
+        .filter(|l| !l.is_empty())
+        .filter_map(|l| l.split(',').map(|v| v.trim().parse().ok()).collect())
+        .collect();
+    (header, rows)
+}
+
+fn interp(curve: &[(f64, f64)], t: f64) -> f64 {
+    let k = curve.partition_point(|p| p.0 < t).clamp(1, curve.len() - 1);
+    let (a, b) = (curve[k - 1], curve[k]);
+    a.1 + (b.1 - a.1) * (t - a.0) / (b.0 - a.0)
+}
+
+/// Compares a `lobovsky` run's `probes.csv` text with the experiment.
+pub fn compare(probes_csv: &str) -> Result<(Vec<Row>, Vec<Trace>)> {
+    let (sh, sim) = read_csv(probes_csv);
+    let col = |name: &str| {
+        sh.iter()
+            .position(|h| h == name)
+            .ok_or_else(|| Error::Output {
+                path: "probes.csv".into(),
+                message: format!("no column {name}: is this a run of the lobovsky preset?"),
+            })
+    };
+    if sim.len() < 2 {
+        return Err(Error::Output {
+            path: "probes.csv".into(),
+            message: "fewer than two rows: the run is too short to compare".into(),
+        });
+    }
+    let scale = (G / H).sqrt();
+    let trace = |c: usize, unit: f64| -> Vec<(f64, f64)> {
+        sim.iter().map(|r| (r[0] * scale, r[c] / unit)).collect()
+    };
+    let (mut rows, mut traces) = (Vec::new(), Vec::new());
+    let (eh, exp) = read_csv(WATER_LEVELS);
+    for (k, gauge) in ["H1", "H2", "H3", "H4"].into_iter().enumerate() {
+        let cols: Vec<usize> = (0..eh.len())
+            .filter(|&c| eh[c].starts_with(&format!("{gauge}_")))
+            .collect();
+        let e: Vec<(f64, f64)> = exp
+            .iter()
+            .map(|r| {
+                (
+                    r[0],
+                    cols.iter().map(|&c| r[c]).sum::<f64>() / cols.len() as f64,
+                )
+            })
+            .collect();
+        let s = trace(col(gauge)?, H);
+        let t_end = s.last().map_or(0.0, |p| p.0).min(7.0);
+        let d: Vec<f64> = e
+            .iter()
+            .filter(|p| p.0 <= t_end)
+            .map(|p| (interp(&s, p.0) - p.1).abs())
+            .collect();
+        let mean = d.iter().sum::<f64>() / d.len().max(1) as f64;
+        let se: Vec<f64> = e
+            .iter()
+            .filter(|p| p.0 <= t_end)
+            .map(|p| interp(&s, p.0))
+            .collect();
+        rows.push(Row {
+            probe: gauge.into(),
+            metric: format!("mean h/H over T ≤ {t_end:.1} (difference: mean absolute Δh/H)"),
+            simulation: se.iter().sum::<f64>() / se.len().max(1) as f64,
+            experiment: e.iter().filter(|p| p.0 <= t_end).map(|p| p.1).sum::<f64>()
+                / d.len().max(1) as f64,
+            difference: mean,
+            bound: (k < 3).then_some(0.05),
+        });
+        traces.push(Trace {
+            probe: gauge.into(),
+            simulation: s,
+            experiment: e,
+        });
+    }
+    let (_, pe) = read_csv(PRESSURES);
+    for (probe, c) in [("P1", 1), ("P2", 2)] {
+        let e: Vec<(f64, f64)> = pe.iter().map(|r| (r[0], r[c])).collect();
+        let s = trace(col(probe)?, 1000.0 * G * H);
+        let arrival = |v: &[(f64, f64)]| v.iter().find(|p| p.1 > 0.2).map(|p| p.0);
+        let (ae, asim) = (
+            arrival(&e).unwrap_or(f64::NAN),
+            arrival(&s).unwrap_or(f64::NAN),
+        );
+        rows.push(Row {
+            probe: probe.into(),
+            metric: "first impact T (p > 0.2 ρ0 g H; difference relative)".into(),
+            simulation: asim,
+            experiment: ae,
+            difference: asim / ae - 1.0,
+            bound: Some(0.05),
+        });
+        let peak = e
+            .iter()
+            .copied()
+            .fold((0.0, f64::MIN), |a, p| if p.1 > a.1 { p } else { a })
+            .0;
+        let mean = |v: &[(f64, f64)]| {
+            let w: Vec<f64> = v
+                .iter()
+                .filter(|p| p.0 >= peak + 0.5 && p.0 <= peak + 2.5)
+                .map(|p| p.1)
+                .collect();
+            w.iter().sum::<f64>() / w.len().max(1) as f64
+        };
+        let (me, ms) = (mean(&e), mean(&s));
+        rows.push(Row {
+            probe: probe.into(),
+            metric: format!(
+                "mean p/(ρ0 g H) over T ∈ [{:.2}, {:.2}] (difference relative)",
+                peak + 0.5,
+                peak + 2.5
+            ),
+            simulation: ms,
+            experiment: me,
+            difference: ms / me - 1.0,
+            bound: (probe == "P1").then_some(0.2),
+        });
+        traces.push(Trace {
+            probe: probe.into(),
+            simulation: s,
+            experiment: e,
+        });
+    }
+    Ok((rows, traces))
+}
+
+/// Writes `validation.csv`, `validation.md` and `validation.png` into `dir`.
+pub fn write(dir: &Path, rows: &[Row], traces: &[Trace], note: &str) -> Result<()> {
+    let io = |p: &Path, e: std::io::Error| Error::Output {
+        path: p.to_path_buf(),
+        message: e.to_string(),
+    };
+    let verdict = |r: &Row| match r.passes() {
+        Some(true) => "pass",
+        Some(false) => "FAIL",
+        None => "reported",
+    };
+    let mut csv = String::from("probe,metric,simulation,experiment,difference,bound,verdict\n");
+    let mut md = format!(
+        "# Lobovsky et al. 2014 (H = 0.3 m) against the `lobovsky` preset\n\n{note}\n\n| probe | metric | simulation | experiment | difference | bound | verdict |\n|---|---|---:|---:|---:|---:|---|\n"
+    );
+    for r in rows {
+        let b = r.bound.map_or(String::new(), |b| format!("{b}"));
+        csv.push_str(&format!(
+            "{},\"{}\",{},{},{},{},{}\n",
+            r.probe,
+            r.metric,
+            r.simulation,
+            r.experiment,
+            r.difference,
+            b,
+            verdict(r)
+        ));
+        md.push_str(&format!(
+            "| {} | {} | {:.4} | {:.4} | {:+.4} | {} | {} |\n",
+            r.probe,
+            r.metric,
+            r.simulation,
+            r.experiment,
+            r.difference,
+            b,
+            verdict(r)
+        ));
+    }
+    let p = dir.join("validation.csv");
+    std::fs::write(&p, csv).map_err(|e| io(&p, e))?;
+    let p = dir.join("validation.md");
+    std::fs::write(&p, md).map_err(|e| io(&p, e))?;
+    plot(&dir.join("validation.png"), traces)
+}
+
+fn plot(path: &Path, traces: &[Trace]) -> Result<()> {
+    use plotters::prelude::*;
+    let (w, h) = (1500u32, 900u32);
+    crate::export::png::register_font();
+    let mut rgb = vec![255u8; (w * h * 3) as usize];
+    let draw = |rgb: &mut [u8]| -> std::result::Result<(), Box<dyn std::error::Error>> {
+        let root = BitMapBackend::with_buffer(rgb, (w, h)).into_drawing_area();
+        root.fill(&WHITE)?;
+        let panels = root.split_evenly((2, 3));
+        for (panel, t) in panels.iter().zip(traces) {
+            let unit = if t.probe.starts_with('H') {
+                "h/H"
+            } else {
+                "p/(ρ0 g H)"
+            };
+            let hi = t
+                .simulation
+                .iter()
+                .chain(&t.experiment)
+                .filter(|p| p.0 <= 7.0)
+                .map(|p| p.1)
+                .fold(0.1f64, f64::max)
+                * 1.05;
+            let mut chart = ChartBuilder::on(panel)
+                .caption(format!("{} ({unit})", t.probe), ("sans-serif", 18))
+                .margin(10)
+                .x_label_area_size(30)
+                .y_label_area_size(50)
+                .build_cartesian_2d(0.0..7.0, 0.0..hi)?;
+            chart.configure_mesh().x_desc("T = t √(g/H)").draw()?;
+            chart
+                .draw_series(LineSeries::new(t.experiment.iter().copied(), BLACK))?
+                .label("experiment")
+                .legend(|(x, y)| PathElement::new([(x, y), (x + 20, y)], BLACK));
+            chart
+                .draw_series(LineSeries::new(
+                    t.simulation.iter().copied().filter(|p| p.0 <= 7.0),
+                    BLUE,
+                ))?
+                .label("wgsph")
+                .legend(|(x, y)| PathElement::new([(x, y), (x + 20, y)], BLUE));
+            chart
+                .configure_series_labels()
+                .background_style(WHITE.mix(0.8))
+                .border_style(BLACK)
+                .draw()?;
+        }
+        root.present()?;
+        Ok(())
+    };
+    draw(&mut rgb).map_err(|e| Error::Output {
+        path: path.to_path_buf(),
+        message: format!("could not draw the validation: {e}"),
+    })?;
+    crate::export::png::write(path, &rgb, w, h)
+}
