@@ -456,29 +456,8 @@ fn wall_contact_matches_the_cpu() {
 /// block thrown at 3 m/s, 100 steps of 2 ms.
 #[test]
 fn obstacle_contact_matches_the_cpu() {
-    let text = r#"
-name = "obstacle-impact"
-[domain]
-min = [0.0, 0.0, 0.0]
-max = [0.5, 0.3, 0.04]
-[[fluid]]
-min = [0.05, 0.04, 0.0]
-max = [0.15, 0.16, 0.04]
-velocity = [3.0, 0.5, 0.0]
-[[obstacle]]
-min = [0.25, 0.06, 0.0]
-max = [0.32, 0.12, 0.04]
-[physics]
-particle_radius = 0.005
-[time]
-end = 1.0
-dt = 0.002
-"#;
-    let bounds = (
-        glam::Vec3::new(0.25, 0.06, 0.0),
-        glam::Vec3::new(0.32, 0.12, 0.04),
-    );
-    contact_matches_the_cpu(text, "obstacle impact", 100, Some(bounds));
+    let (text, lo, hi) = common::obstacle_impact_scene("end = 1.0\ndt = 0.002");
+    contact_matches_the_cpu(&text, "obstacle impact", 100, Some((lo, hi)));
 }
 
 /// The contact on both paths for the scene `text`: the same contacts in the same steps and the

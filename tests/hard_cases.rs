@@ -619,27 +619,9 @@ fn still_water_does_not_drift_leak_or_creep_for_ten_thousand_steps() {
 /// face, its top and bottom faces and its edges), and falls onto it: no particle is ever
 /// inside the obstacle's box, on the CPU and the GPU path, and nothing is put back.
 fn obstacle_impact(gpu: bool) -> Option<(u32, u32, f64, usize)> {
-    let sc = scene(
-        r#"
-name = "obstacle-impact"
-[domain]
-min = [0.0, 0.0, 0.0]
-max = [0.5, 0.3, 0.04]
-[[fluid]]
-min = [0.05, 0.04, 0.0]
-max = [0.15, 0.16, 0.04]
-velocity = [3.0, 0.5, 0.0]
-[[obstacle]]
-min = [0.25, 0.06, 0.0]
-max = [0.32, 0.12, 0.04]
-[physics]
-particle_radius = 0.005
-[time]
-end = 0.25
-"#,
-    );
+    let (text, lo, hi) = common::obstacle_impact_scene("end = 0.25");
+    let sc = scene(&text);
     let (mut s, params) = solver(&sc, gpu)?;
-    let (lo, hi) = (Vec3::new(0.25, 0.06, 0.0), Vec3::new(0.32, 0.12, 0.04));
     let (mut escaped, mut contacts, mut overshoot, mut inside_max) = (0u32, 0u32, 0.0f64, 0usize);
     while s.time() < sc.time.end - 1e-9 {
         let st = s.step(sc.time.end - s.time()).expect("no NaN");

@@ -190,3 +190,32 @@ formats = ["ply", "vtk", "png"]
 width = 320
 height = 180
 "#;
+
+/// A block thrown at 3 m/s at an obstacle that stands off the floor (so the fluid meets its
+/// face, its top and bottom faces and its edges), 1,200 particles at r = 5 mm, with `time` as
+/// the `[time]` section's body; and the obstacle's box.
+pub fn obstacle_impact_scene(time: &str) -> (String, glam::Vec3, glam::Vec3) {
+    (
+        format!(
+            r#"
+name = "obstacle-impact"
+[domain]
+min = [0.0, 0.0, 0.0]
+max = [0.5, 0.3, 0.04]
+[[fluid]]
+min = [0.05, 0.04, 0.0]
+max = [0.15, 0.16, 0.04]
+velocity = [3.0, 0.5, 0.0]
+[[obstacle]]
+min = [0.25, 0.06, 0.0]
+max = [0.32, 0.12, 0.04]
+[physics]
+particle_radius = 0.005
+[time]
+{time}
+"#
+        ),
+        glam::Vec3::new(0.25, 0.06, 0.0),
+        glam::Vec3::new(0.32, 0.12, 0.04),
+    )
+}
