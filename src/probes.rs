@@ -119,18 +119,11 @@ impl ProbeSet {
 
     /// The CSV header: `time`, then one column per probe, vectors as NAME_x, NAME_y, NAME_z.
     pub fn header(&self) -> String {
-        let mut cols = vec!["time".to_string()];
-        for (p, kind) in &self.probes {
-            match kind {
-                ProbeKind::Pressure | ProbeKind::Height => cols.push(p.name.clone()),
-                ProbeKind::Velocity | ProbeKind::Force => {
-                    for c in ["x", "y", "z"] {
-                        cols.push(format!("{}_{c}", p.name));
-                    }
-                }
-            }
-        }
-        cols.join(",")
+        let names = self.columns().into_iter().map(|(name, _)| name);
+        std::iter::once("time".to_string())
+            .chain(names)
+            .collect::<Vec<_>>()
+            .join(",")
     }
 
     /// Every probe's value(s) for the state `s`, in header order (after `time`).

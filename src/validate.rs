@@ -100,24 +100,20 @@ pub fn compare(probes_csv: &str) -> Result<(Vec<Row>, Vec<Trace>)> {
             .collect();
         let s = trace(col(gauge)?, H);
         let t_end = s.last().map_or(0.0, |p| p.0).min(7.0);
-        let d: Vec<f64> = e
+        // (simulated, experimental) level at each experimental sample up to t_end.
+        let pairs: Vec<(f64, f64)> = e
             .iter()
             .filter(|p| p.0 <= t_end)
-            .map(|p| (interp(&s, p.0) - p.1).abs())
+            .map(|p| (interp(&s, p.0), p.1))
             .collect();
-        let mean = d.iter().sum::<f64>() / d.len().max(1) as f64;
-        let se: Vec<f64> = e
-            .iter()
-            .filter(|p| p.0 <= t_end)
-            .map(|p| interp(&s, p.0))
-            .collect();
+        let n = pairs.len().max(1) as f64;
+        let mean = |f: &dyn Fn(&(f64, f64)) -> f64| pairs.iter().map(f).sum::<f64>() / n;
         rows.push(Row {
             probe: gauge.into(),
             metric: format!("mean h/H over T ≤ {t_end:.1} (difference: mean absolute Δh/H)"),
-            simulation: se.iter().sum::<f64>() / se.len().max(1) as f64,
-            experiment: e.iter().filter(|p| p.0 <= t_end).map(|p| p.1).sum::<f64>()
-                / d.len().max(1) as f64,
-            difference: mean,
+            simulation: mean(&|p| p.0),
+            experiment: mean(&|p| p.1),
+            difference: mean(&|p| (p.0 - p.1).abs()),
             bound: (k < 3).then_some(0.05),
         });
         traces.push(Trace {

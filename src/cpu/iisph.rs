@@ -102,9 +102,10 @@ pub const ISOLATED_DIAGONAL: f32 = 1e-4;
 pub const MAX_RETRIES: u32 = 10;
 
 pub use super::jacobi::{
-    fluid_depth, fluid_height, height_offsets, solve_bounds, up_range, SolveBounds,
-    FIRST_SOLVE_CAP_FACTOR, FIRST_SOLVE_TIGHTENING, LAYERS_PER_ITERATION,
+    fluid_depth, solve_bounds, SolveBounds, FIRST_SOLVE_CAP_FACTOR, FIRST_SOLVE_TIGHTENING,
+    LAYERS_PER_ITERATION,
 };
+pub use super::reduce::{fluid_height, height_offsets, up_range};
 pub use super::source::density_term;
 
 impl CpuIisph {

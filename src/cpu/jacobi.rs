@@ -43,7 +43,7 @@ pub fn solve_bounds(params: &Params, steps: u64, depth: f32) -> SolveBounds {
     } else {
         (params.max_density_error, params.max_iterations)
     };
-    let by_depth = (depth / LAYERS_PER_ITERATION).round().min(cap as f32) as u32;
+    let by_depth = (depth / LAYERS_PER_ITERATION).round() as u32;
     SolveBounds {
         eta,
         min: params.min_iterations.max(by_depth).min(cap),
@@ -64,39 +64,6 @@ pub fn fluid_depth(params: &Params, pressure_mean: f32, height: f32) -> f32 {
     } else {
         0.0
     }
-}
-
-/// The upward direction −ĝ (zero without gravity) and the lowest and highest the domain
-/// reaches along it. Both paths reduce each particle's height u = x·up as the two
-/// non-negative offsets u − lo and hi − u (maxima; the GPU's `atomicMax` on their bits), and
-/// `fluid_height` turns the two maxima into the fluid's height.
-pub fn up_range(params: &Params) -> (glam::Vec3, f32, f32) {
-    let g = params.gravity();
-    let up = if g.length() > 0.0 {
-        -g / g.length()
-    } else {
-        glam::Vec3::ZERO
-    };
-    let (a, b) = (
-        params.domain_min.truncate() * up,
-        params.domain_max.truncate() * up,
-    );
-    let (lo, hi) = (a.min(b), a.max(b));
-    (up, lo.x + lo.y + lo.z, hi.x + hi.y + hi.z)
-}
-
-/// One particle's height offsets (u − lo, hi − u), clamped at 0, as both paths compute them.
-#[inline]
-pub fn height_offsets(x: glam::Vec3, up: glam::Vec3, lo: f32, hi: f32) -> (f32, f32) {
-    let u = x.x * up.x + x.y * up.y + x.z * up.z;
-    ((u - lo).max(0.0), (hi - u).max(0.0))
-}
-
-/// The fluid's height along gravity from the largest offsets `top` = max (u − lo) and
-/// `bottom` = max (hi − u): max u − min u.
-pub fn fluid_height(params: &Params, top: f32, bottom: f32) -> f32 {
-    let (_, lo, hi) = up_range(params);
-    (top + bottom - (hi - lo)).max(0.0)
 }
 
 /// Layers of depth per iteration of the fewest a solve takes (`solve_bounds`).

@@ -44,6 +44,39 @@ pub(super) fn density_error(
     combine_errors(partial, n)
 }
 
+/// The upward direction −ĝ (zero without gravity) and the lowest and highest the domain
+/// reaches along it. Both paths reduce each particle's height u = x·up as the two
+/// non-negative offsets u − lo and hi − u (maxima; the GPU's `atomicMax` on their bits), and
+/// `fluid_height` turns the two maxima into the fluid's height.
+pub fn up_range(params: &crate::params::Params) -> (glam::Vec3, f32, f32) {
+    let g = params.gravity();
+    let up = if g.length() > 0.0 {
+        -g / g.length()
+    } else {
+        glam::Vec3::ZERO
+    };
+    let (a, b) = (
+        params.domain_min.truncate() * up,
+        params.domain_max.truncate() * up,
+    );
+    let (lo, hi) = (a.min(b), a.max(b));
+    (up, lo.x + lo.y + lo.z, hi.x + hi.y + hi.z)
+}
+
+/// One particle's height offsets (u − lo, hi − u), clamped at 0, as both paths compute them.
+#[inline]
+pub fn height_offsets(x: glam::Vec3, up: glam::Vec3, lo: f32, hi: f32) -> (f32, f32) {
+    let u = x.x * up.x + x.y * up.y + x.z * up.z;
+    ((u - lo).max(0.0), (hi - u).max(0.0))
+}
+
+/// The fluid's height along gravity from the largest offsets `top` = max (u − lo) and
+/// `bottom` = max (hi − u): max u − min u.
+pub fn fluid_height(params: &crate::params::Params, top: f32, bottom: f32) -> f32 {
+    let (_, lo, hi) = up_range(params);
+    (top + bottom - (hi - lo)).max(0.0)
+}
+
 impl CpuIisph {
     /// The mean pressure p̄ (for the pressure time-step limit), summed in fixed chunks (in the
     /// error sums' scratch, which no solve is using).
@@ -60,16 +93,16 @@ impl CpuIisph {
         (sum / n as f64) as f32
     }
 
-    /// The fluid's height along gravity (`jacobi::fluid_height`, from the same offsets the
-    /// GPU reduces).
+    /// The fluid's height along gravity (`fluid_height`, from the same offsets the GPU
+    /// reduces).
     pub(super) fn fluid_height(&self) -> f32 {
-        let (up, lo, hi) = super::jacobi::up_range(&self.params);
+        let (up, lo, hi) = up_range(&self.params);
         let (top, bottom) = self
             .x
             .par_iter()
-            .map(|&x| super::jacobi::height_offsets(x, up, lo, hi))
+            .map(|&x| height_offsets(x, up, lo, hi))
             .reduce(|| (0.0, 0.0), |a, b| (a.0.max(b.0), a.1.max(b.1)));
-        super::jacobi::fluid_height(&self.params, top, bottom)
+        fluid_height(&self.params, top, bottom)
     }
 }
 

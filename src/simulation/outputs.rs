@@ -118,8 +118,8 @@ impl Outputs {
     }
 }
 
-/// The k of the first probe time k · probe_dt after `time` (probes sample at the first step
-/// that reaches it; every step with probe_dt = 0).
+/// The first probe time k · probe_dt after `time` (probes sample at the first step that
+/// reaches it); `time` itself with probe_dt = 0 (every step).
 pub(super) fn next_probe_time(time: f64, probe_dt: f64) -> f64 {
     if probe_dt > 0.0 {
         ((time + super::TIME_TOLERANCE) / probe_dt).floor() * probe_dt + probe_dt
