@@ -44,10 +44,11 @@ fn boundary_weights(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgrou
     list_wf[s] = select(LIST_OVERFLOW, nf, nf <= LIST_WF);
     b_sums[s] = vec2<f32>(weight, hydro);
     // p_b stays 0 for a sample without fluid around it.
-    b_p[s] = 0.0;
+    b_xp[s] = vec4<f32>(xb, 0.0);
 }
 
-// p_b = max(0, [Σ_f p_f W_bf + Σ_f ρ_f g·(x_b − x_f) W_bf] / Σ_f W_bf) for samples near fluid.
+// p_b = max(0, [Σ_f p_f W_bf + Σ_f ρ_f g·(x_b − x_f) W_bf] / Σ_f W_bf) for samples near fluid,
+// into b_xp beside x_b.
 fn update_boundary_pressure(s: u32) {
     let sums = b_sums[s];
     if sums.x <= 0.0 { return; }
@@ -74,7 +75,7 @@ fn update_boundary_pressure(s: u32) {
             }
         }
     }
-    b_p[s] = max(sum / sums.x, 0.0);
+    b_xp[s] = vec4<f32>(xb, max(sum / sums.x, 0.0));
 }
 
 @compute @workgroup_size(WG)

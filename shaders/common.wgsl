@@ -29,7 +29,7 @@ struct Params {
     stiffness: f32,
     sound_speed: f32,
     boundary_psi: f32,        // Ψ_b of the wall samples (kg)
-    kernel_shape: u32,        // 0 cubic spline, 1 Wendland C2
+    kernel_shape: u32,        // 0 cubic spline, 1 Wendland C2 (the passes read KERNEL_SHAPE)
 }
 
 // What changes from step to step (written by the host before a submission).
@@ -106,8 +106,12 @@ struct Kernel {
     wendland: bool,
 }
 
+// The kernel's shape as a pipeline constant (`Params::kernel_shape`, 0 cubic spline, 1 Wendland
+// C2), so each pass compiles only its own kernel's branch.
+override KERNEL_SHAPE: u32 = 1u;
+
 fn kernel_of(p: Params) -> Kernel {
-    return Kernel(p.support_radius, p.kernel_k, p.kernel_l, p.kernel_shape == 1u);
+    return Kernel(p.support_radius, p.kernel_k, p.kernel_l, KERNEL_SHAPE == 1u);
 }
 
 // W(r), support h: the cubic spline or Wendland C2 (the twin of `Kernel::w`).

@@ -12,24 +12,34 @@ fn warm_start(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nw
               @builtin(local_invocation_id) lid: vec3<u32>) {
     let i = invocation(wid, nwg, lid, WG);
     if i >= params.fluid_count { return; }
-    p[i] = p[i] * params.warm_start;
+    let p_i = p[i] * params.warm_start;
+    p[i] = p_i;
+    store_x_pi(i, x[i].xyz, p_i);
+}
+
+// (x_i, p_i/ρ_i²) for the a^p of i's neighbours, after every change of p_i within a solve.
+fn store_x_pi(i: u32, xi: vec3<f32>, p_i: f32) {
+    let rho_i = rho[i];
+    x_pi[i] = vec4<f32>(xi, p_i / (rho_i * rho_i));
 }
 
 // The pair terms, one function each, so the list and the walk add the very same values.
-// m (p_i/ρ_i² + p_k/ρ_k²) ∇W_ik for fluid neighbour k (pi = p_i/ρ_i²).
+// m (p_i/ρ_i² + p_k/ρ_k²) ∇W_ik for fluid neighbour k (pi = p_i/ρ_i²), with x_k and
+// p_k/ρ_k² from one load of x_pi.
 fn fluid_push(kn: Kernel, xi: vec3<f32>, pi: f32, k: u32) -> vec3<f32> {
-    let d = xi - x[k].xyz;
+    let xk = x_pi[k];
+    let d = xi - xk.xyz;
     let gw = d * kernel_grad_factor(kn, sqrt(dot(d, d)));
-    let rho_k = rho[k];
-    return params.particle_mass * (pi + p[k] / (rho_k * rho_k)) * gw;
+    return params.particle_mass * (pi + xk.w) * gw;
 }
 
 // Ψ (p_i/ρ_i² + p_b/ρ0²) ∇W_ib for wall neighbour b.
 fn wall_push(kn: Kernel, xi: vec3<f32>, pi: f32, b: u32) -> vec3<f32> {
     let inv_rho0_2 = 1.0 / (params.rest_density * params.rest_density);
-    let d = xi - b_x[b].xyz;
+    let xb = b_xp[b];
+    let d = xi - xb.xyz;
     let gw = d * kernel_grad_factor(kn, sqrt(dot(d, d)));
-    return params.boundary_psi * (pi + b_p[b] * inv_rho0_2) * gw;
+    return params.boundary_psi * (pi + xb.w * inv_rho0_2) * gw;
 }
 
 // m a^p_k·∇W_ik for fluid neighbour k.
@@ -134,6 +144,7 @@ fn jacobi(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: v
             after = max(before + params.omega * residual / coeff.y, 0.0);
         }
         p[i] = after;
+        store_x_pi(i, xi, after);
         let rho0 = params.rest_density;
         if params.error_measure == 0u {
             e = -residual / rho0;
@@ -182,5 +193,7 @@ fn state_equation(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups
                   @builtin(local_invocation_id) lid: vec3<u32>) {
     let i = invocation(wid, nwg, lid, WG);
     if i >= params.fluid_count { return; }
-    p[i] = eos(params, rho[i]);
+    let p_i = eos(params, rho[i]);
+    p[i] = p_i;
+    store_x_pi(i, x[i].xyz, p_i);
 }

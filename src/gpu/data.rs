@@ -89,6 +89,7 @@ buffers!(
     grad_sum,
     source_diag,
     a_p,
+    x_pi,
     partials,
     cell_count,
     scan,
@@ -98,7 +99,7 @@ buffers!(
     obstacles,
     sdf,
     b_sums,
-    b_p,
+    b_xp,
     list_ff,
     list_fw,
     list_wf,
@@ -137,6 +138,9 @@ pub(crate) fn wgsl_type(name: &str) -> Option<&'static str> {
         // (s_i, a_ii).
         "source_diag" => "array<vec2<f32>>",
         "a_p" => "array<vec4<f32>>",
+        // (x_i, p_i/ρ_i²) during a solve, written wherever p is: what a^p reads of a fluid
+        // neighbour in one load.
+        "x_pi" => "array<vec4<f32>>",
         // Per-workgroup (sum, max) of a reduction.
         "partials" => "array<vec2<f32>>",
         "cell_count" => "array<atomic<u32>>",
@@ -145,14 +149,15 @@ pub(crate) fn wgsl_type(name: &str) -> Option<&'static str> {
         // Sorted slot → index in the previous order.
         "order" => "array<u32>",
         // Boundary samples sorted in their own grid (static) and its cell starts; per sample
-        // (Σ_f W_bf, Σ_f ρ_f g·(x_b − x_f) W_bf), constant within a step, and p_b.
+        // (Σ_f W_bf, Σ_f ρ_f g·(x_b − x_f) W_bf), constant within a step, and (x_b, p_b): what
+        // a^p reads of a wall neighbour in one load.
         "b_x" => "array<vec4<f32>>",
         "obstacles" => "array<vec4<f32>>",
         // The mesh obstacles' distance fields, a header and the values (`obstacles.wgsl`).
         "sdf" => "array<u32>",
         "b_start" => "array<u32>",
         "b_sums" => "array<vec2<f32>>",
-        "b_p" => "array<f32>",
+        "b_xp" => "array<vec4<f32>>",
         "info" => "array<atomic<u32>>",
         // This step's neighbour lists: fluid → fluid, fluid → wall, wall → fluid (row 0 the
         // count, rows 1.. the indices, strided by the item count; see `lists.wgsl`).
@@ -354,6 +359,7 @@ impl GpuData {
             grad_sum: empty("wgsph.grad_sum", VEC4 * n64),
             source_diag: empty("wgsph.source_diag", VEC2 * n64),
             a_p: empty("wgsph.a_p", VEC4 * n64),
+            x_pi: empty("wgsph.x_pi", VEC4 * n64),
             partials: empty("wgsph.partials", VEC2 * n.div_ceil(RED_WG) as u64),
             cell_count: empty("wgsph.cell_count", WORD * cells as u64),
             scan: empty("wgsph.scan", WORD * scan_len),
@@ -366,7 +372,7 @@ impl GpuData {
             ),
             sdf: init("wgsph.sdf", bytemuck::cast_slice(&sdf_words(sampled))),
             b_sums: empty("wgsph.b_sums", VEC2 * nb as u64),
-            b_p: empty("wgsph.b_p", WORD * nb as u64),
+            b_xp: empty("wgsph.b_xp", VEC4 * nb as u64),
             list_ff: empty("wgsph.list_ff", WORD * cap_ff * n64),
             list_fw: empty("wgsph.list_fw", WORD * cap_fw * n64),
             list_wf: empty("wgsph.list_wf", WORD * cap_wf * nb as u64),

@@ -126,6 +126,7 @@ impl GpuIisph {
             options.list_capacity[k] =
                 list_capacity_within(max, items[k]).min(options.list_capacity[k].min(most[k]));
         }
+        options.kernel_shape = params.kernel_shape;
         let workgroup = options.workgroup;
         let GpuData {
             bufs,

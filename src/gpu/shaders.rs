@@ -151,6 +151,7 @@ impl Family {
             ("LIST_FF", ff as f64),
             ("LIST_FW", fw as f64),
             ("LIST_WF", wf as f64),
+            ("KERNEL_SHAPE", options.kernel_shape as f64),
         ];
         self.entry_points
             .iter()
@@ -256,11 +257,14 @@ pub const STORAGE_BUFFERS: u32 = {
 
 /// The pipeline-overridable constants: the particle passes' workgroup size (`WG`) and the
 /// neighbour lists' capacities (`LIST_FF`, `LIST_FW`, `LIST_WF`, at most the defaults the
-/// buffers are sized for).
+/// buffers are sized for) and the kernel's shape (`KERNEL_SHAPE`, always the solver's own).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct KernelOptions {
     pub workgroup: u32,
     pub list_capacity: [u32; 3],
+    /// `Params::kernel_shape` (`KERNEL_SHAPE`): 0 the cubic spline, 1 Wendland C2. The solver
+    /// sets it from its parameters (`GpuIisph::with_options`).
+    pub kernel_shape: u32,
 }
 
 impl Default for KernelOptions {
@@ -272,6 +276,7 @@ impl Default for KernelOptions {
                 super::data::LIST_FW,
                 super::data::LIST_WF,
             ],
+            kernel_shape: 1,
         }
     }
 }
