@@ -13,7 +13,13 @@
 fn density(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
            @builtin(local_invocation_id) lid: vec3<u32>) {
     let i = invocation(wid, nwg, lid, WG);
-    if i >= params.fluid_count { return; }
+    if i < params.fluid_count { fold_add(0u, density_at(i)); }
+    folds_done();
+    flush_add(lid.x, 0u, INFO_INTERIOR);
+}
+
+// ρ_i, the lists and the moment of particle i; 1 when it is interior.
+fn density_at(i: u32) -> u32 {
     let kn = kernel_of(params);
     let h2 = kn.h * kn.h;
     let xi = x[i].xyz;
@@ -63,12 +69,14 @@ fn density(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: 
     let m = params.particle_mass;
     let rho_i = m * (kn.k + fluid) + params.boundary_psi * boundary;
     var own = 0.0;
+    var interior = 0u;
     if rho_i >= INTERIOR_DENSITY * params.rest_density {
         own = m / params.rest_density * moment / 3.0;
-        atomicAdd(&info[INFO_INTERIOR], 1u);
+        interior = 1u;
     }
     rho[i] = rho_i;
     grad_moment[i] = own;
+    return interior;
 }
 
 // Per workgroup: Σ max(ρ_i/ρ0 − 1, 0) and the largest, into `partials`.

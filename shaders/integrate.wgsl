@@ -15,7 +15,13 @@ fn non_finite3(a: vec3<f32>) -> bool {
 fn integrate(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
              @builtin(local_invocation_id) lid: vec3<u32>) {
     let i = invocation(wid, nwg, lid, WG);
-    if i >= params.fluid_count || !finishing() { return; }
+    if i < params.fluid_count && finishing() { fold_max(0u, bitcast<u32>(integrate_at(i))); }
+    folds_done();
+    flush_max(lid.x, 0u, INFO_NEW_SPEED);
+}
+
+// Integrates particle i; returns |v_new|.
+fn integrate_at(i: u32) -> f32 {
     let dt = step_u.dt;
     let xi = x[i].xyz;
     var vn = v_star[i].xyz + dt * a_p[i].xyz;
@@ -63,13 +69,13 @@ fn integrate(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg
     x_new[i] = vec4<f32>(xn, 0.0);
     p_tmp[i] = p[i];
     id_tmp[i] = id[i];
-    atomicMax(&info[INFO_NEW_SPEED], bitcast<u32>(length(vn)));
     var quantity = 4u;
     if non_finite3(xn) { quantity = 0u; }
     else if non_finite3(vn) { quantity = 1u; }
     else if non_finite(p[i]) { quantity = 2u; }
     else if non_finite(rho[i]) { quantity = 3u; }
     if quantity < 4u { atomicMin(&info[INFO_BAD], (id[i] << 2u) | quantity); }
+    return length(vn);
 }
 
 // Puts particles that left the domain back ½ spacing inside it, removing the velocity

@@ -125,17 +125,23 @@ fn height_offsets(x: vec3<f32>) -> vec2<f32> {
 fn reorder(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
            @builtin(local_invocation_id) lid: vec3<u32>) {
     let k = invocation(wid, nwg, lid, WG);
-    if k >= params.fluid_count { return; }
-    let j = order[k];
-    x[k] = x_new[j];
-    let vk = v_new[j];
-    v[k] = vk;
-    p[k] = p_tmp[j];
-    id[k] = id_tmp[j];
-    atomicMax(&info[INFO_SPEED], bitcast<u32>(length(vk.xyz)));
-    let cfl = length(vk.xyz + step_u.dt * params.gravity.xyz);
-    atomicMax(&info[INFO_CFL_SPEED], bitcast<u32>(cfl));
-    let h = height_offsets(x[k].xyz);
-    atomicMax(&info[INFO_HEIGHT_TOP], bitcast<u32>(h.x));
-    atomicMax(&info[INFO_HEIGHT_BOTTOM], bitcast<u32>(h.y));
+    if k < params.fluid_count {
+        let j = order[k];
+        let xk = x_new[j];
+        x[k] = xk;
+        let vk = v_new[j];
+        v[k] = vk;
+        p[k] = p_tmp[j];
+        id[k] = id_tmp[j];
+        fold_max(0u, bitcast<u32>(length(vk.xyz)));
+        fold_max(1u, bitcast<u32>(length(vk.xyz + step_u.dt * params.gravity.xyz)));
+        let h = height_offsets(xk.xyz);
+        fold_max(2u, bitcast<u32>(h.x));
+        fold_max(3u, bitcast<u32>(h.y));
+    }
+    folds_done();
+    flush_max(lid.x, 0u, INFO_SPEED);
+    flush_max(lid.x, 1u, INFO_CFL_SPEED);
+    flush_max(lid.x, 2u, INFO_HEIGHT_TOP);
+    flush_max(lid.x, 3u, INFO_HEIGHT_BOTTOM);
 }

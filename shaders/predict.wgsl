@@ -41,7 +41,12 @@ fn viscous_wall(kn: Kernel, xi: vec3<f32>, vi: vec3<f32>, b: u32) -> vec3<f32> {
 fn viscosity_rate(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
                   @builtin(local_invocation_id) lid: vec3<u32>) {
     let i = invocation(wid, nwg, lid, WG);
-    if i >= params.fluid_count { return; }
+    if i < params.fluid_count { fold_max(0u, bitcast<u32>(viscosity_rate_at(i))); }
+    folds_done();
+    flush_max(lid.x, 0u, INFO_VISC_RATE);
+}
+
+fn viscosity_rate_at(i: u32) -> f32 {
     let kn = kernel_of(params);
     let h2 = kn.h * kn.h;
     let n = params.fluid_count;
@@ -72,8 +77,7 @@ fn viscosity_rate(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups
             }
         }
     }
-    let d_i = LAPLACIAN_FACTOR * rate;
-    atomicMax(&info[INFO_VISC_RATE], bitcast<u32>(d_i));
+    return LAPLACIAN_FACTOR * rate;
 }
 
 // v* = v (the viscosity substeps and then gravity follow).

@@ -5,20 +5,44 @@
 var<workgroup> red_sum: array<f32, RED_WG>;
 var<workgroup> red_max: array<f32, RED_WG>;
 
-// (Σ sum, max biggest) over the workgroup, returned to every invocation. Call from uniform
-// control flow.
+// Invocations that fold a run of RED_RUN consecutive values each, in the first of two levels.
+const RED_LANES: u32 = 16u;
+const RED_RUN: u32 = RED_WG / RED_LANES;
+
+// (Σ sum, max biggest) over the workgroup, valid in invocation 0 (the only one that uses it).
+// Two levels in a fixed order, so two barriers: RED_LANES invocations each fold a run of
+// RED_RUN consecutive values in order, then invocation 0 folds the runs in order. A binary
+// tree took log2(RED_WG) + 1 barriers, and a barrier is what a CPU driver such as lavapipe pays
+// most for in a reduction (every SIMD chunk of the workgroup suspends and resumes). Call from
+// uniform control flow.
 fn reduce_workgroup(t: u32, sum: f32, biggest: f32) -> vec2<f32> {
     red_sum[t] = sum;
     red_max[t] = biggest;
-    for (var stride = RED_WG / 2u; stride > 0u; stride = stride >> 1u) {
-        workgroupBarrier();
-        if t < stride {
-            red_sum[t] = red_sum[t] + red_sum[t + stride];
-            red_max[t] = max(red_max[t], red_max[t + stride]);
+    workgroupBarrier();
+    if t < RED_LANES {
+        let first = t * RED_RUN;
+        var s = red_sum[first];
+        var m = red_max[first];
+        for (var k = first + 1u; k < first + RED_RUN; k++) {
+            s += red_sum[k];
+            m = max(m, red_max[k]);
         }
+        // Run t's result in slot t · RED_RUN, which only invocation t read.
+        red_sum[first] = s;
+        red_max[first] = m;
     }
     workgroupBarrier();
-    return vec2<f32>(red_sum[0], red_max[0]);
+    var total = vec2<f32>(0.0);
+    if t == 0u {
+        var s = red_sum[0];
+        var m = red_max[0];
+        for (var r = 1u; r < RED_LANES; r++) {
+            s += red_sum[r * RED_RUN];
+            m = max(m, red_max[r * RED_RUN]);
+        }
+        total = vec2<f32>(s, m);
+    }
+    return total;
 }
 
 // Workgroups of a RED_WG-wide dispatch over the fluid.

@@ -8,7 +8,7 @@ family!(
     DENSITY,
     DensityKernels,
     "density",
-    files: ["spans.wgsl", "wall_spans.wgsl", "lists.wgsl", "workgroup_sum.wgsl", "density.wgsl"],
+    files: ["spans.wgsl", "wall_spans.wgsl", "lists.wgsl", "workgroup_sum.wgsl", "workgroup_fold.wgsl", "density.wgsl"],
     uniform: [params],
     read: [x, scan, b_x, b_start],
     write: [rho, grad_moment, list_ff, list_fw, b_active, active_samples, active_count, partials, info],

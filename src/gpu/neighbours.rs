@@ -10,7 +10,7 @@ family!(
     NEIGHBOURS,
     NeighbourKernels,
     "neighbours",
-    files: ["neighbours.wgsl"],
+    files: ["workgroup_fold.wgsl", "neighbours.wgsl"],
     uniform: [params, step_u],
     read: [x_new, v_new, p_tmp, id_tmp],
     write: [x, v, p, id, cell_count, scan, order, info],
