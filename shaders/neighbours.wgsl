@@ -23,19 +23,38 @@ fn blocks() -> u32 {
 }
 
 var<workgroup> lane: array<u32, RED_WG>;
+var<workgroup> run_start: array<u32, SCAN_RUNS>;
 
+// The block scan's runs: SCAN_RUNS invocations each scan SCAN_RUN consecutive values.
+const SCAN_RUNS: u32 = 16u;
+const SCAN_RUN: u32 = RED_WG / SCAN_RUNS;
+
+// The exclusive prefix of `value` over the workgroup, in three barriers: each run is scanned
+// in place by one invocation, invocation 0 scans the runs' totals, and each invocation adds its
+// run's start. (A Hillis–Steele scan took 2 log2(RED_WG) + 1 barriers, which a CPU driver pays
+// for in every SIMD chunk of the workgroup.) Integer sums: exact in any order.
 fn block_scan(value: u32, t: u32) -> u32 {
     lane[t] = value;
     workgroupBarrier();
-    for (var stride = 1u; stride < RED_WG; stride = stride << 1u) {
-        var add = 0u;
-        if t >= stride { add = lane[t - stride]; }
-        workgroupBarrier();
-        lane[t] = lane[t] + add;
-        workgroupBarrier();
+    if t < SCAN_RUNS {
+        let first = t * SCAN_RUN;
+        var running = 0u;
+        for (var k = first; k < first + SCAN_RUN; k++) {
+            running += lane[k];
+            lane[k] = running;
+        }
     }
-    // Inclusive prefix in lane[t]; exclusive is that minus the value.
-    return lane[t] - value;
+    workgroupBarrier();
+    if t == 0u {
+        var start = 0u;
+        for (var r = 0u; r < SCAN_RUNS; r++) {
+            run_start[r] = start;
+            start += lane[r * SCAN_RUN + SCAN_RUN - 1u];
+        }
+    }
+    workgroupBarrier();
+    // Inclusive prefix within the run plus the run's start; exclusive is that minus the value.
+    return lane[t] + run_start[t / SCAN_RUN] - value;
 }
 
 @compute @workgroup_size(RED_WG)
