@@ -22,7 +22,7 @@ fn boundary_weights(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgrou
     let h2 = kn.h * kn.h;
     let xb = b_x[s].xyz;
     let g = params.gravity.xyz;
-    let blk = block_around(params, cell_coords(params, xb));
+    let blk = block_near(params, xb);
     let nb = params.boundary_count;
     var weight = 0.0;
     var hydro = 0.0;
@@ -55,7 +55,7 @@ fn update_boundary_pressure(s: u32) {
     let kn = kernel_of(params);
     let h2 = kn.h * kn.h;
     let xb = b_x[s].xyz;
-    let blk = block_around(params, cell_coords(params, xb));
+    let blk = block_near(params, xb);
     var sum = sums.y;
     let count = list_wf[s];
     if count != LIST_OVERFLOW {

@@ -163,17 +163,37 @@ fn cell_linear(p: Params, c: vec3<u32>) -> u32 {
     return c.x + p.grid_dims.x * (c.y + p.grid_dims.y * c.z);
 }
 
-// The 3 × 3 × 3 block of cells around c, clamped into the grid: x from lo.x to hi.x is one
-// contiguous span of sorted slots per (y, z).
+// The 3 × 3 × 3 block of cells around the cell of a point, clamped into the grid: x from lo.x
+// to hi.x is one contiguous span of sorted slots per (y, z). `row_cells` leaves out the cells
+// of a row that lie beyond the support from the point.
 struct Block {
     lo: vec3<u32>,
     hi: vec3<u32>,
+    centre: vec3<f32>,
 }
 
-fn block_around(p: Params, c: vec3<u32>) -> Block {
+fn block_near(p: Params, x: vec3<f32>) -> Block {
+    let c = cell_coords(p, x);
     let lo = select(c - vec3<u32>(1u), vec3<u32>(0u), c == vec3<u32>(0u));
     let hi = min(c + vec3<u32>(1u), p.grid_dims.xyz - vec3<u32>(1u));
-    return Block(lo, hi);
+    return Block(lo, hi, x);
+}
+
+// A cell is out of reach only when it lies farther than the support by more than this share of
+// it: far above the rounding of the cell bounds, so no candidate the distance test would take
+// is ever left out.
+const REACH_SLACK: f32 = 1.0e-3;
+
+// The distance along one axis from v to cell c's extent [o + c s, o + (c + 1) s], less the
+// slack; the grid's first and last cells reach to infinity outward (they hold what the grid
+// clamps into them).
+fn axis_gap(v: f32, c: u32, cells: u32, o: f32, s: f32, slack: f32) -> f32 {
+    let lo = o + f32(c) * s;
+    let hi = lo + s;
+    var gap = 0.0;
+    if c > 0u && v < lo { gap = lo - v; }
+    if c + 1u < cells && v > hi { gap = v - hi; }
+    return max(gap - slack, 0.0);
 }
 
 // How many rows of x-contiguous cells a block has: one per (y, z).
@@ -183,13 +203,33 @@ fn block_rows(blk: Block) -> u32 {
 }
 
 // The linear cells [first, last + 1) of a block's row, rows counted y fastest (z outermost, as
-// the CPU's neighbour lists).
+// the CPU's neighbour lists), without the cells beyond the support from the block's centre:
+// an end cell of the row drops when its box is out of reach, and a whole row when its (y, z)
+// is. About a quarter of the cells drop on average, and with them their candidates; the ones
+// left are visited in the same order, so every sum is unchanged.
 fn row_cells(p: Params, blk: Block, row: u32) -> vec2<u32> {
     let ny = blk.hi.y - blk.lo.y + 1u;
     let y = blk.lo.y + row % ny;
     let z = blk.lo.z + row / ny;
-    return vec2<u32>(cell_linear(p, vec3<u32>(blk.lo.x, y, z)),
-                     cell_linear(p, vec3<u32>(blk.hi.x, y, z)) + 1u);
+    let at = blk.centre;
+    let o = p.grid_origin.xyz;
+    let s = p.grid_origin.w;
+    let dims = p.grid_dims.xyz;
+    let slack = REACH_SLACK * p.support_radius;
+    let h2 = p.support_radius * p.support_radius;
+    let gy = axis_gap(at.y, y, dims.y, o.y, s, slack);
+    let gz = axis_gap(at.z, z, dims.z, o.z, s, slack);
+    let yz = gy * gy + gz * gz;
+    if yz >= h2 { return vec2<u32>(0u); }
+    // The centre's own column never drops (its gap is 0), so at most the two end cells do.
+    var first = blk.lo.x;
+    var last = blk.hi.x;
+    let g_first = axis_gap(at.x, first, dims.x, o.x, s, slack);
+    if first < last && g_first * g_first + yz >= h2 { first += 1u; }
+    let g_last = axis_gap(at.x, last, dims.x, o.x, s, slack);
+    if first < last && g_last * g_last + yz >= h2 { last -= 1u; }
+    return vec2<u32>(cell_linear(p, vec3<u32>(first, y, z)),
+                     cell_linear(p, vec3<u32>(last, y, z)) + 1u);
 }
 
 // Linear invocation index of a dispatch that may be split over x and y (more than 65,535

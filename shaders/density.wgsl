@@ -23,7 +23,7 @@ fn density_at(i: u32) -> u32 {
     let kn = kernel_of(params);
     let h2 = kn.h * kn.h;
     let xi = x[i].xyz;
-    let blk = block_around(params, cell_coords(params, xi));
+    let blk = block_near(params, xi);
     let n = params.fluid_count;
     var fluid = 0.0;
     var boundary = 0.0;

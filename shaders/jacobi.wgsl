@@ -58,7 +58,7 @@ fn update_pressure_accel(i: u32) {
     let xi = x[i].xyz;
     let rho_i = rho[i];
     let pi = p[i] / (rho_i * rho_i);
-    let blk = block_around(params, cell_coords(params, xi));
+    let blk = block_near(params, xi);
     var acc = vec3<f32>(0.0);
     let nf = list_ff[i];
     if nf != LIST_OVERFLOW {
@@ -126,7 +126,7 @@ fn jacobi(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: v
                 sum -= accel_flux(kn, xi, list_ff[s * n + i]);
             }
         } else {
-            let blk = block_around(params, cell_coords(params, xi));
+            let blk = block_near(params, xi);
             for (var row = 0u; row < block_rows(blk); row++) {
                 let span = fluid_span(blk, row);
                 for (var k = span.x; k < span.y; k++) {

@@ -51,7 +51,7 @@ fn viscosity_rate_at(i: u32) -> f32 {
     let h2 = kn.h * kn.h;
     let n = params.fluid_count;
     let xi = x[i].xyz;
-    let blk = block_around(params, cell_coords(params, xi));
+    let blk = block_near(params, xi);
     var rate = 0.0;
     let nf = list_ff[i];
     if nf != LIST_OVERFLOW {
@@ -97,7 +97,7 @@ fn viscosity_substep(i: u32, vi: vec3<f32>, from_tmp: bool) -> vec3<f32> {
     let h2 = kn.h * kn.h;
     let n = params.fluid_count;
     let xi = x[i].xyz;
-    let blk = block_around(params, cell_coords(params, xi));
+    let blk = block_near(params, xi);
     var acc = vec3<f32>(0.0);
     let nf = list_ff[i];
     if nf != LIST_OVERFLOW {

@@ -13,7 +13,7 @@ fn sum_at_points(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups)
     let q = probe_points[2u * k].xyz;
     let normal = probe_points[2u * k + 1u].xyz;
     let g = params.gravity.xyz;
-    let blk = block_around(params, cell_coords(params, q));
+    let blk = block_near(params, q);
     var pressure = 0.0;
     var weight = 0.0;
     var volume = 0.0;

@@ -42,7 +42,7 @@ fn source_diagonal(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroup
         // From the cell walk instead, for a particle one of whose lists (or one of whose wall
         // samples' lists) overflowed: the same terms, a_ii summed per fluid neighbour j over
         // the wall samples near j.
-        let blk = block_around(params, cell_coords(params, xi));
+        let blk = block_near(params, xi);
 
         var grad = vec3<f32>(0.0);
         var flux = 0.0;
@@ -91,7 +91,7 @@ fn source_diagonal(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroup
                     let gw = d * kernel_grad_factor(kn, sqrt(r2));
                     var da_j = m * inv_rho2 * gw;
                     // Wall samples near j whose extrapolated pressure depends on p_i.
-                    let bj = block_around(params, cell_coords(params, xj));
+                    let bj = block_near(params, xj);
                     for (var row_bj = 0u; row_bj < block_rows(bj); row_bj++) {
                         let span_bj = wall_span(bj, row_bj);
                         for (var k = span_bj.x; k < span_bj.y; k++) {

@@ -1,4 +1,4 @@
-// The neighbour spans of a block of cells (`block_around`): for row r, the sorted slots of the
+// The neighbour spans of a block of cells (`block_near`): for row r, the sorted slots of the
 // fluid (`fluid_span`, here) or of the wall samples (`wall_span`, `wall_spans.wgsl`) in that
 // row's cells, as [x, y).
 // Every neighbour loop is
