@@ -137,41 +137,40 @@ fn source_diagonal(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroup
     let s = density_term(rho0, rho_i) - dt * flux;
     grad_sum[i] = vec4<f32>(grad, 0.0);
 
-    // ∂a_i/∂p_i, then (G_i + B_i)·∂a_i/∂p_i and the fluid part of Σ_j m ∇W_ij·∂a_j/∂p_i.
+    // ∂a_i/∂p_i, and in the same pass over i's samples the wall part of
+    // Σ_j m ∇W_ij·∂a_j/∂p_i: for each sample b, its fluid neighbours j that are also i's. Each
+    // sum has its own accumulator, added to in the CPU's order.
     var da_i = -grad * inv_rho2;
-    for (var t = 1u; t <= nw; t++) {
-        let b = list_fw[t * n + i];
-        let d = xi - b_x[b].xyz;
-        let r = sqrt(dot(d, d));
-        da_i -= psi * inv_rho0_2 * wall_share(kernel_w(kn, r), b_sums[b].x) * (d * kernel_grad_factor(kn, r));
-    }
-    var sum = dot(grad, da_i);
-    for (var t = 1u; t <= nf; t++) {
-        let d = xi - x[list_ff[t * n + i]].xyz;
-        let gw = d * kernel_grad_factor(kn, sqrt(dot(d, d)));
-        sum -= m * dot(gw, m * inv_rho2 * gw);
-    }
-    // The wall part: for each of i's samples b, its fluid neighbours j that are also i's.
     var wall = 0.0;
     for (var t = 1u; t <= nw; t++) {
         let b = list_fw[t * n + i];
         let xb = b_x[b].xyz;
-        let db = xi - xb;
-        let c = psi * inv_rho0_2 * wall_share(kernel_w(kn, sqrt(dot(db, db))), b_sums[b].x);
+        let d = xi - xb;
+        let r = sqrt(dot(d, d));
+        let c = psi * inv_rho0_2 * wall_share(kernel_w(kn, r), b_sums[b].x);
+        da_i -= c * (d * kernel_grad_factor(kn, r));
         var part = 0.0;
         let count = list_wf[b];
         for (var u = 1u; u <= count; u++) {
             let j = list_wf[u * nb + b];
-            let dij = xi - x[j].xyz;
+            let xj = x[j].xyz;
+            let dij = xi - xj;
             let rij2 = dot(dij, dij);
             if rij2 < h2 && j != i {
                 let gij = dij * kernel_grad_factor(kn, sqrt(rij2));
-                let dbj = xb - x[j].xyz;
+                let dbj = xb - xj;
                 let gbj = dbj * kernel_grad_factor(kn, sqrt(dot(dbj, dbj)));
                 part -= dot(gij, gbj);
             }
         }
         wall += c * part;
+    }
+    // (G_i + B_i)·∂a_i/∂p_i and the fluid part of Σ_j m ∇W_ij·∂a_j/∂p_i.
+    var sum = dot(grad, da_i);
+    for (var t = 1u; t <= nf; t++) {
+        let d = xi - x[list_ff[t * n + i]].xyz;
+        let gw = d * kernel_grad_factor(kn, sqrt(dot(d, d)));
+        sum -= m * dot(gw, m * inv_rho2 * gw);
     }
     source_diag[i] = vec2<f32>(s, dt * dt * (sum + m * wall));
 }
