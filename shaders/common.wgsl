@@ -180,9 +180,11 @@ fn block_near(p: Params, x: vec3<f32>) -> Block {
 }
 
 // A cell is out of reach only when it lies farther than the support by more than this share of
-// it: far above the rounding of the cell bounds, so no candidate the distance test would take
-// is ever left out.
+// it plus REACH_ROUNDING of the grid's largest coordinate: far above the rounding of the cell
+// bounds and of a particle's cell (about 6e-8 of the coordinate), so no candidate the distance
+// test would take is ever left out, even in a grid far from the origin.
 const REACH_SLACK: f32 = 1.0e-3;
+const REACH_ROUNDING: f32 = 1.0e-6;
 
 // The distance along one axis from v to cell c's extent [o + c s, o + (c + 1) s], less the
 // slack; the grid's first and last cells reach to infinity outward (they hold what the grid
@@ -215,7 +217,8 @@ fn row_cells(p: Params, blk: Block, row: u32) -> vec2<u32> {
     let o = p.grid_origin.xyz;
     let s = p.grid_origin.w;
     let dims = p.grid_dims.xyz;
-    let slack = REACH_SLACK * p.support_radius;
+    let far = max(abs(o), abs(o + vec3<f32>(dims) * s));
+    let slack = REACH_SLACK * p.support_radius + REACH_ROUNDING * max(far.x, max(far.y, far.z));
     let h2 = p.support_radius * p.support_radius;
     let gy = axis_gap(at.y, y, dims.y, o.y, s, slack);
     let gz = axis_gap(at.z, z, dims.z, o.z, s, slack);
