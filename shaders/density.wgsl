@@ -1,5 +1,5 @@
-// Density ρ_i = m (W(0) + Σ_j W_ij) + Ψ Σ_b W_ib and the state's sums over it: the
-// compression and the interior's gradient moment (the twin of `cpu/density.rs`).
+// Density ρ_i = m (W(0) + Σ_j W_ij) + Ψ Σ_b W_ib and the interior's gradient moments (the twin
+// of `cpu/density.rs`; `reduce.wgsl` sums the compression and the moments).
 // Loops visit the 3 × 3 × 3 cells z outermost, one x-span per (y, z), slots in sorted order
 // (`spans.wgsl`): the order of the CPU's neighbour lists, so sums are added in the same order.
 
@@ -77,45 +77,4 @@ fn density_at(i: u32) -> u32 {
     rho[i] = rho_i;
     grad_moment[i] = own;
     return interior;
-}
-
-// Per workgroup: Σ max(ρ_i/ρ0 − 1, 0) and the largest, into `partials`.
-@compute @workgroup_size(RED_WG)
-fn compression(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
-               @builtin(local_invocation_id) lid: vec3<u32>) {
-    let i = invocation(wid, nwg, lid, RED_WG);
-    var e = 0.0;
-    if i < params.fluid_count { e = max(rho[i] / params.rest_density - 1.0, 0.0); }
-    let total = reduce_workgroup(lid.x, e, e);
-    store_partial(lid.x, group_index(wid, nwg), total);
-}
-
-// The mean and max compression of the state into `info`.
-@compute @workgroup_size(RED_WG)
-fn reduce_compression(@builtin(local_invocation_id) lid: vec3<u32>) {
-    let total = fold_partials(lid.x);
-    if lid.x == 0u {
-        atomicStore(&info[INFO_COMPRESSION_MEAN], bitcast<u32>(total.x / f32(params.fluid_count)));
-        atomicStore(&info[INFO_COMPRESSION_MAX], bitcast<u32>(total.y));
-    }
-}
-
-// Per workgroup: Σ of the gradient moments `density` left in `grad_moment`, into `partials`.
-@compute @workgroup_size(RED_WG)
-fn gradient_moment(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
-                   @builtin(local_invocation_id) lid: vec3<u32>) {
-    let i = invocation(wid, nwg, lid, RED_WG);
-    var moment = 0.0;
-    if i < params.fluid_count { moment = grad_moment[i]; }
-    let total = reduce_workgroup(lid.x, moment, 0.0);
-    store_partial(lid.x, group_index(wid, nwg), total);
-}
-
-// The moments' sum into `info`.
-@compute @workgroup_size(RED_WG)
-fn reduce_moment(@builtin(local_invocation_id) lid: vec3<u32>) {
-    let total = fold_partials(lid.x);
-    if lid.x == 0u {
-        atomicStore(&info[INFO_MOMENT_SUM], bitcast<u32>(total.x));
-    }
 }

@@ -1,22 +1,35 @@
-// Reductions of the state for the host's choices (the twin of `cpu/reduce.rs`): the mean
-// pressure of the pressure time-step limit.
+// Reductions of the state after density, for the host's choices (the twin of `cpu/reduce.rs`
+// and of the compression and gradient-moment sums of `cpu/density.rs`), in one pass: the
+// compression's mean and maximum, the interior particles' gradient moments' sum (the cubic
+// spline's next gradient scale) and the mean pressure (the pressure time-step limit). Each
+// channel is added in the order a reduction of its own would take.
 
-// Per workgroup: Σ p_i, into `partials` (the pressure time-step limit's mean).
+// Per workgroup: (Σ max(ρ_i/ρ0 − 1, 0), its largest, Σ of the moments `density` left in
+// `grad_moment`, Σ p_i), into `partials`.
 @compute @workgroup_size(RED_WG)
-fn pressure_sum(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
-                @builtin(local_invocation_id) lid: vec3<u32>) {
+fn state_sums(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
+              @builtin(local_invocation_id) lid: vec3<u32>) {
     let i = invocation(wid, nwg, lid, RED_WG);
-    var pi = 0.0;
-    if i < params.fluid_count { pi = p[i]; }
-    let total = reduce_workgroup(lid.x, pi, pi);
-    store_partial(lid.x, group_index(wid, nwg), total);
+    var v = vec4<f32>(0.0);
+    if i < params.fluid_count {
+        let e = max(rho[i] / params.rest_density - 1.0, 0.0);
+        v = vec4<f32>(e, e, grad_moment[i], p[i]);
+    }
+    let total = reduce_workgroup4(lid.x, v);
+    store_partial4(lid.x, group_index(wid, nwg), total);
 }
 
-// The mean pressure into `info`.
+// The sums into `info` (the mean pressure for IISPH only, whose time step it limits).
 @compute @workgroup_size(RED_WG)
-fn reduce_pressure(@builtin(local_invocation_id) lid: vec3<u32>) {
-    let total = fold_partials(lid.x);
+fn reduce_state(@builtin(local_invocation_id) lid: vec3<u32>) {
+    let total = fold_partials4(lid.x);
     if lid.x == 0u {
-        atomicStore(&info[INFO_PRESSURE_MEAN], bitcast<u32>(total.x / f32(params.fluid_count)));
+        let n = f32(params.fluid_count);
+        atomicStore(&info[INFO_COMPRESSION_MEAN], bitcast<u32>(total.x / n));
+        atomicStore(&info[INFO_COMPRESSION_MAX], bitcast<u32>(total.y));
+        atomicStore(&info[INFO_MOMENT_SUM], bitcast<u32>(total.z));
+        if params.method == 0u {
+            atomicStore(&info[INFO_PRESSURE_MEAN], bitcast<u32>(total.w / n));
+        }
     }
 }

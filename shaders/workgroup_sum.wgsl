@@ -45,6 +45,35 @@ fn reduce_workgroup(t: u32, sum: f32, biggest: f32) -> vec2<f32> {
     return total;
 }
 
+var<workgroup> red4: array<vec4<f32>, RED_WG>;
+
+// Four channels at once, (Σ x, max y, Σ z, Σ w), valid in invocation 0: each channel in the
+// order `reduce_workgroup` takes, so it sums to the same bits as a reduction of its own.
+fn reduce_workgroup4(t: u32, v: vec4<f32>) -> vec4<f32> {
+    red4[t] = v;
+    workgroupBarrier();
+    if t < RED_LANES {
+        let first = t * RED_RUN;
+        var a = red4[first];
+        for (var k = first + 1u; k < first + RED_RUN; k++) {
+            let b = red4[k];
+            a = vec4<f32>(a.x + b.x, max(a.y, b.y), a.z + b.z, a.w + b.w);
+        }
+        red4[first] = a;
+    }
+    workgroupBarrier();
+    var total = vec4<f32>(0.0);
+    if t == 0u {
+        var a = red4[0];
+        for (var r = 1u; r < RED_LANES; r++) {
+            let b = red4[r * RED_RUN];
+            a = vec4<f32>(a.x + b.x, max(a.y, b.y), a.z + b.z, a.w + b.w);
+        }
+        total = a;
+    }
+    return total;
+}
+
 // Workgroups of a RED_WG-wide dispatch over the fluid.
 fn fluid_groups() -> u32 {
     return (params.fluid_count + RED_WG - 1u) / RED_WG;
@@ -55,6 +84,24 @@ fn store_partial(t: u32, g: u32, total: vec2<f32>) {
     if t == 0u && g < fluid_groups() {
         partials[g] = total;
     }
+}
+
+// A four-channel workgroup result, as two partials (the buffer holds two per workgroup).
+fn store_partial4(t: u32, g: u32, total: vec4<f32>) {
+    if t == 0u && g < fluid_groups() {
+        partials[2u * g] = total.xy;
+        partials[2u * g + 1u] = total.zw;
+    }
+}
+
+// Folds four-channel partials as `fold_partials` folds two.
+fn fold_partials4(t: u32) -> vec4<f32> {
+    var a = vec4<f32>(0.0);
+    for (var g = t; g < fluid_groups(); g += RED_WG) {
+        let b = vec4<f32>(partials[2u * g], partials[2u * g + 1u]);
+        a = vec4<f32>(a.x + b.x, max(a.y, b.y), a.z + b.z, a.w + b.w);
+    }
+    return reduce_workgroup4(t, a);
 }
 
 // Folds the partials: invocation t adds partials t, t + RED_WG, … in order, then the tree.

@@ -360,7 +360,8 @@ impl GpuData {
             source_diag: empty("wgsph.source_diag", VEC2 * n64),
             a_p: empty("wgsph.a_p", VEC4 * n64),
             x_pi: empty("wgsph.x_pi", VEC4 * n64),
-            partials: empty("wgsph.partials", VEC2 * n.div_ceil(RED_WG) as u64),
+            // Two per workgroup (the four-channel state sums).
+            partials: empty("wgsph.partials", 2 * VEC2 * n.div_ceil(RED_WG) as u64),
             cell_count: empty("wgsph.cell_count", WORD * cells as u64),
             scan: empty("wgsph.scan", WORD * scan_len),
             order: empty("wgsph.order", WORD * n64),

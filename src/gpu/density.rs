@@ -4,27 +4,23 @@ use super::iisph::GpuIisph;
 use super::shaders::family;
 
 family!(
-    /// ρ_i, the compression and the interior's gradient moment (`density.wgsl`).
+    /// ρ_i, the lists and the interior's gradient moments (`density.wgsl`).
     DENSITY,
     DensityKernels,
     "density",
-    files: ["spans.wgsl", "wall_spans.wgsl", "lists.wgsl", "workgroup_sum.wgsl", "workgroup_fold.wgsl", "density.wgsl"],
+    files: ["spans.wgsl", "wall_spans.wgsl", "lists.wgsl", "workgroup_fold.wgsl", "density.wgsl"],
     uniform: [params],
     read: [x, scan, b_x, b_start],
-    write: [rho, grad_moment, list_ff, list_fw, b_active, active_samples, active_count, partials, info],
+    write: [rho, grad_moment, list_ff, list_fw, b_active, active_samples, active_count, info],
     scan_levels: false,
-    entries: [density, gradient_moment, reduce_moment, compression, reduce_compression],
+    entries: [density],
 );
 
 impl GpuIisph {
-    /// ρ_i (`CpuIisph::compute_density`), then the sum of the interior particles' gradient
-    /// moments (`CpuIisph::gradient_moment`) and the compression (`CpuIisph::compression`).
+    /// ρ_i (`CpuIisph::compute_density`) with the lists and the interior particles' gradient
+    /// moments; `encode_state_sums` reduces them.
     pub(super) fn encode_density(&self, pass: &mut wgpu::ComputePass<'_>) {
         let (k, g) = (&self.kernels.density, &self.groups.density);
         self.particles(pass, g, &k.density);
-        self.reduction(pass, g, &k.gradient_moment);
-        self.fold(pass, g, &k.reduce_moment);
-        self.reduction(pass, g, &k.compression);
-        self.fold(pass, g, &k.reduce_compression);
     }
 }

@@ -1,26 +1,30 @@
-//! Reductions of the state for the host's choices, the twin of `cpu/reduce.rs`.
+//! Reductions of the state after density for the host's choices, the twin of `cpu/reduce.rs`
+//! and of `CpuIisph::compression` and `CpuIisph::gradient_moment`.
 
 use super::iisph::GpuIisph;
 use super::shaders::family;
 
 family!(
-    /// Σ p_i for the pressure time-step limit's mean (`reduce.wgsl`).
+    /// The compression's mean and maximum, the gradient moments' sum and the mean pressure, in
+    /// one reduction (`reduce.wgsl`).
     REDUCE,
     ReduceKernels,
     "reduce",
     files: ["workgroup_sum.wgsl", "reduce.wgsl"],
     uniform: [params],
-    read: [p],
+    read: [rho, grad_moment, p],
     write: [partials, info],
     scan_levels: false,
-    entries: [pressure_sum, reduce_pressure],
+    entries: [state_sums, reduce_state],
 );
 
 impl GpuIisph {
-    /// The mean pressure p̄ into `info` (`CpuIisph::mean_pressure`).
-    pub(super) fn encode_mean_pressure(&self, pass: &mut wgpu::ComputePass<'_>) {
+    /// The compression (`CpuIisph::compression`), the moments' sum
+    /// (`CpuIisph::gradient_moment`) and, for IISPH, the mean pressure p̄
+    /// (`CpuIisph::mean_pressure`) into `info`.
+    pub(super) fn encode_state_sums(&self, pass: &mut wgpu::ComputePass<'_>) {
         let (k, g) = (&self.kernels.reduce, &self.groups.reduce);
-        self.reduction(pass, g, &k.pressure_sum);
-        self.fold(pass, g, &k.reduce_pressure);
+        self.reduction(pass, g, &k.state_sums);
+        self.fold(pass, g, &k.reduce_state);
     }
 }

@@ -42,12 +42,10 @@ impl GpuIisph {
         enc.clear_buffer(&self.bufs.active_count, 0, None);
         let mut pass = self.begin_pass(enc, "wgsph.density", "density, wall sums, bounds");
         self.encode_density(&mut pass);
+        self.encode_state_sums(&mut pass);
         self.encode_boundary_weights(&mut pass);
         if self.params.viscosity > 0.0 {
             self.encode_viscosity_rate(&mut pass);
-        }
-        if !self.params.is_wcsph() {
-            self.encode_mean_pressure(&mut pass);
         }
     }
 
