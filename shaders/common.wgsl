@@ -170,13 +170,18 @@ struct Block {
     lo: vec3<u32>,
     hi: vec3<u32>,
     centre: vec3<f32>,
+    // The reach test's slack (`REACH_SLACK`, `REACH_ROUNDING`).
+    slack: f32,
 }
 
 fn block_near(p: Params, x: vec3<f32>) -> Block {
     let c = cell_coords(p, x);
     let lo = select(c - vec3<u32>(1u), vec3<u32>(0u), c == vec3<u32>(0u));
     let hi = min(c + vec3<u32>(1u), p.grid_dims.xyz - vec3<u32>(1u));
-    return Block(lo, hi, x);
+    let o = p.grid_origin.xyz;
+    let far = max(abs(o), abs(o + vec3<f32>(p.grid_dims.xyz) * p.grid_origin.w));
+    let slack = REACH_SLACK * p.support_radius + REACH_ROUNDING * max(far.x, max(far.y, far.z));
+    return Block(lo, hi, x, slack);
 }
 
 // A cell is out of reach only when it lies farther than the support by more than this share of
@@ -217,8 +222,7 @@ fn row_cells(p: Params, blk: Block, row: u32) -> vec2<u32> {
     let o = p.grid_origin.xyz;
     let s = p.grid_origin.w;
     let dims = p.grid_dims.xyz;
-    let far = max(abs(o), abs(o + vec3<f32>(dims) * s));
-    let slack = REACH_SLACK * p.support_radius + REACH_ROUNDING * max(far.x, max(far.y, far.z));
+    let slack = blk.slack;
     let h2 = p.support_radius * p.support_radius;
     let gy = axis_gap(at.y, y, dims.y, o.y, s, slack);
     let gz = axis_gap(at.z, z, dims.z, o.z, s, slack);

@@ -1,54 +1,24 @@
-// Deterministic (sum, max) reductions in fixed trees, for the families that reduce (density,
-// jacobi, reduce): each workgroup reduces its values into `partials`, then one workgroup folds
-// the partials in a fixed order. Needs `params` and `partials` bound.
+// Deterministic (sum, max) reductions in a fixed order, for the families that reduce (jacobi,
+// reduce): each workgroup reduces its values into `partials`, then one workgroup folds the
+// partials in a fixed order. Needs `params` and `partials` bound.
 
-var<workgroup> red_sum: array<f32, RED_WG>;
-var<workgroup> red_max: array<f32, RED_WG>;
+var<workgroup> red4: array<vec4<f32>, RED_WG>;
 
 // Invocations that fold a run of RED_RUN consecutive values each, in the first of two levels.
 const RED_LANES: u32 = 16u;
 const RED_RUN: u32 = RED_WG / RED_LANES;
 
-// (Σ sum, max biggest) over the workgroup, valid in invocation 0 (the only one that uses it).
+// The channels' fold: (Σ x, max y, Σ z, Σ w).
+fn combine4(a: vec4<f32>, b: vec4<f32>) -> vec4<f32> {
+    return vec4<f32>(a.x + b.x, max(a.y, b.y), a.z + b.z, a.w + b.w);
+}
+
+// (Σ x, max y, Σ z, Σ w) over the workgroup, valid in invocation 0 (the only one that uses it).
 // Two levels in a fixed order, so two barriers: RED_LANES invocations each fold a run of
 // RED_RUN consecutive values in order, then invocation 0 folds the runs in order. A binary
 // tree took log2(RED_WG) + 1 barriers, and a barrier is what a CPU driver such as lavapipe pays
-// most for in a reduction (every SIMD chunk of the workgroup suspends and resumes). Call from
-// uniform control flow.
-fn reduce_workgroup(t: u32, sum: f32, biggest: f32) -> vec2<f32> {
-    red_sum[t] = sum;
-    red_max[t] = biggest;
-    workgroupBarrier();
-    if t < RED_LANES {
-        let first = t * RED_RUN;
-        var s = red_sum[first];
-        var m = red_max[first];
-        for (var k = first + 1u; k < first + RED_RUN; k++) {
-            s += red_sum[k];
-            m = max(m, red_max[k]);
-        }
-        // Run t's result in slot t · RED_RUN, which only invocation t read.
-        red_sum[first] = s;
-        red_max[first] = m;
-    }
-    workgroupBarrier();
-    var total = vec2<f32>(0.0);
-    if t == 0u {
-        var s = red_sum[0];
-        var m = red_max[0];
-        for (var r = 1u; r < RED_LANES; r++) {
-            s += red_sum[r * RED_RUN];
-            m = max(m, red_max[r * RED_RUN]);
-        }
-        total = vec2<f32>(s, m);
-    }
-    return total;
-}
-
-var<workgroup> red4: array<vec4<f32>, RED_WG>;
-
-// Four channels at once, (Σ x, max y, Σ z, Σ w), valid in invocation 0: each channel in the
-// order `reduce_workgroup` takes, so it sums to the same bits as a reduction of its own.
+// most for in a reduction (every SIMD chunk of the workgroup suspends and resumes). Each
+// channel is added in the same order whatever the others hold. Call from uniform control flow.
 fn reduce_workgroup4(t: u32, v: vec4<f32>) -> vec4<f32> {
     red4[t] = v;
     workgroupBarrier();
@@ -56,22 +26,25 @@ fn reduce_workgroup4(t: u32, v: vec4<f32>) -> vec4<f32> {
         let first = t * RED_RUN;
         var a = red4[first];
         for (var k = first + 1u; k < first + RED_RUN; k++) {
-            let b = red4[k];
-            a = vec4<f32>(a.x + b.x, max(a.y, b.y), a.z + b.z, a.w + b.w);
+            a = combine4(a, red4[k]);
         }
+        // Run t's result in slot t · RED_RUN, which only invocation t read.
         red4[first] = a;
     }
     workgroupBarrier();
     var total = vec4<f32>(0.0);
     if t == 0u {
-        var a = red4[0];
+        total = red4[0];
         for (var r = 1u; r < RED_LANES; r++) {
-            let b = red4[r * RED_RUN];
-            a = vec4<f32>(a.x + b.x, max(a.y, b.y), a.z + b.z, a.w + b.w);
+            total = combine4(total, red4[r * RED_RUN]);
         }
-        total = a;
     }
     return total;
+}
+
+// (Σ sum, max biggest) over the workgroup, valid in invocation 0.
+fn reduce_workgroup(t: u32, sum: f32, biggest: f32) -> vec2<f32> {
+    return reduce_workgroup4(t, vec4<f32>(sum, biggest, 0.0, 0.0)).xy;
 }
 
 // Workgroups of a RED_WG-wide dispatch over the fluid.
@@ -98,8 +71,7 @@ fn store_partial4(t: u32, g: u32, total: vec4<f32>) {
 fn fold_partials4(t: u32) -> vec4<f32> {
     var a = vec4<f32>(0.0);
     for (var g = t; g < fluid_groups(); g += RED_WG) {
-        let b = vec4<f32>(partials[2u * g], partials[2u * g + 1u]);
-        a = vec4<f32>(a.x + b.x, max(a.y, b.y), a.z + b.z, a.w + b.w);
+        a = combine4(a, vec4<f32>(partials[2u * g], partials[2u * g + 1u]));
     }
     return reduce_workgroup4(t, a);
 }

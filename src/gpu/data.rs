@@ -141,7 +141,7 @@ pub(crate) fn wgsl_type(name: &str) -> Option<&'static str> {
         // (x_i, p_i/ρ_i²) during a solve, written wherever p is: what a^p reads of a fluid
         // neighbour in one load.
         "x_pi" => "array<vec4<f32>>",
-        // Per-workgroup (sum, max) of a reduction.
+        // Per-workgroup (sum, max) of a reduction (two per workgroup for the state's sums).
         "partials" => "array<vec2<f32>>",
         "cell_count" => "array<atomic<u32>>",
         // Region 0: cell_start (cells + 1 entries); then the scan's block sums, level by level.
