@@ -68,18 +68,10 @@ pub fn write(path: &Path, snapshot: &Snapshot, attributes: &Attributes) -> Resul
 /// The particle positions of a PLY frame with any of wgsph's attributes (x, y, z first, every
 /// property 4 bytes).
 pub fn positions(bytes: &[u8]) -> Option<Vec<Vec3>> {
-    let marker = b"end_header\n";
-    let end = bytes.windows(marker.len()).position(|w| w == marker)? + marker.len();
-    let header = std::str::from_utf8(&bytes[..end]).ok()?;
+    let (header, end, n) = split_header(bytes)?;
     if !header.contains("format binary_little_endian 1.0") {
         return None;
     }
-    let n: usize = header
-        .lines()
-        .find_map(|l| l.strip_prefix("element vertex "))?
-        .trim()
-        .parse()
-        .ok()?;
     let props: Vec<&str> = header
         .lines()
         .filter_map(|l| l.strip_prefix("property "))
@@ -99,14 +91,8 @@ pub fn positions(bytes: &[u8]) -> Option<Vec<Vec3>> {
     )
 }
 
-/// A decoded frame (for tests and tools): per-vertex rows of the nine properties.
-#[derive(Debug, Clone, PartialEq)]
-pub struct PlyFrame {
-    pub rows: Vec<([f32; 8], u32)>,
-}
-
-/// Decodes a file written by `encode`; returns None when the header is not ours.
-pub fn decode(bytes: &[u8]) -> Option<PlyFrame> {
+/// A PLY file's header text, where its body starts, and its vertex count.
+fn split_header(bytes: &[u8]) -> Option<(&str, usize, usize)> {
     let marker = b"end_header\n";
     let end = bytes.windows(marker.len()).position(|w| w == marker)? + marker.len();
     let header = std::str::from_utf8(&bytes[..end]).ok()?;
@@ -116,6 +102,18 @@ pub fn decode(bytes: &[u8]) -> Option<PlyFrame> {
         .trim()
         .parse()
         .ok()?;
+    Some((header, end, n))
+}
+
+/// A decoded frame (for tests and tools): per-vertex rows of the nine properties.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlyFrame {
+    pub rows: Vec<([f32; 8], u32)>,
+}
+
+/// Decodes a file written by `encode`; returns None when the header is not ours.
+pub fn decode(bytes: &[u8]) -> Option<PlyFrame> {
+    let (_, end, n) = split_header(bytes)?;
     let body = &bytes[end..];
     if body.len() != n * 36 {
         return None;
