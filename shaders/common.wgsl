@@ -216,8 +216,11 @@ fn block_rows(blk: Block) -> u32 {
 // left are visited in the same order, so every sum is unchanged.
 fn row_cells(p: Params, blk: Block, row: u32) -> vec2<u32> {
     let ny = blk.hi.y - blk.lo.y + 1u;
-    let y = blk.lo.y + row % ny;
-    let z = blk.lo.z + row / ny;
+    return row_cells_at(p, blk, blk.lo.y + row % ny, blk.lo.z + row / ny);
+}
+
+// `row_cells` for the row of cells (y, z) of the block; empty ([0, 0)) when it is out of reach.
+fn row_cells_at(p: Params, blk: Block, y: u32, z: u32) -> vec2<u32> {
     let at = blk.centre;
     let o = p.grid_origin.xyz;
     let s = p.grid_origin.w;

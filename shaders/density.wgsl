@@ -7,42 +7,91 @@
 // active wall samples, those within a fluid particle's support, for `boundary.wgsl`.
 // Also, for an interior particle (ρ ≥ INTERIOR_DENSITY ρ0), its gradient moment
 // tr(−Σ_j V_j x_ji ⊗ ∇W_ij)/3 with V = m/ρ0 over fluid and wall neighbours (the twin of
-// `CpuIisph::gradient_moment`), into `grad_moment`; the interior
-// particles are counted in `info`.
-@compute @workgroup_size(WG)
-fn density(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
-           @builtin(local_invocation_id) lid: vec3<u32>) {
-    let i = invocation(wid, nwg, lid, WG);
-    if i < params.fluid_count { fold_add(0u, density_at(i)); }
-    folds_done();
-    flush_add(lid.x, 0u, INFO_INTERIOR);
+// `CpuIisph::gradient_moment`), into `grad_moment`; the interior particles are counted in `info`.
+// Two walks find the neighbours: each invocation its own (`density_at`, here, with its entry
+// point in `density_entry.wgsl`), or a subgroup's invocations together (`density_tiled.wgsl`).
+// Both add the same terms in the same order, through the functions below.
+
+// One particle's sums, in the walk's order, with its list lengths.
+struct DensitySums {
+    fluid: f32,
+    boundary: f32,
+    moment: f32,
+    nf: u32,
+    nw: u32,
 }
 
-// ρ_i, the lists and the moment of particle i; 1 when it is interior.
-fn density_at(i: u32) -> u32 {
+var<private> sums: DensitySums;
+
+// W and the moment's term −(F(r) d)·d of a neighbour at d, r2 = |d|² (fluid or wall).
+fn density_terms(kn: Kernel, d: vec3<f32>, r2: f32) -> vec2<f32> {
+    let r = sqrt(r2);
+    return vec2<f32>(kernel_w(kn, r), dot(d * kernel_grad_factor(kn, r), d));
+}
+
+// Appends fluid neighbour k to particle i's list.
+fn list_fluid(i: u32, k: u32) {
+    sums.nf += 1u;
+    if sums.nf <= LIST_FF { list_ff[sums.nf * params.fluid_count + i] = k; }
+}
+
+// Appends wall neighbour k to particle i's list. The first particle to reach a sample makes it
+// active (in no particular order: each sample's results are its own, so the order changes
+// nothing).
+fn list_wall(i: u32, k: u32) {
+    sums.nw += 1u;
+    if sums.nw <= LIST_FW { list_fw[sums.nw * params.fluid_count + i] = k; }
+    if atomicExchange(&b_active[k], 1u) == 0u {
+        active_samples[atomicAdd(&active_count[0], 1u)] = k;
+    }
+}
+
+// Fluid neighbour k of particle i at d = x_i − x_k, r2 = |d|² < h².
+fn fluid_hit(i: u32, d: vec3<f32>, r2: f32, k: u32) {
+    let terms = density_terms(kernel_of(params), d, r2);
+    sums.fluid += terms.x;
+    sums.moment -= terms.y;
+    list_fluid(i, k);
+}
+
+// Wall neighbour k of particle i at d = x_i − x_k, r2 = |d|² < h².
+fn wall_hit(i: u32, d: vec3<f32>, r2: f32, k: u32) {
+    let terms = density_terms(kernel_of(params), d, r2);
+    sums.boundary += terms.x;
+    sums.moment -= terms.y;
+    list_wall(i, k);
+}
+
+// ρ_i, the list counts and the moment of particle i from its sums; 1 when it is interior.
+fn store_density(i: u32) -> u32 {
+    list_ff[i] = select(LIST_OVERFLOW, sums.nf, sums.nf <= LIST_FF);
+    list_fw[i] = select(LIST_OVERFLOW, sums.nw, sums.nw <= LIST_FW);
     let kn = kernel_of(params);
-    let h2 = kn.h * kn.h;
+    let m = params.particle_mass;
+    let rho_i = m * (kn.k + sums.fluid) + params.boundary_psi * sums.boundary;
+    var own = 0.0;
+    var interior = 0u;
+    if rho_i >= INTERIOR_DENSITY * params.rest_density {
+        own = m / params.rest_density * sums.moment / 3.0;
+        interior = 1u;
+    }
+    rho[i] = rho_i;
+    grad_moment[i] = own;
+    return interior;
+}
+
+// ρ_i, the lists and the moment of particle i from its own walk; 1 when it is interior.
+fn density_at(i: u32) -> u32 {
+    let h2 = params.support_radius * params.support_radius;
     let xi = x[i].xyz;
     let blk = block_near(params, xi);
-    let n = params.fluid_count;
-    var fluid = 0.0;
-    var boundary = 0.0;
-    var moment = 0.0;
-    // The neighbour lists of this step, in the walk's order.
-    var nf = 0u;
-    var nw = 0u;
+    sums = DensitySums();
     for (var row = 0u; row < block_rows(blk); row++) {
         let span = fluid_span(blk, row);
         for (var k = span.x; k < span.y; k++) {
             let d = xi - x[k].xyz;
             let r2 = dot(d, d);
-            if r2 < h2 && k != i {
-                let r = sqrt(r2);
-                fluid += kernel_w(kn, r);
-                moment -= dot(d * kernel_grad_factor(kn, r), d);
-                nf += 1u;
-                if nf <= LIST_FF { list_ff[nf * n + i] = k; }
-            }
+            if r2 < h2 && k != i { fluid_hit(i, d, r2, k); }
         }
     }
     for (var row = 0u; row < block_rows(blk); row++) {
@@ -50,31 +99,8 @@ fn density_at(i: u32) -> u32 {
         for (var k = span.x; k < span.y; k++) {
             let d = xi - b_x[k].xyz;
             let r2 = dot(d, d);
-            if r2 < h2 {
-                let r = sqrt(r2);
-                boundary += kernel_w(kn, r);
-                moment -= dot(d * kernel_grad_factor(kn, r), d);
-                nw += 1u;
-                if nw <= LIST_FW { list_fw[nw * n + i] = k; }
-                // The first particle to reach a sample makes it active (in no particular
-                // order: each sample's results are its own, so the order changes nothing).
-                if atomicExchange(&b_active[k], 1u) == 0u {
-                    active_samples[atomicAdd(&active_count[0], 1u)] = k;
-                }
-            }
+            if r2 < h2 { wall_hit(i, d, r2, k); }
         }
     }
-    list_ff[i] = select(LIST_OVERFLOW, nf, nf <= LIST_FF);
-    list_fw[i] = select(LIST_OVERFLOW, nw, nw <= LIST_FW);
-    let m = params.particle_mass;
-    let rho_i = m * (kn.k + fluid) + params.boundary_psi * boundary;
-    var own = 0.0;
-    var interior = 0u;
-    if rho_i >= INTERIOR_DENSITY * params.rest_density {
-        own = m / params.rest_density * moment / 3.0;
-        interior = 1u;
-    }
-    rho[i] = rho_i;
-    grad_moment[i] = own;
-    return interior;
+    return store_density(i);
 }

@@ -130,7 +130,7 @@ pub trait Solver: Send {
 }
 
 /// The per-stage arrays of one solve in sorted order, for parity tests between the paths.
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug, Default, PartialEq)]
 pub struct StageData {
     /// Particle id of each sorted slot.
     pub ids: Vec<u32>,

@@ -160,6 +160,54 @@ fn the_cell_walk_for_overflowed_lists_matches_the_cpu() {
     compare_stages("overflowed lists", &c, &g, params.rest_density);
 }
 
+/// The density walking in subgroup tiles (on a software adapter with subgroups of one fixed size)
+/// finds each particle's neighbours in the same order as the walk lane by lane, so every stage
+/// and ten whole steps after it are equal bit for bit; and so with lists of one entry, where
+/// the lists overflow and every wall sample a particle reaches must still be made active.
+#[test]
+fn the_tiled_density_walk_matches_the_walk_lane_by_lane_bit_for_bit() {
+    let Some(ctx) = gpu() else { return };
+    let tiled = ctx.subgroup_size.is_some() && ctx.software;
+    drop(ctx);
+    if !tiled {
+        eprintln!("skipped: the density walks in tiles only on a software adapter with fixed-size subgroups");
+        return;
+    }
+    let sc = scene(SMALL);
+    let (sampled, params) = disordered(&sc, 0.2, 0.2);
+    for capacity in [None, Some([1, 1, 1])] {
+        let mut options = wgsph::gpu::shaders::KernelOptions::default();
+        if let Some(c) = capacity {
+            options.list_capacity = c;
+        }
+        let lanes_options = wgsph::gpu::shaders::KernelOptions {
+            tiles: false,
+            ..options
+        };
+        let ctx_lanes = gpu().unwrap();
+        let ctx_tiles = gpu().unwrap();
+        let mut tiles =
+            GpuIisph::with_options(ctx_tiles, params, sc.time.clone(), &sampled, options).unwrap();
+        let mut lanes =
+            GpuIisph::with_options(ctx_lanes, params, sc.time.clone(), &sampled, lanes_options)
+                .unwrap();
+        assert!(tiles.density_tile().is_some() && lanes.density_tile().is_none());
+        let dt = 2e-3;
+        let (a, b) = (
+            tiles.probe_solve(dt).unwrap(),
+            lanes.probe_solve(dt).unwrap(),
+        );
+        assert!(a == b, "stages differ (lists {capacity:?})");
+        for _ in 0..10 {
+            let (sa, sb) = (tiles.step(1.0).unwrap(), lanes.step(1.0).unwrap());
+            assert_eq!(sa.iterations, sb.iterations);
+        }
+        let (sa, sb) = (tiles.snapshot().unwrap(), lanes.snapshot().unwrap());
+        assert!(sa.positions == sb.positions && sa.velocities == sb.velocities);
+        assert!(sa.densities == sb.densities && sa.pressures == sb.pressures);
+    }
+}
+
 #[test]
 fn one_whole_step_matches_the_cpu() {
     let Some(ctx) = gpu() else { return };

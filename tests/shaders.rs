@@ -12,7 +12,14 @@ fn parse(source: &str, name: &str) -> naga::Module {
 fn validate(family: &Family) -> (naga::Module, naga::valid::ModuleInfo, String) {
     let source = family.source();
     let module = parse(&source, family.name);
-    let info = Validator::new(ValidationFlags::all(), Capabilities::default())
+    // Only a tiled family uses subgroup operations (the solver compiles it only for a device
+    // that has them).
+    let capabilities = if family.tiled {
+        Capabilities::default() | Capabilities::SUBGROUP
+    } else {
+        Capabilities::default()
+    };
+    let info = Validator::new(ValidationFlags::all(), capabilities)
         .validate(&module)
         .unwrap_or_else(|e| panic!("{}: {}", family.name, e.emit_to_string(&source)));
     (module, info, source)

@@ -31,6 +31,12 @@ pub struct GpuContext {
     pub info: AdapterInfo,
     pub limits: wgpu::Limits,
     pub timestamps: bool,
+    /// The subgroup size where the device has subgroup operations and one fixed size (the
+    /// tiled walks need both), else `None`.
+    pub subgroup_size: Option<u32>,
+    /// Whether the adapter is a software rasterizer on the CPU (lavapipe, SwiftShader, WARP),
+    /// which runs a subgroup as one SIMD vector and loads lane by lane.
+    pub software: bool,
 }
 
 impl GpuContext {
@@ -95,13 +101,21 @@ impl GpuContext {
             ..wgpu::Limits::default()
         };
         let timestamps = adapter.features().contains(wgpu::Features::TIMESTAMP_QUERY);
+        let subgroups = adapter.features().contains(wgpu::Features::SUBGROUP);
+        let subgroup_size = (subgroups
+            && raw.subgroup_min_size == raw.subgroup_max_size
+            && (4..=32).contains(&raw.subgroup_min_size))
+        .then_some(raw.subgroup_min_size);
+        let mut features = wgpu::Features::empty();
+        if timestamps {
+            features |= wgpu::Features::TIMESTAMP_QUERY;
+        }
+        if subgroup_size.is_some() {
+            features |= wgpu::Features::SUBGROUP;
+        }
         let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
             label: Some("wgsph"),
-            required_features: if timestamps {
-                wgpu::Features::TIMESTAMP_QUERY
-            } else {
-                wgpu::Features::empty()
-            },
+            required_features: features,
             required_limits: limits.clone(),
             ..Default::default()
         }))
@@ -112,6 +126,8 @@ impl GpuContext {
             info,
             limits,
             timestamps,
+            subgroup_size,
+            software: raw.device_type == wgpu::DeviceType::Cpu,
         }))
     }
 

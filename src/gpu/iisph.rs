@@ -64,6 +64,8 @@ pub struct GpuIisph {
     pub(super) dispatches: std::cell::Cell<u64>,
     /// Capacities of the fluid → fluid, fluid → wall and wall → fluid lists.
     pub(super) list_capacity: [u32; 3],
+    /// The lanes of the density's tiles (`KernelOptions::subgroup_tile`; 0: lane by lane).
+    pub(super) subgroup_tile: u32,
     /// The probe points (`Sampled::probe_points`; 0: none), the time from which a step's
     /// commit sums at them (`Solver::probes_due`), and the last sums it read back with the
     /// step count of the state they are for.
@@ -127,6 +129,13 @@ impl GpuIisph {
                 list_capacity_within(max, items[k]).min(options.list_capacity[k].min(most[k]));
         }
         options.kernel_shape = params.kernel_shape;
+        // The tiled density where it was measured faster: a software adapter with fixed-size
+        // subgroups (on lavapipe it cuts the density stage by about a sixth). Hardware GPUs keep
+        // the walk lane by lane until a measurement on one says otherwise.
+        options.subgroup_tile = match ctx.subgroup_size {
+            Some(size) if options.tiles && ctx.software && options.workgroup % size == 0 => size,
+            _ => 0,
+        };
         let workgroup = options.workgroup;
         let GpuData {
             bufs,
@@ -162,6 +171,7 @@ impl GpuIisph {
             profiler: None,
             dispatches: std::cell::Cell::new(0),
             list_capacity: options.list_capacity,
+            subgroup_tile: options.subgroup_tile,
             probe_count: sampled.probe_points.len() as u32,
             probes_due: None,
             probe_sums: None,
@@ -182,6 +192,12 @@ impl GpuIisph {
     /// binding allows).
     pub fn list_capacity(&self) -> [u32; 3] {
         self.list_capacity
+    }
+
+    /// The lanes of a tile where the density walks in subgroup tiles (`density_tiled.wgsl`),
+    /// `None` where each invocation walks its own cells.
+    pub fn density_tile(&self) -> Option<u32> {
+        (self.subgroup_tile > 0).then_some(self.subgroup_tile)
     }
 
     /// Bytes the scene holds on the device.

@@ -29,12 +29,26 @@ pub struct Family {
     /// Whether group 1 holds the scan's level uniform (with a dynamic offset).
     pub scan_levels: bool,
     pub entry_points: &'static [&'static str],
+    /// Whether the family walks in subgroup tiles: its source ends with the tile functions
+    /// generated for the subgroup size (`tile_functions`), and it needs the device's
+    /// subgroup operations.
+    pub tiled: bool,
 }
 
 impl Family {
-    /// The composed WGSL: the shared definitions, the generated bindings, the family's files.
+    /// The composed WGSL: the shared definitions, the generated bindings, the family's files
+    /// (for a tiled family, with tiles of `DEFAULT_TILE` lanes).
     pub fn source(&self) -> String {
-        format!("{COMMON}\n{}\n{}", self.declarations(), self.body)
+        self.source_for(DEFAULT_TILE)
+    }
+
+    /// The composed WGSL, a tiled family's with tiles of `tile` lanes.
+    pub fn source_for(&self, tile: u32) -> String {
+        let mut out = format!("{COMMON}\n{}\n{}", self.declarations(), self.body);
+        if self.tiled {
+            out += &tile_functions(tile);
+        }
+        out
     }
 
     /// The WGSL declarations of the family's bindings.
@@ -133,7 +147,7 @@ impl Family {
     ) -> Vec<wgpu::ComputePipeline> {
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some(&format!("wgsph.{}", self.name)),
-            source: wgpu::ShaderSource::Wgsl(self.source().into()),
+            source: wgpu::ShaderSource::Wgsl(self.source_for(options.subgroup_tile).into()),
         });
         let groups: Vec<Option<&wgpu::BindGroupLayout>> = if self.scan_levels {
             vec![Some(layout), Some(levels)]
@@ -185,7 +199,8 @@ macro_rules! family {
         read: [$($read:ident),* $(,)?],
         write: [$($write:ident),* $(,)?],
         scan_levels: $levels:literal,
-        entries: [$($entry:ident),+ $(,)?] $(,)?
+        entries: [$($entry:ident),+ $(,)?]
+        $(, tiled: $tiled:literal)? $(,)?
     ) => {
         $(#[$doc])*
         pub const $konst: $crate::gpu::shaders::Family = $crate::gpu::shaders::Family {
@@ -198,6 +213,7 @@ macro_rules! family {
             ],
             scan_levels: $levels,
             entry_points: &[$(stringify!($entry)),+],
+            tiled: false $(|| $tiled)?,
         };
 
         #[doc = concat!("The kernels of the `", $name, "` family: its layout and one pipeline per entry point.")]
@@ -227,10 +243,12 @@ pub(crate) use family;
 
 use super::{boundary, density, integrate, jacobi, neighbours, predict, probes, reduce, source};
 
-/// Every family, in the order of a step.
-pub const FAMILIES: [Family; 10] = [
+/// Every family, in the order of a step (the tiled density in place of the density where the
+/// device has fixed-size subgroups).
+pub const FAMILIES: [Family; 11] = [
     neighbours::NEIGHBOURS,
     density::DENSITY,
+    density::DENSITY_TILED,
     boundary::BOUNDARY,
     boundary::ACTIVE_ARGS,
     predict::PREDICT,
@@ -265,6 +283,36 @@ pub struct KernelOptions {
     /// `Params::kernel_shape` (`KERNEL_SHAPE`): 0 the cubic spline, 1 Wendland C2. The solver
     /// sets it from its parameters (`GpuIisph::with_options`).
     pub kernel_shape: u32,
+    /// Whether the density may walk in subgroup tiles (on a software adapter with fixed-size
+    /// subgroups, `GpuIisph::with_options`); a test turns it off to compare the two walks.
+    pub tiles: bool,
+    /// The lanes of a tile: the device's subgroup size, or 0 for the walk lane by lane (the
+    /// solver sets it from the device and `tiles`, `GpuIisph::with_options`).
+    pub subgroup_tile: u32,
+}
+
+/// The tile size a tiled family's source is composed with when no device names one (for
+/// validation).
+pub const DEFAULT_TILE: u32 = 8;
+
+/// The tile functions of a tiled walk (`density_tiled.wgsl`) for tiles of `tile` lanes: each
+/// hands the tile's candidates, slots [base, min(base + tile, end)), to the candidate test in
+/// slot order, with the position lane t loaded broadcast from lane t. WGSL names a broadcast's
+/// lane by a constant, so the calls are written out.
+pub fn tile_functions(tile: u32) -> String {
+    let mut out = format!(
+        "\n// Generated for tiles of {tile} lanes (`gpu::shaders::tile_functions`).\nconst TILE: u32 = {tile}u;\n"
+    );
+    for kind in ["fluid", "wall"] {
+        out += &format!("fn {kind}_tile(base: u32, xc: vec3<f32>) {{\n    var hits = 0u;\n");
+        for t in 0..tile {
+            out += &format!(
+                "    hits |= {kind}_candidate(base + {t}u, subgroupBroadcast(xc, {t}u), {t}u);\n"
+            );
+        }
+        out += &format!("    {kind}_list(base, hits);\n}}\n");
+    }
+    out
 }
 
 impl Default for KernelOptions {
@@ -277,6 +325,8 @@ impl Default for KernelOptions {
                 super::data::LIST_WF,
             ],
             kernel_shape: 1,
+            tiles: true,
+            subgroup_tile: 0,
         }
     }
 }
@@ -285,6 +335,8 @@ impl Default for KernelOptions {
 pub struct Kernels {
     pub neighbours: neighbours::NeighbourKernels,
     pub density: density::DensityKernels,
+    /// The density walking in subgroup tiles, where `KernelOptions::subgroup_tile` names a size.
+    pub density_tiled: Option<density::DensityTiledKernels>,
     pub boundary: boundary::BoundaryKernels,
     pub active_args: boundary::ActiveArgsKernels,
     pub predict: predict::PredictKernels,
@@ -300,6 +352,7 @@ pub struct Kernels {
 pub struct BindGroups {
     pub neighbours: wgpu::BindGroup,
     pub density: wgpu::BindGroup,
+    pub density_tiled: Option<wgpu::BindGroup>,
     pub boundary: wgpu::BindGroup,
     pub active_args: wgpu::BindGroup,
     pub predict: wgpu::BindGroup,
@@ -331,6 +384,8 @@ impl Kernels {
         Kernels {
             neighbours: neighbours::NeighbourKernels::new(device, l, wg),
             density: density::DensityKernels::new(device, l, wg),
+            density_tiled: (options.subgroup_tile > 0)
+                .then(|| density::DensityTiledKernels::new(device, l, wg)),
             boundary: boundary::BoundaryKernels::new(device, l, wg),
             active_args: boundary::ActiveArgsKernels::new(device, l, wg),
             predict: predict::PredictKernels::new(device, l, wg),
@@ -348,6 +403,10 @@ impl Kernels {
         BindGroups {
             neighbours: self.neighbours.bind_group(device, bufs),
             density: self.density.bind_group(device, bufs),
+            density_tiled: self
+                .density_tiled
+                .as_ref()
+                .map(|k| k.bind_group(device, bufs)),
             boundary: self.boundary.bind_group(device, bufs),
             active_args: self.active_args.bind_group(device, bufs),
             predict: self.predict.bind_group(device, bufs),
