@@ -133,7 +133,7 @@ impl GpuIisph {
         // subgroups (on lavapipe it cuts the density stage by about a sixth). Hardware GPUs keep
         // the walk lane by lane until a measurement on one says otherwise.
         options.subgroup_tile = match ctx.subgroup_size {
-            Some(size) if options.tiles && ctx.software && options.workgroup % size == 0 => size,
+            Some(size) if options.tiles && ctx.software && options.workgroup.is_multiple_of(size) => size,
             _ => 0,
         };
         let workgroup = options.workgroup;
