@@ -130,10 +130,14 @@ impl GpuIisph {
         }
         options.kernel_shape = params.kernel_shape;
         // The tiled density where it was measured faster: a software adapter with fixed-size
-        // subgroups (on lavapipe it cuts the density stage by about a sixth). Hardware GPUs keep
-        // the walk lane by lane until a measurement on one says otherwise.
+        // subgroups (on lavapipe it takes about a fifth off the density pass, `BENCHMARKS.md`).
+        // Hardware GPUs keep the walk lane by lane until a measurement on one says otherwise.
         options.subgroup_tile = match ctx.subgroup_size {
-            Some(size) if options.tiles && ctx.software && options.workgroup.is_multiple_of(size) => size,
+            Some(size)
+                if options.tiles && ctx.software && options.workgroup.is_multiple_of(size) =>
+            {
+                size
+            }
             _ => 0,
         };
         let workgroup = options.workgroup;

@@ -243,8 +243,8 @@ pub(crate) use family;
 
 use super::{boundary, density, integrate, jacobi, neighbours, predict, probes, reduce, source};
 
-/// Every family, in the order of a step (the tiled density in place of the density where the
-/// device has fixed-size subgroups).
+/// Every family, in the order of a step (the tiled density in place of the density on a
+/// software adapter with fixed-size subgroups).
 pub const FAMILIES: [Family; 11] = [
     neighbours::NEIGHBOURS,
     density::DENSITY,
@@ -296,9 +296,10 @@ pub struct KernelOptions {
 pub const DEFAULT_TILE: u32 = 8;
 
 /// The tile functions of a tiled walk (`density_tiled.wgsl`) for tiles of `tile` lanes: each
-/// hands the tile's candidates, slots [base, min(base + tile, end)), to the candidate test in
-/// slot order, with the position lane t loaded broadcast from lane t. WGSL names a broadcast's
-/// lane by a constant, so the calls are written out.
+/// hands the tile's candidates, slots base + t, to the candidate test in slot order, with the
+/// position lane t loaded broadcast from lane t (a slot past the row's end is no lane's
+/// neighbour: it lies beyond every lane's own span), then lists the tile's hits. WGSL names a
+/// broadcast's lane by a constant, so the calls are written out.
 pub fn tile_functions(tile: u32) -> String {
     let mut out = format!(
         "\n// Generated for tiles of {tile} lanes (`gpu::shaders::tile_functions`).\nconst TILE: u32 = {tile}u;\n"
