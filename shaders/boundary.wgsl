@@ -42,6 +42,7 @@ fn boundary_weights(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgrou
         }
     }
     list_wf[s] = select(LIST_OVERFLOW, nf, nf <= LIST_WF);
+    if nf > LIST_WF { atomicAdd(&info[INFO_LIST_OVERFLOWS], 1u); }
     b_sums[s] = vec2<f32>(weight, hydro);
     // p_b stays 0 for a sample without fluid around it.
     b_xp[s] = vec4<f32>(xb, 0.0);

@@ -78,6 +78,7 @@ const INFO_MOMENT_SUM: u32 = 15u;     // Σ of the interior particles' gradient 
 const INFO_INTERIOR: u32 = 16u;       // how many particles are interior
 const INFO_HEIGHT_TOP: u32 = 17u;     // max (u − lo) of the fluid's heights u = x·up after the sort
 const INFO_HEIGHT_BOTTOM: u32 = 18u;  // max (hi − u) (`cpu::iisph::up_range`)
+const INFO_LIST_OVERFLOWS: u32 = 19u; // particles and wall samples whose list overflowed
 
 // A particle is interior for the gradient moment at ρ ≥ this · ρ0 (`kernel::INTERIOR_DENSITY`).
 const INTERIOR_DENSITY: f32 = 0.995;

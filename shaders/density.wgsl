@@ -63,9 +63,11 @@ fn wall_hit(i: u32, d: vec3<f32>, r2: f32, k: u32) {
 }
 
 // ρ_i, the list counts and the moment of particle i from its sums; 1 when it is interior.
+// A particle whose list overflowed is counted in the workgroup's fold 1 (`INFO_LIST_OVERFLOWS`).
 fn store_density(i: u32) -> u32 {
     list_ff[i] = select(LIST_OVERFLOW, sums.nf, sums.nf <= LIST_FF);
     list_fw[i] = select(LIST_OVERFLOW, sums.nw, sums.nw <= LIST_FW);
+    if sums.nf > LIST_FF || sums.nw > LIST_FW { fold_add(1u, 1u); }
     let kn = kernel_of(params);
     let m = params.particle_mass;
     let rho_i = m * (kn.k + sums.fluid) + params.boundary_psi * sums.boundary;

@@ -6,4 +6,5 @@ fn density(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: 
     if i < params.fluid_count { fold_add(0u, density_at(i)); }
     folds_done();
     flush_add(lid.x, 0u, INFO_INTERIOR);
+    flush_add(lid.x, 1u, INFO_LIST_OVERFLOWS);
 }

@@ -12,19 +12,40 @@ fn density_term(rho0: f32, rho_i: f32) -> f32 {
 //   a_ii = Δt² [(G_i + B_i)·∂a_i/∂p_i − Σ_j m ∇W_ij·∂a_j/∂p_i],
 // over this step's lists and summed in the CPU's order: the wall samples' part of ∂a_j/∂p_i
 // as Σ_b∈N(i) Ψ w_bi / ρ0² Σ_j∈N(b)∩N(i) ∇W_ij·∇W_jb, with N(b) b's wall → fluid list.
+// Two entry points: `source_diagonal` for a step in which some list overflowed (such a
+// particle walks the cells), `source_diagonal_lists` for the others, the usual case, which
+// leaves the walk out: lavapipe runs an `if` body under a mask even when no lane takes it, and
+// the walk's nested loops cost that pass about a sixth.
 @compute @workgroup_size(WG)
 fn source_diagonal(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
                    @builtin(local_invocation_id) lid: vec3<u32>) {
     let i = invocation(wid, nwg, lid, WG);
     if i >= params.fluid_count { return; }
+    source_at(i, true);
+}
+
+@compute @workgroup_size(WG)
+fn source_diagonal_lists(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
+                         @builtin(local_invocation_id) lid: vec3<u32>) {
+    let i = invocation(wid, nwg, lid, WG);
+    if i >= params.fluid_count { return; }
+    source_at(i, false);
+}
+
+// s_i, G_i + B_i and a_ii of particle i; `walks` (a constant at each call) whether a particle
+// whose lists overflowed may be among them.
+fn source_at(i: u32, walks: bool) {
     let n = params.fluid_count;
     let nb = params.boundary_count;
     let nf = list_ff[i];
     let nw = list_fw[i];
-    var overflow = nf == LIST_OVERFLOW || nw == LIST_OVERFLOW;
-    if !overflow {
-        for (var t = 1u; t <= nw; t++) {
-            overflow = overflow || list_wf[list_fw[t * n + i]] == LIST_OVERFLOW;
+    var overflow = false;
+    if walks {
+        overflow = nf == LIST_OVERFLOW || nw == LIST_OVERFLOW;
+        if !overflow {
+            for (var t = 1u; t <= nw; t++) {
+                overflow = overflow || list_wf[list_fw[t * n + i]] == LIST_OVERFLOW;
+            }
         }
     }
     let kn = kernel_of(params);

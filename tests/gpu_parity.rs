@@ -154,6 +154,11 @@ fn the_cell_walk_for_overflowed_lists_matches_the_cpu() {
         ..Default::default()
     };
     let mut gpu = GpuIisph::with_options(ctx, params, sc.time.clone(), &sampled, options).unwrap();
+    assert!(
+        gpu.lists_overflowed() as usize > sampled.fluid_positions.len() / 2,
+        "{} lists overflowed",
+        gpu.lists_overflowed()
+    );
     let dt = 2e-3;
     let c = cpu.probe_solve(dt);
     let g = gpu.probe_solve(dt).unwrap();
@@ -192,6 +197,10 @@ fn the_tiled_density_walk_matches_the_walk_lane_by_lane_bit_for_bit() {
             GpuIisph::with_options(ctx_lanes, params, sc.time.clone(), &sampled, lanes_options)
                 .unwrap();
         assert!(tiles.density_tile().is_some() && lanes.density_tile().is_none());
+        // Both count the overflowed lists alike; with none, s_i and a_ii come from the lists
+        // alone (`source_diagonal_lists`), with one-entry lists from the entry that can walk.
+        assert_eq!(tiles.lists_overflowed(), lanes.lists_overflowed());
+        assert_eq!(tiles.lists_overflowed() > 0, capacity.is_some());
         let dt = 2e-3;
         let (a, b) = (
             tiles.probe_solve(dt).unwrap(),

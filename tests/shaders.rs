@@ -294,9 +294,9 @@ fn shared_constants_match_their_rust_twins() {
         );
     }
     assert_eq!(
-        constant(&module, "INFO_HEIGHT_BOTTOM"),
+        constant(&module, "INFO_LIST_OVERFLOWS"),
         naga::Literal::U32(wgsph::gpu::iisph::INFO_SLOTS.len() as u32 - 1),
-        "INFO_HEIGHT_BOTTOM is the last slot"
+        "INFO_LIST_OVERFLOWS is the last slot"
     );
     assert_eq!(
         constant(&module, "RED_WG"),

@@ -198,6 +198,12 @@ impl GpuIisph {
         self.list_capacity
     }
 
+    /// How many particles and wall samples the last commit found with more neighbours than
+    /// their lists hold (they walk the cells; with none, s_i and a_ii leave the walk out).
+    pub fn lists_overflowed(&self) -> u32 {
+        self.info.words[super::readback::INFO_LIST_OVERFLOWS]
+    }
+
     /// The lanes of a tile where the density walks in subgroup tiles (`density_tiled.wgsl`),
     /// `None` where each invocation walks its own cells.
     pub fn density_tile(&self) -> Option<u32> {

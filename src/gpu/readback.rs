@@ -31,9 +31,10 @@ pub(super) const INFO_MOMENT_SUM: usize = 15;
 pub(super) const INFO_INTERIOR: usize = 16;
 pub(super) const INFO_HEIGHT_TOP: usize = 17;
 pub(super) const INFO_HEIGHT_BOTTOM: usize = 18;
+pub(super) const INFO_LIST_OVERFLOWS: usize = 19;
 
 /// Every `info` slot by its WGSL name, for the test that holds `common.wgsl` to them.
-pub const INFO_SLOTS: [(&str, usize); 19] = [
+pub const INFO_SLOTS: [(&str, usize); 20] = [
     ("INFO_CFL_SPEED", INFO_CFL_SPEED),
     ("INFO_SPEED", INFO_SPEED),
     ("INFO_VISC_RATE", INFO_VISC_RATE),
@@ -53,6 +54,7 @@ pub const INFO_SLOTS: [(&str, usize); 19] = [
     ("INFO_INTERIOR", INFO_INTERIOR),
     ("INFO_HEIGHT_TOP", INFO_HEIGHT_TOP),
     ("INFO_HEIGHT_BOTTOM", INFO_HEIGHT_BOTTOM),
+    ("INFO_LIST_OVERFLOWS", INFO_LIST_OVERFLOWS),
 ];
 
 /// What the host last read from `info`.

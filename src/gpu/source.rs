@@ -13,13 +13,19 @@ family!(
     read: [x, rho, v_star, scan, b_x, b_start, b_sums, list_ff, list_fw, list_wf],
     write: [grad_sum, source_diag],
     scan_levels: false,
-    entries: [source_diagonal],
+    entries: [source_diagonal, source_diagonal_lists],
 );
 
 impl GpuIisph {
-    /// s_i and a_ii for the step in the step uniform (`CpuIisph::source_and_diagonal`).
+    /// s_i and a_ii for the step in the step uniform (`CpuIisph::source_and_diagonal`): from
+    /// the lists alone unless the last commit found a list that overflowed.
     pub(super) fn encode_source_diagonal(&self, pass: &mut wgpu::ComputePass<'_>) {
         let (k, g) = (&self.kernels.source, &self.groups.source);
-        self.particles(pass, g, &k.source_diagonal);
+        let entry = if self.lists_overflowed() > 0 {
+            &k.source_diagonal
+        } else {
+            &k.source_diagonal_lists
+        };
+        self.particles(pass, g, entry);
     }
 }
