@@ -178,8 +178,11 @@ fn the_tiled_density_walk_matches_the_walk_lane_by_lane_bit_for_bit() {
         eprintln!("skipped: the density walks in tiles only on a software adapter with fixed-size subgroups");
         return;
     }
-    let sc = scene(SMALL);
+    // 1,740 particles: the last subgroup has lanes past the fluid.
+    let text = SMALL.replace("max = [0.3, 0.15, 0.04]", "max = [0.29, 0.15, 0.04]");
+    let sc = scene(&text);
     let (sampled, params) = disordered(&sc, 0.2, 0.2);
+    assert_eq!(sampled.fluid_positions.len(), 1740);
     for capacity in [None, Some([1, 1, 1])] {
         let mut options = wgsph::gpu::shaders::KernelOptions::default();
         if let Some(c) = capacity {
