@@ -88,6 +88,24 @@ fn group_rows(key: u32) -> Block {
     return Block(lo, hi, vec3<f32>(0.0), 0.0);
 }
 
+// One row (y, z) of the group's walk: the lane's own cells of it [own.x, own.y) and whether it
+// takes them (a member with cells in reach), and the union of the members' cells [first, end),
+// first = NO_ROW when no member reaches the row. Call from subgroup-uniform control flow.
+struct RowUnion {
+    own: vec2<u32>,
+    take: bool,
+    first: u32,
+    end: u32,
+}
+
+fn row_union(blk: Block, y: u32, z: u32) -> RowUnion {
+    let own = row_cells_at(params, blk, y, z);
+    let take = tile.member && own.y > own.x;
+    let first = subgroupMin(select(NO_ROW, own.x, take));
+    let end = subgroupMax(select(0u, own.y, take));
+    return RowUnion(own, take, first, end);
+}
+
 // ρ_i, the lists and the moment of the lane's particle i (any lane calls it, past the fluid
 // too, from subgroup-uniform control flow); 1 when it is interior.
 fn density_tiled_at(i: u32, lane: u32) -> u32 {
@@ -109,32 +127,24 @@ fn density_tiled_at(i: u32, lane: u32) -> u32 {
         let rows = group_rows(next);
         for (var z = rows.lo.z; z <= rows.hi.z; z++) {
             for (var y = rows.lo.y; y <= rows.hi.y; y++) {
-                let own = row_cells_at(params, blk, y, z);
-                let take = tile.member && own.y > own.x;
-                let first = subgroupMin(select(NO_ROW, own.x, take));
-                if first == NO_ROW { continue; }
-                let end = subgroupMax(select(0u, own.y, take));
-                tile.lo = select(0u, scan[own.x], take);
-                tile.hi = select(0u, scan[own.y], take);
-                let start = scan[first];
-                let stop = scan[end];
-                for (var base = start; base < stop; base += TILE) {
+                let u = row_union(blk, y, z);
+                if u.first == NO_ROW { continue; }
+                tile.lo = select(0u, scan[u.own.x], u.take);
+                tile.hi = select(0u, scan[u.own.y], u.take);
+                let stop = scan[u.end];
+                for (var base = scan[u.first]; base < stop; base += TILE) {
                     fluid_tile(base, x[min(base + lane, stop - 1u)].xyz);
                 }
             }
         }
         for (var z = rows.lo.z; z <= rows.hi.z; z++) {
             for (var y = rows.lo.y; y <= rows.hi.y; y++) {
-                let own = row_cells_at(params, blk, y, z);
-                let take = tile.member && own.y > own.x;
-                let first = subgroupMin(select(NO_ROW, own.x, take));
-                if first == NO_ROW { continue; }
-                let end = subgroupMax(select(0u, own.y, take));
-                tile.lo = select(0u, b_start[own.x], take);
-                tile.hi = select(0u, b_start[own.y], take);
-                let start = b_start[first];
-                let stop = b_start[end];
-                for (var base = start; base < stop; base += TILE) {
+                let u = row_union(blk, y, z);
+                if u.first == NO_ROW { continue; }
+                tile.lo = select(0u, b_start[u.own.x], u.take);
+                tile.hi = select(0u, b_start[u.own.y], u.take);
+                let stop = b_start[u.end];
+                for (var base = b_start[u.first]; base < stop; base += TILE) {
                     wall_tile(base, b_x[min(base + lane, stop - 1u)].xyz);
                 }
             }
