@@ -86,6 +86,9 @@ const INTERIOR_DENSITY: f32 = 0.995;
 // Reductions and the scan run in workgroups of this fixed size; particle passes use WG.
 const RED_WG: u32 = 256u;
 override WG: u32 = 64u;
+// The subgroup size of a family that runs one subgroup per workgroup (`scan_lanes.wgsl`), where
+// the device has one fixed size (`GpuContext::subgroup_size`).
+override SUBGROUP: u32 = 8u;
 
 // Neighbour lists (`lists.wgsl`): per particle or sample, a count in row 0 and up to this many
 // indices in rows 1.. (row r of item i at r · items + i, so neighbouring threads read

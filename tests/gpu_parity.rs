@@ -112,11 +112,15 @@ fn compare_stages(label: &str, cpu: &StageData, gpu: &StageData, rho0: f32) {
 }
 
 fn per_stage(text: &str, label: &str) {
+    per_stage_with(text, label, wgsph::gpu::shaders::KernelOptions::default());
+}
+
+fn per_stage_with(text: &str, label: &str, options: wgsph::gpu::shaders::KernelOptions) {
     let Some(ctx) = gpu() else { return };
     let sc = scene(text);
     let (sampled, params) = disordered(&sc, 0.2, 0.2);
     let mut cpu = CpuIisph::new(params, sc.time.clone(), &sampled);
-    let mut gpu = GpuIisph::new(ctx, params, sc.time.clone(), &sampled).unwrap();
+    let mut gpu = GpuIisph::with_options(ctx, params, sc.time.clone(), &sampled, options).unwrap();
     let dt = 2e-3;
     let c = cpu.probe_solve(dt);
     let g = gpu.probe_solve(dt).unwrap();
@@ -128,9 +132,17 @@ fn stages_match_the_cpu_on_a_disordered_dam_break() {
     per_stage(SMALL, "small");
 }
 
+/// A grid of 175,616 cells: the multi-level scan takes three levels, and the subgroup scan
+/// (where the adapter runs it: a software adapter with fixed-size subgroups) 172 blocks whose
+/// totals fill many subgroups.
 #[test]
 fn stages_match_the_cpu_with_a_three_level_scan() {
-    per_stage(SPARSE, "sparse");
+    let levels = wgsph::gpu::shaders::KernelOptions {
+        tiles: false,
+        ..Default::default()
+    };
+    per_stage_with(SPARSE, "sparse, the levels", levels);
+    per_stage(SPARSE, "sparse, the adapter's own scan");
 }
 
 /// The same with the cubic spline (`physics.kernel = "cubic"`; the default is Wendland C2).

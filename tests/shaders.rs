@@ -12,9 +12,9 @@ fn parse(source: &str, name: &str) -> naga::Module {
 fn validate(family: &Family) -> (naga::Module, naga::valid::ModuleInfo, String) {
     let source = family.source();
     let module = parse(&source, family.name);
-    // Only a tiled family uses subgroup operations (the solver compiles it only for a device
-    // that has them).
-    let capabilities = if family.tiled {
+    // Only a tiled or subgroup family uses subgroup operations (the solver compiles it only
+    // for a device that has them).
+    let capabilities = if family.needs_subgroups() {
         Capabilities::default() | Capabilities::SUBGROUP
     } else {
         Capabilities::default()

@@ -16,11 +16,18 @@ pub struct AdapterInfo {
     pub name: String,
     pub backend: String,
     pub device_type: String,
+    /// The driver's own version string ("Mesa 22.3.6 (LLVM 15.0.6)" for lavapipe), empty where
+    /// the backend reports none: two drivers for one adapter can differ severalfold in speed.
+    pub driver: String,
 }
 
 impl std::fmt::Display for AdapterInfo {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "{} ({}, {})", self.name, self.backend, self.device_type)
+        write!(f, "{} ({}, {}", self.name, self.backend, self.device_type)?;
+        if !self.driver.is_empty() {
+            write!(f, ", {}", self.driver)?;
+        }
+        write!(f, ")")
     }
 }
 
@@ -85,6 +92,7 @@ impl GpuContext {
             name: raw.name.clone(),
             backend: format!("{:?}", raw.backend),
             device_type: format!("{:?}", raw.device_type),
+            driver: raw.driver_info.clone(),
         };
         let available = adapter.limits();
         if available.max_storage_buffers_per_shader_stage < STORAGE_BUFFERS {

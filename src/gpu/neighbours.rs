@@ -18,6 +18,24 @@ family!(
     entries: [count_cells, scan_counts, scan_level, scan_add, scatter, sort_cells, reorder],
 );
 
+family!(
+    /// The cell counts' scan one subgroup per workgroup, without barriers, for a software
+    /// adapter with fixed-size subgroups (`scan_lanes.wgsl`): the same integers as the levels.
+    SCAN_LANES,
+    ScanLaneKernels,
+    "scan_lanes",
+    files: ["scan_lanes.wgsl"],
+    uniform: [params],
+    read: [],
+    write: [cell_count, scan],
+    scan_levels: true,
+    entries: [scan_block_sums, scan_block_totals, scan_block_prefix],
+    subgroups: true,
+);
+
+/// Cells per block of the subgroup scan (`SCAN_BLOCK` in `scan_lanes.wgsl`).
+pub const SCAN_BLOCK: u32 = 1024;
+
 impl GpuIisph {
     /// Sorts the integration's output (x_new, v_new, p_tmp, id_tmp) into the state (x, v, p,
     /// id) and reduces the speeds the next Δt needs.
@@ -29,17 +47,7 @@ impl GpuIisph {
             // The family's layout has the scan level in group 1: every pass sets one.
             pass.set_bind_group(1, &self.groups.levels, &[0]);
             self.particles(&mut pass, g, &k.count_cells);
-            for (level, l) in self.levels.iter().enumerate() {
-                let entry = if level == 0 {
-                    &k.scan_counts
-                } else {
-                    &k.scan_level
-                };
-                self.scan_dispatch(&mut pass, entry, l.count, level);
-            }
-            for level in (0..self.levels.len() - 1).rev() {
-                self.scan_dispatch(&mut pass, &k.scan_add, self.levels[level].count, level);
-            }
+            self.encode_scan(&mut pass);
         }
         // The counts serve again as the scatter's per-cell cursors.
         enc.clear_buffer(&self.bufs.cell_count, 0, None);
@@ -48,6 +56,35 @@ impl GpuIisph {
         self.particles(&mut pass, g, &k.scatter);
         self.dispatch(&mut pass, g, &k.sort_cells, self.cells, self.workgroup);
         self.particles(&mut pass, g, &k.reorder);
+    }
+
+    /// The cell counts' exclusive prefix into cell_start: one subgroup per block of cells
+    /// where the solver runs the subgroup scan (`scan_lanes.wgsl`), else the levels.
+    fn encode_scan(&self, pass: &mut wgpu::ComputePass<'_>) {
+        let k = &self.kernels.neighbours;
+        if let (Some(lanes), Some(group), Some(size)) = (
+            &self.kernels.scan_lanes,
+            &self.groups.scan_lanes,
+            self.density_tile(),
+        ) {
+            let blocks = self.levels[0].count.div_ceil(SCAN_BLOCK);
+            pass.set_bind_group(1, &self.groups.levels, &[0]);
+            self.dispatch(pass, group, &lanes.scan_block_sums, blocks * size, size);
+            self.dispatch(pass, group, &lanes.scan_block_totals, size, size);
+            self.dispatch(pass, group, &lanes.scan_block_prefix, blocks * size, size);
+            return;
+        }
+        for (level, l) in self.levels.iter().enumerate() {
+            let entry = if level == 0 {
+                &k.scan_counts
+            } else {
+                &k.scan_level
+            };
+            self.scan_dispatch(pass, entry, l.count, level);
+        }
+        for level in (0..self.levels.len() - 1).rev() {
+            self.scan_dispatch(pass, &k.scan_add, self.levels[level].count, level);
+        }
     }
 
     /// One dispatch of a scan level over `threads` entries.

@@ -33,9 +33,17 @@ pub struct Family {
     /// generated for the subgroup size (`tile_functions`), and it needs the device's
     /// subgroup operations.
     pub tiled: bool,
+    /// Whether the family uses subgroup operations without tiles (one subgroup per workgroup,
+    /// of the `SUBGROUP` lanes its pipelines are given).
+    pub subgroups: bool,
 }
 
 impl Family {
+    /// Whether the family needs the device's subgroup operations.
+    pub const fn needs_subgroups(&self) -> bool {
+        self.tiled || self.subgroups
+    }
+
     /// The composed WGSL: the shared definitions, the generated bindings, the family's files
     /// (for a tiled family, with tiles of `DEFAULT_TILE` lanes).
     pub fn source(&self) -> String {
@@ -166,6 +174,7 @@ impl Family {
             ("LIST_FW", fw as f64),
             ("LIST_WF", wf as f64),
             ("KERNEL_SHAPE", options.kernel_shape as f64),
+            ("SUBGROUP", options.subgroup_tile.max(1) as f64),
         ];
         self.entry_points
             .iter()
@@ -200,7 +209,8 @@ macro_rules! family {
         write: [$($write:ident),* $(,)?],
         scan_levels: $levels:literal,
         entries: [$($entry:ident),+ $(,)?]
-        $(, tiled: $tiled:literal)? $(,)?
+        $(, tiled: $tiled:literal)?
+        $(, subgroups: $subgroups:literal)? $(,)?
     ) => {
         $(#[$doc])*
         pub const $konst: $crate::gpu::shaders::Family = $crate::gpu::shaders::Family {
@@ -214,6 +224,7 @@ macro_rules! family {
             scan_levels: $levels,
             entry_points: &[$(stringify!($entry)),+],
             tiled: false $(|| $tiled)?,
+            subgroups: false $(|| $subgroups)?,
         };
 
         #[doc = concat!("The kernels of the `", $name, "` family: its layout and one pipeline per entry point.")]
@@ -245,8 +256,9 @@ use super::{boundary, density, integrate, jacobi, neighbours, predict, probes, r
 
 /// Every family, in the order of a step (the tiled density in place of the density on a
 /// software adapter with fixed-size subgroups).
-pub const FAMILIES: [Family; 11] = [
+pub const FAMILIES: [Family; 12] = [
     neighbours::NEIGHBOURS,
+    neighbours::SCAN_LANES,
     density::DENSITY,
     density::DENSITY_TILED,
     boundary::BOUNDARY,
@@ -283,11 +295,14 @@ pub struct KernelOptions {
     /// `Params::kernel_shape` (`KERNEL_SHAPE`): 0 the cubic spline, 1 Wendland C2. The solver
     /// sets it from its parameters (`GpuIisph::with_options`).
     pub kernel_shape: u32,
-    /// Whether the density may walk in subgroup tiles (on a software adapter with fixed-size
-    /// subgroups, `GpuIisph::with_options`); a test turns it off to compare the two walks.
+    /// Whether the software adapter's subgroup passes may run: the density walking in subgroup
+    /// tiles and the scan one subgroup per block (on a software adapter with fixed-size
+    /// subgroups, `GpuIisph::with_options`); a test turns it off to compare them with the
+    /// lane-by-lane walk and the multi-level scan.
     pub tiles: bool,
-    /// The lanes of a tile: the device's subgroup size, or 0 for the walk lane by lane (the
-    /// solver sets it from the device and `tiles`, `GpuIisph::with_options`).
+    /// The lanes of a tile and of the subgroup scan's workgroups (`SUBGROUP`): the device's
+    /// subgroup size, or 0 for the walk lane by lane and the levels (the solver sets it from
+    /// the device and `tiles`, `GpuIisph::with_options`).
     pub subgroup_tile: u32,
 }
 
@@ -335,6 +350,9 @@ impl Default for KernelOptions {
 /// Every family's kernels and the scan levels' layout, built once per solver.
 pub struct Kernels {
     pub neighbours: neighbours::NeighbourKernels,
+    /// The barrier-free scan one subgroup per block, where `KernelOptions::subgroup_tile`
+    /// names a size (a software adapter with fixed-size subgroups).
+    pub scan_lanes: Option<neighbours::ScanLaneKernels>,
     pub density: density::DensityKernels,
     /// The density walking in subgroup tiles, where `KernelOptions::subgroup_tile` names a size.
     pub density_tiled: Option<density::DensityTiledKernels>,
@@ -352,6 +370,7 @@ pub struct Kernels {
 /// Each family's bind group over one scene's buffers, and the scan levels' group.
 pub struct BindGroups {
     pub neighbours: wgpu::BindGroup,
+    pub scan_lanes: Option<wgpu::BindGroup>,
     pub density: wgpu::BindGroup,
     pub density_tiled: Option<wgpu::BindGroup>,
     pub boundary: wgpu::BindGroup,
@@ -384,6 +403,8 @@ impl Kernels {
         let (l, wg) = (&levels, options);
         Kernels {
             neighbours: neighbours::NeighbourKernels::new(device, l, wg),
+            scan_lanes: (options.subgroup_tile > 0)
+                .then(|| neighbours::ScanLaneKernels::new(device, l, wg)),
             density: density::DensityKernels::new(device, l, wg),
             density_tiled: (options.subgroup_tile > 0)
                 .then(|| density::DensityTiledKernels::new(device, l, wg)),
@@ -403,6 +424,7 @@ impl Kernels {
     pub(crate) fn bind_groups(&self, device: &wgpu::Device, bufs: &Buffers) -> BindGroups {
         BindGroups {
             neighbours: self.neighbours.bind_group(device, bufs),
+            scan_lanes: self.scan_lanes.as_ref().map(|k| k.bind_group(device, bufs)),
             density: self.density.bind_group(device, bufs),
             density_tiled: self
                 .density_tiled
