@@ -27,6 +27,7 @@ fn boundary_weights(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgrou
     var weight = 0.0;
     var hydro = 0.0;
     var nf = 0u;
+    var half = 0u;
     for (var row = 0u; row < block_rows(blk); row++) {
         let span = fluid_span(blk, row);
         for (var k = span.x; k < span.y; k++) {
@@ -37,10 +38,20 @@ fn boundary_weights(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgrou
                 weight += w;
                 hydro += rho[k] * dot(g, d) * w;
                 nf += 1u;
-                if nf <= LIST_WF { list_wf[nf * nb + s] = k; }
+                if nf <= LIST_WF {
+                    // With HALVES an odd entry waits for the even one it shares a word with.
+                    if !HALVES {
+                        list_wf[nf * nb + s] = k;
+                    } else if nf % 2u == 1u {
+                        half = k;
+                    } else {
+                        list_wf[nf / 2u * nb + s] = half | (k << 16u);
+                    }
+                }
             }
         }
     }
+    if HALVES && nf % 2u == 1u && nf <= LIST_WF { list_wf[(nf + 1u) / 2u * nb + s] = half; }
     list_wf[s] = select(LIST_OVERFLOW, nf, nf <= LIST_WF);
     if nf > LIST_WF { atomicAdd(&info[INFO_LIST_OVERFLOWS], 1u); }
     b_sums[s] = vec2<f32>(weight, hydro);
@@ -60,11 +71,10 @@ fn update_boundary_pressure(s: u32) {
     var sum = sums.y;
     let count = list_wf[s];
     if count != LIST_OVERFLOW {
-        let nb = params.boundary_count;
-        for (var t = 1u; t <= count; t++) {
-            let k = list_wf[t * nb + s];
-            let d = xb - x[k].xyz;
-            sum += p[k] * kernel_w(kn, sqrt(dot(d, d)));
+        for (var t = 1u; t <= count; t += 2u) {
+            let k = sample_pair(s, t);
+            sum += sample_term(kn, xb, k.x);
+            if t < count { sum += sample_term(kn, xb, k.y); }
         }
     } else {
         for (var row = 0u; row < block_rows(blk); row++) {
@@ -77,6 +87,12 @@ fn update_boundary_pressure(s: u32) {
         }
     }
     b_xp[s] = vec4<f32>(xb, max(sum / sums.x, 0.0));
+}
+
+// p_k W_bk for fluid neighbour k of the sample at xb.
+fn sample_term(kn: Kernel, xb: vec3<f32>, k: u32) -> f32 {
+    let d = xb - x[k].xyz;
+    return p[k] * kernel_w(kn, sqrt(dot(d, d)));
 }
 
 @compute @workgroup_size(WG)

@@ -99,6 +99,10 @@ override LIST_FF: u32 = 48u;        // fluid → fluid (26 on the lattice)
 override LIST_FW: u32 = 32u;        // fluid → wall (19 in a lattice corner)
 override LIST_WF: u32 = 20u;        // wall → fluid (9 at a lattice face)
 const LIST_OVERFLOW: u32 = 0xffffffffu;
+// Whether the lists of fluid indices (fluid → fluid, wall → fluid) hold two entries a word, 16
+// bits each, low half first (`KernelOptions::list_halves`: the solver packs them when every
+// fluid index fits, up to 65,536 particles). The count in row 0 stays a whole word.
+override HALVES: bool = true;
 
 // Viscosity's discrete Laplacian factor 2(d + 2) in three dimensions.
 const LAPLACIAN_FACTOR: f32 = 10.0;

@@ -19,6 +19,9 @@ struct DensitySums {
     moment: f32,
     nf: u32,
     nw: u32,
+    // With HALVES, an odd entry of the fluid list waits here for the even one it shares a
+    // word with (`list_fluid`, `store_density`).
+    half: u32,
 }
 
 var<private> sums: DensitySums;
@@ -32,7 +35,14 @@ fn density_terms(kn: Kernel, d: vec3<f32>, r2: f32) -> vec2<f32> {
 // Appends fluid neighbour k to particle i's list.
 fn list_fluid(i: u32, k: u32) {
     sums.nf += 1u;
-    if sums.nf <= LIST_FF { list_ff[sums.nf * params.fluid_count + i] = k; }
+    if sums.nf > LIST_FF { return; }
+    if !HALVES {
+        list_ff[sums.nf * params.fluid_count + i] = k;
+    } else if sums.nf % 2u == 1u {
+        sums.half = k;
+    } else {
+        list_ff[sums.nf / 2u * params.fluid_count + i] = sums.half | (k << 16u);
+    }
 }
 
 // Appends wall neighbour k to particle i's list. The first particle to reach a sample makes it
@@ -65,6 +75,9 @@ fn wall_hit(i: u32, d: vec3<f32>, r2: f32, k: u32) {
 // ρ_i, the list counts and the moment of particle i from its sums; 1 when it is interior.
 // A particle whose list overflowed is counted in the workgroup's fold 1 (`INFO_LIST_OVERFLOWS`).
 fn store_density(i: u32) -> u32 {
+    if HALVES && sums.nf % 2u == 1u && sums.nf <= LIST_FF {
+        list_ff[(sums.nf + 1u) / 2u * params.fluid_count + i] = sums.half;
+    }
     list_ff[i] = select(LIST_OVERFLOW, sums.nf, sums.nf <= LIST_FF);
     list_fw[i] = select(LIST_OVERFLOW, sums.nw, sums.nw <= LIST_FW);
     if sums.nf > LIST_FF || sums.nw > LIST_FW { fold_add(1u, 1u); }

@@ -62,8 +62,10 @@ fn update_pressure_accel(i: u32) {
     var acc = vec3<f32>(0.0);
     let nf = list_ff[i];
     if nf != LIST_OVERFLOW {
-        for (var t = 1u; t <= nf; t++) {
-            acc -= fluid_push(kn, xi, pi, list_ff[t * n + i]);
+        for (var t = 1u; t <= nf; t += 2u) {
+            let k = fluid_pair(i, t);
+            acc -= fluid_push(kn, xi, pi, k.x);
+            if t < nf { acc -= fluid_push(kn, xi, pi, k.y); }
         }
     } else {
         for (var row = 0u; row < block_rows(blk); row++) {
@@ -116,14 +118,15 @@ fn jacobi(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: v
     if i < params.fluid_count {
         let kn = kernel_of(params);
         let h2 = kn.h * kn.h;
-        let n = params.fluid_count;
         let xi = x[i].xyz;
         let ai = a_p[i].xyz;
         var sum = dot(ai, grad_sum[i].xyz);
         let nf = list_ff[i];
         if nf != LIST_OVERFLOW {
-            for (var s = 1u; s <= nf; s++) {
-                sum -= accel_flux(kn, xi, list_ff[s * n + i]);
+            for (var s = 1u; s <= nf; s += 2u) {
+                let k = fluid_pair(i, s);
+                sum -= accel_flux(kn, xi, k.x);
+                if s < nf { sum -= accel_flux(kn, xi, k.y); }
             }
         } else {
             let blk = block_near(params, xi);

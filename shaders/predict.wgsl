@@ -55,7 +55,11 @@ fn viscosity_rate_at(i: u32) -> f32 {
     var rate = 0.0;
     let nf = list_ff[i];
     if nf != LIST_OVERFLOW {
-        for (var t = 1u; t <= nf; t++) { rate += rate_fluid(kn, xi, list_ff[t * n + i]); }
+        for (var t = 1u; t <= nf; t += 2u) {
+            let k = fluid_pair(i, t);
+            rate += rate_fluid(kn, xi, k.x);
+            if t < nf { rate += rate_fluid(kn, xi, k.y); }
+        }
     } else {
         for (var row = 0u; row < block_rows(blk); row++) {
             let span = fluid_span(blk, row);
@@ -101,7 +105,11 @@ fn viscosity_substep(i: u32, vi: vec3<f32>, from_tmp: bool) -> vec3<f32> {
     var acc = vec3<f32>(0.0);
     let nf = list_ff[i];
     if nf != LIST_OVERFLOW {
-        for (var t = 1u; t <= nf; t++) { acc += viscous_fluid(kn, xi, vi, list_ff[t * n + i], from_tmp); }
+        for (var t = 1u; t <= nf; t += 2u) {
+            let k = fluid_pair(i, t);
+            acc += viscous_fluid(kn, xi, vi, k.x, from_tmp);
+            if t < nf { acc += viscous_fluid(kn, xi, vi, k.y, from_tmp); }
+        }
     } else {
         for (var row = 0u; row < block_rows(blk); row++) {
             let span = fluid_span(blk, row);

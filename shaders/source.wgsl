@@ -36,7 +36,6 @@ fn source_diagonal_lists(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_wor
 // whose lists overflowed may be among them.
 fn source_at(i: u32, walks: bool) {
     let n = params.fluid_count;
-    let nb = params.boundary_count;
     let nf = list_ff[i];
     let nw = list_fw[i];
     var overflow = false;
@@ -141,12 +140,16 @@ fn source_at(i: u32, walks: bool) {
 
     var grad = vec3<f32>(0.0);
     var flux = 0.0;
-    for (var t = 1u; t <= nf; t++) {
-        let k = list_ff[t * n + i];
-        let d = xi - x[k].xyz;
-        let gw = d * kernel_grad_factor(kn, sqrt(dot(d, d)));
+    for (var t = 1u; t <= nf; t += 2u) {
+        let k = fluid_pair(i, t);
+        var gw = fluid_grad(kn, xi, k.x);
         grad += m * gw;
-        flux += m * dot(vi - v_star[k].xyz, gw);
+        flux += m * dot(vi - v_star[k.x].xyz, gw);
+        if t < nf {
+            gw = fluid_grad(kn, xi, k.y);
+            grad += m * gw;
+            flux += m * dot(vi - v_star[k.y].xyz, gw);
+        }
     }
     for (var t = 1u; t <= nw; t++) {
         let b = list_fw[t * n + i];
@@ -172,28 +175,47 @@ fn source_at(i: u32, walks: bool) {
         da_i -= c * (d * kernel_grad_factor(kn, r));
         var part = 0.0;
         let count = list_wf[b];
-        for (var u = 1u; u <= count; u++) {
-            let j = list_wf[u * nb + b];
-            let xj = x[j].xyz;
-            let dij = xi - xj;
-            let rij2 = dot(dij, dij);
-            if rij2 < h2 && j != i {
-                let gij = dij * kernel_grad_factor(kn, sqrt(rij2));
-                let dbj = xb - xj;
-                let gbj = dbj * kernel_grad_factor(kn, sqrt(dot(dbj, dbj)));
-                part -= dot(gij, gbj);
-            }
+        for (var u = 1u; u <= count; u += 2u) {
+            let j = sample_pair(b, u);
+            part -= shared_term(kn, i, xi, xb, j.x);
+            if u < count { part -= shared_term(kn, i, xi, xb, j.y); }
         }
         wall += c * part;
     }
     // (G_i + B_i)·∂a_i/∂p_i and the fluid part of Σ_j m ∇W_ij·∂a_j/∂p_i.
     var sum = dot(grad, da_i);
-    for (var t = 1u; t <= nf; t++) {
-        let d = xi - x[list_ff[t * n + i]].xyz;
-        let gw = d * kernel_grad_factor(kn, sqrt(dot(d, d)));
+    for (var t = 1u; t <= nf; t += 2u) {
+        let k = fluid_pair(i, t);
+        var gw = fluid_grad(kn, xi, k.x);
         sum -= m * dot(gw, m * inv_rho2 * gw);
+        if t < nf {
+            gw = fluid_grad(kn, xi, k.y);
+            sum -= m * dot(gw, m * inv_rho2 * gw);
+        }
     }
     source_diag[i] = vec2<f32>(s, dt * dt * (sum + m * wall));
+}
+
+// ∇W_ik for fluid neighbour k of the particle at xi.
+fn fluid_grad(kn: Kernel, xi: vec3<f32>, k: u32) -> vec3<f32> {
+    let d = xi - x[k].xyz;
+    return d * kernel_grad_factor(kn, sqrt(dot(d, d)));
+}
+
+// ∇W_ij·∇W_bj for fluid neighbour j of wall sample b (at xb) when j is also particle i's
+// neighbour, else 0.
+fn shared_term(kn: Kernel, i: u32, xi: vec3<f32>, xb: vec3<f32>, j: u32) -> f32 {
+    let h2 = kn.h * kn.h;
+    let xj = x[j].xyz;
+    let dij = xi - xj;
+    let rij2 = dot(dij, dij);
+    if rij2 < h2 && j != i {
+        let gij = dij * kernel_grad_factor(kn, sqrt(rij2));
+        let dbj = xb - xj;
+        let gbj = dbj * kernel_grad_factor(kn, sqrt(dot(dbj, dbj)));
+        return dot(gij, gbj);
+    }
+    return 0.0;
 }
 
 // w_bi = W_bi / Σ_f W_bf, 0 for a sample whose weights sum to 0 (the twin of

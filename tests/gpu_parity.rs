@@ -121,6 +121,8 @@ fn per_stage_with(text: &str, label: &str, options: wgsph::gpu::shaders::KernelO
     let (sampled, params) = disordered(&sc, 0.2, 0.2);
     let mut cpu = CpuIisph::new(params, sc.time.clone(), &sampled);
     let mut gpu = GpuIisph::with_options(ctx, params, sc.time.clone(), &sampled, options).unwrap();
+    // These scenes' fluid indices fit 16 bits: the layout is the one asked for.
+    assert_eq!(gpu.list_halves(), options.list_halves, "{label}");
     let dt = 2e-3;
     let c = cpu.probe_solve(dt);
     let g = gpu.probe_solve(dt).unwrap();
@@ -143,6 +145,17 @@ fn stages_match_the_cpu_with_a_three_level_scan() {
     };
     per_stage_with(SPARSE, "sparse, the levels", levels);
     per_stage(SPARSE, "sparse, the adapter's own scan");
+}
+
+/// The lists of fluid indices one entry a word, as for a scene of more than 65,536 particles
+/// (two 16-bit entries a word below that): the stages match the CPU all the same.
+#[test]
+fn stages_match_the_cpu_with_whole_word_list_entries() {
+    let whole = wgsph::gpu::shaders::KernelOptions {
+        list_halves: false,
+        ..Default::default()
+    };
+    per_stage_with(SMALL, "whole-word lists", whole);
 }
 
 /// The same with the cubic spline (`physics.kernel = "cubic"`; the default is Wendland C2).

@@ -33,6 +33,8 @@ use super::readback::{Info, Profiler};
 pub const RED_WG: u32 = 256;
 /// Default workgroup size of the particle passes (`WG` in `common.wgsl`).
 pub const DEFAULT_WORKGROUP: u32 = 64;
+/// The most fluid particles whose indices fit a list entry of 16 bits (`HALVES`).
+pub const HALF_ENTRIES: u32 = 1 << 16;
 
 /// The GPU IISPH solver.
 pub struct GpuIisph {
@@ -66,6 +68,8 @@ pub struct GpuIisph {
     pub(super) list_capacity: [u32; 3],
     /// The lanes of the density's tiles (`KernelOptions::subgroup_tile`; 0: lane by lane).
     pub(super) subgroup_tile: u32,
+    /// Whether the lists of fluid indices hold two entries a word (`KernelOptions::list_halves`).
+    pub(super) list_halves: bool,
     /// The probe points (`Sampled::probe_points`; 0: none), the time from which a step's
     /// commit sums at them (`Solver::probes_due`), and the last sums it read back with the
     /// step count of the state they are for.
@@ -129,6 +133,10 @@ impl GpuIisph {
                 list_capacity_within(max, items[k]).min(options.list_capacity[k].min(most[k]));
         }
         options.kernel_shape = params.kernel_shape;
+        // Two list entries a word where every fluid index fits in 16 bits: a pass over a list
+        // then loads half the words for its indices (on lavapipe the Jacobi passes' pairs
+        // cost about a tenth less, `BENCHMARKS.md`).
+        options.list_halves &= n <= HALF_ENTRIES;
         // The tiled density where it was measured faster: a software adapter with fixed-size
         // subgroups (on lavapipe it takes about a fifth off the density pass, `BENCHMARKS.md`).
         // Hardware GPUs keep the walk lane by lane until a measurement on one says otherwise.
@@ -176,6 +184,7 @@ impl GpuIisph {
             dispatches: std::cell::Cell::new(0),
             list_capacity: options.list_capacity,
             subgroup_tile: options.subgroup_tile,
+            list_halves: options.list_halves,
             probe_count: sampled.probe_points.len() as u32,
             probes_due: None,
             probe_sums: None,
@@ -196,6 +205,11 @@ impl GpuIisph {
     /// binding allows).
     pub fn list_capacity(&self) -> [u32; 3] {
         self.list_capacity
+    }
+
+    /// Whether the lists of fluid indices hold two 16-bit entries a word.
+    pub fn list_halves(&self) -> bool {
+        self.list_halves
     }
 
     /// How many particles and wall samples the last commit found with more neighbours than

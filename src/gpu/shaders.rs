@@ -175,6 +175,7 @@ impl Family {
             ("LIST_WF", wf as f64),
             ("KERNEL_SHAPE", options.kernel_shape as f64),
             ("SUBGROUP", options.subgroup_tile.max(1) as f64),
+            ("HALVES", options.list_halves as u32 as f64),
         ];
         self.entry_points
             .iter()
@@ -304,6 +305,10 @@ pub struct KernelOptions {
     /// subgroup size, or 0 for the walk lane by lane and the levels (the solver sets it from
     /// the device and `tiles`, `GpuIisph::with_options`).
     pub subgroup_tile: u32,
+    /// Whether the lists of fluid indices hold two 16-bit entries a word (`HALVES`): asked
+    /// for by default, and kept by the solver only where every fluid index fits in 16 bits
+    /// (`GpuIisph::with_options`); a test turns it off to compare the two layouts.
+    pub list_halves: bool,
 }
 
 /// The tile size a tiled family's source is composed with when no device names one (for
@@ -343,6 +348,7 @@ impl Default for KernelOptions {
             kernel_shape: 1,
             tiles: true,
             subgroup_tile: 0,
+            list_halves: true,
         }
     }
 }

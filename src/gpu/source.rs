@@ -8,7 +8,7 @@ family!(
     SOURCE,
     SourceKernels,
     "source",
-    files: ["spans.wgsl", "wall_spans.wgsl", "lists.wgsl", "source.wgsl"],
+    files: ["spans.wgsl", "wall_spans.wgsl", "lists.wgsl", "wall_lists.wgsl", "source.wgsl"],
     uniform: [params, step_u],
     read: [x, rho, v_star, scan, b_x, b_start, b_sums, list_ff, list_fw, list_wf],
     write: [grad_sum, source_diag],
