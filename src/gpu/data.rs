@@ -245,14 +245,20 @@ pub(super) struct GpuData {
 
 impl GpuData {
     /// Uploads a sampled scene (the caller has checked that it fits).
-    /// `list_capacity`: the entries of the fluid → fluid, fluid → wall and wall → fluid lists.
+    /// `list_capacity`: the entries of the fluid → fluid, fluid → wall and wall → fluid lists;
+    /// `halves`: whether the lists of fluid indices (fluid → fluid, wall → fluid) hold two
+    /// entries a word (`HALVES`). Each list has a row for its count and rows for its entries.
     pub(super) fn new(
         ctx: &GpuContext,
         params: &Params,
         sampled: &Sampled,
         list_capacity: [u32; 3],
+        halves: bool,
     ) -> GpuData {
-        let [cap_ff, cap_fw, cap_wf] = list_capacity.map(|c| (1 + c) as u64);
+        let per_row = if halves { 2 } else { 1 };
+        let [ff, fw, wf] = list_capacity;
+        let [cap_ff, cap_fw, cap_wf] =
+            [ff.div_ceil(per_row), fw, wf.div_ceil(per_row)].map(|rows| (1 + rows) as u64);
         let n = sampled.fluid_positions.len() as u32;
         let nb = sampled.boundary_positions.len() as u32;
         let cells = params.grid_dims[3];

@@ -153,7 +153,13 @@ impl GpuIisph {
             bufs,
             level_stride,
             levels,
-        } = GpuData::new(&ctx, &params, sampled, options.list_capacity);
+        } = GpuData::new(
+            &ctx,
+            &params,
+            sampled,
+            options.list_capacity,
+            options.list_halves,
+        );
         let kernels = shaders::Kernels::new(&ctx.device, &options);
         let groups = kernels.bind_groups(&ctx.device, &bufs);
 
