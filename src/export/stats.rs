@@ -121,7 +121,7 @@ impl StatsWriter {
 pub struct Summary {
     pub scene: String,
     pub backend: String,
-    /// The GPU adapter (name, backend, device type) on the GPU path; null on the CPU path.
+    /// The GPU adapter (name, backend, device type, driver) on the GPU path; null on the CPU path.
     #[serde(default)]
     pub adapter: Option<crate::gpu::AdapterInfo>,
     pub solver: String,
