@@ -126,6 +126,11 @@ struct BenchArgs {
     /// equal work across sizes.
     #[arg(long)]
     iterations: Option<u32>,
+    /// Rounds of `--steps` timed steps per configuration, the backends taking turns round by
+    /// round (all simulations are set up and warmed up first): a host whose speed drifts then
+    /// slows both paths alike, and the GPU / CPU ratio is reported round by round.
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..))]
+    rounds: u64,
     /// Print JSON rows instead of the table.
     #[arg(long)]
     json: bool,
@@ -381,8 +386,17 @@ fn bench(args: BenchArgs) -> wgsph::Result<()> {
         if let Some(n) = size {
             s.physics.particle_radius = wgsph::bench::radius_for(&scene, n);
         }
+        let mut timed = Vec::new();
         for &b in &args.backend {
-            let row = wgsph::bench::bench(&s, backend_of(b), args.warmup, args.steps)?;
+            timed.push(wgsph::bench::Timed::new(&s, backend_of(b), args.warmup)?);
+        }
+        for _ in 0..args.rounds {
+            for t in &mut timed {
+                t.round(args.steps)?;
+            }
+        }
+        for t in timed {
+            let row = t.finish()?;
             if args.json {
                 println!("{}", serde_json::to_string(&row).expect("row serialises"));
             } else {
@@ -396,13 +410,22 @@ fn bench(args: BenchArgs) -> wgsph::Result<()> {
     }
     if !args.json {
         println!(
-            "scene '{}', eta {} %, {} timed steps after {} warm-up steps\n",
+            "scene '{}', eta {} %, {} timed steps after {} warm-up steps{}\n",
             scene.name,
             100.0 * scene.solver.max_density_error,
-            args.steps,
-            args.warmup
+            args.steps * args.rounds,
+            args.warmup,
+            if args.rounds > 1 {
+                format!(
+                    ", in {} rounds of {} taken in turn",
+                    args.rounds, args.steps
+                )
+            } else {
+                String::new()
+            }
         );
         print!("{}", wgsph::bench::table(&rows));
+        print!("{}", wgsph::bench::ratio_lines(&rows));
         print!("{}", wgsph::bench::stage_table(&rows));
     }
     Ok(())

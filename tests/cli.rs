@@ -488,3 +488,47 @@ fn bench_prints_rows_with_costs_and_stages() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// `wgsph bench --rounds` times every configuration in rounds taken in turn: each row holds
+/// every round's ms per step and counts the steps of all of them.
+#[test]
+fn bench_rounds_take_turns_and_count_every_step() {
+    let dir = temp_dir("cli-bench-rounds");
+    let scene = write_scene(&dir, TINY);
+    let o = wgsph()
+        .args([
+            "bench",
+            scene.to_str().unwrap(),
+            "--backend",
+            "cpu,cpu",
+            "--steps",
+            "2",
+            "--warmup",
+            "1",
+            "--rounds",
+            "3",
+            "--json",
+        ])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = String::from_utf8_lossy(&o.stdout);
+    let rows: Vec<serde_json::Value> = text
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert_eq!(rows.len(), 2);
+    for row in &rows {
+        assert_eq!(row["steps"], 6);
+        let rounds = row["round_ms"].as_array().unwrap();
+        assert_eq!(rounds.len(), 3);
+        assert!(rounds.iter().all(|r| r.as_f64().unwrap() > 0.0));
+    }
+    let o = wgsph()
+        .args(["bench", scene.to_str().unwrap(), "--rounds", "0"])
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--rounds"));
+    let _ = std::fs::remove_dir_all(&dir);
+}
