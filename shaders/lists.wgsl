@@ -5,8 +5,8 @@
 // count. Include only with the lists the family binds: this file with `list_ff` (and
 // `list_fw`), `wall_lists.wgsl` with `list_wf`.
 // The lists of fluid indices are read two entries at a time (`fluid_pair`, `sample_pair`): with
-// HALVES one load brings both. A CPU driver loads a word lane by lane, and a list entry was a
-// fifth of a pair's loads in the Jacobi passes.
+// HALVES one load brings both. A CPU driver loads a word lane by lane: in a gather
+// microbenchmark the index was a quarter of a pair's time (`BENCHMARKS.md`).
 
 // Entries t and t + 1 (t odd) of particle i's fluid list; entry t + 1 means something only
 // when t is below the count.

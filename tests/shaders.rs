@@ -318,4 +318,11 @@ fn shared_constants_match_their_rust_twins() {
             "{name}"
         );
     }
+    // The subgroup scan's block size, by which the host sizes its dispatches.
+    let family = wgsph::gpu::neighbours::SCAN_LANES;
+    let scan = parse(&family.source(), family.name);
+    assert_eq!(
+        constant(&scan, "SCAN_BLOCK"),
+        naga::Literal::U32(wgsph::gpu::neighbours::SCAN_BLOCK)
+    );
 }

@@ -134,8 +134,8 @@ impl GpuIisph {
         }
         options.kernel_shape = params.kernel_shape;
         // Two list entries a word where every fluid index fits in 16 bits: a pass over a list
-        // then loads half the words for its indices (on lavapipe the Jacobi passes' pairs
-        // cost about a tenth less, `BENCHMARKS.md`).
+        // then loads half the words for its indices, and the lists take half the memory (on
+        // lavapipe a^p and the wall pressure took 5–12 % less time, `BENCHMARKS.md`).
         options.list_halves &= n <= HALF_ENTRIES;
         // The tiled density where it was measured faster: a software adapter with fixed-size
         // subgroups (on lavapipe it takes about a fifth off the density pass, `BENCHMARKS.md`).
