@@ -35,7 +35,6 @@ if [[ ! -f "$ICD" ]]; then
     # The manifest, pointing at the unpacked library.
     sed "s|\"library_path\": \"[^\"]*\"|\"library_path\": \"$LIB/libvulkan_lvp.so\"|" \
         "$DIR/root/usr/share/vulkan/icd.d/lvp_icd.json" > "$ICD"
-    grep -qx "/$DIR/" .git/info/exclude 2>/dev/null || echo "/$DIR/" >> .git/info/exclude
 fi
 
 if [[ $# -eq 0 ]]; then
