@@ -17,6 +17,12 @@ fn scan_blocks_count() -> u32 {
     return (level.count + SCAN_BLOCK - 1u) / SCAN_BLOCK;
 }
 
+// The first and one past the last entry of block g.
+fn block_cells(g: u32) -> vec2<u32> {
+    let first = g * SCAN_BLOCK;
+    return vec2<u32>(first, min(first + SCAN_BLOCK, level.count));
+}
+
 // Count of cell c, 0 at and past the grid's end (the +1 entry, whose prefix is the total).
 fn cell_count_at(c: u32) -> u32 {
     if c < params.grid_dims.w { return atomicLoad(&cell_count[c]); }
@@ -29,10 +35,9 @@ fn scan_block_sums(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroup
                    @builtin(subgroup_invocation_id) lane: u32) {
     let g = group_index(wid, nwg);
     if g >= scan_blocks_count() { return; }
-    let first = g * SCAN_BLOCK;
-    let end = min(first + SCAN_BLOCK, level.count);
+    let cells = block_cells(g);
     var total = 0u;
-    for (var c = first; c < end; c += SUBGROUP) {
+    for (var c = cells.x; c < cells.y; c += SUBGROUP) {
         total += subgroupAdd(cell_count_at(c + lane));
     }
     if lane == 0u { scan[level.sums + g] = total; }
@@ -59,13 +64,12 @@ fn scan_block_prefix(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgro
                      @builtin(subgroup_invocation_id) lane: u32) {
     let g = group_index(wid, nwg);
     if g >= scan_blocks_count() { return; }
-    let first = g * SCAN_BLOCK;
-    let end = min(first + SCAN_BLOCK, level.count);
+    let cells = block_cells(g);
     var running = scan[level.sums + g];
-    for (var c = first; c < end; c += SUBGROUP) {
+    for (var c = cells.x; c < cells.y; c += SUBGROUP) {
         let value = cell_count_at(c + lane);
         let before = subgroupExclusiveAdd(value);
-        if c + lane < end { scan[level.offset + c + lane] = running + before; }
+        if c + lane < cells.y { scan[level.offset + c + lane] = running + before; }
         running += subgroupAdd(value);
     }
 }
