@@ -57,26 +57,23 @@ fn wall_candidate(k: u32, xk: vec3<f32>, t: u32) -> u32 {
     return select(0u, 1u << t, hit);
 }
 
+// The lowest set bit of a tile's hit mask, cleared from it.
+fn take_hit(hits: ptr<function, u32>) -> u32 {
+    let t = firstTrailingBit(*hits);
+    *hits &= *hits - 1u;
+    return t;
+}
+
 // The list entries of a tile's fluid hits (bit t: slot base + t), in slot order.
 fn fluid_list(base: u32, hits: u32) {
     var m = hits;
-    loop {
-        if m == 0u { break; }
-        let t = firstTrailingBit(m);
-        m &= m - 1u;
-        list_fluid(tile.i, base + t);
-    }
+    while m != 0u { list_fluid(tile.i, base + take_hit(&m)); }
 }
 
 // The list entries of a tile's wall hits, as `fluid_list`.
 fn wall_list(base: u32, hits: u32) {
     var m = hits;
-    loop {
-        if m == 0u { break; }
-        let t = firstTrailingBit(m);
-        m &= m - 1u;
-        list_wall(tile.i, base + t);
-    }
+    while m != 0u { list_wall(tile.i, base + take_hit(&m)); }
 }
 
 // The rows (y, z) of the block around the group's row `key` (= y + dims.y z), clamped to the grid.

@@ -191,9 +191,10 @@ fn the_cell_walk_for_overflowed_lists_matches_the_cpu() {
 }
 
 /// The density walking in subgroup tiles (on a software adapter with subgroups of one fixed size)
-/// finds each particle's neighbours in the same order as the walk lane by lane, so every stage
-/// and ten whole steps after it are equal bit for bit; and so with lists of one entry, where
-/// the lists overflow and every wall sample a particle reaches must still be made active.
+/// finds each particle's neighbours in the same order as the walk lane by lane, and the scan one
+/// subgroup per block gives the levels' cell offsets, so every stage and ten whole steps after it
+/// are equal bit for bit; and so with lists of one entry, where the lists overflow and every wall
+/// sample a particle reaches must still be made active.
 #[test]
 fn the_tiled_density_walk_matches_the_walk_lane_by_lane_bit_for_bit() {
     let Some(ctx) = gpu() else { return };

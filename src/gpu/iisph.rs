@@ -66,7 +66,8 @@ pub struct GpuIisph {
     pub(super) dispatches: std::cell::Cell<u64>,
     /// Capacities of the fluid → fluid, fluid → wall and wall → fluid lists.
     pub(super) list_capacity: [u32; 3],
-    /// The lanes of the density's tiles (`KernelOptions::subgroup_tile`; 0: lane by lane).
+    /// The subgroup size of the software adapter's subgroup passes, the density's tiles and the
+    /// scan's blocks (`KernelOptions::subgroup_tile`; 0: the walk lane by lane and the levels).
     pub(super) subgroup_tile: u32,
     /// Whether the lists of fluid indices hold two entries a word (`KernelOptions::list_halves`).
     pub(super) list_halves: bool,
@@ -137,9 +138,10 @@ impl GpuIisph {
         // then loads half the words for its indices, and the lists take half the memory (on
         // lavapipe a^p and the wall pressure took 5–12 % less time, `BENCHMARKS.md`).
         options.list_halves &= n <= HALF_ENTRIES;
-        // The tiled density where it was measured faster: a software adapter with fixed-size
-        // subgroups (on lavapipe it takes about a fifth off the density pass, `BENCHMARKS.md`).
-        // Hardware GPUs keep the walk lane by lane until a measurement on one says otherwise.
+        // The tiled density and the subgroup scan where they were measured faster: a software
+        // adapter with fixed-size subgroups (on lavapipe they take about a fifth off the
+        // density pass and half off the sort's share, `BENCHMARKS.md`). Hardware GPUs keep the
+        // walk lane by lane and the levels until a measurement on one says otherwise.
         options.subgroup_tile = match ctx.subgroup_size {
             Some(size)
                 if options.tiles && ctx.software && options.workgroup.is_multiple_of(size) =>
@@ -227,6 +229,12 @@ impl GpuIisph {
     /// The lanes of a tile where the density walks in subgroup tiles (`density_tiled.wgsl`),
     /// `None` where each invocation walks its own cells.
     pub fn density_tile(&self) -> Option<u32> {
+        self.software_subgroup()
+    }
+
+    /// The subgroup size where the software adapter's subgroup passes run (the density's
+    /// tiles, the scan one subgroup per block), `None` where they do not.
+    pub(super) fn software_subgroup(&self) -> Option<u32> {
         (self.subgroup_tile > 0).then_some(self.subgroup_tile)
     }
 

@@ -65,7 +65,7 @@ impl GpuIisph {
         if let (Some(lanes), Some(group), Some(size)) = (
             &self.kernels.scan_lanes,
             &self.groups.scan_lanes,
-            self.density_tile(),
+            self.software_subgroup(),
         ) {
             let blocks = self.levels[0].count.div_ceil(SCAN_BLOCK);
             pass.set_bind_group(1, &self.groups.levels, &[0]);
