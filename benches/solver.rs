@@ -5,8 +5,8 @@
 //! `cargo bench --bench solver` (add `-- sort` etc. to pick a group).
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
-use wgsph::cpu::grid::Grid;
 use wgsph::cpu::CpuIisph;
+use wgsph::grid::Grid;
 use wgsph::sampling::sample;
 use wgsph::{Params, Scene, Solver};
 
@@ -28,7 +28,7 @@ fn warmed(n: usize) -> (CpuIisph, usize) {
         sampled.fluid_positions.len(),
         sampled.boundary_positions.len(),
     );
-    let mut s = CpuIisph::new(params, sc.time.clone(), &sampled);
+    let mut s = CpuIisph::new(params, wgsph::step_rules::StepRules::of(&sc), &sampled);
     for _ in 0..3 {
         s.step(1.0).unwrap();
     }
@@ -102,7 +102,9 @@ fn gpu_step(c: &mut Criterion) {
             sampled.fluid_positions.len(),
             sampled.boundary_positions.len(),
         );
-        let mut s = wgsph::gpu::GpuIisph::new(ctx, params, sc.time.clone(), &sampled).unwrap();
+        let mut s =
+            wgsph::gpu::GpuIisph::new(ctx, params, wgsph::step_rules::StepRules::of(&sc), &sampled)
+                .unwrap();
         for _ in 0..3 {
             s.step(1.0).unwrap();
         }

@@ -13,12 +13,9 @@ struct Params {
     rest_density: f32,
     viscosity: f32,
     omega: f32,
-    max_density_error: f32,
     warm_start: f32,
     gradient_correction: f32,
     error_measure: u32,       // 0 compression, 1 signed
-    min_iterations: u32,
-    max_iterations: u32,
     fluid_count: u32,
     boundary_count: u32,
     inv_cell_size: f32,

@@ -227,3 +227,19 @@ pub fn next_gradient_scale(current: f32, moment_sum: f64, interior: u32, lattice
         (1.0 + GRADIENT_SCALE_RANGE) * lattice,
     )
 }
+
+/// The particle mass m for which an interior particle of a lattice with spacing d has ρ = ρ0:
+/// m = ρ0 / Σ_k W(k d) over the lattice sites within the support.
+pub fn lattice_mass(kernel: &Kernel, spacing: f32, rest_density: f32) -> f32 {
+    let reach = (kernel.h / spacing).ceil() as i32 + 1;
+    let mut sum = 0.0f64;
+    for z in -reach..=reach {
+        for y in -reach..=reach {
+            for x in -reach..=reach {
+                let r = Vec3::new(x as f32, y as f32, z as f32).length() * spacing;
+                sum += kernel.w(r) as f64;
+            }
+        }
+    }
+    (rest_density as f64 / sum) as f32
+}

@@ -15,6 +15,7 @@ pub mod error;
 pub mod export;
 pub mod geometry;
 pub mod gpu;
+pub mod grid;
 pub mod kernel;
 pub mod mesh;
 pub mod params;
@@ -23,6 +24,8 @@ pub mod sampling;
 pub mod scene;
 pub mod simulation;
 pub mod solver;
+pub mod state;
+pub mod step_rules;
 pub mod sweep;
 pub mod validate;
 

@@ -3,8 +3,8 @@
 
 use glam::{UVec4, Vec4};
 
+use crate::kernel::lattice_mass;
 use crate::kernel::Kernel;
-use crate::sampling::lattice_mass;
 use crate::scene::Scene;
 
 /// Run constants shared by both paths.
@@ -32,8 +32,6 @@ pub struct Params {
     pub viscosity: f32,
     /// Jacobi relaxation ω.
     pub omega: f32,
-    /// η: target mean compression (fraction of ρ0).
-    pub max_density_error: f32,
     /// Factor on the previous pressure used as initial guess.
     pub warm_start: f32,
     /// Kernel-gradient correction c of the particle lattice (see
@@ -42,8 +40,6 @@ pub struct Params {
     pub gradient_correction: f32,
     /// `ErrorMeasure` as u32 (0 compression, 1 signed).
     pub error_measure: u32,
-    pub min_iterations: u32,
-    pub max_iterations: u32,
     pub fluid_count: u32,
     pub boundary_count: u32,
     /// 1 / cell size: both paths find a cell by multiplying with it (a correctly rounded
@@ -80,7 +76,7 @@ impl Params {
         let kernel = Kernel::of_shape(scene.physics.kernel, h);
         let rho0 = scene.physics.rest_density as f32;
         // The grid covers the domain plus the wall layers plus one cell of slack.
-        let pad = crate::sampling::WALL_LAYERS as f64 * d as f64 + h as f64;
+        let pad = crate::scene::WALL_LAYERS as f64 * d as f64 + h as f64;
         let mut origin = [0.0f32; 4];
         let mut dims = [0u32; 4];
         for a in 0..3 {
@@ -115,12 +111,9 @@ impl Params {
             rest_density: rho0,
             viscosity: scene.physics.viscosity as f32,
             omega: s.omega as f32,
-            max_density_error: s.max_density_error as f32,
             warm_start: s.warm_start as f32,
             gradient_correction: crate::kernel::lattice_gradient_correction(&kernel, d),
             error_measure: s.error_measure as u32,
-            min_iterations: s.min_iterations,
-            max_iterations: s.max_iterations,
             fluid_count: fluid_count as u32,
             boundary_count: boundary_count as u32,
             inv_cell_size: 1.0 / h,

@@ -14,7 +14,7 @@
 use glam::Vec3;
 
 use crate::geometry::SdfGrid;
-use crate::kernel::Kernel;
+use crate::scene::WALL_LAYERS;
 use crate::scene::{Aabb, Scene};
 
 /// An obstacle's solid, as the sampling asks about it.
@@ -61,11 +61,6 @@ fn solids<'a>(scene: &Scene, sdfs: &'a [SdfGrid]) -> Vec<Solid<'a>> {
         })
         .collect()
 }
-
-/// Layers of boundary samples behind each wall plane. The support radius is 2d, so a fluid
-/// particle on its lattice site (½d from the wall) reaches 1.5d behind the plane; the third
-/// layer covers particles pressed closer to the wall.
-pub const WALL_LAYERS: usize = 3;
 
 /// Particles of a scene before any step.
 #[derive(Clone, Debug)]
@@ -382,20 +377,4 @@ fn resting_pressure_in(
         }
     }
     pressure
-}
-
-/// The particle mass m for which an interior particle of a lattice with spacing d has ρ = ρ0:
-/// m = ρ0 / Σ_k W(k d) over the lattice sites within the support.
-pub fn lattice_mass(kernel: &Kernel, spacing: f32, rest_density: f32) -> f32 {
-    let reach = (kernel.h / spacing).ceil() as i32 + 1;
-    let mut sum = 0.0f64;
-    for z in -reach..=reach {
-        for y in -reach..=reach {
-            for x in -reach..=reach {
-                let r = Vec3::new(x as f32, y as f32, z as f32).length() * spacing;
-                sum += kernel.w(r) as f64;
-            }
-        }
-    }
-    (rest_density as f64 / sum) as f32
 }

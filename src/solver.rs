@@ -1,11 +1,10 @@
-//! What every backend provides: one step at a time, statistics per step, and a snapshot of the
-//! fluid in id order for export.
+//! What every backend provides: one step at a time, statistics per step, and the fluid's
+//! state (`crate::state`) for export, probes and checkpoints.
 
-use glam::Vec3;
+use serde::Serialize;
 
 use crate::error::Result;
-use crate::params::Params;
-use crate::scene::TimeSettings;
+pub use crate::state::{Snapshot, SolverState, StageData};
 
 /// What one step did.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -44,39 +43,6 @@ pub struct StepStats {
     /// (1/N) Σ max(ρ_i/ρ0 − 1, 0) and the largest single particle's (fractions of ρ0).
     pub compression_mean: f64,
     pub compression_max: f64,
-}
-
-/// The fluid in id order.
-#[derive(Clone, Debug, Default)]
-pub struct Snapshot {
-    pub positions: Vec<Vec3>,
-    pub velocities: Vec<Vec3>,
-    pub densities: Vec<f32>,
-    pub pressures: Vec<f32>,
-}
-
-impl Snapshot {
-    /// The fluid in id order from arrays in the solver's sorted order: slot k holds particle
-    /// `ids[k]`, whose (x, v, ρ, p) `at(k)` gives.
-    pub fn from_sorted(ids: &[u32], at: impl Fn(usize) -> (Vec3, Vec3, f32, f32)) -> Snapshot {
-        let n = ids.len();
-        let mut s = Snapshot {
-            positions: vec![Vec3::ZERO; n],
-            velocities: vec![Vec3::ZERO; n],
-            densities: vec![0.0; n],
-            pressures: vec![0.0; n],
-        };
-        for (k, &id) in ids.iter().enumerate() {
-            let i = id as usize;
-            (
-                s.positions[i],
-                s.velocities[i],
-                s.densities[i],
-                s.pressures[i],
-            ) = at(k);
-        }
-        s
-    }
 }
 
 /// A simulation backend: the CPU reference path or the GPU path.
@@ -129,138 +95,23 @@ pub trait Solver: Send {
     }
 }
 
-/// The per-stage arrays of one solve in sorted order, for parity tests between the paths.
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct StageData {
-    /// Particle id of each sorted slot.
-    pub ids: Vec<u32>,
-    /// First sorted slot of each cell (cells + 1 entries).
-    pub cell_start: Vec<u32>,
-    pub positions: Vec<Vec3>,
-    pub density: Vec<f32>,
-    /// s_i.
-    pub source: Vec<f32>,
-    /// a_ii.
-    pub diagonal: Vec<f32>,
-    pub pressure: Vec<f32>,
-    /// a^p_i after the solve.
-    pub pressure_accel: Vec<Vec3>,
-    pub iterations: u32,
+/// Which adapter a GPU run used, as `summary.json` reports it.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, serde::Deserialize)]
+pub struct AdapterInfo {
+    pub name: String,
+    pub backend: String,
+    pub device_type: String,
+    /// The driver's own version string ("Mesa 22.3.6 (LLVM 15.0.6)" for lavapipe), empty where
+    /// the backend reports none: two drivers for one adapter can differ severalfold in speed.
+    pub driver: String,
 }
 
-/// The persistent state of a solver, in particle id order.
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct SolverState {
-    pub time: f64,
-    pub steps: u64,
-    /// The last Δt (the CFL estimate of the next step uses it).
-    pub dt_prev: f32,
-    pub positions: Vec<Vec3>,
-    pub velocities: Vec<Vec3>,
-    /// Last pressures (the warm start of the next solve).
-    pub pressures: Vec<f32>,
-    /// The kernel-gradient scale the current neighbour sums use (see
-    /// `Params::gradient_correction`; it follows the particle arrangement from step to step).
-    pub gradient_scale: f32,
-}
-
-impl SolverState {
-    /// Refuses a state whose particle count is not the scene's `n`.
-    pub fn check_count(&self, n: usize) -> Result<()> {
-        if self.positions.len() == n {
-            Ok(())
-        } else {
-            Err(crate::Error::Unsupported(format!(
-                "the saved state has {} particles, the scene {n}",
-                self.positions.len()
-            )))
+impl std::fmt::Display for AdapterInfo {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{} ({}, {}", self.name, self.backend, self.device_type)?;
+        if !self.driver.is_empty() {
+            write!(f, ", {}", self.driver)?;
         }
-    }
-
-    /// The state of a solver at `time` after `steps`, from its snapshot.
-    pub fn from_snapshot(
-        snapshot: Snapshot,
-        time: f64,
-        steps: u64,
-        dt_prev: f32,
-        gradient_scale: f32,
-    ) -> SolverState {
-        SolverState {
-            time,
-            steps,
-            dt_prev,
-            positions: snapshot.positions,
-            velocities: snapshot.velocities,
-            pressures: snapshot.pressures,
-            gradient_scale,
-        }
-    }
-}
-
-/// The time step both paths take: fixed, or by CFL from `vmax` = max|v + Δt_prev g| (for
-/// WCSPH, λ d / (c + vmax): sound must not cross more than λ spacings per step), and for IISPH
-/// also at most λ_p d / √(2 p̄ / ρ0) from the mean pressure p̄ (`TimeSettings::pressure_cfl`),
-/// clamped to [dt_min, dt_max], then fitted to the caller's bound: when the bound (a frame time)
-/// is less than two steps away it is reached in one or two equal steps, never with a sliver.
-/// Returns (Δt, whether the CFL step was clamped at dt_min).
-pub fn choose_dt(
-    ts: &TimeSettings,
-    params: &Params,
-    vmax: f32,
-    pressure_mean: f32,
-    dt_limit: f64,
-) -> (f32, bool) {
-    let mut clamped = false;
-    let mut dt = if let Some(fixed) = ts.dt {
-        fixed as f32
-    } else {
-        let lambda_d = ts.cfl as f32 * params.spacing();
-        let mut dt = if params.is_wcsph() {
-            lambda_d / (params.sound_speed + vmax)
-        } else if vmax > 0.0 {
-            lambda_d / vmax
-        } else {
-            ts.dt_max as f32
-        };
-        let pressure_speed = (2.0 * pressure_mean / params.rest_density).sqrt();
-        if !params.is_wcsph() && pressure_speed > 0.0 {
-            dt = dt.min(ts.pressure_cfl as f32 * params.spacing() / pressure_speed);
-        }
-        if dt < ts.dt_min as f32 {
-            clamped = true;
-        }
-        dt.clamp(ts.dt_min as f32, ts.dt_max as f32)
-    };
-    let limit = dt_limit as f32;
-    if limit <= dt {
-        dt = limit;
-    } else if limit < 2.0 * dt {
-        dt = 0.5 * limit;
-    }
-    (dt, clamped)
-}
-
-/// The simulated time after a step of `dt` from `time` that was bounded by `dt_limit`. A step
-/// that took the whole bound (`dt` is the bound rounded to f32) lands exactly on the bound's
-/// end, a frame time or the run's end, instead of a rounding error short of it: otherwise the
-/// run loop would see the end not yet reached and take a sliver step of ~1e-11 s, whose
-/// pressures (∝ 1/Δt²) then spoil the next step's warm start.
-pub fn advance_time(time: f64, dt: f32, dt_limit: f64) -> f64 {
-    if dt == dt_limit as f32 {
-        time + dt_limit
-    } else {
-        time + dt as f64
-    }
-}
-
-/// The bound a step is given must leave time to step: a zero, negative or NaN bound is the
-/// caller's error, not a step of that length (an infinite one means no bound).
-pub fn check_dt_limit(dt_limit: f64) -> Result<()> {
-    if dt_limit > 0.0 {
-        Ok(())
-    } else {
-        Err(crate::Error::Unsupported(format!(
-            "a step was asked to take at most {dt_limit} s: the bound must be a positive time"
-        )))
+        write!(f, ")")
     }
 }

@@ -119,8 +119,15 @@ fn per_stage_with(text: &str, label: &str, options: wgsph::gpu::shaders::KernelO
     let Some(ctx) = gpu() else { return };
     let sc = scene(text);
     let (sampled, params) = disordered(&sc, 0.2, 0.2);
-    let mut cpu = CpuIisph::new(params, sc.time.clone(), &sampled);
-    let mut gpu = GpuIisph::with_options(ctx, params, sc.time.clone(), &sampled, options).unwrap();
+    let mut cpu = CpuIisph::new(params, wgsph::step_rules::StepRules::of(&sc), &sampled);
+    let mut gpu = GpuIisph::with_options(
+        ctx,
+        params,
+        wgsph::step_rules::StepRules::of(&sc),
+        &sampled,
+        options,
+    )
+    .unwrap();
     // These scenes' fluid indices fit 16 bits: the layout is the one asked for.
     assert_eq!(gpu.list_halves(), options.list_halves, "{label}");
     let dt = 2e-3;
@@ -173,12 +180,19 @@ fn the_cell_walk_for_overflowed_lists_matches_the_cpu() {
     let Some(ctx) = gpu() else { return };
     let sc = scene(SMALL);
     let (sampled, params) = disordered(&sc, 0.2, 0.2);
-    let mut cpu = CpuIisph::new(params, sc.time.clone(), &sampled);
+    let mut cpu = CpuIisph::new(params, wgsph::step_rules::StepRules::of(&sc), &sampled);
     let options = wgsph::gpu::shaders::KernelOptions {
         list_capacity: [1, 1, 1],
         ..Default::default()
     };
-    let mut gpu = GpuIisph::with_options(ctx, params, sc.time.clone(), &sampled, options).unwrap();
+    let mut gpu = GpuIisph::with_options(
+        ctx,
+        params,
+        wgsph::step_rules::StepRules::of(&sc),
+        &sampled,
+        options,
+    )
+    .unwrap();
     assert!(
         gpu.lists_overflowed() as usize > sampled.fluid_positions.len() / 2,
         "{} lists overflowed",
@@ -220,11 +234,22 @@ fn the_tiled_density_walk_matches_the_walk_lane_by_lane_bit_for_bit() {
         };
         let ctx_lanes = gpu().unwrap();
         let ctx_tiles = gpu().unwrap();
-        let mut tiles =
-            GpuIisph::with_options(ctx_tiles, params, sc.time.clone(), &sampled, options).unwrap();
-        let mut lanes =
-            GpuIisph::with_options(ctx_lanes, params, sc.time.clone(), &sampled, lanes_options)
-                .unwrap();
+        let mut tiles = GpuIisph::with_options(
+            ctx_tiles,
+            params,
+            wgsph::step_rules::StepRules::of(&sc),
+            &sampled,
+            options,
+        )
+        .unwrap();
+        let mut lanes = GpuIisph::with_options(
+            ctx_lanes,
+            params,
+            wgsph::step_rules::StepRules::of(&sc),
+            &sampled,
+            lanes_options,
+        )
+        .unwrap();
         assert!(tiles.density_tile().is_some() && lanes.density_tile().is_none());
         // Both count the overflowed lists alike; with none, s_i and a_ii come from the lists
         // alone (`source_diagonal_lists`), with one-entry lists from the entry that can walk.
@@ -251,8 +276,9 @@ fn one_whole_step_matches_the_cpu() {
     let Some(ctx) = gpu() else { return };
     let sc = scene(&SMALL.replace("min_iterations = 5\nmax_iterations = 5", ""));
     let (sampled, params) = disordered(&sc, 0.1, 0.3);
-    let mut cpu = CpuIisph::new(params, sc.time.clone(), &sampled);
-    let mut gpu = GpuIisph::new(ctx, params, sc.time.clone(), &sampled).unwrap();
+    let mut cpu = CpuIisph::new(params, wgsph::step_rules::StepRules::of(&sc), &sampled);
+    let mut gpu =
+        GpuIisph::new(ctx, params, wgsph::step_rules::StepRules::of(&sc), &sampled).unwrap();
     let a = cpu.step(1.0).unwrap();
     let b = gpu.step(1.0).unwrap();
     eprintln!("cpu {a:?}\ngpu {b:?}");
@@ -309,8 +335,9 @@ fn first_guess_gradient_scale_and_pressure_limit_match_the_cpu() {
     let sc = scene(TANK);
     let (sampled, params) = sampled_params(&sc);
     assert!(sampled.fluid_pressures.iter().any(|&p| p > 900.0));
-    let mut cpu = CpuIisph::new(params, sc.time.clone(), &sampled);
-    let mut gpu = GpuIisph::new(ctx, params, sc.time.clone(), &sampled).unwrap();
+    let mut cpu = CpuIisph::new(params, wgsph::step_rules::StepRules::of(&sc), &sampled);
+    let mut gpu =
+        GpuIisph::new(ctx, params, wgsph::step_rules::StepRules::of(&sc), &sampled).unwrap();
     let (a, b) = (cpu.snapshot().unwrap(), gpu.snapshot().unwrap());
     assert_eq!(a.pressures, b.pressures, "the first guess");
     assert_eq!(a.pressures, sampled.fluid_pressures);
@@ -340,16 +367,16 @@ fn first_guess_gradient_scale_and_pressure_limit_match_the_cpu() {
     let Some(ctx) = common::gpu() else { return };
     let sc = scene(SMALL);
     let (sampled, params) = disordered(&sc, 0.2, 0.2);
-    let cpu = CpuIisph::new(params, sc.time.clone(), &sampled);
-    let gpu = GpuIisph::new(ctx, params, sc.time.clone(), &sampled).unwrap();
+    let cpu = CpuIisph::new(params, wgsph::step_rules::StepRules::of(&sc), &sampled);
+    let gpu = GpuIisph::new(ctx, params, wgsph::step_rules::StepRules::of(&sc), &sampled).unwrap();
     assert_eq!(cpu.next_gradient_scale(), params.gradient_correction);
     assert_eq!(gpu.next_gradient_scale(), params.gradient_correction);
     let Some(ctx) = common::gpu() else { return };
     let sc = scene(&SMALL.replace("viscosity = 0.01", "viscosity = 0.01\nkernel = \"cubic\""));
     assert_eq!(sc.physics.kernel, wgsph::scene::KernelShape::Cubic);
     let (sampled, params) = disordered(&sc, 0.2, 0.2);
-    let cpu = CpuIisph::new(params, sc.time.clone(), &sampled);
-    let gpu = GpuIisph::new(ctx, params, sc.time.clone(), &sampled).unwrap();
+    let cpu = CpuIisph::new(params, wgsph::step_rules::StepRules::of(&sc), &sampled);
+    let gpu = GpuIisph::new(ctx, params, wgsph::step_rules::StepRules::of(&sc), &sampled).unwrap();
     let (sc_cpu, sc_gpu) = (cpu.next_gradient_scale(), gpu.next_gradient_scale());
     eprintln!(
         "disordered block: gradient scale {sc_cpu} (cpu) / {sc_gpu} (gpu), lattice {}",
@@ -396,8 +423,9 @@ fn a_200_step_dam_break_matches_the_cpu_by_statistics() {
     let Some(ctx) = gpu() else { return };
     let sc = dam_break();
     let (sampled, params) = sampled_params(&sc);
-    let mut cpu = CpuIisph::new(params, sc.time.clone(), &sampled);
-    let mut gpu = GpuIisph::new(ctx, params, sc.time.clone(), &sampled).unwrap();
+    let mut cpu = CpuIisph::new(params, wgsph::step_rules::StepRules::of(&sc), &sampled);
+    let mut gpu =
+        GpuIisph::new(ctx, params, wgsph::step_rules::StepRules::of(&sc), &sampled).unwrap();
     let c = run_steps(&mut cpu, 200);
     let g = run_steps(&mut gpu, 200);
     eprintln!(
@@ -431,9 +459,11 @@ fn two_gpu_runs_are_bit_identical() {
     let Some(ctx) = gpu() else { return };
     let sc = dam_break();
     let (sampled, params) = disordered(&sc, 0.1, 0.3);
-    let mut first = GpuIisph::new(ctx, params, sc.time.clone(), &sampled).unwrap();
+    let mut first =
+        GpuIisph::new(ctx, params, wgsph::step_rules::StepRules::of(&sc), &sampled).unwrap();
     let ctx = wgsph::gpu::GpuContext::new().unwrap().unwrap();
-    let mut second = GpuIisph::new(ctx, params, sc.time.clone(), &sampled).unwrap();
+    let mut second =
+        GpuIisph::new(ctx, params, wgsph::step_rules::StepRules::of(&sc), &sampled).unwrap();
     for _ in 0..40 {
         let a = first.step(1.0).unwrap();
         let b = second.step(1.0).unwrap();
@@ -450,13 +480,15 @@ fn a_restored_gpu_run_continues_bit_for_bit() {
     let Some(ctx) = gpu() else { return };
     let sc = dam_break();
     let (sampled, params) = disordered(&sc, 0.1, 0.3);
-    let mut first = GpuIisph::new(ctx, params, sc.time.clone(), &sampled).unwrap();
+    let mut first =
+        GpuIisph::new(ctx, params, wgsph::step_rules::StepRules::of(&sc), &sampled).unwrap();
     for _ in 0..10 {
         first.step(1.0).unwrap();
     }
     let saved = first.state().unwrap();
     let ctx = wgsph::gpu::GpuContext::new().unwrap().unwrap();
-    let mut second = GpuIisph::new(ctx, params, sc.time.clone(), &sampled).unwrap();
+    let mut second =
+        GpuIisph::new(ctx, params, wgsph::step_rules::StepRules::of(&sc), &sampled).unwrap();
     second.restore(&saved).unwrap();
     for _ in 0..10 {
         let (a, b) = (first.step(1.0).unwrap(), second.step(1.0).unwrap());
@@ -477,8 +509,9 @@ fn wcsph_matches_the_cpu() {
     ));
     let (sampled, params) = disordered(&sc, 0.05, 0.1);
     assert!(params.is_wcsph());
-    let mut cpu = CpuIisph::new(params, sc.time.clone(), &sampled);
-    let mut gpu = GpuIisph::new(ctx, params, sc.time.clone(), &sampled).unwrap();
+    let mut cpu = CpuIisph::new(params, wgsph::step_rules::StepRules::of(&sc), &sampled);
+    let mut gpu =
+        GpuIisph::new(ctx, params, wgsph::step_rules::StepRules::of(&sc), &sampled).unwrap();
     let (mut ec, mut eg) = (0.0, 0.0);
     for _ in 0..30 {
         let (a, b) = (cpu.step(1.0).unwrap(), gpu.step(1.0).unwrap());
@@ -557,8 +590,9 @@ fn contact_matches_the_cpu(
     let Some(ctx) = gpu() else { return };
     let sc = scene(text);
     let (sampled, params) = sampled_params(&sc);
-    let mut cpu = CpuIisph::new(params, sc.time.clone(), &sampled);
-    let mut gpu = GpuIisph::new(ctx, params, sc.time.clone(), &sampled).unwrap();
+    let mut cpu = CpuIisph::new(params, wgsph::step_rules::StepRules::of(&sc), &sampled);
+    let mut gpu =
+        GpuIisph::new(ctx, params, wgsph::step_rules::StepRules::of(&sc), &sampled).unwrap();
     let (mut cc, mut cg, mut oc, mut og) = (0u32, 0u32, 0.0f64, 0.0f64);
     for step in 0..steps {
         let (a, b) = (cpu.step(1.0).unwrap(), gpu.step(1.0).unwrap());
@@ -596,8 +630,9 @@ fn a_deep_column_takes_the_same_fewest_iterations_on_both_paths() {
     let Some(ctx) = gpu() else { return };
     let sc = common::column_scene(4, 80, 0.01, 1.0);
     let (sampled, params) = sampled_params(&sc);
-    let mut cpu = CpuIisph::new(params, sc.time.clone(), &sampled);
-    let mut gpu = GpuIisph::new(ctx, params, sc.time.clone(), &sampled).unwrap();
+    let mut cpu = CpuIisph::new(params, wgsph::step_rules::StepRules::of(&sc), &sampled);
+    let mut gpu =
+        GpuIisph::new(ctx, params, wgsph::step_rules::StepRules::of(&sc), &sampled).unwrap();
     for step in 0..10 {
         let (x, y) = (cpu.step(1.0).unwrap(), gpu.step(1.0).unwrap());
         assert_eq!(x.iterations, y.iterations, "step {step}");
@@ -646,7 +681,8 @@ obstacle = "box"
     let (sampled, params) = sampled_params(&sc);
     let set = wgsph::probes::ProbeSet::new(&sc, &params).unwrap();
     assert_eq!(set.points(), &sampled.probe_points[..]);
-    let mut gpu = GpuIisph::new(ctx, params, sc.time.clone(), &sampled).unwrap();
+    let mut gpu =
+        GpuIisph::new(ctx, params, wgsph::step_rules::StepRules::of(&sc), &sampled).unwrap();
     let mut wet = 0;
     for step in 0..60 {
         gpu.probes_due(0.0);

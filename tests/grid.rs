@@ -3,8 +3,8 @@
 mod common;
 
 use glam::Vec3;
-use wgsph::cpu::grid::{permute, Grid};
 use wgsph::cpu::neighbours::{Csr, FluidPair};
+use wgsph::grid::{permute, Grid};
 use wgsph::Params;
 
 /// A tiny deterministic generator (xorshift), so the clouds are the same every run.

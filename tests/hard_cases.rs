@@ -21,12 +21,19 @@ fn solver(sc: &wgsph::Scene, gpu: bool) -> Option<(Box<dyn Solver>, Params)> {
     if gpu {
         let ctx = common::gpu()?;
         Some((
-            Box::new(GpuIisph::new(ctx, params, sc.time.clone(), &sampled).unwrap()),
+            Box::new(
+                GpuIisph::new(ctx, params, wgsph::step_rules::StepRules::of(&sc), &sampled)
+                    .unwrap(),
+            ),
             params,
         ))
     } else {
         Some((
-            Box::new(CpuIisph::new(params, sc.time.clone(), &sampled)),
+            Box::new(CpuIisph::new(
+                params,
+                wgsph::step_rules::StepRules::of(&sc),
+                &sampled,
+            )),
             params,
         ))
     }

@@ -85,15 +85,27 @@ fn a_mesh_box_flows_like_a_box_obstacle() {
     type BoxAndMesh = (&'static str, Box<dyn Solver>, Box<dyn Solver>);
     let mut solvers: Vec<BoxAndMesh> = vec![(
         "cpu",
-        Box::new(CpuIisph::new(pb, boxed.time.clone(), &sb)),
-        Box::new(CpuIisph::new(pm, meshed.time.clone(), &sm)),
+        Box::new(CpuIisph::new(
+            pb,
+            wgsph::step_rules::StepRules::of(&boxed),
+            &sb,
+        )),
+        Box::new(CpuIisph::new(
+            pm,
+            wgsph::step_rules::StepRules::of(&meshed),
+            &sm,
+        )),
     )];
     if let Some(ctx) = gpu() {
         let ctx2 = gpu().unwrap();
         solvers.push((
             "gpu",
-            Box::new(GpuIisph::new(ctx, pb, boxed.time.clone(), &sb).unwrap()),
-            Box::new(GpuIisph::new(ctx2, pm, meshed.time.clone(), &sm).unwrap()),
+            Box::new(
+                GpuIisph::new(ctx, pb, wgsph::step_rules::StepRules::of(&boxed), &sb).unwrap(),
+            ),
+            Box::new(
+                GpuIisph::new(ctx2, pm, wgsph::step_rules::StepRules::of(&meshed), &sm).unwrap(),
+            ),
         ));
     }
     for (label, mut by_box, mut by_mesh) in solvers {
@@ -138,9 +150,10 @@ fn nothing_passes_a_sphere_and_the_paths_agree() {
     let (sampled, params) = common::sampled_params(&sc);
     let field = &sampled.sdfs[0];
     let d = params.spacing();
-    let mut cpu = CpuIisph::new(params, sc.time.clone(), &sampled);
-    let mut gpu_solver =
-        gpu().map(|ctx| GpuIisph::new(ctx, params, sc.time.clone(), &sampled).unwrap());
+    let mut cpu = CpuIisph::new(params, wgsph::step_rules::StepRules::of(&sc), &sampled);
+    let mut gpu_solver = gpu().map(|ctx| {
+        GpuIisph::new(ctx, params, wgsph::step_rules::StepRules::of(&sc), &sampled).unwrap()
+    });
     let (mut cc, mut cg, mut deepest, mut near) = (0u32, 0u32, 0.0f32, 0usize);
     let centre = glam::Vec3::new(0.4, 0.05, 0.05);
     for step in 0..150 {
@@ -350,9 +363,10 @@ dt = 0.002
     let field = &sampled.sdfs[0];
     let d = params.spacing();
     let centre = glam::Vec3::splat(0.15);
-    let mut cpu = CpuIisph::new(params, sc.time.clone(), &sampled);
-    let mut gpu_solver =
-        gpu().map(|ctx| GpuIisph::new(ctx, params, sc.time.clone(), &sampled).unwrap());
+    let mut cpu = CpuIisph::new(params, wgsph::step_rules::StepRules::of(&sc), &sampled);
+    let mut gpu_solver = gpu().map(|ctx| {
+        GpuIisph::new(ctx, params, wgsph::step_rules::StepRules::of(&sc), &sampled).unwrap()
+    });
     let mut far = 0.0f32;
     for step in 0..120 {
         cpu.step(1.0).unwrap();

@@ -3,7 +3,8 @@
 mod common;
 
 use std::collections::HashSet;
-use wgsph::sampling::{sample, WALL_LAYERS};
+use wgsph::sampling::sample;
+use wgsph::scene::WALL_LAYERS;
 use wgsph::{Scene, Solver};
 
 const BOX: &str = r#"

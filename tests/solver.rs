@@ -149,13 +149,14 @@ fn runs_are_deterministic() {
 /// offsets both paths reduce. The first solve keeps its tighter η and larger cap.
 #[test]
 fn the_fewest_iterations_follow_the_depth() {
-    use wgsph::cpu::iisph::{
-        fluid_depth, fluid_height, height_offsets, solve_bounds, up_range, LAYERS_PER_ITERATION,
+    use wgsph::step_rules::{
+        fluid_depth, fluid_height, height_offsets, up_range, StepRules, LAYERS_PER_ITERATION,
     };
     let scene = common::column_scene(4, 10, 0.0, 1.0);
     let (_, params) = common::cpu_solver(&scene);
+    let rules = StepRules::of(&scene);
     assert_eq!(LAYERS_PER_ITERATION, 15.0);
-    assert_eq!(params.min_iterations, 2);
+    assert_eq!(rules.min_iterations, 2);
     for (layers, expected) in [
         (0.0, 2),
         (10.0, 2),
@@ -166,19 +167,16 @@ fn the_fewest_iterations_follow_the_depth() {
         (120.0, 8),
     ] {
         assert_eq!(
-            solve_bounds(&params, 5, layers).min,
+            rules.solve_bounds(5, layers).min,
             expected,
             "{layers} layers"
         );
     }
-    let (first, later) = (
-        solve_bounds(&params, 0, 80.0),
-        solve_bounds(&params, 1, 80.0),
-    );
+    let (first, later) = (rules.solve_bounds(0, 80.0), rules.solve_bounds(1, 80.0));
     assert_eq!((first.min, later.min), (5, 5));
     assert!(first.eta < later.eta && first.cap > later.cap);
-    assert_eq!(later.cap, params.max_iterations);
-    assert_eq!(solve_bounds(&params, 5, 1e6).min, params.max_iterations);
+    assert_eq!(later.cap, rules.max_iterations);
+    assert_eq!(rules.solve_bounds(5, 1e6).min, rules.max_iterations);
 
     // Depth: a column at rest (p̄ = ρ0 g H / 2) of 80 layers, centres 79 d apart, reads 80;
     // the same mean pressure in fluid 10 layers high (an impact) reads 10.

@@ -13,20 +13,21 @@
 use glam::Vec3;
 
 use super::boundary::ActiveBoundary;
-use super::grid::{permute, Grid};
 use super::neighbours::{Csr, FluidPair};
+use crate::grid::{permute, Grid};
 use crate::kernel::Kernel;
 use crate::params::Params;
 use crate::sampling::Sampled;
-use crate::scene::{ErrorMeasure, TimeSettings};
-use crate::solver::StageData;
+use crate::scene::ErrorMeasure;
+use crate::state::StageData;
+use crate::step_rules::{StepRules, ISOLATED_DIAGONAL};
 
 /// The CPU IISPH solver: owns all particle data and scratch, allocates nothing per step once
 /// the buffers have grown.
 pub struct CpuIisph {
     pub(super) params: Params,
     pub(super) kernel: Kernel,
-    pub(super) time_settings: TimeSettings,
+    pub(super) rules: StepRules,
     pub(super) time: f64,
     pub(super) steps: u64,
     pub(super) dt_prev: f32,
@@ -98,22 +99,8 @@ pub struct CpuIisph {
     pub(super) active: ActiveBoundary,
 }
 
-/// Fraction of an interior particle's |a_ii| below which a particle counts as isolated and gets
-/// p = 0 (both paths) (a particle with a single neighbour at half the support still has ~4 % of it).
-pub const ISOLATED_DIAGONAL: f32 = 1e-4;
-
-/// Halvings of Δt tried when a step would move a particle more than one spacing.
-pub const MAX_RETRIES: u32 = 10;
-
-pub use super::jacobi::{
-    fluid_depth, solve_bounds, SolveBounds, FIRST_SOLVE_CAP_FACTOR, FIRST_SOLVE_TIGHTENING,
-    LAYERS_PER_ITERATION,
-};
-pub use super::reduce::{fluid_height, height_offsets, up_range};
-pub use super::source::density_term;
-
 impl CpuIisph {
-    pub fn new(params: Params, time_settings: TimeSettings, sampled: &Sampled) -> CpuIisph {
+    pub fn new(params: Params, rules: StepRules, sampled: &Sampled) -> CpuIisph {
         let kernel = params.kernel();
         let n = sampled.fluid_positions.len();
         // Boundary samples are static: sort them into their own grid once.
@@ -133,10 +120,10 @@ impl CpuIisph {
         let mut solver = CpuIisph {
             params,
             kernel,
-            time_settings,
+            dt_prev: rules.first_dt(),
+            rules,
             time: 0.0,
             steps: 0,
-            dt_prev: 0.0,
             depth: 0.0,
             obstacles: sampled.obstacles.clone(),
             fields: sampled.sdfs.clone(),
@@ -178,10 +165,6 @@ impl CpuIisph {
             timers: StageTimers::default(),
             contacts: (0, 0.0),
         };
-        solver.dt_prev = solver
-            .time_settings
-            .dt
-            .unwrap_or(solver.time_settings.dt_max) as f32;
         solver.prepare();
         solver
     }

@@ -6,86 +6,18 @@
 use glam::Vec3;
 use rayon::prelude::*;
 
-use super::iisph::{CpuIisph, ISOLATED_DIAGONAL};
+use super::iisph::CpuIisph;
 use super::neighbours::{Csr, FluidPair};
 use super::reduce::{chunk_error, combine_errors, ERROR_CHUNK};
-use crate::params::Params;
 use crate::scene::ErrorMeasure;
-
-/// The first solve tightens η by this factor and may take this many times the iteration cap.
-pub const FIRST_SOLVE_TIGHTENING: f32 = 0.03;
-pub const FIRST_SOLVE_CAP_FACTOR: u32 = 10;
-
-/// (η, iteration cap) of the solve of step `steps` (0 for the first), on both paths. The first
-/// solve starts from the hydrostatic guess or from zero, with no earlier pressure to warm-start
-/// from, and every later step inherits the field it leaves through the full warm start: so it
-/// converges about 30 times tighter, up to 10 times the cap. Without this the default dam
-/// break, whose column starts from p = 0, left its first solve with the smooth part of the
-/// pressure unconverged; the warm start carried the error on, the mechanical energy rose by
-/// 4.6 % of what the flow could release within the first 0.05 s, and the surge front ran 2–3 %
-/// ahead. Measured on the default dam break: 100 times tighter hit the 1,000-iteration cap
-/// (a second of the run) for the same front within 0.2 %; 30 times took about 800.
-///
-/// The fewest iterations grow with the depth of the fluid in layers (`fluid_depth`): one per
-/// `LAYERS_PER_ITERATION` layers, rounded (`min_iterations` at least). The warm-started solve
-/// must damp the pressure waves a deep column's settling surface sends down it, and 2
-/// iterations per step did not: measured on still 10 × 10 columns (2 s, default settings
-/// otherwise), 80 layers with ν = 0.01 then ended 3.2 % off ρ0 g (H − y) with the surface
-/// 0.25 d up (its lattice had collapsed), and 120 layers 6.7 % off with 3; inviscid, 80
-/// layers needed 6 (4 left 1.4 cm/s) and 120 layers took 8 to stay within 0.1 %. The scene's
-/// 30-layer column keeps 2, as does the default dam break outside its impacts.
-pub fn solve_bounds(params: &Params, steps: u64, depth: f32) -> SolveBounds {
-    let (eta, cap) = if steps == 0 {
-        (
-            params.max_density_error * FIRST_SOLVE_TIGHTENING,
-            params.max_iterations.saturating_mul(FIRST_SOLVE_CAP_FACTOR),
-        )
-    } else {
-        (params.max_density_error, params.max_iterations)
-    };
-    let by_depth = (depth / LAYERS_PER_ITERATION).round() as u32;
-    SolveBounds {
-        eta,
-        min: params.min_iterations.max(by_depth).min(cap),
-        cap,
-    }
-}
-
-/// The depth of the fluid in layers at a step's start, from its mean pressure p̄ and its
-/// height (the extent of the fluid particles' centres along gravity): the smaller of
-/// 2 p̄ / (ρ0 |g| d), the depth of a column at rest with that mean pressure, and height / d + 1,
-/// its layers. The pressure alone also reads an impact's dynamic pressure as depth: a 0.1 m
-/// block thrown at a wall at 4 m/s then took 11 iterations per step and ended pressed 0.05 d
-/// from the wall plane (0.12 d with 2). 0 without gravity.
-pub fn fluid_depth(params: &Params, pressure_mean: f32, height: f32) -> f32 {
-    let weight = params.rest_density * params.gravity().length() * params.spacing();
-    if weight > 0.0 && pressure_mean > 0.0 {
-        (2.0 * pressure_mean / weight).min(height / params.spacing() + 1.0)
-    } else {
-        0.0
-    }
-}
-
-/// Layers of depth per iteration of the fewest a solve takes (`solve_bounds`).
-pub const LAYERS_PER_ITERATION: f32 = 15.0;
-
-/// What one pressure solve may do, on both paths (`solve_bounds`).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct SolveBounds {
-    /// η: the mean compression that ends the solve.
-    pub eta: f32,
-    /// The fewest iterations.
-    pub min: u32,
-    /// The most.
-    pub cap: u32,
-}
+use crate::step_rules::ISOLATED_DIAGONAL;
 
 impl CpuIisph {
     /// The relaxed Jacobi solve. Returns (iterations, mean compression, max compression).
     pub(super) fn solve_pressure(&mut self, dt: f32) -> (u32, f64, f64, bool) {
         self.scale_pressure(self.params.warm_start);
         let tiny = ISOLATED_DIAGONAL * self.diagonal_scale * dt * dt;
-        let bounds = solve_bounds(&self.params, self.steps, self.depth);
+        let bounds = self.rules.solve_bounds(self.steps, self.depth);
         let (eta, cap) = (bounds.eta as f64, bounds.cap);
         let mut iterations = 0;
         let mut mean = 0.0;

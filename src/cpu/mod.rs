@@ -3,7 +3,6 @@
 
 pub mod boundary;
 mod density;
-pub mod grid;
 pub mod iisph;
 mod integrate;
 mod jacobi;

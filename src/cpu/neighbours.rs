@@ -6,8 +6,8 @@
 use glam::Vec3;
 use rayon::prelude::*;
 
-use super::grid::Grid;
 use super::iisph::CpuIisph;
+use crate::grid::Grid;
 use crate::kernel::Kernel;
 
 /// One neighbour of a particle: its index in the other set, W and ∇W at x_i − x_k (the

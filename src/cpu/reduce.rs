@@ -6,6 +6,7 @@
 use rayon::prelude::*;
 
 use super::iisph::CpuIisph;
+use crate::step_rules::{fluid_height, height_offsets, up_range};
 
 /// Particles per chunk of the error sums (fixed, so the sums do not depend on how rayon split
 /// the work).
@@ -42,39 +43,6 @@ pub(super) fn density_error(
         .map(|c| chunk_error(c, signed))
         .collect_into_vec(partial);
     combine_errors(partial, n)
-}
-
-/// The upward direction −ĝ (zero without gravity) and the lowest and highest the domain
-/// reaches along it. Both paths reduce each particle's height u = x·up as the two
-/// non-negative offsets u − lo and hi − u (maxima; the GPU's `atomicMax` on their bits), and
-/// `fluid_height` turns the two maxima into the fluid's height.
-pub fn up_range(params: &crate::params::Params) -> (glam::Vec3, f32, f32) {
-    let g = params.gravity();
-    let up = if g.length() > 0.0 {
-        -g / g.length()
-    } else {
-        glam::Vec3::ZERO
-    };
-    let (a, b) = (
-        params.domain_min.truncate() * up,
-        params.domain_max.truncate() * up,
-    );
-    let (lo, hi) = (a.min(b), a.max(b));
-    (up, lo.x + lo.y + lo.z, hi.x + hi.y + hi.z)
-}
-
-/// One particle's height offsets (u − lo, hi − u), clamped at 0, as both paths compute them.
-#[inline]
-pub fn height_offsets(x: glam::Vec3, up: glam::Vec3, lo: f32, hi: f32) -> (f32, f32) {
-    let u = x.x * up.x + x.y * up.y + x.z * up.z;
-    ((u - lo).max(0.0), (hi - u).max(0.0))
-}
-
-/// The fluid's height along gravity from the largest offsets `top` = max (u − lo) and
-/// `bottom` = max (hi − u): max u − min u.
-pub fn fluid_height(params: &crate::params::Params, top: f32, bottom: f32) -> f32 {
-    let (_, lo, hi) = up_range(params);
-    (top + bottom - (hi - lo)).max(0.0)
 }
 
 impl CpuIisph {

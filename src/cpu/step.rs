@@ -5,9 +5,10 @@
 
 use rayon::prelude::*;
 
-use super::iisph::{CpuIisph, StageTimers, MAX_RETRIES};
+use super::iisph::{CpuIisph, StageTimers};
 use crate::error::{Error, Result};
 use crate::solver::{Snapshot, Solver, SolverState, StepStats};
+use crate::step_rules::{advance_time, check_dt_limit, fluid_depth, MAX_RETRIES};
 
 /// What the pressure stage returned: (iterations, mean error, max error, hit the cap).
 type Solve = (u32, f64, f64, bool);
@@ -49,16 +50,11 @@ impl CpuIisph {
             0.0
         } else {
             let p = self.mean_pressure();
-            self.depth = super::jacobi::fluid_depth(&self.params, p, self.fluid_height());
+            self.depth = fluid_depth(&self.params, p, self.fluid_height());
             p
         };
-        crate::solver::choose_dt(
-            &self.time_settings,
-            &self.params,
-            vmax,
-            pressure_mean,
-            dt_limit,
-        )
+        self.rules
+            .choose_dt(&self.params, vmax, pressure_mean, dt_limit)
     }
 
     /// v*, then the pressure (the IISPH solve, or WCSPH's state equation), then the
@@ -86,7 +82,7 @@ impl CpuIisph {
     /// `MAX_RETRIES` times, not below dt_min) while a particle would move more than one
     /// spacing. Returns the Δt taken, the retries and the pressure stage's result.
     fn step_with_retries(&mut self, mut dt: f32) -> (f32, u32, Solve) {
-        let dt_min = self.time_settings.dt_min as f32;
+        let dt_min = self.rules.time.dt_min as f32;
         let spacing = self.params.spacing();
         let mut p_start = std::mem::take(&mut self.p_start);
         p_start.clone_from(&self.p);
@@ -117,7 +113,7 @@ impl CpuIisph {
 
 impl Solver for CpuIisph {
     fn step(&mut self, dt_limit: f64) -> Result<StepStats> {
-        crate::solver::check_dt_limit(dt_limit)?;
+        check_dt_limit(dt_limit)?;
         self.timed(|t| &mut t.viscosity, Self::viscosity_rate);
         let (dt, clamped) = self.choose_dt(dt_limit);
         let (dt, retries, (iterations, mean, max, capped)) = self.step_with_retries(dt);
@@ -138,7 +134,7 @@ impl Solver for CpuIisph {
             .map(|v| v.length())
             .reduce(|| 0.0f32, f32::max);
         let (compression_mean, compression_max) = self.compression();
-        self.time = crate::solver::advance_time(self.time, dt, dt_limit);
+        self.time = advance_time(self.time, dt, dt_limit);
         self.steps += 1;
         self.dt_prev = dt;
         Ok(StepStats {

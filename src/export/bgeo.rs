@@ -16,7 +16,7 @@ use std::path::Path;
 
 use super::{write_atomic, Attributes};
 use crate::error::Result;
-use crate::solver::Snapshot;
+use crate::state::Snapshot;
 
 const FLOAT: i32 = 0;
 const INT: i32 = 1;

@@ -15,7 +15,7 @@ use serde::{Deserialize, Serialize};
 
 use super::write_atomic;
 use crate::error::{Error, Result};
-use crate::solver::SolverState;
+use crate::state::SolverState;
 
 const MAGIC: &[u8; 8] = b"WGSPH-CK";
 /// The magic of format 1, which carried no version number.

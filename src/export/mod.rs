@@ -1,11 +1,12 @@
 //! What a run hands on: the run folder, PLY / VTK / bgeo / PNG frames, `stats.csv`, `plots.png`,
-//! `summary.json` and checkpoints.
+//! `summary.json`, `probes.csv` and `probes.png`, and checkpoints.
 
 pub mod bgeo;
 pub mod checkpoint;
 pub mod plots;
 pub mod ply;
 pub mod png;
+pub mod probes;
 pub mod stats;
 pub mod vtk;
 

@@ -8,7 +8,7 @@ use glam::Vec3;
 
 use super::{write_atomic, Attributes};
 use crate::error::Result;
-use crate::solver::Snapshot;
+use crate::state::Snapshot;
 
 /// Encodes a snapshot as a PLY file with every attribute.
 pub fn encode(snapshot: &Snapshot) -> Vec<u8> {

@@ -12,7 +12,7 @@ use plotters::prelude::*;
 use super::write_atomic;
 use crate::error::{Error, Result};
 use crate::scene::{Aabb, ColorBy, Scene};
-use crate::solver::Snapshot;
+use crate::state::Snapshot;
 
 static FONT: Once = Once::new();
 

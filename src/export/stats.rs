@@ -123,7 +123,7 @@ pub struct Summary {
     pub backend: String,
     /// The GPU adapter (name, backend, device type, driver) on the GPU path; null on the CPU path.
     #[serde(default)]
-    pub adapter: Option<crate::gpu::AdapterInfo>,
+    pub adapter: Option<crate::solver::AdapterInfo>,
     pub solver: String,
     pub fluid_particles: usize,
     pub boundary_particles: usize,

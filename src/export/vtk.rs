@@ -9,7 +9,7 @@ use serde::Serialize;
 
 use super::{write_atomic, Attributes};
 use crate::error::Result;
-use crate::solver::Snapshot;
+use crate::state::Snapshot;
 
 fn f32s(out: &mut Vec<u8>, values: impl IntoIterator<Item = f32>) {
     for v in values {

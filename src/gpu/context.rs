@@ -3,33 +3,11 @@
 //! `WGPU_ADAPTER_NAME` (a case-insensitive part of the adapter's name); otherwise the
 //! high-performance adapter. Mesa's lavapipe appears as a `Cpu` adapter named `llvmpipe`.
 
-use serde::Serialize;
-
 use crate::error::{Error, Result};
+pub use crate::solver::AdapterInfo;
 
 /// Storage buffers the solver binds in one stage: the most any one family binds.
 pub use super::shaders::STORAGE_BUFFERS;
-
-/// Which adapter a run used, as `summary.json` reports it.
-#[derive(Clone, Debug, PartialEq, Eq, Serialize, serde::Deserialize)]
-pub struct AdapterInfo {
-    pub name: String,
-    pub backend: String,
-    pub device_type: String,
-    /// The driver's own version string ("Mesa 22.3.6 (LLVM 15.0.6)" for lavapipe), empty where
-    /// the backend reports none: two drivers for one adapter can differ severalfold in speed.
-    pub driver: String,
-}
-
-impl std::fmt::Display for AdapterInfo {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "{} ({}, {}", self.name, self.backend, self.device_type)?;
-        if !self.driver.is_empty() {
-            write!(f, ", {}", self.driver)?;
-        }
-        write!(f, ")")
-    }
-}
 
 /// Device, queue and what the adapter can hold.
 pub struct GpuContext {

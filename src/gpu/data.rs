@@ -8,8 +8,8 @@ use wgpu::util::DeviceExt;
 use super::context::GpuContext;
 use super::iisph::RED_WG;
 use super::readback::INFO_WORDS;
-use crate::cpu::grid::{permute, Grid};
 use crate::error::{Error, Result};
+use crate::grid::{permute, Grid};
 use crate::params::Params;
 use crate::sampling::Sampled;
 
@@ -22,9 +22,9 @@ pub struct StepUniform {
     pub finish: u32,
     /// 1/Δt as the host rounds it (the wall contact multiplies by it on both paths).
     pub inv_dt: f32,
-    /// η of this solve (`cpu::iisph::solve_bounds`: tighter for the first).
+    /// η of this solve (`StepRules::solve_bounds`: tighter for the first).
     pub eta: f32,
-    /// The fewest iterations of this solve (`cpu::iisph::solve_bounds`: more for deep fluid).
+    /// The fewest iterations of this solve (`StepRules::solve_bounds`: more for deep fluid).
     pub min_iterations: u32,
 }
 

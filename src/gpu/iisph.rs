@@ -22,7 +22,7 @@ use super::shaders;
 use crate::error::Result;
 use crate::params::Params;
 use crate::sampling::Sampled;
-use crate::scene::TimeSettings;
+use crate::step_rules::StepRules;
 
 use super::data::{check_fits, Buffers, GpuData};
 pub use super::data::{uniform_bytes, ScanLevel, StepUniform, LIST_FF, LIST_FW, LIST_WF};
@@ -40,7 +40,7 @@ pub const HALF_ENTRIES: u32 = 1 << 16;
 pub struct GpuIisph {
     pub(super) ctx: GpuContext,
     pub(super) params: Params,
-    pub(super) time_settings: TimeSettings,
+    pub(super) rules: StepRules,
     pub(super) time: f64,
     pub(super) steps: u64,
     pub(super) dt_prev: f32,
@@ -85,16 +85,16 @@ impl GpuIisph {
     pub fn new(
         ctx: GpuContext,
         params: Params,
-        time_settings: TimeSettings,
+        rules: StepRules,
         sampled: &Sampled,
     ) -> Result<GpuIisph> {
-        Self::with_workgroup(ctx, params, time_settings, sampled, DEFAULT_WORKGROUP)
+        Self::with_workgroup(ctx, params, rules, sampled, DEFAULT_WORKGROUP)
     }
 
     pub fn with_workgroup(
         ctx: GpuContext,
         params: Params,
-        time_settings: TimeSettings,
+        rules: StepRules,
         sampled: &Sampled,
         workgroup: u32,
     ) -> Result<GpuIisph> {
@@ -102,7 +102,7 @@ impl GpuIisph {
             workgroup,
             ..Default::default()
         };
-        Self::with_options(ctx, params, time_settings, sampled, options)
+        Self::with_options(ctx, params, rules, sampled, options)
     }
 
     /// With the kernels' overridable constants (for tests: lists so short that every pass
@@ -112,7 +112,7 @@ impl GpuIisph {
     pub fn with_options(
         ctx: GpuContext,
         params: Params,
-        time_settings: TimeSettings,
+        rules: StepRules,
         sampled: &Sampled,
         mut options: shaders::KernelOptions,
     ) -> Result<GpuIisph> {
@@ -166,11 +166,11 @@ impl GpuIisph {
         let groups = kernels.bind_groups(&ctx.device, &bufs);
 
         let diagonal_scale = params.diagonal_scale();
-        let dt_prev = time_settings.dt.unwrap_or(time_settings.dt_max) as f32;
+        let dt_prev = rules.first_dt();
         let mut solver = GpuIisph {
             ctx,
             params,
-            time_settings,
+            rules,
             time: 0.0,
             steps: 0,
             dt_prev,

@@ -1,5 +1,5 @@
 //! Neighbours on the GPU: the counting sort of the fluid into the grid's (cell, id) order, the
-//! twin of `cpu/neighbours.rs` (and `cpu::grid::Grid`). Later passes walk the cells around a
+//! twin of `cpu/neighbours.rs` (and `grid::Grid`). Later passes walk the cells around a
 //! particle in sorted order (`shaders/spans.wgsl`), so their sums add in the CPU's order.
 
 use super::iisph::{GpuIisph, RED_WG};

@@ -7,7 +7,7 @@ use super::context::GpuContext;
 use super::data::{VEC2, VEC4, WORD};
 use super::iisph::GpuIisph;
 use crate::error::{Error, Result};
-use crate::solver::StageData;
+use crate::state::StageData;
 
 /// Slots of the `info` buffer (see `common.wgsl`).
 /// Slots of the `info` buffer (see `common.wgsl`).

@@ -9,9 +9,11 @@ use glam::Vec3;
 use super::data::{uniform_bytes, vec4s, StepUniform, VEC4, WORD};
 use super::iisph::GpuIisph;
 use super::readback::*;
-use crate::cpu::iisph::{ISOLATED_DIAGONAL, MAX_RETRIES};
 use crate::error::{Error, Result};
 use crate::solver::{Snapshot, Solver, SolverState, StageData, StepStats};
+use crate::step_rules::{
+    advance_time, check_dt_limit, fluid_depth, fluid_height, ISOLATED_DIAGONAL, MAX_RETRIES,
+};
 
 impl GpuIisph {
     /// The gradient scale the next commit takes, from the moment the last one summed (the host
@@ -61,19 +63,13 @@ impl GpuIisph {
     pub(super) fn choose_dt(&self, dt_limit: f64) -> (f32, bool) {
         let vmax = self.info.f(INFO_CFL_SPEED);
         let pressure_mean = self.info.f(INFO_PRESSURE_MEAN);
-        crate::solver::choose_dt(
-            &self.time_settings,
-            &self.params,
-            vmax,
-            pressure_mean,
-            dt_limit,
-        )
+        self.rules
+            .choose_dt(&self.params, vmax, pressure_mean, dt_limit)
     }
 
     /// The fluid's depth in layers from the last commit's mean pressure and height offsets
-    /// (`cpu::iisph::fluid_depth`, as on the CPU).
+    /// (`step_rules::fluid_depth`, as on the CPU).
     pub(super) fn depth(&self) -> f32 {
-        use crate::cpu::iisph::{fluid_depth, fluid_height};
         let height = fluid_height(
             &self.params,
             self.info.f(INFO_HEIGHT_TOP),
@@ -102,7 +98,7 @@ impl GpuIisph {
     /// and the number of round trips.
     pub(super) fn solve(&mut self, dt: f32, restore: bool) -> Result<(Info, u32)> {
         let substeps = self.substeps(dt);
-        let bounds = crate::cpu::iisph::solve_bounds(&self.params, self.steps, self.depth());
+        let bounds = self.rules.solve_bounds(self.steps, self.depth());
         let mut uniform = StepUniform {
             dt,
             sub_dt: if substeps > 0 {
@@ -189,7 +185,7 @@ impl GpuIisph {
     /// `MAX_RETRIES` times, not below dt_min) while a particle would move more than one
     /// spacing. Returns the Δt taken, the retries, the round trips and the last `info`.
     fn step_with_retries(&mut self, mut dt: f32) -> Result<(f32, u32, u32, Info)> {
-        let dt_min = self.time_settings.dt_min as f32;
+        let dt_min = self.rules.time.dt_min as f32;
         let spacing = self.params.spacing();
         let (mut retries, mut trips) = (0, 0);
         loop {
@@ -254,11 +250,11 @@ impl GpuIisph {
 
 impl Solver for GpuIisph {
     fn step(&mut self, dt_limit: f64) -> Result<StepStats> {
-        crate::solver::check_dt_limit(dt_limit)?;
+        check_dt_limit(dt_limit)?;
         let (dt, clamped) = self.choose_dt(dt_limit);
         let (dt, retries, trips, info) = self.step_with_retries(dt)?;
         self.check_finite(&info, dt)?;
-        let time = crate::solver::advance_time(self.time, dt, dt_limit);
+        let time = advance_time(self.time, dt, dt_limit);
         let probes = self.probe_count > 0 && self.probes_due.is_some_and(|due| time >= due);
         let after = self.commit(dt, probes)?;
         let iterations = info.words[INFO_ITERATIONS];

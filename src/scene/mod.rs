@@ -13,6 +13,11 @@ mod validate;
 pub use load::{Preset, PRESETS};
 pub use validate::MAX_PARTICLES;
 
+/// Layers of boundary samples behind each wall plane. The support radius is 2d, so a fluid
+/// particle on its lattice site (½d from the wall) reaches 1.5d behind the plane; the third
+/// layer covers particles pressed closer to the wall.
+pub const WALL_LAYERS: usize = 3;
+
 /// An axis-aligned box (m).
 #[derive(Clone, Copy, Debug, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
@@ -570,7 +575,7 @@ impl Scene {
             })
             .sum();
         let e = self.domain.extent();
-        let layers = crate::sampling::WALL_LAYERS as f64;
+        let layers = WALL_LAYERS as f64;
         let outer: f64 = (0..3).map(|a| e[a] / d + 2.0 * layers).product();
         let inner: f64 = (0..3).map(|a| e[a] / d).product();
         fluid + (outer - inner)

@@ -9,10 +9,11 @@ use crate::error::Result;
 use crate::export::checkpoint::{self, RunState};
 use crate::export::stats::Summary;
 use crate::export::{stats, RunFolder};
-use crate::gpu::{AdapterInfo, GpuContext, GpuIisph};
+use crate::gpu::{GpuContext, GpuIisph};
 use crate::params::Params;
 use crate::sampling::{sample, Sampled};
 use crate::scene::Scene;
+use crate::solver::AdapterInfo;
 use crate::solver::{Snapshot, Solver};
 
 mod outputs;
@@ -124,8 +125,17 @@ impl Simulation {
         let (gpu, backend_note) = choose_gpu(backend)?;
         let adapter = gpu.as_ref().map(|c| c.info.clone());
         let solver: Box<dyn Solver> = match gpu {
-            None => Box::new(CpuIisph::new(params, scene.time.clone(), &sampled)),
-            Some(ctx) => Box::new(GpuIisph::new(ctx, params, scene.time.clone(), &sampled)?),
+            None => Box::new(CpuIisph::new(
+                params,
+                crate::step_rules::StepRules::of(&scene),
+                &sampled,
+            )),
+            Some(ctx) => Box::new(GpuIisph::new(
+                ctx,
+                params,
+                crate::step_rules::StepRules::of(&scene),
+                &sampled,
+            )?),
         };
         Ok(Simulation {
             scene,

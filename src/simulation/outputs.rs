@@ -20,7 +20,7 @@ pub(super) struct Outputs {
     series: vtk::Series,
     renderer: Option<png::Renderer>,
     /// The scene's probes and `probes.csv`.
-    pub(super) probes: Option<(crate::probes::ProbeSet, crate::probes::ProbeWriter)>,
+    pub(super) probes: Option<(crate::probes::ProbeSet, crate::export::probes::ProbeWriter)>,
 }
 
 impl Outputs {
@@ -38,9 +38,9 @@ impl Outputs {
                 let path = folder.root.join("probes.csv");
                 let header = set.header();
                 let w = if resumed {
-                    crate::probes::ProbeWriter::resume(&path, &header, time)?
+                    crate::export::probes::ProbeWriter::resume(&path, &header, time)?
                 } else {
-                    crate::probes::ProbeWriter::create(&path, &header)?
+                    crate::export::probes::ProbeWriter::create(&path, &header)?
                 };
                 Some((set, w))
             }
@@ -77,7 +77,7 @@ impl Outputs {
     /// `plots.png`, and the contact sheet from the PNG frames on disk.
     pub(super) fn finish(&mut self, scene: &Scene, frames: usize) -> Result<()> {
         if let Some((set, _)) = &self.probes {
-            crate::probes::plot(
+            crate::export::probes::plot(
                 &self.folder.root.join("probes.csv"),
                 &self.folder.root.join("probes.png"),
                 set,

@@ -24,7 +24,10 @@ pub fn sampled_params(scene: &Scene) -> (wgsph::sampling::Sampled, Params) {
 /// The CPU solver for a scene, together with its params.
 pub fn cpu_solver(scene: &Scene) -> (CpuIisph, Params) {
     let (sampled, params) = sampled_params(scene);
-    (CpuIisph::new(params, scene.time.clone(), &sampled), params)
+    (
+        CpuIisph::new(params, wgsph::step_rules::StepRules::of(&scene), &sampled),
+        params,
+    )
 }
 
 /// The largest distance between corresponding vectors of two lists.
