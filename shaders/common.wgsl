@@ -41,10 +41,16 @@ struct StepUniform {
     finish: u32,
     // 1/Δt as the host rounds it (the wall contact).
     inv_dt: f32,
-    // η of this solve (tighter for the first step, see `cpu::iisph::solve_bounds`).
+    // η of this solve (tighter for the first step, see `StepRules::solve_bounds`).
     eta: f32,
     // The fewest iterations of this solve (more for deep fluid, `solve_bounds`).
     min_iterations: u32,
+}
+
+// One particle's row of the pressure equation A p = s: its source s_i and diagonal a_ii.
+struct PpeRow {
+    s: f32,
+    aii: f32,
 }
 
 // One level of the multi-level exclusive scan.
@@ -53,29 +59,6 @@ struct ScanLevel {
     offset: u32,
     sums: u32,
 }
-
-// Slots of the `info` buffer (u32 each; maxima of non-negative floats as their bit patterns,
-// which order like the floats, so atomicMax gives a deterministic float maximum).
-const INFO_CFL_SPEED: u32 = 0u;     // max |v + Δt g| after the sort
-const INFO_SPEED: u32 = 1u;         // max |v|
-const INFO_VISC_RATE: u32 = 2u;     // max Gershgorin bound of the viscosity operator
-const INFO_NEW_SPEED: u32 = 3u;     // max |v_new| after integration
-const INFO_BAD: u32 = 4u;           // min (id << 2 | quantity) of a non-finite value, or !0
-const INFO_ESCAPED: u32 = 5u;
-const INFO_ITERATIONS: u32 = 6u;
-const INFO_CONVERGED: u32 = 7u;
-const INFO_ERR_MEAN: u32 = 8u;
-const INFO_ERR_MAX: u32 = 9u;
-const INFO_COMPRESSION_MEAN: u32 = 10u; // actual compression after the sort
-const INFO_COMPRESSION_MAX: u32 = 11u;
-const INFO_CONTACTS: u32 = 12u;       // particles the wall contact stopped on a wall plane
-const INFO_OVERSHOOT: u32 = 13u;      // the deepest overshoot it prevented (m)
-const INFO_PRESSURE_MEAN: u32 = 14u;  // mean p after the sort (the pressure time-step limit)
-const INFO_MOMENT_SUM: u32 = 15u;     // Σ of the interior particles' gradient moments
-const INFO_INTERIOR: u32 = 16u;       // how many particles are interior
-const INFO_HEIGHT_TOP: u32 = 17u;     // max (u − lo) of the fluid's heights u = x·up after the sort
-const INFO_HEIGHT_BOTTOM: u32 = 18u;  // max (hi − u) (`cpu::iisph::up_range`)
-const INFO_LIST_OVERFLOWS: u32 = 19u; // particles and wall samples whose list overflowed
 
 // A particle is interior for the gradient moment at ρ ≥ this · ρ0 (`kernel::INTERIOR_DENSITY`).
 const INTERIOR_DENSITY: f32 = 0.995;
@@ -120,34 +103,34 @@ fn kernel_of(p: Params) -> Kernel {
 }
 
 // W(r), support h: the cubic spline or Wendland C2 (the twin of `Kernel::w`).
-fn kernel_w(kn: Kernel, r: f32) -> f32 {
-    let q = r / kn.h;
-    if kn.wendland {
+fn kernel_w(kernel: Kernel, r: f32) -> f32 {
+    let q = r / kernel.h;
+    if kernel.wendland {
         if q > 1.0 { return 0.0; }
         let f = 1.0 - q;
-        return kn.k * f * f * f * f * (1.0 + 4.0 * q);
+        return kernel.k * f * f * f * f * (1.0 + 4.0 * q);
     }
     if q <= 0.5 {
         let q2 = q * q;
-        return kn.k * (6.0 * q2 * q - 6.0 * q2 + 1.0);
+        return kernel.k * (6.0 * q2 * q - 6.0 * q2 + 1.0);
     } else if q <= 1.0 {
         let f = 1.0 - q;
-        return kn.k * 2.0 * f * f * f;
+        return kernel.k * 2.0 * f * f * f;
     }
     return 0.0;
 }
 
 // F(r) with ∇W(x) = F(r) x (the twin of `Kernel::grad_factor`).
-fn kernel_grad_factor(kn: Kernel, r: f32) -> f32 {
-    let q = r / kn.h;
+fn kernel_grad_factor(kernel: Kernel, r: f32) -> f32 {
+    let q = r / kernel.h;
     if r <= 1.0e-9 || q > 1.0 {
         return 0.0;
     }
-    if kn.wendland {
+    if kernel.wendland {
         let f = 1.0 - q;
-        return -kn.l * f * f * f / (kn.h * kn.h);
+        return -kernel.l * f * f * f / (kernel.h * kernel.h);
     }
-    let per_x = kn.l / (r * kn.h);
+    let per_x = kernel.l / (r * kernel.h);
     if q <= 0.5 {
         return per_x * q * (3.0 * q - 2.0);
     }
@@ -209,8 +192,8 @@ fn axis_gap(v: f32, c: u32, cells: u32, o: f32, s: f32, slack: f32) -> f32 {
 }
 
 // How many rows of x-contiguous cells a block has: one per (y, z).
-fn block_rows(blk: Block) -> u32 {
-    let size = blk.hi - blk.lo + vec3<u32>(1u);
+fn block_rows(block: Block) -> u32 {
+    let size = block.hi - block.lo + vec3<u32>(1u);
     return size.y * size.z;
 }
 
@@ -219,26 +202,26 @@ fn block_rows(blk: Block) -> u32 {
 // an end cell of the row drops when its box is out of reach, and a whole row when its (y, z)
 // is. About a quarter of the cells drop on average, and with them their candidates; the ones
 // left are visited in the same order, so every sum is unchanged.
-fn row_cells(p: Params, blk: Block, row: u32) -> vec2<u32> {
-    let ny = blk.hi.y - blk.lo.y + 1u;
-    return row_cells_at(p, blk, blk.lo.y + row % ny, blk.lo.z + row / ny);
+fn row_cells(p: Params, block: Block, row: u32) -> vec2<u32> {
+    let ny = block.hi.y - block.lo.y + 1u;
+    return row_cells_at(p, block, block.lo.y + row % ny, block.lo.z + row / ny);
 }
 
 // `row_cells` for the row of cells (y, z) of the block; empty ([0, 0)) when it is out of reach.
-fn row_cells_at(p: Params, blk: Block, y: u32, z: u32) -> vec2<u32> {
-    let at = blk.centre;
+fn row_cells_at(p: Params, block: Block, y: u32, z: u32) -> vec2<u32> {
+    let at = block.centre;
     let o = p.grid_origin.xyz;
     let s = p.grid_origin.w;
     let dims = p.grid_dims.xyz;
-    let slack = blk.slack;
+    let slack = block.slack;
     let h2 = p.support_radius * p.support_radius;
     let gy = axis_gap(at.y, y, dims.y, o.y, s, slack);
     let gz = axis_gap(at.z, z, dims.z, o.z, s, slack);
     let yz = gy * gy + gz * gz;
     if yz >= h2 { return vec2<u32>(0u); }
     // The centre's own column never drops (its gap is 0), so at most the two end cells do.
-    var first = blk.lo.x;
-    var last = blk.hi.x;
+    var first = block.lo.x;
+    var last = block.hi.x;
     let g_first = axis_gap(at.x, first, dims.x, o.x, s, slack);
     if first < last && g_first * g_first + yz >= h2 { first += 1u; }
     let g_last = axis_gap(at.x, last, dims.x, o.x, s, slack);

@@ -17,8 +17,8 @@ struct DensitySums {
     fluid: f32,
     boundary: f32,
     moment: f32,
-    nf: u32,
-    nw: u32,
+    fluid_neighbours: u32,
+    wall_neighbours: u32,
     // With HALVES, an odd entry of the fluid list waits here for the even one it shares a
     // word with (`list_fluid`, `store_density`).
     half: u32,
@@ -27,21 +27,21 @@ struct DensitySums {
 var<private> sums: DensitySums;
 
 // W and the moment's term −(F(r) d)·d of a neighbour at d, r2 = |d|² (fluid or wall).
-fn density_terms(kn: Kernel, d: vec3<f32>, r2: f32) -> vec2<f32> {
+fn density_terms(kernel: Kernel, d: vec3<f32>, r2: f32) -> vec2<f32> {
     let r = sqrt(r2);
-    return vec2<f32>(kernel_w(kn, r), dot(d * kernel_grad_factor(kn, r), d));
+    return vec2<f32>(kernel_w(kernel, r), dot(d * kernel_grad_factor(kernel, r), d));
 }
 
 // Appends fluid neighbour k to particle i's list.
 fn list_fluid(i: u32, k: u32) {
-    sums.nf += 1u;
-    if sums.nf > LIST_FF { return; }
+    sums.fluid_neighbours += 1u;
+    if sums.fluid_neighbours > LIST_FF { return; }
     if !HALVES {
-        list_ff[sums.nf * params.fluid_count + i] = k;
-    } else if sums.nf % 2u == 1u {
+        list_ff[sums.fluid_neighbours * params.fluid_count + i] = k;
+    } else if sums.fluid_neighbours % 2u == 1u {
         sums.half = k;
     } else {
-        list_ff[sums.nf / 2u * params.fluid_count + i] = sums.half | (k << 16u);
+        list_ff[sums.fluid_neighbours / 2u * params.fluid_count + i] = sums.half | (k << 16u);
     }
 }
 
@@ -49,8 +49,8 @@ fn list_fluid(i: u32, k: u32) {
 // active (in no particular order: each sample's results are its own, so the order changes
 // nothing).
 fn list_wall(i: u32, k: u32) {
-    sums.nw += 1u;
-    if sums.nw <= LIST_FW { list_fw[sums.nw * params.fluid_count + i] = k; }
+    sums.wall_neighbours += 1u;
+    if sums.wall_neighbours <= LIST_FW { list_fw[sums.wall_neighbours * params.fluid_count + i] = k; }
     if atomicExchange(&b_active[k], 1u) == 0u {
         active_samples[atomicAdd(&active_count[0], 1u)] = k;
     }
@@ -75,15 +75,15 @@ fn wall_hit(i: u32, d: vec3<f32>, r2: f32, k: u32) {
 // ρ_i, the list counts and the moment of particle i from its sums; 1 when it is interior.
 // A particle whose list overflowed is counted in the workgroup's fold 1 (`INFO_LIST_OVERFLOWS`).
 fn store_density(i: u32) -> u32 {
-    if HALVES && sums.nf % 2u == 1u && sums.nf <= LIST_FF {
-        list_ff[(sums.nf + 1u) / 2u * params.fluid_count + i] = sums.half;
+    if HALVES && sums.fluid_neighbours % 2u == 1u && sums.fluid_neighbours <= LIST_FF {
+        list_ff[(sums.fluid_neighbours + 1u) / 2u * params.fluid_count + i] = sums.half;
     }
-    list_ff[i] = select(LIST_OVERFLOW, sums.nf, sums.nf <= LIST_FF);
-    list_fw[i] = select(LIST_OVERFLOW, sums.nw, sums.nw <= LIST_FW);
-    if sums.nf > LIST_FF || sums.nw > LIST_FW { fold_add(1u, 1u); }
-    let kn = kernel_of(params);
+    list_ff[i] = select(LIST_OVERFLOW, sums.fluid_neighbours, sums.fluid_neighbours <= LIST_FF);
+    list_fw[i] = select(LIST_OVERFLOW, sums.wall_neighbours, sums.wall_neighbours <= LIST_FW);
+    if sums.fluid_neighbours > LIST_FF || sums.wall_neighbours > LIST_FW { fold_add(1u, 1u); }
+    let kernel = kernel_of(params);
     let m = params.particle_mass;
-    let rho_i = m * (kn.k + sums.fluid) + params.boundary_psi * sums.boundary;
+    let rho_i = m * (kernel.k + sums.fluid) + params.boundary_psi * sums.boundary;
     var own = 0.0;
     var interior = 0u;
     if rho_i >= INTERIOR_DENSITY * params.rest_density {
@@ -99,18 +99,18 @@ fn store_density(i: u32) -> u32 {
 fn density_at(i: u32) -> u32 {
     let h2 = params.support_radius * params.support_radius;
     let xi = x[i].xyz;
-    let blk = block_near(params, xi);
+    let block = block_near(params, xi);
     sums = DensitySums();
-    for (var row = 0u; row < block_rows(blk); row++) {
-        let span = fluid_span(blk, row);
+    for (var row = 0u; row < block_rows(block); row++) {
+        let span = fluid_span(block, row);
         for (var k = span.x; k < span.y; k++) {
             let d = xi - x[k].xyz;
             let r2 = dot(d, d);
             if r2 < h2 && k != i { fluid_hit(i, d, r2, k); }
         }
     }
-    for (var row = 0u; row < block_rows(blk); row++) {
-        let span = wall_span(blk, row);
+    for (var row = 0u; row < block_rows(block); row++) {
+        let span = wall_span(block, row);
         for (var k = span.x; k < span.y; k++) {
             let d = xi - b_x[k].xyz;
             let r2 = dot(d, d);

@@ -18,7 +18,7 @@ struct TileLane {
     i: u32,
     xi: vec3<f32>,
     // The kernel and h², read once rather than per candidate.
-    kn: Kernel,
+    kernel: Kernel,
     h2: f32,
     // Whether the lane's particle walks the current group's rows.
     member: bool,
@@ -40,7 +40,7 @@ fn fluid_candidate(k: u32, xk: vec3<f32>, t: u32) -> u32 {
     let d = tile.xi - xk;
     let r2 = dot(d, d);
     let hit = tile.member && k >= tile.lo && k < tile.hi && r2 < tile.h2 && k != tile.i;
-    let terms = density_terms(tile.kn, d, r2);
+    let terms = density_terms(tile.kernel, d, r2);
     sums.fluid += select(0.0, terms.x, hit);
     sums.moment -= select(0.0, terms.y, hit);
     return select(0u, 1u << t, hit);
@@ -51,7 +51,7 @@ fn wall_candidate(k: u32, xk: vec3<f32>, t: u32) -> u32 {
     let d = tile.xi - xk;
     let r2 = dot(d, d);
     let hit = tile.member && k >= tile.lo && k < tile.hi && r2 < tile.h2;
-    let terms = density_terms(tile.kn, d, r2);
+    let terms = density_terms(tile.kernel, d, r2);
     sums.boundary += select(0.0, terms.x, hit);
     sums.moment -= select(0.0, terms.y, hit);
     return select(0u, 1u << t, hit);
@@ -95,8 +95,8 @@ struct RowUnion {
     end: u32,
 }
 
-fn row_union(blk: Block, y: u32, z: u32) -> RowUnion {
-    let own = row_cells_at(params, blk, y, z);
+fn row_union(block: Block, y: u32, z: u32) -> RowUnion {
+    let own = row_cells_at(params, block, y, z);
     let take = tile.member && own.y > own.x;
     let first = subgroupMin(select(NO_ROW, own.x, take));
     let end = subgroupMax(select(0u, own.y, take));
@@ -109,11 +109,11 @@ fn density_tiled_at(i: u32, lane: u32) -> u32 {
     let n = params.fluid_count;
     let live = i < n;
     let xi = x[min(i, n - 1u)].xyz;
-    let blk = block_near(params, xi);
+    let block = block_near(params, xi);
     let c = cell_coords(params, xi);
     let row = c.y + params.grid_dims.y * c.z;
-    let kn = kernel_of(params);
-    tile = TileLane(i, xi, kn, kn.h * kn.h, false, 0u, 0u);
+    let kernel = kernel_of(params);
+    tile = TileLane(i, xi, kernel, kernel.h * kernel.h, false, 0u, 0u);
     sums = DensitySums();
     var pending = live;
     loop {
@@ -124,7 +124,7 @@ fn density_tiled_at(i: u32, lane: u32) -> u32 {
         let rows = group_rows(next);
         for (var z = rows.lo.z; z <= rows.hi.z; z++) {
             for (var y = rows.lo.y; y <= rows.hi.y; y++) {
-                let u = row_union(blk, y, z);
+                let u = row_union(block, y, z);
                 if u.first == NO_ROW { continue; }
                 tile.lo = select(0u, scan[u.own.x], u.take);
                 tile.hi = select(0u, scan[u.own.y], u.take);
@@ -136,7 +136,7 @@ fn density_tiled_at(i: u32, lane: u32) -> u32 {
         }
         for (var z = rows.lo.z; z <= rows.hi.z; z++) {
             for (var y = rows.lo.y; y <= rows.hi.y; y++) {
-                let u = row_union(blk, y, z);
+                let u = row_union(block, y, z);
                 if u.first == NO_ROW { continue; }
                 tile.lo = select(0u, b_start[u.own.x], u.take);
                 tile.hi = select(0u, b_start[u.own.y], u.take);

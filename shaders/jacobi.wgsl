@@ -26,67 +26,67 @@ fn store_x_pi(i: u32, xi: vec3<f32>, p_i: f32) {
 // The pair terms, one function each, so the list and the walk add the very same values.
 // m (p_i/ρ_i² + p_k/ρ_k²) ∇W_ik for fluid neighbour k (pi = p_i/ρ_i²), with x_k and
 // p_k/ρ_k² from one load of x_pi.
-fn fluid_push(kn: Kernel, xi: vec3<f32>, pi: f32, k: u32) -> vec3<f32> {
+fn fluid_push(kernel: Kernel, xi: vec3<f32>, pi: f32, k: u32) -> vec3<f32> {
     let xk = x_pi[k];
     let d = xi - xk.xyz;
-    let gw = d * kernel_grad_factor(kn, sqrt(dot(d, d)));
+    let gw = d * kernel_grad_factor(kernel, sqrt(dot(d, d)));
     return params.particle_mass * (pi + xk.w) * gw;
 }
 
 // Ψ (p_i/ρ_i² + p_b/ρ0²) ∇W_ib for wall neighbour b.
-fn wall_push(kn: Kernel, xi: vec3<f32>, pi: f32, b: u32) -> vec3<f32> {
+fn wall_push(kernel: Kernel, xi: vec3<f32>, pi: f32, b: u32) -> vec3<f32> {
     let inv_rho0_2 = 1.0 / (params.rest_density * params.rest_density);
-    let xb = b_xp[b];
+    let xb = b_x_pressure[b];
     let d = xi - xb.xyz;
-    let gw = d * kernel_grad_factor(kn, sqrt(dot(d, d)));
+    let gw = d * kernel_grad_factor(kernel, sqrt(dot(d, d)));
     return params.boundary_psi * (pi + xb.w * inv_rho0_2) * gw;
 }
 
 // m a^p_k·∇W_ik for fluid neighbour k.
-fn accel_flux(kn: Kernel, xi: vec3<f32>, k: u32) -> f32 {
+fn accel_flux(kernel: Kernel, xi: vec3<f32>, k: u32) -> f32 {
     let d = xi - x[k].xyz;
-    let gw = d * kernel_grad_factor(kn, sqrt(dot(d, d)));
+    let gw = d * kernel_grad_factor(kernel, sqrt(dot(d, d)));
     return params.particle_mass * dot(a_p[k].xyz, gw);
 }
 
 // a^p_i = −Σ_j m (p_i/ρ_i² + p_j/ρ_j²) ∇W_ij − Σ_b Ψ (p_i/ρ_i² + p_b/ρ0²) ∇W_ib, over this
 // step's lists (or the cells, for a particle whose list overflowed).
 fn update_pressure_accel(i: u32) {
-    let kn = kernel_of(params);
-    let h2 = kn.h * kn.h;
+    let kernel = kernel_of(params);
+    let h2 = kernel.h * kernel.h;
     let n = params.fluid_count;
     let xi = x[i].xyz;
     let rho_i = rho[i];
     let pi = p[i] / (rho_i * rho_i);
-    let blk = block_near(params, xi);
+    let block = block_near(params, xi);
     var acc = vec3<f32>(0.0);
-    let nf = list_ff[i];
-    if nf != LIST_OVERFLOW {
-        for (var t = 1u; t <= nf; t += 2u) {
+    let fluid_neighbours = list_ff[i];
+    if fluid_neighbours != LIST_OVERFLOW {
+        for (var t = 1u; t <= fluid_neighbours; t += 2u) {
             let k = fluid_pair(i, t);
-            acc -= fluid_push(kn, xi, pi, k.x);
-            if t < nf { acc -= fluid_push(kn, xi, pi, k.y); }
+            acc -= fluid_push(kernel, xi, pi, k.x);
+            if t < fluid_neighbours { acc -= fluid_push(kernel, xi, pi, k.y); }
         }
     } else {
-        for (var row = 0u; row < block_rows(blk); row++) {
-            let span = fluid_span(blk, row);
+        for (var row = 0u; row < block_rows(block); row++) {
+            let span = fluid_span(block, row);
             for (var k = span.x; k < span.y; k++) {
                 let d = xi - x[k].xyz;
-                if dot(d, d) < h2 && k != i { acc -= fluid_push(kn, xi, pi, k); }
+                if dot(d, d) < h2 && k != i { acc -= fluid_push(kernel, xi, pi, k); }
             }
         }
     }
-    let nw = list_fw[i];
-    if nw != LIST_OVERFLOW {
-        for (var t = 1u; t <= nw; t++) {
-            acc -= wall_push(kn, xi, pi, list_fw[t * n + i]);
+    let wall_neighbours = list_fw[i];
+    if wall_neighbours != LIST_OVERFLOW {
+        for (var t = 1u; t <= wall_neighbours; t++) {
+            acc -= wall_push(kernel, xi, pi, list_fw[t * n + i]);
         }
     } else {
-        for (var row = 0u; row < block_rows(blk); row++) {
-            let span = wall_span(blk, row);
+        for (var row = 0u; row < block_rows(block); row++) {
+            let span = wall_span(block, row);
             for (var k = span.x; k < span.y; k++) {
                 let d = xi - b_x[k].xyz;
-                if dot(d, d) < h2 { acc -= wall_push(kn, xi, pi, k); }
+                if dot(d, d) < h2 { acc -= wall_push(kernel, xi, pi, k); }
             }
         }
     }
@@ -116,35 +116,35 @@ fn jacobi(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: v
     var term = 0.0;
     var e = 0.0;
     if i < params.fluid_count {
-        let kn = kernel_of(params);
-        let h2 = kn.h * kn.h;
+        let kernel = kernel_of(params);
+        let h2 = kernel.h * kernel.h;
         let xi = x[i].xyz;
         let ai = a_p[i].xyz;
         var sum = dot(ai, grad_sum[i].xyz);
-        let nf = list_ff[i];
-        if nf != LIST_OVERFLOW {
-            for (var s = 1u; s <= nf; s += 2u) {
+        let fluid_neighbours = list_ff[i];
+        if fluid_neighbours != LIST_OVERFLOW {
+            for (var s = 1u; s <= fluid_neighbours; s += 2u) {
                 let k = fluid_pair(i, s);
-                sum -= accel_flux(kn, xi, k.x);
-                if s < nf { sum -= accel_flux(kn, xi, k.y); }
+                sum -= accel_flux(kernel, xi, k.x);
+                if s < fluid_neighbours { sum -= accel_flux(kernel, xi, k.y); }
             }
         } else {
-            let blk = block_near(params, xi);
-            for (var row = 0u; row < block_rows(blk); row++) {
-                let span = fluid_span(blk, row);
+            let block = block_near(params, xi);
+            for (var row = 0u; row < block_rows(block); row++) {
+                let span = fluid_span(block, row);
                 for (var k = span.x; k < span.y; k++) {
                     let d = xi - x[k].xyz;
-                    if dot(d, d) < h2 && k != i { sum -= accel_flux(kn, xi, k); }
+                    if dot(d, d) < h2 && k != i { sum -= accel_flux(kernel, xi, k); }
                 }
             }
         }
         let ap = step_u.dt * step_u.dt * sum;
-        let coeff = source_diag[i];
-        let residual = coeff.x - ap;
+        let row = ppe_rows[i];
+        let residual = row.s - ap;
         let before = p[i];
         var after = 0.0;
-        if abs(coeff.y) > step_u.tiny {
-            after = max(before + params.omega * residual / coeff.y, 0.0);
+        if abs(row.aii) > step_u.tiny {
+            after = max(before + params.omega * residual / row.aii, 0.0);
         }
         p[i] = after;
         store_x_pi(i, xi, after);
@@ -153,7 +153,7 @@ fn jacobi(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: v
             e = -residual / rho0;
             term = max(e, 0.0);
         } else if after != 0.0 {
-            e = (coeff.y * (after - before) - residual) / rho0;
+            e = (row.aii * (after - before) - residual) / rho0;
             term = e;
         }
     }

@@ -1,7 +1,7 @@
 // Neighbours: the grid by counting sort, stable by (cell, particle id):
 // count → multi-level scan → scatter → sort each cell's range by id → reorder.
 // The sort reads the integration output (x_new, v_new, p_tmp, id_tmp) and writes the sorted
-// state (x, v, p, id). The twin of `cpu/neighbours.rs` and `cpu::grid::Grid`.
+// state (x, v, p, id). The twin of `cpu/neighbours.rs` and `grid::Grid`.
 //
 // The scan: an exclusive prefix of the cell counts into cell_start (region 0 of `scan`).
 // Level 0 reads the atomic counts; every level writes its exclusive prefix in place and each
@@ -126,7 +126,7 @@ fn sort_cells(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nw
 }
 
 // A particle's height offsets (u − lo, hi − u) along up = −ĝ, u = x·up, lo and hi the
-// domain's lowest and highest along up, clamped at 0 (the twin of `cpu::iisph::height_offsets`).
+// domain's lowest and highest along up, clamped at 0 (the twin of `step_rules::height_offsets`).
 fn height_offsets(x: vec3<f32>) -> vec2<f32> {
     let g = params.gravity.xyz;
     var up = vec3<f32>(0.0);

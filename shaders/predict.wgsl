@@ -3,36 +3,36 @@
 
 // The pair terms of the viscosity rate and of one substep, one function each, so the lists
 // and the cell walk add the very same values.
-fn rate_fluid(kn: Kernel, xi: vec3<f32>, k: u32) -> f32 {
+fn rate_fluid(kernel: Kernel, xi: vec3<f32>, k: u32) -> f32 {
     let d = xi - x[k].xyz;
     let r2 = dot(d, d);
     let r = sqrt(r2);
-    let grad = d * kernel_grad_factor(kn, r);
-    return params.particle_mass / rho[k] / (r2 + 0.01 * kn.h * kn.h) * length(grad) * r;
+    let grad = d * kernel_grad_factor(kernel, r);
+    return params.particle_mass / rho[k] / (r2 + 0.01 * kernel.h * kernel.h) * length(grad) * r;
 }
 
-fn rate_wall(kn: Kernel, xi: vec3<f32>, b: u32) -> f32 {
+fn rate_wall(kernel: Kernel, xi: vec3<f32>, b: u32) -> f32 {
     let d = xi - b_x[b].xyz;
     let r2 = dot(d, d);
     let r = sqrt(r2);
-    let grad = d * kernel_grad_factor(kn, r);
-    return params.boundary_psi / params.rest_density / (r2 + 0.01 * kn.h * kn.h) * length(grad) * r;
+    let grad = d * kernel_grad_factor(kernel, r);
+    return params.boundary_psi / params.rest_density / (r2 + 0.01 * kernel.h * kernel.h) * length(grad) * r;
 }
 
-fn viscous_fluid(kn: Kernel, xi: vec3<f32>, vi: vec3<f32>, k: u32, from_tmp: bool) -> vec3<f32> {
+fn viscous_fluid(kernel: Kernel, xi: vec3<f32>, vi: vec3<f32>, k: u32, from_tmp: bool) -> vec3<f32> {
     let d = xi - x[k].xyz;
     let r2 = dot(d, d);
-    let grad = d * kernel_grad_factor(kn, sqrt(r2));
+    let grad = d * kernel_grad_factor(kernel, sqrt(r2));
     var vk = v_star[k].xyz;
     if from_tmp { vk = v_tmp[k].xyz; }
-    return params.particle_mass / rho[k] / (r2 + 0.01 * kn.h * kn.h) * dot(vi - vk, d) * grad;
+    return params.particle_mass / rho[k] / (r2 + 0.01 * kernel.h * kernel.h) * dot(vi - vk, d) * grad;
 }
 
-fn viscous_wall(kn: Kernel, xi: vec3<f32>, vi: vec3<f32>, b: u32) -> vec3<f32> {
+fn viscous_wall(kernel: Kernel, xi: vec3<f32>, vi: vec3<f32>, b: u32) -> vec3<f32> {
     let d = xi - b_x[b].xyz;
     let r2 = dot(d, d);
-    let grad = d * kernel_grad_factor(kn, sqrt(r2));
-    return params.boundary_psi / params.rest_density / (r2 + 0.01 * kn.h * kn.h) * dot(vi, d) * grad;
+    let grad = d * kernel_grad_factor(kernel, sqrt(r2));
+    return params.boundary_psi / params.rest_density / (r2 + 0.01 * kernel.h * kernel.h) * dot(vi, d) * grad;
 }
 
 // D_i = 10 Σ_j (m/ρ_j) |∇W_ij| r_ij / (r_ij² + 0.01 h²) + the wall term (1/s per unit ν), over
@@ -47,37 +47,37 @@ fn viscosity_rate(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups
 }
 
 fn viscosity_rate_at(i: u32) -> f32 {
-    let kn = kernel_of(params);
-    let h2 = kn.h * kn.h;
+    let kernel = kernel_of(params);
+    let h2 = kernel.h * kernel.h;
     let n = params.fluid_count;
     let xi = x[i].xyz;
-    let blk = block_near(params, xi);
+    let block = block_near(params, xi);
     var rate = 0.0;
-    let nf = list_ff[i];
-    if nf != LIST_OVERFLOW {
-        for (var t = 1u; t <= nf; t += 2u) {
+    let fluid_neighbours = list_ff[i];
+    if fluid_neighbours != LIST_OVERFLOW {
+        for (var t = 1u; t <= fluid_neighbours; t += 2u) {
             let k = fluid_pair(i, t);
-            rate += rate_fluid(kn, xi, k.x);
-            if t < nf { rate += rate_fluid(kn, xi, k.y); }
+            rate += rate_fluid(kernel, xi, k.x);
+            if t < fluid_neighbours { rate += rate_fluid(kernel, xi, k.y); }
         }
     } else {
-        for (var row = 0u; row < block_rows(blk); row++) {
-            let span = fluid_span(blk, row);
+        for (var row = 0u; row < block_rows(block); row++) {
+            let span = fluid_span(block, row);
             for (var k = span.x; k < span.y; k++) {
                 let d = xi - x[k].xyz;
-                if dot(d, d) < h2 && k != i { rate += rate_fluid(kn, xi, k); }
+                if dot(d, d) < h2 && k != i { rate += rate_fluid(kernel, xi, k); }
             }
         }
     }
-    let nw = list_fw[i];
-    if nw != LIST_OVERFLOW {
-        for (var t = 1u; t <= nw; t++) { rate += rate_wall(kn, xi, list_fw[t * n + i]); }
+    let wall_neighbours = list_fw[i];
+    if wall_neighbours != LIST_OVERFLOW {
+        for (var t = 1u; t <= wall_neighbours; t++) { rate += rate_wall(kernel, xi, list_fw[t * n + i]); }
     } else {
-        for (var row = 0u; row < block_rows(blk); row++) {
-            let span = wall_span(blk, row);
+        for (var row = 0u; row < block_rows(block); row++) {
+            let span = wall_span(block, row);
             for (var k = span.x; k < span.y; k++) {
                 let d = xi - b_x[k].xyz;
-                if dot(d, d) < h2 { rate += rate_wall(kn, xi, k); }
+                if dot(d, d) < h2 { rate += rate_wall(kernel, xi, k); }
             }
         }
     }
@@ -97,37 +97,37 @@ fn predict(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: 
 // One explicit substep of ν Σ_j 10 (m/ρ_j) (v_ij·x_ij)/(|x_ij|² + 0.01h²) ∇W_ij plus the
 // no-slip wall term, from `from` to the returned velocity.
 fn viscosity_substep(i: u32, vi: vec3<f32>, from_tmp: bool) -> vec3<f32> {
-    let kn = kernel_of(params);
-    let h2 = kn.h * kn.h;
+    let kernel = kernel_of(params);
+    let h2 = kernel.h * kernel.h;
     let n = params.fluid_count;
     let xi = x[i].xyz;
-    let blk = block_near(params, xi);
+    let block = block_near(params, xi);
     var acc = vec3<f32>(0.0);
-    let nf = list_ff[i];
-    if nf != LIST_OVERFLOW {
-        for (var t = 1u; t <= nf; t += 2u) {
+    let fluid_neighbours = list_ff[i];
+    if fluid_neighbours != LIST_OVERFLOW {
+        for (var t = 1u; t <= fluid_neighbours; t += 2u) {
             let k = fluid_pair(i, t);
-            acc += viscous_fluid(kn, xi, vi, k.x, from_tmp);
-            if t < nf { acc += viscous_fluid(kn, xi, vi, k.y, from_tmp); }
+            acc += viscous_fluid(kernel, xi, vi, k.x, from_tmp);
+            if t < fluid_neighbours { acc += viscous_fluid(kernel, xi, vi, k.y, from_tmp); }
         }
     } else {
-        for (var row = 0u; row < block_rows(blk); row++) {
-            let span = fluid_span(blk, row);
+        for (var row = 0u; row < block_rows(block); row++) {
+            let span = fluid_span(block, row);
             for (var k = span.x; k < span.y; k++) {
                 let d = xi - x[k].xyz;
-                if dot(d, d) < h2 && k != i { acc += viscous_fluid(kn, xi, vi, k, from_tmp); }
+                if dot(d, d) < h2 && k != i { acc += viscous_fluid(kernel, xi, vi, k, from_tmp); }
             }
         }
     }
-    let nw = list_fw[i];
-    if nw != LIST_OVERFLOW {
-        for (var t = 1u; t <= nw; t++) { acc += viscous_wall(kn, xi, vi, list_fw[t * n + i]); }
+    let wall_neighbours = list_fw[i];
+    if wall_neighbours != LIST_OVERFLOW {
+        for (var t = 1u; t <= wall_neighbours; t++) { acc += viscous_wall(kernel, xi, vi, list_fw[t * n + i]); }
     } else {
-        for (var row = 0u; row < block_rows(blk); row++) {
-            let span = wall_span(blk, row);
+        for (var row = 0u; row < block_rows(block); row++) {
+            let span = wall_span(block, row);
             for (var k = span.x; k < span.y; k++) {
                 let d = xi - b_x[k].xyz;
-                if dot(d, d) < h2 { acc += viscous_wall(kn, xi, vi, k); }
+                if dot(d, d) < h2 { acc += viscous_wall(kernel, xi, vi, k); }
             }
         }
     }

@@ -9,21 +9,21 @@ fn sum_at_points(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups)
                  @builtin(local_invocation_id) lid: vec3<u32>) {
     let k = invocation(wid, nwg, lid, WG);
     if k >= arrayLength(&probe_points) / 2u { return; }
-    let kn = kernel_of(params);
+    let kernel = kernel_of(params);
     let q = probe_points[2u * k].xyz;
     let normal = probe_points[2u * k + 1u].xyz;
     let g = params.gravity.xyz;
-    let blk = block_near(params, q);
+    let block = block_near(params, q);
     var pressure = 0.0;
     var weight = 0.0;
     var volume = 0.0;
     var momentum = vec3<f32>(0.0);
-    for (var row = 0u; row < block_rows(blk); row++) {
-        let span = fluid_span(blk, row);
+    for (var row = 0u; row < block_rows(block); row++) {
+        let span = fluid_span(block, row);
         for (var j = span.x; j < span.y; j++) {
             let xj = x[j].xyz;
             if dot(normal, xj - q) < 0.0 { continue; }
-            let w = kernel_w(kn, length(q - xj));
+            let w = kernel_w(kernel, length(q - xj));
             if w > 0.0 {
                 let rho_j = rho[j];
                 let vw = params.particle_mass / rho_j * w;

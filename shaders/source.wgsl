@@ -2,7 +2,7 @@
 // and the exact diagonal a_ii.
 
 // ρ0 − ρ_i with the deficiency of free-surface particles left out (the twin of
-// `cpu::iisph::density_term`).
+// `cpu::source::density_term`).
 fn density_term(rho0: f32, rho_i: f32) -> f32 {
     return min(rho0 - rho_i, 0.0);
 }
@@ -36,19 +36,19 @@ fn source_diagonal_lists(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_wor
 // whose lists overflowed may be among them.
 fn source_at(i: u32, walks: bool) {
     let n = params.fluid_count;
-    let nf = list_ff[i];
-    let nw = list_fw[i];
+    let fluid_neighbours = list_ff[i];
+    let wall_neighbours = list_fw[i];
     var overflow = false;
     if walks {
-        overflow = nf == LIST_OVERFLOW || nw == LIST_OVERFLOW;
+        overflow = fluid_neighbours == LIST_OVERFLOW || wall_neighbours == LIST_OVERFLOW;
         if !overflow {
-            for (var t = 1u; t <= nw; t++) {
+            for (var t = 1u; t <= wall_neighbours; t++) {
                 overflow = overflow || list_wf[list_fw[t * n + i]] == LIST_OVERFLOW;
             }
         }
     }
-    let kn = kernel_of(params);
-    let h2 = kn.h * kn.h;
+    let kernel = kernel_of(params);
+    let h2 = kernel.h * kernel.h;
     let m = params.particle_mass;
     let psi = params.boundary_psi;
     let rho0 = params.rest_density;
@@ -62,17 +62,17 @@ fn source_at(i: u32, walks: bool) {
         // From the cell walk instead, for a particle one of whose lists (or one of whose wall
         // samples' lists) overflowed: the same terms, a_ii summed per fluid neighbour j over
         // the wall samples near j.
-        let blk = block_near(params, xi);
+        let block = block_near(params, xi);
 
         var grad = vec3<f32>(0.0);
         var flux = 0.0;
-        for (var row = 0u; row < block_rows(blk); row++) {
-            let span = fluid_span(blk, row);
+        for (var row = 0u; row < block_rows(block); row++) {
+            let span = fluid_span(block, row);
             for (var k = span.x; k < span.y; k++) {
                 let d = xi - x[k].xyz;
                 let r2 = dot(d, d);
                 if r2 < h2 && k != i {
-                    let gw = d * kernel_grad_factor(kn, sqrt(r2));
+                    let gw = d * kernel_grad_factor(kernel, sqrt(r2));
                     grad += m * gw;
                     flux += m * dot(vi - v_star[k].xyz, gw);
                 }
@@ -80,19 +80,19 @@ fn source_at(i: u32, walks: bool) {
         }
         // The boundary part of G_i + B_i and of ∂a_i/∂p_i.
         var da_wall = vec3<f32>(0.0);
-        for (var row = 0u; row < block_rows(blk); row++) {
-            let span = wall_span(blk, row);
+        for (var row = 0u; row < block_rows(block); row++) {
+            let span = wall_span(block, row);
             for (var k = span.x; k < span.y; k++) {
                 let d = xi - b_x[k].xyz;
                 let r2 = dot(d, d);
                 if r2 < h2 {
                     let r = sqrt(r2);
-                    let gw = d * kernel_grad_factor(kn, r);
+                    let gw = d * kernel_grad_factor(kernel, r);
                     grad += psi * gw;
                     flux += psi * dot(vi, gw);
                     let weight = b_sums[k].x;
                     if weight > 0.0 {
-                        da_wall += psi * inv_rho0_2 * (kernel_w(kn, r) / weight) * gw;
+                        da_wall += psi * inv_rho0_2 * (kernel_w(kernel, r) / weight) * gw;
                     }
                 }
             }
@@ -101,14 +101,14 @@ fn source_at(i: u32, walks: bool) {
         grad_sum[i] = vec4<f32>(grad, 0.0);
 
         var sum = dot(grad, -grad * inv_rho2 - da_wall);
-        for (var row = 0u; row < block_rows(blk); row++) {
-            let span = fluid_span(blk, row);
+        for (var row = 0u; row < block_rows(block); row++) {
+            let span = fluid_span(block, row);
             for (var j = span.x; j < span.y; j++) {
                 let xj = x[j].xyz;
                 let d = xi - xj;
                 let r2 = dot(d, d);
                 if r2 < h2 && j != i {
-                    let gw = d * kernel_grad_factor(kn, sqrt(r2));
+                    let gw = d * kernel_grad_factor(kernel, sqrt(r2));
                     var da_j = m * inv_rho2 * gw;
                     // Wall samples near j whose extrapolated pressure depends on p_i.
                     let bj = block_near(params, xj);
@@ -123,8 +123,8 @@ fn source_at(i: u32, walks: bool) {
                             if rjb2 < h2 && rib2 < h2 {
                                 let weight = b_sums[k].x;
                                 if weight > 0.0 {
-                                    let w_bi = kernel_w(kn, sqrt(rib2)) / weight;
-                                    let gjb = djb * kernel_grad_factor(kn, sqrt(rjb2));
+                                    let w_bi = kernel_w(kernel, sqrt(rib2)) / weight;
+                                    let gjb = djb * kernel_grad_factor(kernel, sqrt(rjb2));
                                     da_j -= psi * inv_rho0_2 * w_bi * gjb;
                                 }
                             }
@@ -134,27 +134,27 @@ fn source_at(i: u32, walks: bool) {
                 }
             }
         }
-        source_diag[i] = vec2<f32>(s, dt * dt * sum);
+        ppe_rows[i] = PpeRow(s, dt * dt * sum);
         return;
     }
 
     var grad = vec3<f32>(0.0);
     var flux = 0.0;
-    for (var t = 1u; t <= nf; t += 2u) {
+    for (var t = 1u; t <= fluid_neighbours; t += 2u) {
         let k = fluid_pair(i, t);
-        var gw = fluid_grad(kn, xi, k.x);
+        var gw = fluid_grad(kernel, xi, k.x);
         grad += m * gw;
         flux += m * dot(vi - v_star[k.x].xyz, gw);
-        if t < nf {
-            gw = fluid_grad(kn, xi, k.y);
+        if t < fluid_neighbours {
+            gw = fluid_grad(kernel, xi, k.y);
             grad += m * gw;
             flux += m * dot(vi - v_star[k.y].xyz, gw);
         }
     }
-    for (var t = 1u; t <= nw; t++) {
+    for (var t = 1u; t <= wall_neighbours; t++) {
         let b = list_fw[t * n + i];
         let d = xi - b_x[b].xyz;
-        let gw = d * kernel_grad_factor(kn, sqrt(dot(d, d)));
+        let gw = d * kernel_grad_factor(kernel, sqrt(dot(d, d)));
         grad += psi * gw;
         flux += psi * dot(vi, gw);
     }
@@ -166,53 +166,53 @@ fn source_at(i: u32, walks: bool) {
     // sum has its own accumulator, added to in the CPU's order.
     var da_i = -grad * inv_rho2;
     var wall = 0.0;
-    for (var t = 1u; t <= nw; t++) {
+    for (var t = 1u; t <= wall_neighbours; t++) {
         let b = list_fw[t * n + i];
         let xb = b_x[b].xyz;
         let d = xi - xb;
         let r = sqrt(dot(d, d));
-        let c = psi * inv_rho0_2 * wall_share(kernel_w(kn, r), b_sums[b].x);
-        da_i -= c * (d * kernel_grad_factor(kn, r));
+        let c = psi * inv_rho0_2 * wall_share(kernel_w(kernel, r), b_sums[b].x);
+        da_i -= c * (d * kernel_grad_factor(kernel, r));
         var part = 0.0;
         let count = list_wf[b];
         for (var u = 1u; u <= count; u += 2u) {
             let j = sample_pair(b, u);
-            part -= shared_term(kn, i, xi, xb, j.x);
-            if u < count { part -= shared_term(kn, i, xi, xb, j.y); }
+            part -= shared_term(kernel, i, xi, xb, j.x);
+            if u < count { part -= shared_term(kernel, i, xi, xb, j.y); }
         }
         wall += c * part;
     }
     // (G_i + B_i)·∂a_i/∂p_i and the fluid part of Σ_j m ∇W_ij·∂a_j/∂p_i.
     var sum = dot(grad, da_i);
-    for (var t = 1u; t <= nf; t += 2u) {
+    for (var t = 1u; t <= fluid_neighbours; t += 2u) {
         let k = fluid_pair(i, t);
-        var gw = fluid_grad(kn, xi, k.x);
+        var gw = fluid_grad(kernel, xi, k.x);
         sum -= m * dot(gw, m * inv_rho2 * gw);
-        if t < nf {
-            gw = fluid_grad(kn, xi, k.y);
+        if t < fluid_neighbours {
+            gw = fluid_grad(kernel, xi, k.y);
             sum -= m * dot(gw, m * inv_rho2 * gw);
         }
     }
-    source_diag[i] = vec2<f32>(s, dt * dt * (sum + m * wall));
+    ppe_rows[i] = PpeRow(s, dt * dt * (sum + m * wall));
 }
 
 // ∇W_ik for fluid neighbour k of the particle at xi.
-fn fluid_grad(kn: Kernel, xi: vec3<f32>, k: u32) -> vec3<f32> {
+fn fluid_grad(kernel: Kernel, xi: vec3<f32>, k: u32) -> vec3<f32> {
     let d = xi - x[k].xyz;
-    return d * kernel_grad_factor(kn, sqrt(dot(d, d)));
+    return d * kernel_grad_factor(kernel, sqrt(dot(d, d)));
 }
 
 // ∇W_ij·∇W_bj for fluid neighbour j of wall sample b (at xb) when j is also particle i's
 // neighbour, else 0.
-fn shared_term(kn: Kernel, i: u32, xi: vec3<f32>, xb: vec3<f32>, j: u32) -> f32 {
-    let h2 = kn.h * kn.h;
+fn shared_term(kernel: Kernel, i: u32, xi: vec3<f32>, xb: vec3<f32>, j: u32) -> f32 {
+    let h2 = kernel.h * kernel.h;
     let xj = x[j].xyz;
     let dij = xi - xj;
     let rij2 = dot(dij, dij);
     if rij2 < h2 && j != i {
-        let gij = dij * kernel_grad_factor(kn, sqrt(rij2));
+        let gij = dij * kernel_grad_factor(kernel, sqrt(rij2));
         let dbj = xb - xj;
-        let gbj = dbj * kernel_grad_factor(kn, sqrt(dot(dbj, dbj)));
+        let gbj = dbj * kernel_grad_factor(kernel, sqrt(dot(dbj, dbj)));
         return dot(gij, gbj);
     }
     return 0.0;

@@ -147,7 +147,7 @@ fn stages_match_the_cpu_on_a_disordered_dam_break() {
 #[test]
 fn stages_match_the_cpu_with_a_three_level_scan() {
     let levels = wgsph::gpu::shaders::KernelOptions {
-        tiles: false,
+        software_subgroups: false,
         ..Default::default()
     };
     per_stage_with(SPARSE, "sparse, the levels", levels);
@@ -229,7 +229,7 @@ fn the_tiled_density_walk_matches_the_walk_lane_by_lane_bit_for_bit() {
             options.list_capacity = c;
         }
         let lanes_options = wgsph::gpu::shaders::KernelOptions {
-            tiles: false,
+            software_subgroups: false,
             ..options
         };
         let ctx_lanes = gpu().unwrap();
@@ -250,7 +250,7 @@ fn the_tiled_density_walk_matches_the_walk_lane_by_lane_bit_for_bit() {
             lanes_options,
         )
         .unwrap();
-        assert!(tiles.density_tile().is_some() && lanes.density_tile().is_none());
+        assert!(tiles.software_subgroup().is_some() && lanes.software_subgroup().is_none());
         // Both count the overflowed lists alike; with none, s_i and a_ii come from the lists
         // alone (`source_diagonal_lists`), with one-entry lists from the entry that can walk.
         assert_eq!(tiles.lists_overflowed(), lanes.lists_overflowed());

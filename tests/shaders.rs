@@ -2,7 +2,7 @@
 //! size and member offsets of its Rust twin. Needs no adapter.
 
 use naga::valid::{Capabilities, GlobalUse, ValidationFlags, Validator};
-use wgsph::gpu::shaders::{Access, Family, COMMON, FAMILIES, STORAGE_BUFFERS};
+use wgsph::gpu::shaders::{common, Access, Family, FAMILIES, STORAGE_BUFFERS};
 
 fn parse(source: &str, name: &str) -> naga::Module {
     naga::front::wgsl::parse_str(source)
@@ -164,7 +164,7 @@ macro_rules! check_uniform {
 #[test]
 fn wgsl_structs_match_their_rust_twins() {
     use glam::{UVec4, Vec4};
-    let module = parse(COMMON, "common");
+    let module = parse(&common(), "common");
     check_uniform!(
         &module,
         "Params",
@@ -279,8 +279,9 @@ fn constant(module: &naga::Module, name: &str) -> naga::Literal {
 /// reduction width, the interior density of the gradient moment.
 #[test]
 fn shared_constants_match_their_rust_twins() {
-    let module = parse(COMMON, "common");
-    for (name, slot) in wgsph::gpu::iisph::INFO_SLOTS {
+    let module = parse(&common(), "common");
+    // The `info` slots are generated from one Rust list: each is its index there.
+    for (slot, (name, _)) in wgsph::gpu::iisph::INFO_SLOTS.iter().enumerate() {
         assert_eq!(
             constant(&module, name),
             naga::Literal::U32(slot as u32),
@@ -288,8 +289,8 @@ fn shared_constants_match_their_rust_twins() {
         );
     }
     assert_eq!(
-        constant(&module, "INFO_LIST_OVERFLOWS"),
-        naga::Literal::U32(wgsph::gpu::iisph::INFO_SLOTS.len() as u32 - 1),
+        wgsph::gpu::info::INFO_LIST_OVERFLOWS,
+        wgsph::gpu::iisph::INFO_SLOTS.len() - 1,
         "INFO_LIST_OVERFLOWS is the last slot"
     );
     assert_eq!(

@@ -12,7 +12,7 @@ family!(
     files: ["spans.wgsl", "wall_lists.wgsl", "solve_flags.wgsl", "boundary.wgsl"],
     uniform: [params, step_u],
     read: [x, p, rho, scan, b_x, active_samples],
-    write: [b_sums, b_xp, list_wf, active_count, info],
+    write: [b_sums, b_x_pressure, list_wf, active_count, info],
     scan_levels: false,
     entries: [boundary_weights, boundary_pressure, boundary_pressure_final],
 );

@@ -87,7 +87,7 @@ buffers!(
     v_star,
     v_tmp,
     grad_sum,
-    source_diag,
+    ppe_rows,
     a_p,
     x_pi,
     partials,
@@ -99,7 +99,7 @@ buffers!(
     obstacles,
     sdf,
     b_sums,
-    b_xp,
+    b_x_pressure,
     list_ff,
     list_fw,
     list_wf,
@@ -136,7 +136,7 @@ pub(crate) fn wgsl_type(name: &str) -> Option<&'static str> {
         // G_i + B_i.
         "grad_sum" => "array<vec4<f32>>",
         // (s_i, a_ii).
-        "source_diag" => "array<vec2<f32>>",
+        "ppe_rows" => "array<PpeRow>",
         "a_p" => "array<vec4<f32>>",
         // (x_i, p_i/ρ_i²) during a solve, written wherever p is: what a^p reads of a fluid
         // neighbour in one load.
@@ -157,7 +157,7 @@ pub(crate) fn wgsl_type(name: &str) -> Option<&'static str> {
         "sdf" => "array<u32>",
         "b_start" => "array<u32>",
         "b_sums" => "array<vec2<f32>>",
-        "b_xp" => "array<vec4<f32>>",
+        "b_x_pressure" => "array<vec4<f32>>",
         "info" => "array<atomic<u32>>",
         // This step's neighbour lists: fluid → fluid, fluid → wall, wall → fluid (row 0 the
         // count, rows 1.. the indices, strided by the item count; see `lists.wgsl`).
@@ -363,7 +363,7 @@ impl GpuData {
             v_star: empty("wgsph.v_star", VEC4 * n64),
             v_tmp: empty("wgsph.v_tmp", if viscous { VEC4 * n64 } else { 16 }),
             grad_sum: empty("wgsph.grad_sum", VEC4 * n64),
-            source_diag: empty("wgsph.source_diag", VEC2 * n64),
+            ppe_rows: empty("wgsph.ppe_rows", VEC2 * n64),
             a_p: empty("wgsph.a_p", VEC4 * n64),
             x_pi: empty("wgsph.x_pi", VEC4 * n64),
             // Two per workgroup (the four-channel state sums).
@@ -379,7 +379,7 @@ impl GpuData {
             ),
             sdf: init("wgsph.sdf", bytemuck::cast_slice(&sdf_words(sampled))),
             b_sums: empty("wgsph.b_sums", VEC2 * nb as u64),
-            b_xp: empty("wgsph.b_xp", VEC4 * nb as u64),
+            b_x_pressure: empty("wgsph.b_x_pressure", VEC4 * nb as u64),
             list_ff: empty("wgsph.list_ff", WORD * cap_ff * n64),
             list_fw: empty("wgsph.list_fw", WORD * cap_fw * n64),
             list_wf: empty("wgsph.list_wf", WORD * cap_wf * nb as u64),

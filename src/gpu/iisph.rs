@@ -26,7 +26,7 @@ use crate::step_rules::StepRules;
 
 use super::data::{check_fits, Buffers, GpuData};
 pub use super::data::{uniform_bytes, ScanLevel, StepUniform, LIST_FF, LIST_FW, LIST_WF};
-pub use super::readback::INFO_SLOTS;
+pub use super::info::INFO_SLOTS;
 use super::readback::{Info, Profiler};
 
 /// Must equal `RED_WG` in `common.wgsl` (`tests/shaders.rs` checks it).
@@ -67,8 +67,8 @@ pub struct GpuIisph {
     /// Capacities of the fluid → fluid, fluid → wall and wall → fluid lists.
     pub(super) list_capacity: [u32; 3],
     /// The subgroup size of the software adapter's subgroup passes, the density's tiles and the
-    /// scan's blocks (`KernelOptions::subgroup_tile`; 0: the walk lane by lane and the levels).
-    pub(super) subgroup_tile: u32,
+    /// scan's blocks (`KernelOptions::software_subgroup`; 0: the walk lane by lane and the levels).
+    pub(super) software_subgroup: u32,
     /// Whether the lists of fluid indices hold two entries a word (`KernelOptions::list_halves`).
     pub(super) list_halves: bool,
     /// The probe points (`Sampled::probe_points`; 0: none), the time from which a step's
@@ -142,9 +142,11 @@ impl GpuIisph {
         // adapter with fixed-size subgroups (on lavapipe they take about a fifth off the
         // density pass and half off the sort's share, `BENCHMARKS.md`). Hardware GPUs keep the
         // walk lane by lane and the levels until a measurement on one says otherwise.
-        options.subgroup_tile = match ctx.subgroup_size {
+        options.software_subgroup = match ctx.subgroup_size {
             Some(size)
-                if options.tiles && ctx.software && options.workgroup.is_multiple_of(size) =>
+                if options.software_subgroups
+                    && ctx.software
+                    && options.workgroup.is_multiple_of(size) =>
             {
                 size
             }
@@ -191,7 +193,7 @@ impl GpuIisph {
             profiler: None,
             dispatches: std::cell::Cell::new(0),
             list_capacity: options.list_capacity,
-            subgroup_tile: options.subgroup_tile,
+            software_subgroup: options.software_subgroup,
             list_halves: options.list_halves,
             probe_count: sampled.probe_points.len() as u32,
             probes_due: None,
@@ -226,16 +228,10 @@ impl GpuIisph {
         self.info.words[super::readback::INFO_LIST_OVERFLOWS]
     }
 
-    /// The lanes of a tile where the density walks in subgroup tiles (`density_tiled.wgsl`),
-    /// `None` where each invocation walks its own cells.
-    pub fn density_tile(&self) -> Option<u32> {
-        self.software_subgroup()
-    }
-
-    /// The subgroup size where the software adapter's subgroup passes run (the density's
-    /// tiles, the scan one subgroup per block), `None` where they do not.
-    pub(super) fn software_subgroup(&self) -> Option<u32> {
-        (self.subgroup_tile > 0).then_some(self.subgroup_tile)
+    /// The subgroup size where the software adapter's subgroup passes run (the density in
+    /// subgroup tiles, the scan one subgroup per block), `None` where they do not.
+    pub fn software_subgroup(&self) -> Option<u32> {
+        (self.software_subgroup > 0).then_some(self.software_subgroup)
     }
 
     /// Bytes the scene holds on the device.

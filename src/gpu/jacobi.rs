@@ -12,7 +12,7 @@ family!(
     "jacobi",
     files: ["spans.wgsl", "wall_spans.wgsl", "lists.wgsl", "workgroup_sum.wgsl", "solve_flags.wgsl", "jacobi.wgsl"],
     uniform: [params, step_u],
-    read: [x, rho, grad_sum, source_diag, scan, b_x, b_start, b_xp, list_ff, list_fw],
+    read: [x, rho, grad_sum, ppe_rows, scan, b_x, b_start, b_x_pressure, list_ff, list_fw],
     write: [p, a_p, x_pi, partials, info],
     scan_levels: false,
     entries: [

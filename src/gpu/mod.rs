@@ -4,6 +4,7 @@
 pub mod context;
 mod data;
 pub mod iisph;
+pub mod info;
 mod readback;
 pub mod shaders;
 mod step;

@@ -1,4 +1,4 @@
-//! What comes back from the device: the `info` block (its slots, as in `common.wgsl`), the
+//! What comes back from the device: the `info` block (its slots: `info.rs`), the
 //! timestamp profiler, the mapped readbacks of frames and stage data.
 
 use glam::Vec3;
@@ -9,53 +9,7 @@ use super::iisph::GpuIisph;
 use crate::error::{Error, Result};
 use crate::state::StageData;
 
-/// Slots of the `info` buffer (see `common.wgsl`).
-/// Slots of the `info` buffer (see `common.wgsl`).
-pub(super) const INFO_WORDS: usize = 20;
-pub(super) const INFO_CFL_SPEED: usize = 0;
-pub(super) const INFO_SPEED: usize = 1;
-pub(super) const INFO_VISC_RATE: usize = 2;
-pub(super) const INFO_NEW_SPEED: usize = 3;
-pub(super) const INFO_BAD: usize = 4;
-pub(super) const INFO_ESCAPED: usize = 5;
-pub(super) const INFO_ITERATIONS: usize = 6;
-pub(super) const INFO_CONVERGED: usize = 7;
-pub(super) const INFO_ERR_MEAN: usize = 8;
-pub(super) const INFO_ERR_MAX: usize = 9;
-pub(super) const INFO_COMPRESSION_MEAN: usize = 10;
-pub(super) const INFO_COMPRESSION_MAX: usize = 11;
-pub(super) const INFO_CONTACTS: usize = 12;
-pub(super) const INFO_OVERSHOOT: usize = 13;
-pub(super) const INFO_PRESSURE_MEAN: usize = 14;
-pub(super) const INFO_MOMENT_SUM: usize = 15;
-pub(super) const INFO_INTERIOR: usize = 16;
-pub(super) const INFO_HEIGHT_TOP: usize = 17;
-pub(super) const INFO_HEIGHT_BOTTOM: usize = 18;
-pub(super) const INFO_LIST_OVERFLOWS: usize = 19;
-
-/// Every `info` slot by its WGSL name, for the test that holds `common.wgsl` to them.
-pub const INFO_SLOTS: [(&str, usize); 20] = [
-    ("INFO_CFL_SPEED", INFO_CFL_SPEED),
-    ("INFO_SPEED", INFO_SPEED),
-    ("INFO_VISC_RATE", INFO_VISC_RATE),
-    ("INFO_NEW_SPEED", INFO_NEW_SPEED),
-    ("INFO_BAD", INFO_BAD),
-    ("INFO_ESCAPED", INFO_ESCAPED),
-    ("INFO_ITERATIONS", INFO_ITERATIONS),
-    ("INFO_CONVERGED", INFO_CONVERGED),
-    ("INFO_ERR_MEAN", INFO_ERR_MEAN),
-    ("INFO_ERR_MAX", INFO_ERR_MAX),
-    ("INFO_COMPRESSION_MEAN", INFO_COMPRESSION_MEAN),
-    ("INFO_COMPRESSION_MAX", INFO_COMPRESSION_MAX),
-    ("INFO_CONTACTS", INFO_CONTACTS),
-    ("INFO_OVERSHOOT", INFO_OVERSHOOT),
-    ("INFO_PRESSURE_MEAN", INFO_PRESSURE_MEAN),
-    ("INFO_MOMENT_SUM", INFO_MOMENT_SUM),
-    ("INFO_INTERIOR", INFO_INTERIOR),
-    ("INFO_HEIGHT_TOP", INFO_HEIGHT_TOP),
-    ("INFO_HEIGHT_BOTTOM", INFO_HEIGHT_BOTTOM),
-    ("INFO_LIST_OVERFLOWS", INFO_LIST_OVERFLOWS),
-];
+pub(super) use super::info::*;
 
 /// What the host last read from `info`.
 #[derive(Clone, Copy, Debug, Default)]
@@ -235,7 +189,7 @@ impl GpuIisph {
         let ids: Vec<u32> = self.read(&self.bufs.id, WORD * n)?;
         let cell_start: Vec<u32> = self.read(&self.bufs.scan, WORD * (self.cells as u64 + 1))?;
         let rho: Vec<f32> = self.read(&self.bufs.rho, WORD * n)?;
-        let source_diag: Vec<[f32; 2]> = self.read(&self.bufs.source_diag, VEC2 * n)?;
+        let ppe_rows: Vec<[f32; 2]> = self.read(&self.bufs.ppe_rows, VEC2 * n)?;
         let pressure: Vec<f32> = self.read(&self.bufs.p, WORD * n)?;
         let a_p: Vec<[f32; 4]> = self.read(&self.bufs.a_p, VEC4 * n)?;
         let positions: Vec<[f32; 4]> = self.read(&self.bufs.x, VEC4 * n)?;
@@ -247,8 +201,8 @@ impl GpuIisph {
                 .map(|a| Vec3::new(a[0], a[1], a[2]))
                 .collect(),
             density: rho,
-            source: source_diag.iter().map(|a| a[0]).collect(),
-            diagonal: source_diag.iter().map(|a| a[1]).collect(),
+            source: ppe_rows.iter().map(|a| a[0]).collect(),
+            diagonal: ppe_rows.iter().map(|a| a[1]).collect(),
             pressure,
             pressure_accel: a_p.iter().map(|a| Vec3::new(a[0], a[1], a[2])).collect(),
             iterations: 0,

@@ -52,7 +52,7 @@ impl Family {
 
     /// The composed WGSL, a tiled family's with tiles of `tile` lanes.
     pub fn source_for(&self, tile: u32) -> String {
-        let mut out = format!("{COMMON}\n{}\n{}", self.declarations(), self.body);
+        let mut out = format!("{}\n{}\n{}", common(), self.declarations(), self.body);
         if self.tiled {
             out += &tile_functions(tile);
         }
@@ -155,7 +155,7 @@ impl Family {
     ) -> Vec<wgpu::ComputePipeline> {
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some(&format!("wgsph.{}", self.name)),
-            source: wgpu::ShaderSource::Wgsl(self.source_for(options.subgroup_tile).into()),
+            source: wgpu::ShaderSource::Wgsl(self.source_for(options.software_subgroup).into()),
         });
         let groups: Vec<Option<&wgpu::BindGroupLayout>> = if self.scan_levels {
             vec![Some(layout), Some(levels)]
@@ -174,7 +174,7 @@ impl Family {
             ("LIST_FW", fw as f64),
             ("LIST_WF", wf as f64),
             ("KERNEL_SHAPE", options.kernel_shape as f64),
-            ("SUBGROUP", options.subgroup_tile.max(1) as f64),
+            ("SUBGROUP", options.software_subgroup.max(1) as f64),
             ("HALVES", options.list_halves as u32 as f64),
         ];
         self.entry_points
@@ -300,11 +300,12 @@ pub struct KernelOptions {
     /// tiles and the scan one subgroup per block (on a software adapter with fixed-size
     /// subgroups, `GpuIisph::with_options`); a test turns it off to compare them with the
     /// lane-by-lane walk and the multi-level scan.
-    pub tiles: bool,
-    /// The lanes of a tile and of the subgroup scan's workgroups (`SUBGROUP`): the device's
-    /// subgroup size, or 0 for the walk lane by lane and the levels (the solver sets it from
-    /// the device and `tiles`, `GpuIisph::with_options`).
-    pub subgroup_tile: u32,
+    pub software_subgroups: bool,
+    /// The lanes of the software subgroup passes, a tile's and the subgroup scan's workgroups'
+    /// (`SUBGROUP`): the device's subgroup size, or 0 where they do not run (the walk lane by
+    /// lane and the levels; the solver sets it from the device and `software_subgroups`,
+    /// `GpuIisph::with_options`).
+    pub software_subgroup: u32,
     /// Whether the lists of fluid indices hold two 16-bit entries a word (`HALVES`): asked
     /// for by default, and kept by the solver only where every fluid index fits in 16 bits
     /// (`GpuIisph::with_options`); a test turns it off to compare the two layouts.
@@ -346,8 +347,8 @@ impl Default for KernelOptions {
                 super::data::LIST_WF,
             ],
             kernel_shape: 1,
-            tiles: true,
-            subgroup_tile: 0,
+            software_subgroups: true,
+            software_subgroup: 0,
             list_halves: true,
         }
     }
@@ -356,11 +357,11 @@ impl Default for KernelOptions {
 /// Every family's kernels and the scan levels' layout, built once per solver.
 pub struct Kernels {
     pub neighbours: neighbours::NeighbourKernels,
-    /// The barrier-free scan one subgroup per block, where `KernelOptions::subgroup_tile`
+    /// The barrier-free scan one subgroup per block, where `KernelOptions::software_subgroup`
     /// names a size (a software adapter with fixed-size subgroups).
     pub scan_lanes: Option<neighbours::ScanLaneKernels>,
     pub density: density::DensityKernels,
-    /// The density walking in subgroup tiles, where `KernelOptions::subgroup_tile` names a size.
+    /// The density walking in subgroup tiles, where `KernelOptions::software_subgroup` names a size.
     pub density_tiled: Option<density::DensityTiledKernels>,
     pub boundary: boundary::BoundaryKernels,
     pub active_args: boundary::ActiveArgsKernels,
@@ -409,10 +410,10 @@ impl Kernels {
         let (l, wg) = (&levels, options);
         Kernels {
             neighbours: neighbours::NeighbourKernels::new(device, l, wg),
-            scan_lanes: (options.subgroup_tile > 0)
+            scan_lanes: (options.software_subgroup > 0)
                 .then(|| neighbours::ScanLaneKernels::new(device, l, wg)),
             density: density::DensityKernels::new(device, l, wg),
-            density_tiled: (options.subgroup_tile > 0)
+            density_tiled: (options.software_subgroup > 0)
                 .then(|| density::DensityTiledKernels::new(device, l, wg)),
             boundary: boundary::BoundaryKernels::new(device, l, wg),
             active_args: boundary::ActiveArgsKernels::new(device, l, wg),
@@ -463,5 +464,11 @@ impl Kernels {
     }
 }
 
-/// The shared definitions alone (no bindings), for validation and layout tests.
-pub const COMMON: &str = include_str!("../../shaders/common.wgsl");
+/// `common.wgsl`: the structs, kernels and cell maths every family shares.
+const COMMON: &str = include_str!("../../shaders/common.wgsl");
+
+/// The shared definitions alone (no bindings): `common.wgsl` and the constants generated from
+/// their Rust sources (the `info` slots), for every family and for validation.
+pub fn common() -> String {
+    format!("{COMMON}\n{}", super::info::wgsl_constants())
+}

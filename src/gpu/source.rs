@@ -11,7 +11,7 @@ family!(
     files: ["spans.wgsl", "wall_spans.wgsl", "lists.wgsl", "wall_lists.wgsl", "source.wgsl"],
     uniform: [params, step_u],
     read: [x, rho, v_star, scan, b_x, b_start, b_sums, list_ff, list_fw, list_wf],
-    write: [grad_sum, source_diag],
+    write: [grad_sum, ppe_rows],
     scan_levels: false,
     entries: [source_diagonal, source_diagonal_lists],
 );
