@@ -15,7 +15,7 @@
 //! W(q) = 2k (1 − q)³          for ½ < q ≤ 1,   with k = 8 / (π h³).
 //! ```
 //!
-//! The WGSL twin lives in `shaders/common.wgsl`; keep both in step.
+//! The WGSL twin lives in `shaders/helpers/common.wgsl`; keep both in step.
 
 use glam::Vec3;
 

@@ -1,5 +1,5 @@
 //! `Params`: the constants of one run. `encase` lays them out as the GPU uniform (its WGSL twin
-//! is `Params` in `shaders/common.wgsl`; `tests/shaders.rs` checks every member's bytes).
+//! is `Params` in `shaders/helpers/common.wgsl`; `tests/shaders.rs` checks every member's bytes).
 
 use glam::{UVec4, Vec4};
 

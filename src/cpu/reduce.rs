@@ -1,6 +1,6 @@
 //! Reductions in fixed chunks, so a sum does not depend on how rayon split the work: the
 //! density error of the stopping rule, the compression, the mean pressure. The GPU twins are
-//! the fixed-order reductions of `shaders/workgroup_sum.wgsl`, used by `gpu/reduce.rs` and the
+//! the fixed-order reductions of `shaders/helpers/workgroup_sum.wgsl`, used by `gpu/reduce.rs` and the
 //! families that reduce.
 
 use rayon::prelude::*;

@@ -9,7 +9,7 @@ family!(
     BOUNDARY,
     BoundaryKernels,
     "boundary",
-    files: ["spans.wgsl", "wall_lists.wgsl", "solve_flags.wgsl", "boundary.wgsl"],
+    files: ["helpers/spans.wgsl", "helpers/wall_lists.wgsl", "helpers/solve_flags.wgsl", "boundary.wgsl"],
     uniform: [params, step_u],
     read: [x, p, rho, scan, b_x, active_samples],
     write: [b_sums, b_x_pressure, list_wf, active_count, info],

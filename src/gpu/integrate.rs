@@ -8,7 +8,7 @@ family!(
     INTEGRATE,
     IntegrateKernels,
     "integrate",
-    files: ["solve_flags.wgsl", "obstacles.wgsl", "workgroup_fold.wgsl", "integrate.wgsl"],
+    files: ["helpers/solve_flags.wgsl", "helpers/obstacles.wgsl", "helpers/workgroup_fold.wgsl", "integrate.wgsl"],
     uniform: [params, step_u],
     read: [x, p, id, rho, v_star, a_p, obstacles, sdf],
     write: [x_new, v_new, p_tmp, id_tmp, info],

@@ -10,7 +10,7 @@ family!(
     JACOBI,
     JacobiKernels,
     "jacobi",
-    files: ["spans.wgsl", "wall_spans.wgsl", "lists.wgsl", "workgroup_sum.wgsl", "solve_flags.wgsl", "jacobi.wgsl"],
+    files: ["helpers/spans.wgsl", "helpers/wall_spans.wgsl", "helpers/lists.wgsl", "helpers/workgroup_sum.wgsl", "helpers/solve_flags.wgsl", "jacobi.wgsl"],
     uniform: [params, step_u],
     read: [x, rho, grad_sum, ppe_rows, scan, b_x, b_start, b_x_pressure, list_ff, list_fw],
     write: [p, a_p, x_pi, partials, info],

@@ -1,6 +1,6 @@
 //! Neighbours on the GPU: the counting sort of the fluid into the grid's (cell, id) order, the
 //! twin of `cpu/neighbours.rs` (and `grid::Grid`). Later passes walk the cells around a
-//! particle in sorted order (`shaders/spans.wgsl`), so their sums add in the CPU's order.
+//! particle in sorted order (`shaders/helpers/spans.wgsl`), so their sums add in the CPU's order.
 
 use super::iisph::{GpuIisph, RED_WG};
 use super::shaders::family;
@@ -10,7 +10,7 @@ family!(
     NEIGHBOURS,
     NeighbourKernels,
     "neighbours",
-    files: ["workgroup_fold.wgsl", "neighbours.wgsl"],
+    files: ["helpers/workgroup_fold.wgsl", "neighbours.wgsl"],
     uniform: [params, step_u],
     read: [x_new, v_new, p_tmp, id_tmp],
     write: [x, v, p, id, cell_count, scan, order, info],

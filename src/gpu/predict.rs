@@ -10,7 +10,7 @@ family!(
     PREDICT,
     PredictKernels,
     "predict",
-    files: ["spans.wgsl", "wall_spans.wgsl", "lists.wgsl", "obstacles.wgsl", "workgroup_fold.wgsl", "predict.wgsl"],
+    files: ["helpers/spans.wgsl", "helpers/wall_spans.wgsl", "helpers/lists.wgsl", "helpers/obstacles.wgsl", "helpers/workgroup_fold.wgsl", "predict.wgsl"],
     uniform: [params, step_u],
     read: [x, v, rho, scan, b_x, b_start, list_ff, list_fw, obstacles, sdf],
     write: [v_star, v_tmp, info],

@@ -9,7 +9,7 @@ family!(
     PROBES,
     ProbeKernels,
     "probes",
-    files: ["spans.wgsl", "probes.wgsl"],
+    files: ["helpers/spans.wgsl", "probes.wgsl"],
     uniform: [params],
     read: [x, v, rho, p, scan, probe_points],
     write: [point_sums],

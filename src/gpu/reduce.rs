@@ -10,7 +10,7 @@ family!(
     REDUCE,
     ReduceKernels,
     "reduce",
-    files: ["workgroup_sum.wgsl", "reduce.wgsl"],
+    files: ["helpers/workgroup_sum.wgsl", "reduce.wgsl"],
     uniform: [params],
     read: [rho, grad_moment, p],
     write: [partials, info],

@@ -1,5 +1,6 @@
-//! The WGSL families and how each becomes pipelines. A family is one stage's shader file (named
-//! as the stage's `cpu/<stage>.rs` and `gpu/<stage>.rs`) with the helper files it needs, its
+//! The WGSL families and how each becomes pipelines. A family is one stage's shader file
+//! (`shaders/<stage>.wgsl`, named as the stage's `cpu/<stage>.rs` and `gpu/<stage>.rs`) with
+//! the helper files it needs (`shaders/helpers/`: no entry points of their own), its
 //! entry points, and the buffers it binds, each marked uniform, read-only or read-write. The
 //! binding declarations of its WGSL and its bind-group layout are both generated from that one
 //! list, so they cannot disagree, and `tests/shaders.rs` checks with naga that every binding
@@ -465,7 +466,7 @@ impl Kernels {
 }
 
 /// `common.wgsl`: the structs, kernels and cell maths every family shares.
-const COMMON: &str = include_str!("../../shaders/common.wgsl");
+const COMMON: &str = include_str!("../../shaders/helpers/common.wgsl");
 
 /// The shared definitions alone (no bindings): `common.wgsl` and the constants generated from
 /// their Rust sources (the `info` slots), for every family and for validation.

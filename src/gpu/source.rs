@@ -8,7 +8,7 @@ family!(
     SOURCE,
     SourceKernels,
     "source",
-    files: ["spans.wgsl", "wall_spans.wgsl", "lists.wgsl", "wall_lists.wgsl", "source.wgsl"],
+    files: ["helpers/spans.wgsl", "helpers/wall_spans.wgsl", "helpers/lists.wgsl", "helpers/wall_lists.wgsl", "source.wgsl"],
     uniform: [params, step_u],
     read: [x, rho, v_star, scan, b_x, b_start, b_sums, list_ff, list_fw, list_wf],
     write: [grad_sum, ppe_rows],

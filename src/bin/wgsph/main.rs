@@ -1,0 +1,86 @@
+//! The `wgsph` command line: `run` (or resume) a scene headless and export frames, `bench` it,
+//! `sweep` it, `validate` it, `mesh` a run's frames, list the built-in `scenes`. Errors become
+//! one line on stderr and a non-zero exit.
+
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+use wgsph::scene::PRESETS;
+use wgsph::Backend;
+
+mod args;
+mod run;
+mod tools;
+
+use args::*;
+
+#[derive(Parser)]
+#[command(
+    name = "wgsph",
+    version,
+    about = "Incompressible SPH (IISPH) fluid simulator"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Option<Command>,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Simulate a scene headless and write frames, stats.csv and summary.json.
+    Run(RunArgs),
+    /// List the built-in scenes.
+    Scenes,
+    /// Time IISPH steps of a scene on one or more backends and print a table.
+    Bench(BenchArgs),
+    /// Local (WCSPH) against global (IISPH) pressure: a grid of runs, speed against error.
+    Sweep(SweepArgs),
+    /// Run a validation case and compare it with the experiment (validation.csv, .md, .png).
+    Validate(ValidateArgs),
+    /// Surface meshes of a run's frames (splashsurf_lib), into the run's meshes/.
+    Mesh(MeshArgs),
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    // With no subcommand, `wgsph` runs the default scene with default options.
+    let command = cli.command.unwrap_or_else(|| {
+        Cli::parse_from(["wgsph", "run"])
+            .command
+            .expect("`run` parses")
+    });
+    let result = match command {
+        Command::Run(args) => match run::run(args) {
+            Ok(true) => return ExitCode::from(130),
+            Ok(false) => Ok(()),
+            Err(e) => Err(e),
+        },
+        Command::Bench(args) => tools::bench(args),
+        Command::Sweep(args) => tools::sweep(args),
+        Command::Validate(args) => tools::validate(args),
+        Command::Mesh(args) => tools::mesh(args),
+        Command::Scenes => {
+            for p in PRESETS {
+                println!("{:<18} {}", p.name, p.description);
+            }
+            Ok(())
+        }
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+/// The library's backend for a `--backend` value.
+pub(crate) fn backend_of(b: BackendArg) -> Backend {
+    match b {
+        BackendArg::Cpu => Backend::Cpu,
+        BackendArg::Gpu => Backend::Gpu,
+        BackendArg::Auto => Backend::Auto,
+    }
+}

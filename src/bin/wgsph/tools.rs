@@ -1,0 +1,207 @@
+//! The commands around a run: `mesh`, `validate`, `sweep`, `bench`.
+
+use std::io::IsTerminal;
+use std::path::PathBuf;
+
+use wgsph::export::RunFolder;
+use wgsph::{Backend, Scene, Simulation};
+
+use crate::args::{BenchArgs, Case, MeshArgs, SweepArgs, ValidateArgs};
+use crate::backend_of;
+
+pub(crate) fn mesh(args: MeshArgs) -> wgsph::Result<()> {
+    let frames = wgsph::mesh::ply_frames(&args.run);
+    let count = frames
+        .iter()
+        .filter(|f| args.frames.is_none_or(|(a, b)| (a..=b).contains(*f)))
+        .count();
+    let show = std::io::stderr().is_terminal() && !args.quiet;
+    let bar = indicatif::ProgressBar::new(count as u64);
+    if show {
+        bar.set_style(
+            indicatif::ProgressStyle::with_template(
+                "{bar:30.cyan/blue} {pos}/{len} frames [{elapsed_precise}, ~{eta} left]",
+            )
+            .expect("valid template"),
+        );
+    } else {
+        bar.set_draw_target(indicatif::ProgressDrawTarget::hidden());
+    }
+    let made = wgsph::mesh::mesh_run(&args.run, args.frames, args.format, None, &|| bar.inc(1))?;
+    bar.finish_and_clear();
+    let triangles: usize = made.iter().map(|m| m.triangles).sum();
+    eprintln!(
+        "wgsph: {} meshes ({} triangles in all) in {}",
+        made.len(),
+        triangles,
+        args.run.join("meshes").display()
+    );
+    Ok(())
+}
+
+pub(crate) fn validate(args: ValidateArgs) -> wgsph::Result<()> {
+    let Case::Lobovsky = args.case;
+    let mut scene = Scene::load("lobovsky")?;
+    if let Some(r) = args.particle_radius {
+        scene.physics.particle_radius = r;
+    }
+    scene.validate("lobovsky (with command-line overrides)")?;
+    let out = args
+        .out
+        .unwrap_or_else(|| PathBuf::from("out").join("validate-lobovsky"));
+    let root = RunFolder::create(&out, args.overwrite)?;
+    let folder = RunFolder::create(&root.root.join("run"), false)?;
+    let r = scene.physics.particle_radius;
+    let mut sim = Simulation::new(scene, backend_of(args.backend))?;
+    eprintln!(
+        "wgsph: validating against Lobovsky et al. 2014: {} fluid particles, r = {r} m, to t = {} s",
+        sim.solver.fluid_count(),
+        sim.scene.time.end
+    );
+    let summary = sim.run(Some(&folder), &mut |_| {})?;
+    let probes = folder.root.join("probes.csv");
+    let text = std::fs::read_to_string(&probes).map_err(|e| wgsph::Error::Output {
+        path: probes.clone(),
+        message: e.to_string(),
+    })?;
+    let (rows, traces) = wgsph::validate::compare(&text)?;
+    let note = format!(
+        "`wgsph validate lobovsky` at r = {r} m on the {} path: {} fluid particles, {} steps, {:.1} wall seconds.",
+        summary.backend, summary.fluid_particles, summary.steps, summary.wall_seconds
+    );
+    wgsph::validate::write(&root.root, &rows, &traces, &note)?;
+    for row in &rows {
+        println!(
+            "{:<3} {:<60} simulation {:>8.4}  experiment {:>8.4}  difference {:+.4}{}",
+            row.probe,
+            row.metric,
+            row.simulation,
+            row.experiment,
+            row.difference,
+            match row.passes() {
+                Some(true) => "  pass",
+                Some(false) => "  FAIL",
+                None => "",
+            }
+        );
+    }
+    eprintln!(
+        "validation.csv, validation.md and validation.png are in {}",
+        root.root.display()
+    );
+    Ok(())
+}
+
+pub(crate) fn sweep(args: SweepArgs) -> wgsph::Result<()> {
+    let mut scene = Scene::load(&args.scene)?;
+    if let Some(t) = args.end_time {
+        scene.time.end = t;
+    } else if args.quick {
+        scene.time.end = scene.time.end.min(0.3);
+    }
+    scene.validate(&scene.name.clone())?;
+    let out = args
+        .out
+        .unwrap_or_else(|| PathBuf::from("out").join(format!("sweep-{}", scene.name)));
+    wgsph::sweep::check_dir(&out, args.overwrite)?;
+    let backend = backend_of(args.backend);
+    let rows = wgsph::sweep::sweep(&scene, backend, args.quick, &mut |k, n, r| {
+        eprintln!(
+            "[{k}/{n}] {} {} cfl {}: {:.2} s per simulated s, max compression {:.3} %, {:.2} iterations/step",
+            r.solver,
+            r.setting,
+            r.cfl,
+            r.wall_per_sim_second,
+            100.0 * r.density_error_max,
+            r.iterations_mean
+        );
+    })?;
+    let machine = format!(
+        "Measured with `wgsph sweep {}{}` on {} ({} CPU threads{}).",
+        args.scene,
+        if args.quick { " --quick" } else { "" },
+        std::env::consts::ARCH,
+        rayon::current_num_threads(),
+        if backend == Backend::Cpu {
+            ", CPU path"
+        } else {
+            ""
+        }
+    );
+    wgsph::sweep::write(&out, &rows, &scene, &machine)?;
+    print!(
+        "{}",
+        wgsph::sweep::markdown(&rows, 2.0 * scene.physics.particle_radius)
+    );
+    eprintln!(
+        "sweep.csv, sweep.md and speed_vs_error.png are in {}",
+        out.display()
+    );
+    Ok(())
+}
+
+pub(crate) fn bench(args: BenchArgs) -> wgsph::Result<()> {
+    let mut scene = Scene::load(&args.scene)?;
+    if let Some(eta) = args.eta {
+        scene.solver.max_density_error = eta;
+    }
+    if let Some(n) = args.iterations {
+        scene.solver.min_iterations = n;
+        scene.solver.max_iterations = n;
+    }
+    scene.validate(&scene.name.clone())?;
+    let sizes: Vec<Option<usize>> = if args.particles.is_empty() {
+        vec![None]
+    } else {
+        args.particles.iter().map(|&n| Some(n)).collect()
+    };
+    let mut rows = Vec::new();
+    for size in sizes {
+        let mut s = scene.clone();
+        if let Some(n) = size {
+            s.physics.particle_radius = wgsph::bench::radius_for(&scene, n);
+        }
+        let mut timed = Vec::new();
+        for &b in &args.backend {
+            timed.push(wgsph::bench::Timed::new(&s, backend_of(b), args.warmup)?);
+        }
+        for _ in 0..args.rounds {
+            for t in &mut timed {
+                t.round(args.steps)?;
+            }
+        }
+        for t in timed {
+            let row = t.finish()?;
+            if args.json {
+                println!("{}", serde_json::to_string(&row).expect("row serialises"));
+            } else {
+                eprintln!(
+                    "{} on {}: {} particles, {:.2} ms/step",
+                    row.backend, row.device, row.fluid_particles, row.ms_per_step
+                );
+            }
+            rows.push(row);
+        }
+    }
+    if !args.json {
+        println!(
+            "scene '{}', eta {} %, {} timed steps after {} warm-up steps{}\n",
+            scene.name,
+            100.0 * scene.solver.max_density_error,
+            args.steps * args.rounds,
+            args.warmup,
+            if args.rounds > 1 {
+                format!(
+                    ", in {} rounds of {} taken in turn",
+                    args.rounds, args.steps
+                )
+            } else {
+                String::new()
+            }
+        );
+        print!("{}", wgsph::bench::table(&rows));
+        print!("{}", wgsph::bench::ratio_lines(&rows));
+        print!("{}", wgsph::bench::stage_table(&rows));
+    }
+    Ok(())
+}
