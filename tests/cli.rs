@@ -1,10 +1,9 @@
 //! The `wgsph` command: outputs, refusals and error messages.
 
 mod common;
-use common::{temp_dir, wgsph, write_scene};
+use common::{summary, wgsph, Case};
 
 use wgsph::export::ply::decode;
-use wgsph::export::stats::Summary;
 
 const TINY: &str = r#"
 name = "tiny"
@@ -22,23 +21,18 @@ end = 0.1
 fps = 50
 "#;
 
+/// (success, stderr) of a command.
+fn outcome(o: std::process::Output) -> (bool, String) {
+    (
+        o.status.success(),
+        String::from_utf8_lossy(&o.stderr).into_owned(),
+    )
+}
+
 #[test]
 fn run_writes_frames_stats_and_summary() {
-    let dir = temp_dir("cli-run");
-    let scene = write_scene(&dir, TINY);
-    let out = dir.join("out");
-    let o = wgsph()
-        .args([
-            "run",
-            scene.to_str().unwrap(),
-            "--backend",
-            "cpu",
-            "--out",
-            out.to_str().unwrap(),
-        ])
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let case = Case::new("cli-run", TINY);
+    let (out, _) = case.run("out", &[]);
     // Frames at k / fps for k = 0 ..= 5.
     for k in 0..=5 {
         let bytes = std::fs::read(out.join(format!("frames/frame_{k:05}.ply"))).unwrap();
@@ -71,8 +65,7 @@ fn run_writes_frames_stats_and_summary() {
             r[1]
         );
     }
-    let summary: Summary =
-        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let summary = summary(&out);
     assert_eq!(summary.scene, "tiny");
     assert_eq!(summary.backend, "cpu");
     assert_eq!(summary.solver, "iisph");
@@ -80,34 +73,17 @@ fn run_writes_frames_stats_and_summary() {
     assert_eq!(summary.frames, 6);
     assert!((summary.sim_time - 0.1).abs() < 1e-9);
     assert_eq!(summary.steps, rows[5][2] as u64);
-    // No temporary file is left behind.
-    assert!(std::fs::read_dir(out.join("frames")).unwrap().all(|e| !e
-        .unwrap()
-        .file_name()
-        .to_string_lossy()
-        .ends_with(".tmp")));
-    let _ = std::fs::remove_dir_all(&dir);
+    common::no_temp_files(&out);
 }
 
 #[test]
 fn a_non_empty_output_folder_is_refused_and_left_alone() {
-    let dir = temp_dir("cli-refuse");
-    let scene = write_scene(&dir, TINY);
-    let out = dir.join("out");
+    let case = Case::new("cli-refuse", TINY);
+    let out = case.at("out");
     std::fs::create_dir_all(&out).unwrap();
     std::fs::write(out.join("keep.txt"), b"earlier work").unwrap();
-    let o = wgsph()
-        .args([
-            "run",
-            scene.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-            "--quiet",
-        ])
-        .output()
-        .unwrap();
-    assert!(!o.status.success());
-    let err = String::from_utf8_lossy(&o.stderr);
+    let (ok, err) = outcome(case.command("out", "cpu", &["--quiet"]).output().unwrap());
+    assert!(!ok);
     assert!(
         err.contains("is not empty") && err.contains("--overwrite"),
         "{err}"
@@ -117,160 +93,46 @@ fn a_non_empty_output_folder_is_refused_and_left_alone() {
         b"earlier work"
     );
     assert!(!out.join("frames").exists());
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
-/// Runs `wgsph run` on a scene text and returns (success, stderr).
-fn run_scene(name: &str, text: &str) -> (bool, String) {
-    let dir = temp_dir(name);
-    let scene = write_scene(&dir, text);
-    let out = dir.join("out");
-    let o = wgsph()
-        .args([
-            "run",
-            scene.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-            "--quiet",
-        ])
-        .output()
-        .unwrap();
-    let created = out.exists();
-    let _ = std::fs::remove_dir_all(&dir);
-    assert!(
-        o.status.success() || !created,
-        "a refused scene must not create its output folder"
-    );
-    (
-        o.status.success(),
-        String::from_utf8_lossy(&o.stderr).into_owned(),
-    )
+/// One case of `tests/data/bad_scenes.toml`.
+#[derive(serde::Deserialize)]
+struct BadScene {
+    name: String,
+    replace: [String; 2],
+    mentions: Vec<String>,
+}
+
+#[derive(serde::Deserialize)]
+struct BadScenes {
+    case: Vec<BadScene>,
 }
 
 #[test]
 fn bad_scenes_get_one_clear_line() {
-    let cases: &[(&str, String, &[&str])] = &[
-        (
-            "unknown-key",
-            TINY.replace("[physics]", "[physics]\nparticle_radiuss = 1.0"),
-            &["unknown field", "particle_radiuss"],
-        ),
-        (
-            "malformed",
-            TINY.replace("fps = 50", "fps = = 50"),
-            &["line", "column"],
-        ),
-        (
-            "wrong-type",
-            TINY.replace("fps = 50", "fps = \"fast\""),
-            &["fps"],
-        ),
-        (
-            "negative-radius",
-            TINY.replace("particle_radius = 0.005", "particle_radius = -0.005"),
-            &["particle_radius", "-0.005"],
-        ),
-        (
-            "zero-density",
-            TINY.replace("[physics]", "[physics]\nrest_density = 0.0"),
-            &["rest_density"],
-        ),
-        (
-            "unknown-measure",
-            TINY.replace("[physics]", "[solver]\nerror_measure = \"rms\"\n[physics]"),
-            &["unknown variant", "rms"],
-        ),
-        (
-            "zero-fps",
-            TINY.replace("fps = 50", "fps = 0"),
-            &["output.fps"],
-        ),
-        (
-            "negative-end",
-            TINY.replace("end = 0.1", "end = -1.0"),
-            &["time.end"],
-        ),
-        (
-            "outside",
-            TINY.replace("max = [0.05, 0.06, 0.03]", "max = [0.5, 0.06, 0.03]"),
-            &["fluid[0]", "inside the domain"],
-        ),
-        (
-            "empty-block",
-            TINY.replace("max = [0.05, 0.06, 0.03]", "max = [0.05, 0.06, 0.001]"),
-            &["fluid[0]", "no particle"],
-        ),
-        (
-            "too-large",
-            TINY.replace("particle_radius = 0.005", "particle_radius = 0.00001"),
-            &["particle_radius", "exceeds the limit", "larger radius"],
-        ),
-        (
-            "obstacle-covers-fluid",
-            TINY.replace(
-                "[physics]",
-                "[[obstacle]]\nmin = [0.0, 0.0, 0.0]\nmax = [0.06, 0.07, 0.03]\n[physics]",
-            ),
-            &["no fluid particle is left", "obstacles"],
-        ),
-        (
-            "bad-format",
-            TINY.replace("fps = 50", "fps = 50\nformats = [\"gif\"]"),
-            &["formats", "unknown variant", "gif", "vtk"],
-        ),
-        (
-            "unknown-method",
-            TINY.replace("[physics]", "[solver]\nmethod = \"sph\"\n[physics]"),
-            &["method", "unknown variant", "sph", "iisph", "wcsph"],
-        ),
-        (
-            "unknown-equation",
-            TINY.replace("[physics]", "[solver]\nequation = \"cubic\"\n[physics]"),
-            &["equation", "unknown variant", "cubic", "tait", "linear"],
-        ),
-        (
-            "unknown-colour",
-            TINY.replace("fps = 50", "fps = 50\n[render]\ncolor_by = \"heat\""),
-            &[
-                "color_by",
-                "unknown variant",
-                "heat",
-                "speed",
-                "pressure",
-                "density",
-            ],
-        ),
-        (
-            "bad-render",
-            TINY.replace("[physics]", "[render]\nwidth = 0\n[physics]"),
-            &["render.width"],
-        ),
-        (
-            "wcsph-negative-sound",
-            TINY.replace(
-                "[physics]",
-                "[solver]\nmethod = \"wcsph\"\nspeed_of_sound = -3.0\n[physics]",
-            ),
-            &["speed_of_sound", "-3"],
-        ),
-        (
-            "no-fluid",
-            TINY.replace(
-                "[[fluid]]\nmin = [0.0, 0.0, 0.0]\nmax = [0.05, 0.06, 0.03]\n",
-                "",
-            ),
-            &["fluid"],
-        ),
-    ];
-    for (name, text, needles) in cases {
-        let (ok, err) = run_scene(name, text);
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/bad_scenes.toml");
+    let cases: BadScenes = toml::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+    assert!(cases.case.len() >= 19);
+    for BadScene {
+        name,
+        replace: [from, to],
+        mentions,
+    } in cases.case
+    {
+        assert!(TINY.contains(&from), "{name}: the edit must apply");
+        let case = Case::new(&name, &TINY.replace(&from, &to));
+        let (ok, err) = outcome(case.command("out", "auto", &["--quiet"]).output().unwrap());
         assert!(!ok, "{name}: must fail");
+        assert!(
+            !case.at("out").exists(),
+            "{name}: a refused scene must not create its output folder"
+        );
         let first = err.lines().next().unwrap_or("");
         assert!(first.starts_with("error: "), "{name}: {err}");
         assert!(!err.contains("panicked"), "{name}: {err}");
-        for n in needles.iter() {
+        for n in &mentions {
             assert!(
-                err.contains(n),
+                err.contains(n.as_str()),
                 "{name}: message should mention '{n}': {err}"
             );
         }
@@ -279,12 +141,13 @@ fn bad_scenes_get_one_clear_line() {
 
 #[test]
 fn a_missing_scene_names_the_presets() {
-    let o = wgsph()
-        .args(["run", "no-such-scene.toml", "--quiet"])
-        .output()
-        .unwrap();
-    assert!(!o.status.success());
-    let err = String::from_utf8_lossy(&o.stderr);
+    let (ok, err) = outcome(
+        wgsph()
+            .args(["run", "no-such-scene.toml", "--quiet"])
+            .output()
+            .unwrap(),
+    );
+    assert!(!ok);
     assert!(
         err.contains("no-such-scene.toml") && err.contains("dam-break"),
         "{err}"
@@ -306,41 +169,19 @@ fn scenes_lists_the_presets() {
     }
 }
 
-fn gpu_required() -> bool {
-    std::env::var("WGSPH_REQUIRE_GPU").is_ok_and(|v| v == "1")
-}
-
 #[test]
 fn backend_gpu_runs_and_names_the_adapter() {
-    if wgsph::gpu::GpuContext::new().ok().flatten().is_none() {
-        assert!(
-            !gpu_required(),
-            "WGSPH_REQUIRE_GPU=1 but no GPU adapter exists"
-        );
-        eprintln!("skipped: no GPU adapter");
+    if common::gpu().is_none() {
         return;
     }
-    let dir = temp_dir("cli-gpu");
-    let scene = write_scene(&dir, TINY);
-    let out = dir.join("out");
-    let o = wgsph()
-        .args([
-            "run",
-            scene.to_str().unwrap(),
-            "--backend",
-            "gpu",
-            "--out",
-            out.to_str().unwrap(),
-        ])
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let summary: Summary =
-        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let case = Case::new("cli-gpu", TINY);
+    let (ok, stderr) = outcome(case.command("out", "gpu", &[]).output().unwrap());
+    assert!(ok, "{stderr}");
+    let out = case.at("out");
+    let summary = summary(&out);
     assert_eq!(summary.backend, "gpu");
     let adapter = summary.adapter.expect("summary.json names the adapter");
     assert!(!adapter.name.is_empty() && !adapter.backend.is_empty());
-    let stderr = String::from_utf8_lossy(&o.stderr);
     assert!(
         stderr.contains(&adapter.name),
         "the run says which adapter: {stderr}"
@@ -348,117 +189,101 @@ fn backend_gpu_runs_and_names_the_adapter() {
     assert_eq!(summary.frames, 6);
     let frame = decode(&std::fs::read(out.join("frames/frame_00005.ply")).unwrap()).unwrap();
     assert_eq!(frame.rows.len(), 90);
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 /// With no adapter (here: a backend this machine lacks), `--backend gpu` is a clear error
 /// that writes nothing, and `auto` falls back to the CPU path with a note.
 #[test]
 fn without_an_adapter_gpu_is_an_error_and_auto_falls_back() {
-    let dir = temp_dir("cli-noadapter");
-    let scene = write_scene(&dir, TINY);
-    let out = dir.join("out");
+    let case = Case::new("cli-noadapter", TINY);
     let missing = if cfg!(target_os = "macos") {
         "dx12"
     } else {
         "metal"
     };
-    let o = wgsph()
-        .env("WGPU_BACKEND", missing)
-        .args([
-            "run",
-            scene.to_str().unwrap(),
-            "--backend",
-            "gpu",
-            "--out",
-            out.to_str().unwrap(),
-        ])
-        .output()
-        .unwrap();
-    assert!(!o.status.success());
-    let stderr = String::from_utf8_lossy(&o.stderr);
+    let mut gpu = case.command("out", "gpu", &[]);
+    let (ok, stderr) = outcome(gpu.env("WGPU_BACKEND", missing).output().unwrap());
+    assert!(!ok);
     assert!(
         stderr.contains("no GPU adapter") && stderr.contains("--backend cpu"),
         "{stderr}"
     );
     assert!(!stderr.contains("panicked"), "{stderr}");
-    assert!(!out.exists(), "nothing is written on a refused run");
+    assert!(
+        !case.at("out").exists(),
+        "nothing is written on a refused run"
+    );
 
-    let o = wgsph()
-        .env("WGPU_BACKEND", missing)
-        .args([
-            "run",
-            scene.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-        ])
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let stderr = String::from_utf8_lossy(&o.stderr);
+    let mut auto = case.command("out", "auto", &[]);
+    let (ok, stderr) = outcome(auto.env("WGPU_BACKEND", missing).output().unwrap());
+    assert!(ok, "{stderr}");
     assert!(
         stderr.contains("note: no GPU adapter found; running on the CPU path"),
         "{stderr}"
     );
-    let summary: Summary =
-        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let summary = summary(&case.at("out"));
     assert_eq!(summary.backend, "cpu");
     assert_eq!(summary.adapter, None);
-    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A machine without a session's runtime folder (`XDG_RUNTIME_DIR`, as on the development
+/// machine) probes its Vulkan devices without a word: a run that succeeds prints no `error:`.
+#[test]
+fn a_run_without_a_runtime_folder_prints_no_error() {
+    let case = Case::new("cli-no-runtime-dir", TINY);
+    let mut auto = case.command("out", "auto", &["--end-time", "0.02"]);
+    let (ok, stderr) = outcome(auto.env_remove("XDG_RUNTIME_DIR").output().unwrap());
+    assert!(ok, "{stderr}");
+    assert!(
+        !stderr.lines().any(|l| l.starts_with("error")),
+        "a successful run printed an error:\n{stderr}"
+    );
 }
 
 /// An output folder that cannot be created (its parent is a file) is a clear error before any
 /// simulation, and the file in the way is left alone.
 #[test]
 fn an_unwritable_output_folder_is_refused_before_running() {
-    let dir = temp_dir("cli-unwritable");
-    let scene = write_scene(&dir, TINY);
-    let blocker = dir.join("a-file");
+    let case = Case::new("cli-unwritable", TINY);
+    let blocker = case.at("a-file");
     std::fs::write(&blocker, b"keep me").unwrap();
-    let out = blocker.join("run");
-    let o = wgsph()
-        .args([
-            "run",
-            scene.to_str().unwrap(),
-            "--backend",
-            "cpu",
-            "--out",
-            out.to_str().unwrap(),
-        ])
-        .output()
-        .unwrap();
-    assert!(!o.status.success());
-    let err = String::from_utf8_lossy(&o.stderr);
+    let (ok, err) = outcome(case.command("a-file/run", "cpu", &[]).output().unwrap());
+    assert!(!ok);
     assert!(
         err.starts_with("error: ") && err.contains("--out") && !err.contains("panicked"),
         "{err}"
     );
     assert_eq!(std::fs::read(&blocker).unwrap(), b"keep me");
-    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// `wgsph bench SCENE ARGS…`: its JSON rows, asserting success.
+fn bench_rows(case: &Case, args: &[&str]) -> Vec<serde_json::Value> {
+    let o = wgsph()
+        .args(["bench", case.scene.to_str().unwrap()])
+        .args(args)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = String::from_utf8_lossy(&o.stdout);
+    text.lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect()
 }
 
 /// `wgsph bench --json` prints one row per configuration with the cost and the stage split.
 #[test]
 fn bench_prints_rows_with_costs_and_stages() {
-    let dir = temp_dir("cli-bench");
-    let scene = write_scene(&dir, TINY);
-    let o = wgsph()
-        .args([
-            "bench",
-            scene.to_str().unwrap(),
-            "--backend",
-            "cpu",
-            "--steps",
-            "3",
-            "--warmup",
-            "1",
-            "--json",
-        ])
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let text = String::from_utf8_lossy(&o.stdout);
-    let row: serde_json::Value = serde_json::from_str(text.lines().next().unwrap()).unwrap();
+    let case = Case::new("cli-bench", TINY);
+    let args = [
+        "--backend",
+        "cpu",
+        "--steps",
+        "3",
+        "--warmup",
+        "1",
+        "--json",
+    ];
+    let row = &bench_rows(&case, &args)[0];
     assert_eq!(row["backend"], "cpu");
     assert_eq!(row["fluid_particles"], 90);
     assert_eq!(row["steps"], 3);
@@ -486,37 +311,25 @@ fn bench_prints_rows_with_costs_and_stages() {
         shares.iter().all(|&s| s >= 0.0) && shares.iter().sum::<f64>() <= 1.0 + 1e-6,
         "stage shares {shares:?}"
     );
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 /// `wgsph bench --rounds` times every configuration in rounds taken in turn: each row holds
 /// every round's ms per step and counts the steps of all of them.
 #[test]
 fn bench_rounds_take_turns_and_count_every_step() {
-    let dir = temp_dir("cli-bench-rounds");
-    let scene = write_scene(&dir, TINY);
-    let o = wgsph()
-        .args([
-            "bench",
-            scene.to_str().unwrap(),
-            "--backend",
-            "cpu,cpu",
-            "--steps",
-            "2",
-            "--warmup",
-            "1",
-            "--rounds",
-            "3",
-            "--json",
-        ])
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let text = String::from_utf8_lossy(&o.stdout);
-    let rows: Vec<serde_json::Value> = text
-        .lines()
-        .map(|l| serde_json::from_str(l).unwrap())
-        .collect();
+    let case = Case::new("cli-bench-rounds", TINY);
+    let args = [
+        "--backend",
+        "cpu,cpu",
+        "--steps",
+        "2",
+        "--warmup",
+        "1",
+        "--rounds",
+        "3",
+        "--json",
+    ];
+    let rows = bench_rows(&case, &args);
     assert_eq!(rows.len(), 2);
     for row in &rows {
         assert_eq!(row["steps"], 6);
@@ -525,10 +338,9 @@ fn bench_rounds_take_turns_and_count_every_step() {
         assert!(rounds.iter().all(|r| r.as_f64().unwrap() > 0.0));
     }
     let o = wgsph()
-        .args(["bench", scene.to_str().unwrap(), "--rounds", "0"])
+        .args(["bench", case.scene.to_str().unwrap(), "--rounds", "0"])
         .output()
         .unwrap();
     assert!(!o.status.success());
     assert!(String::from_utf8_lossy(&o.stderr).contains("--rounds"));
-    let _ = std::fs::remove_dir_all(&dir);
 }

@@ -24,10 +24,29 @@ pub struct GpuContext {
     pub software: bool,
 }
 
+/// Without a session's runtime folder there is no display to reach, and Mesa's implicit
+/// device-selection layer, which orders the Vulkan devices by the display's default, prints
+/// "error: XDG_RUNTIME_DIR is invalid or not set" twice while enumerating them although nothing
+/// failed. A headless run chooses its adapter itself, so the layer is switched off
+/// (`NODEVICE_SELECT=1`, its manifest's own switch) for this process, unless the user set that
+/// switch or picks a device through the layer (`MESA_VK_DEVICE_SELECT`).
+fn headless_device_select() {
+    let runtime_dir =
+        std::env::var_os("XDG_RUNTIME_DIR").is_some_and(|d| std::path::Path::new(&d).is_dir());
+    let chosen = ["NODEVICE_SELECT", "MESA_VK_DEVICE_SELECT"]
+        .iter()
+        .any(|v| std::env::var_os(v).is_some());
+    if !runtime_dir && !chosen {
+        // Before the instance exists: nothing else reads the environment concurrently here.
+        std::env::set_var("NODEVICE_SELECT", "1");
+    }
+}
+
 impl GpuContext {
     /// Opens the adapter chosen by the environment, or the default one. `Ok(None)` when the
     /// machine has no usable adapter.
     pub fn new() -> Result<Option<GpuContext>> {
+        headless_device_select();
         let backends = wgpu::Backends::from_env().unwrap_or(wgpu::Backends::PRIMARY);
         let instance = wgpu::Instance::new(wgpu::InstanceDescriptor {
             backends,

@@ -1,9 +1,14 @@
 //! Helpers shared by the integration tests.
 #![allow(dead_code)]
 
+use std::path::{Path, PathBuf};
+
 use wgsph::cpu::CpuIisph;
-use wgsph::sampling::sample;
-use wgsph::{Params, Scene};
+use wgsph::gpu::shaders::KernelOptions;
+use wgsph::gpu::GpuIisph;
+use wgsph::sampling::{sample, Sampled};
+use wgsph::step_rules::StepRules;
+use wgsph::{Params, Scene, Solver};
 
 /// Parses a scene from TOML text (panics on invalid test input).
 pub fn scene(text: &str) -> Scene {
@@ -24,9 +29,61 @@ pub fn sampled_params(scene: &Scene) -> (wgsph::sampling::Sampled, Params) {
 /// The CPU solver for a scene, together with its params.
 pub fn cpu_solver(scene: &Scene) -> (CpuIisph, Params) {
     let (sampled, params) = sampled_params(scene);
-    (
-        CpuIisph::new(params, wgsph::step_rules::StepRules::of(&scene), &sampled),
-        params,
+    (cpu_on(scene, &sampled, params), params)
+}
+
+/// The CPU solver of `scene`'s settings on the particles `sampled`.
+pub fn cpu_on(scene: &Scene, sampled: &Sampled, params: Params) -> CpuIisph {
+    CpuIisph::new(params, StepRules::of(scene), sampled)
+}
+
+/// The GPU solver of `scene`'s settings on the particles `sampled` with the kernels'
+/// `options`, or `None` without an adapter (see `gpu`).
+pub fn gpu_on(
+    scene: &Scene,
+    sampled: &Sampled,
+    params: Params,
+    options: KernelOptions,
+) -> Option<GpuIisph> {
+    let ctx = gpu()?;
+    Some(GpuIisph::with_options(ctx, params, StepRules::of(scene), sampled, options).unwrap())
+}
+
+/// Both paths on the same particles, or `None` without an adapter.
+pub fn both_on(scene: &Scene, sampled: &Sampled, params: Params) -> Option<(CpuIisph, GpuIisph)> {
+    let gpu = gpu_on(scene, sampled, params, KernelOptions::default())?;
+    Some((cpu_on(scene, sampled, params), gpu))
+}
+
+/// A scene's solver on the GPU path (`None` without an adapter) or the CPU path, with its
+/// params.
+pub fn solver(scene: &Scene, on_gpu: bool) -> Option<(Box<dyn Solver>, Params)> {
+    let (sampled, params) = sampled_params(scene);
+    let solver: Box<dyn Solver> = if on_gpu {
+        Box::new(gpu_on(scene, &sampled, params, KernelOptions::default())?)
+    } else {
+        Box::new(cpu_on(scene, &sampled, params))
+    };
+    Some((solver, params))
+}
+
+/// Steps `solver` to `end` (s), each step bounded by what is left; returns every step's
+/// statistics.
+pub fn run_to(solver: &mut dyn Solver, end: f64) -> Vec<wgsph::StepStats> {
+    let mut stats = Vec::new();
+    while solver.time() < end - 1e-9 {
+        stats.push(solver.step(end - solver.time()).unwrap());
+    }
+    stats
+}
+
+/// The text of a box tank at r = 5 mm: `domain` its upper corner (the lower is the origin),
+/// one fluid block from `lo` to `hi`, and `physics` the rest of the `[physics]` section and any
+/// sections after it (TOML).
+pub fn tank(name: &str, domain: [f64; 3], lo: [f64; 3], hi: [f64; 3], physics: &str) -> String {
+    format!(
+        "name = \"{name}\"\n[domain]\nmin = [0.0, 0.0, 0.0]\nmax = {domain:?}\n\
+         [[fluid]]\nmin = {lo:?}\nmax = {hi:?}\n[physics]\nparticle_radius = 0.005\n{physics}\n"
     )
 }
 
@@ -104,6 +161,64 @@ pub fn temp_dir(name: &str) -> std::path::PathBuf {
     let _ = std::fs::remove_dir_all(&d);
     std::fs::create_dir_all(&d).unwrap();
     d
+}
+
+/// A test's own folder holding its scene as `scene.toml`; removed when dropped.
+pub struct Case {
+    pub dir: PathBuf,
+    pub scene: PathBuf,
+}
+
+impl Case {
+    pub fn new(name: &str, text: &str) -> Case {
+        let dir = temp_dir(name);
+        let scene = write_scene(&dir, text);
+        Case { dir, scene }
+    }
+
+    /// `DIR/name`.
+    pub fn at(&self, name: &str) -> PathBuf {
+        self.dir.join(name)
+    }
+
+    /// The command `wgsph run SCENE --out DIR/out --backend BACKEND ARGS…`.
+    pub fn command(&self, out: &str, backend: &str, args: &[&str]) -> std::process::Command {
+        let mut c = wgsph();
+        c.args(["run", self.scene.to_str().unwrap(), "--out"])
+            .arg(self.at(out))
+            .args(["--backend", backend])
+            .args(args);
+        c
+    }
+
+    /// Runs the scene on the CPU path into `DIR/out`, quietly, with `args`; asserts that it
+    /// succeeded and returns the output folder and stderr.
+    pub fn run(&self, out: &str, args: &[&str]) -> (PathBuf, String) {
+        self.run_on("cpu", out, args)
+    }
+
+    /// The same on `backend`.
+    pub fn run_on(&self, backend: &str, out: &str, args: &[&str]) -> (PathBuf, String) {
+        let o = self
+            .command(out, backend, &[&["--quiet"], args].concat())
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&o.stderr).to_string();
+        assert!(o.status.success(), "wgsph run {out} {args:?}: {stderr}");
+        (self.at(out), stderr)
+    }
+}
+
+impl Drop for Case {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.dir);
+    }
+}
+
+/// A run's `summary.json`.
+pub fn summary(out: &Path) -> wgsph::export::stats::Summary {
+    let text = std::fs::read_to_string(out.join("summary.json")).unwrap();
+    serde_json::from_str(&text).unwrap()
 }
 
 /// Writes `text` as `DIR/scene.toml` and returns its path.
