@@ -1,33 +1,11 @@
 //! The `wgsph` command: outputs, refusals and error messages.
 
 mod common;
-use common::{summary, wgsph, Case};
+use common::{outcome, summary, wgsph, Case};
 
 use wgsph::export::ply::decode;
 
-const TINY: &str = r#"
-name = "tiny"
-[domain]
-min = [0.0, 0.0, 0.0]
-max = [0.12, 0.1, 0.03]
-[[fluid]]
-min = [0.0, 0.0, 0.0]
-max = [0.05, 0.06, 0.03]
-[physics]
-particle_radius = 0.005
-[time]
-end = 0.1
-[output]
-fps = 50
-"#;
-
-/// (success, stderr) of a command.
-fn outcome(o: std::process::Output) -> (bool, String) {
-    (
-        o.status.success(),
-        String::from_utf8_lossy(&o.stderr).into_owned(),
-    )
-}
+const TINY: &str = include_str!("scenes/cli.toml");
 
 #[test]
 fn run_writes_frames_stats_and_summary() {
@@ -82,7 +60,7 @@ fn a_non_empty_output_folder_is_refused_and_left_alone() {
     let out = case.at("out");
     std::fs::create_dir_all(&out).unwrap();
     std::fs::write(out.join("keep.txt"), b"earlier work").unwrap();
-    let (ok, err) = outcome(case.command("out", "cpu", &["--quiet"]).output().unwrap());
+    let (ok, err) = outcome(case.command("out", "cpu", &["--quiet"]));
     assert!(!ok);
     assert!(
         err.contains("is not empty") && err.contains("--overwrite"),
@@ -121,7 +99,7 @@ fn bad_scenes_get_one_clear_line() {
     {
         assert!(TINY.contains(&from), "{name}: the edit must apply");
         let case = Case::new(&name, &TINY.replace(&from, &to));
-        let (ok, err) = outcome(case.command("out", "auto", &["--quiet"]).output().unwrap());
+        let (ok, err) = outcome(case.command("out", "auto", &["--quiet"]));
         assert!(!ok, "{name}: must fail");
         assert!(
             !case.at("out").exists(),
@@ -141,12 +119,9 @@ fn bad_scenes_get_one_clear_line() {
 
 #[test]
 fn a_missing_scene_names_the_presets() {
-    let (ok, err) = outcome(
-        wgsph()
-            .args(["run", "no-such-scene.toml", "--quiet"])
-            .output()
-            .unwrap(),
-    );
+    let mut run = wgsph();
+    run.args(["run", "no-such-scene.toml", "--quiet"]);
+    let (ok, err) = outcome(run);
     assert!(!ok);
     assert!(
         err.contains("no-such-scene.toml") && err.contains("dam-break"),
@@ -175,7 +150,7 @@ fn backend_gpu_runs_and_names_the_adapter() {
         return;
     }
     let case = Case::new("cli-gpu", TINY);
-    let (ok, stderr) = outcome(case.command("out", "gpu", &[]).output().unwrap());
+    let (ok, stderr) = outcome(case.command("out", "gpu", &[]));
     assert!(ok, "{stderr}");
     let out = case.at("out");
     let summary = summary(&out);
@@ -202,7 +177,8 @@ fn without_an_adapter_gpu_is_an_error_and_auto_falls_back() {
         "metal"
     };
     let mut gpu = case.command("out", "gpu", &[]);
-    let (ok, stderr) = outcome(gpu.env("WGPU_BACKEND", missing).output().unwrap());
+    gpu.env("WGPU_BACKEND", missing);
+    let (ok, stderr) = outcome(gpu);
     assert!(!ok);
     assert!(
         stderr.contains("no GPU adapter") && stderr.contains("--backend cpu"),
@@ -215,7 +191,8 @@ fn without_an_adapter_gpu_is_an_error_and_auto_falls_back() {
     );
 
     let mut auto = case.command("out", "auto", &[]);
-    let (ok, stderr) = outcome(auto.env("WGPU_BACKEND", missing).output().unwrap());
+    auto.env("WGPU_BACKEND", missing);
+    let (ok, stderr) = outcome(auto);
     assert!(ok, "{stderr}");
     assert!(
         stderr.contains("note: no GPU adapter found; running on the CPU path"),
@@ -232,7 +209,8 @@ fn without_an_adapter_gpu_is_an_error_and_auto_falls_back() {
 fn a_run_without_a_runtime_folder_prints_no_error() {
     let case = Case::new("cli-no-runtime-dir", TINY);
     let mut auto = case.command("out", "auto", &["--end-time", "0.02"]);
-    let (ok, stderr) = outcome(auto.env_remove("XDG_RUNTIME_DIR").output().unwrap());
+    auto.env_remove("XDG_RUNTIME_DIR");
+    let (ok, stderr) = outcome(auto);
     assert!(ok, "{stderr}");
     assert!(
         !stderr.lines().any(|l| l.starts_with("error")),
@@ -247,7 +225,7 @@ fn an_unwritable_output_folder_is_refused_before_running() {
     let case = Case::new("cli-unwritable", TINY);
     let blocker = case.at("a-file");
     std::fs::write(&blocker, b"keep me").unwrap();
-    let (ok, err) = outcome(case.command("a-file/run", "cpu", &[]).output().unwrap());
+    let (ok, err) = outcome(case.command("a-file/run", "cpu", &[]));
     assert!(!ok);
     assert!(
         err.starts_with("error: ") && err.contains("--out") && !err.contains("panicked"),

@@ -5,7 +5,7 @@ use std::path::Path;
 use std::process::Command;
 
 mod common;
-use common::{run_ok, temp_dir, write_scene, TINY};
+use common::{temp_dir, Case, TINY};
 
 /// What the simulator holds, for the readers: per particle x y z vx vy vz density pressure as
 /// little-endian f32, in id order, in `dir/reference.bin`.
@@ -31,20 +31,52 @@ fn write_reference(dir: &Path, snap: &wgsph::Snapshot) -> std::path::PathBuf {
     path
 }
 
-#[test]
-fn independent_readers_load_vtk_and_ply_frames_with_the_simulators_values() {
-    let dir = temp_dir("export-readers");
-    let scene_text = TINY;
-    let sc = common::scene(scene_text);
+/// Simulates `text` on the CPU path into `DIR/run` of a fresh folder: (the folder, the run, the
+/// state it ended with, which is its last frame's, and that state written for the readers).
+fn simulate(
+    name: &str,
+    text: &str,
+) -> (
+    std::path::PathBuf,
+    std::path::PathBuf,
+    wgsph::Snapshot,
+    std::path::PathBuf,
+) {
+    let dir = temp_dir(name);
     let out = dir.join("run");
     let folder = wgsph::export::RunFolder::create(&out, false).unwrap();
-    let mut sim = wgsph::Simulation::new(sc, wgsph::Backend::Cpu).unwrap();
+    let mut sim = wgsph::Simulation::new(common::scene(text), wgsph::Backend::Cpu).unwrap();
     sim.run(Some(&folder), &mut |_| {}).unwrap();
-    // What the simulator holds now is the last frame (frame 5 at t = 0.1 s).
     let snap = sim.solver.snapshot().unwrap();
-    let n = snap.positions.len();
-    let ref_path = write_reference(&dir, &snap);
+    let reference = write_reference(&dir, &snap);
+    (dir, out, snap, reference)
+}
 
+/// Runs `tests/readers/SCRIPT ARGS…` with the test interpreter (`WGSPH_PYTHON`, default
+/// `python3`): whether it succeeded, and what it printed.
+fn reader(script: &str, args: &[String]) -> (bool, String) {
+    let python = std::env::var("WGSPH_PYTHON").unwrap_or_else(|_| "python3".into());
+    let script = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/readers")
+        .join(script);
+    let o = Command::new(&python)
+        .arg(&script)
+        .args(args)
+        .output()
+        .unwrap();
+    let text = format!(
+        "{}{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    );
+    eprintln!("{text}");
+    (o.status.success(), text)
+}
+
+#[test]
+fn independent_readers_load_vtk_and_ply_frames_with_the_simulators_values() {
+    let (dir, out, snap, ref_path) = simulate("export-readers", TINY);
+    let n = snap.positions.len();
     let python = std::env::var("WGSPH_PYTHON").unwrap_or_else(|_| "python3".into());
     let required = std::env::var("WGSPH_REQUIRE_READERS").is_ok_and(|v| v == "1");
     let have = Command::new(&python)
@@ -59,22 +91,15 @@ fn independent_readers_load_vtk_and_ply_frames_with_the_simulators_values() {
         eprintln!("skipped: {python} lacks meshio/plyfile (pip install meshio plyfile; WGSPH_PYTHON selects the interpreter)");
         return;
     }
-    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/readers/check_frames.py");
-    let o = Command::new(&python)
-        .arg(&script)
-        .arg(out.join("frames"))
-        .arg("5")
-        .arg(&ref_path)
-        .arg(n.to_string())
-        .output()
-        .unwrap();
-    let text = format!(
-        "{}{}",
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    );
-    assert!(o.status.success(), "third-party readers disagree:\n{text}");
-    eprintln!("{text}");
+    let frames = out.join("frames").display().to_string();
+    let args = [
+        frames,
+        "5".into(),
+        ref_path.display().to_string(),
+        n.to_string(),
+    ];
+    let (ok, text) = reader("check_frames.py", &args);
+    assert!(ok, "third-party readers disagree:\n{text}");
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -83,36 +108,22 @@ fn independent_readers_load_vtk_and_ply_frames_with_the_simulators_values() {
 /// names (`v`, `pscale`, `id`) and density and pressure.
 #[test]
 fn bgeo_frames_read_back_bit_equal_with_houdinis_names() {
-    let dir = temp_dir("export-bgeo");
-    let sc = common::scene(&TINY.replace(
+    let text = TINY.replace(
         r#"formats = ["ply", "vtk", "png"]"#,
         r#"formats = ["bgeo"]"#,
-    ));
-    let radius = sc.physics.particle_radius as f32;
-    let out = dir.join("run");
-    let folder = wgsph::export::RunFolder::create(&out, false).unwrap();
-    let mut sim = wgsph::Simulation::new(sc, wgsph::Backend::Cpu).unwrap();
-    sim.run(Some(&folder), &mut |_| {}).unwrap();
-    let snap = sim.solver.snapshot().unwrap();
-    let n = snap.positions.len();
-    let ref_path = write_reference(&dir, &snap);
-    let python = std::env::var("WGSPH_PYTHON").unwrap_or_else(|_| "python3".into());
-    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/readers/read_bgeo.py");
-    let o = Command::new(&python)
-        .arg(&script)
-        .arg(out.join("frames/frame_00005.bgeo"))
-        .arg(&ref_path)
-        .arg(n.to_string())
-        .arg(format!("{radius:e}"))
-        .output()
-        .unwrap();
-    let text = format!(
-        "{}{}",
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
     );
-    assert!(o.status.success(), "the bgeo reader disagrees:\n{text}");
-    eprintln!("{text}");
+    let radius = common::scene(&text).physics.particle_radius as f32;
+    let (dir, out, snap, ref_path) = simulate("export-bgeo", &text);
+    let n = snap.positions.len();
+    let bgeo = out.join("frames/frame_00005.bgeo").display().to_string();
+    let args = [
+        bgeo,
+        ref_path.display().to_string(),
+        n.to_string(),
+        format!("{radius:e}"),
+    ];
+    let (ok, text) = reader("read_bgeo.py", &args);
+    assert!(ok, "the bgeo reader disagrees:\n{text}");
 
     // splashsurf_lib's own bgeo reader (written for SPlisHSPlasH's files): the same points,
     // attributes and values.
@@ -158,18 +169,8 @@ fn bgeo_frames_read_back_bit_equal_with_houdinis_names() {
 
 #[test]
 fn png_frames_have_the_size_asked_for_and_show_the_fluid() {
-    let dir = temp_dir("export-png");
-    let scene = write_scene(&dir, TINY);
-    let out = dir.join("run");
-    run_ok(&[
-        "run",
-        scene.to_str().unwrap(),
-        "--backend",
-        "cpu",
-        "--out",
-        out.to_str().unwrap(),
-        "--quiet",
-    ]);
+    let case = Case::new("export-png", TINY);
+    let (out, _) = case.run("run", &[]);
     for k in [0, 5] {
         let (rgb, w, h) =
             wgsph::export::png::read(&out.join(format!("frames/frame_{k:05}.png"))).unwrap();
@@ -191,29 +192,20 @@ fn png_frames_have_the_size_asked_for_and_show_the_fluid() {
     assert!(w > 320 && h > 80, "contact sheet {w} x {h}");
     let (_, w, h) = wgsph::export::png::read(&out.join("plots.png")).unwrap();
     assert_eq!((w, h), (1200, 800));
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
 fn attributes_can_be_left_out_of_frames() {
-    let dir = temp_dir("export-attrs");
-    let scene = write_scene(&dir, TINY);
-    let out = dir.join("run");
-    run_ok(&[
-        "run",
-        scene.to_str().unwrap(),
-        "--backend",
-        "cpu",
-        "--out",
-        out.to_str().unwrap(),
+    let case = Case::new("export-attrs", TINY);
+    let args = [
         "--format",
         "ply,vtk",
         "--attributes",
         "pressure",
-        "--quiet",
         "--end-time",
         "0.02",
-    ]);
+    ];
+    let (out, _) = case.run("run", &args);
     let ply = std::fs::read(out.join("frames/frame_00001.ply")).unwrap();
     let header =
         String::from_utf8_lossy(&ply[..ply.windows(10).position(|w| w == b"end_header").unwrap()]);
@@ -231,5 +223,4 @@ fn attributes_can_be_left_out_of_frames() {
             && !text.contains("SCALARS density")
     );
     assert!(!out.join("frames/frame_00001.png").exists());
-    let _ = std::fs::remove_dir_all(&dir);
 }

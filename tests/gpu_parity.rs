@@ -11,41 +11,10 @@ use wgsph::gpu::GpuIisph;
 use wgsph::{Solver, StageData};
 
 /// A small dam break with viscosity, so every pass runs: 1,800 particles.
-const SMALL: &str = r#"
-name = "parity"
-[domain]
-min = [0.0, 0.0, 0.0]
-max = [0.6, 0.3, 0.04]
-[[fluid]]
-min = [0.0, 0.0, 0.0]
-max = [0.3, 0.15, 0.04]
-[physics]
-particle_radius = 0.005
-viscosity = 0.01
-[solver]
-min_iterations = 5
-max_iterations = 5
-[time]
-end = 1.0
-"#;
+const SMALL: &str = include_str!("scenes/parity-small.toml");
 
 /// The same fluid in a large, mostly empty domain: 160,000 cells, a three-level scan.
-const SPARSE: &str = r#"
-name = "parity-sparse"
-[domain]
-min = [0.0, 0.0, 0.0]
-max = [1.0, 1.0, 1.0]
-[[fluid]]
-min = [0.4, 0.0, 0.4]
-max = [0.6, 0.1, 0.5]
-[physics]
-particle_radius = 0.005
-[solver]
-min_iterations = 5
-max_iterations = 5
-[time]
-end = 1.0
-"#;
+const SPARSE: &str = include_str!("scenes/parity-sparse.toml");
 
 /// max_i |a_i − b_i| and max_i |b_i| over paired slots.
 fn worst(a: &[f32], b: &[f32]) -> (f32, f32) {
@@ -308,20 +277,7 @@ fn one_whole_step_matches_the_cpu() {
 
 /// A column walled in on every side, at rest: the hydrostatic first guess, the pressure
 /// time-step limit (it binds: √(2 p̄/ρ0) ≈ 1 m/s) and the gradient scale.
-const TANK: &str = r#"
-name = "parity-tank"
-[domain]
-min = [0.0, 0.0, 0.0]
-max = [0.06, 0.14, 0.06]
-[[fluid]]
-min = [0.0, 0.0, 0.0]
-max = [0.06, 0.1, 0.06]
-[physics]
-particle_radius = 0.005
-viscosity = 0.01
-[time]
-end = 1.0
-"#;
+const TANK: &str = include_str!("scenes/parity-tank.toml");
 
 /// The pieces of the still-water solver on both paths: the first guess is the same pressure
 /// field bit for bit; the gradient scale each path derives from the moment of a disordered

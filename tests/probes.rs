@@ -2,7 +2,7 @@
 //! probe input, and the two paths against each other.
 
 mod common;
-use common::{run_ok, temp_dir, wgsph, write_scene};
+use common::{outcome, resume_command, Case};
 
 use std::path::Path;
 
@@ -24,78 +24,15 @@ fn column(header: &[String], name: &str) -> usize {
 /// A 0.2 m column at rest, 10 × 10 across, with a floor sensor, a height gauge and a velocity
 /// probe; and beside it (`obstacle`) the same tank with a box on the floor under 0.15 m of
 /// water and a force probe on it.
-const COLUMN: &str = r#"
-name = "probe-column"
-[domain]
-min = [0.0, 0.0, 0.0]
-max = [0.1, 0.3, 0.1]
-[[fluid]]
-min = [0.0, 0.0, 0.0]
-max = [0.1, 0.2, 0.1]
-[physics]
-particle_radius = 0.005
-viscosity = 0.01
-[time]
-end = 0.3
-[output]
-fps = 10
-probe_dt = 0.05
-[[probe]]
-name = "floor"
-kind = "pressure"
-at = [0.05, 0.0, 0.05]
-normal = [0.0, 1.0, 0.0]
-radius = 0.0045
-[[probe]]
-name = "gauge"
-kind = "height"
-at = [0.05, 0.0, 0.05]
-[[probe]]
-name = "mid"
-kind = "velocity"
-at = [0.05, 0.1, 0.05]
-"#;
+const COLUMN: &str = include_str!("scenes/probe-column.toml");
 
-const OBSTACLE: &str = r#"
-name = "probe-obstacle"
-[domain]
-min = [0.0, 0.0, 0.0]
-max = [0.2, 0.3, 0.1]
-[[fluid]]
-min = [0.0, 0.0, 0.0]
-max = [0.2, 0.2, 0.1]
-[[obstacle]]
-name = "block"
-min = [0.05, 0.0, 0.03]
-max = [0.15, 0.05, 0.07]
-[physics]
-particle_radius = 0.005
-viscosity = 0.01
-[time]
-end = 0.3
-[output]
-fps = 10
-probe_dt = 0.05
-[[probe]]
-name = "F"
-kind = "force"
-obstacle = "block"
-"#;
+const OBSTACLE: &str = include_str!("scenes/probe-obstacle.toml");
 
-fn run(text: &str, name: &str, backend: &str) -> std::path::PathBuf {
-    let dir = temp_dir(name);
-    let scene = write_scene(&dir, text);
-    let out = dir.join("out");
-    run_ok(&[
-        "run",
-        scene.to_str().unwrap(),
-        "--backend",
-        backend,
-        "--out",
-        out.to_str().unwrap(),
-        "--quiet",
-    ]);
-    out
+/// Runs `text` on `backend`: its folder (kept while the case lives) and the run's output.
+fn run(text: &str, name: &str, backend: &str) -> (Case, std::path::PathBuf) {
+    let case = Case::new(name, text);
+    let (out, _) = case.run_on(backend, "out", &[]);
+    (case, out)
 }
 
 /// VALIDATION: a floor sensor under a column at rest reads ρ0 g H within 2 %, a height gauge
@@ -104,7 +41,7 @@ fn run(text: &str, name: &str, backend: &str) -> std::path::PathBuf {
 /// is flush with the floor and dry).
 #[test]
 fn probes_read_water_at_rest() {
-    let out = run(COLUMN, "probes-column", "cpu");
+    let (_column, out) = run(COLUMN, "probes-column", "cpu");
     let (h, rows) = read_probes(&out);
     assert_eq!(
         h,
@@ -125,7 +62,7 @@ fn probes_read_water_at_rest() {
     let png = std::fs::read(out.join("probes.png")).unwrap();
     assert_eq!(&png[1..4], b"PNG", "probes.png is a PNG");
 
-    let out = run(OBSTACLE, "probes-obstacle", "cpu");
+    let (_obstacle, out) = run(OBSTACLE, "probes-obstacle", "cpu");
     let (h, rows) = read_probes(&out);
     assert_eq!(h, ["time", "F_x", "F_y", "F_z"].map(String::from));
     let last = rows.last().unwrap();
@@ -139,29 +76,14 @@ fn probes_read_water_at_rest() {
 /// A run stopped at 0.1 s and resumed to 0.3 s writes the `probes.csv` of a run made in one go.
 #[test]
 fn probes_continue_exactly_across_a_resume() {
-    let whole = run(COLUMN, "probes-whole", "cpu");
-    let dir = temp_dir("probes-part");
-    let scene = write_scene(&dir, COLUMN);
-    let part = dir.join("out");
-    run_ok(&[
-        "run",
-        scene.to_str().unwrap(),
-        "--backend",
+    let (case, whole) = run(COLUMN, "probes-whole", "cpu");
+    let (part, _) = case.run("part", &["--end-time", "0.1"]);
+    let (ok, stderr) = outcome(resume_command(
+        &part,
         "cpu",
-        "--out",
-        part.to_str().unwrap(),
-        "--quiet",
-        "--end-time",
-        "0.1",
-    ]);
-    run_ok(&[
-        "run",
-        "--resume",
-        part.to_str().unwrap(),
-        "--quiet",
-        "--end-time",
-        "0.3",
-    ]);
+        &["--quiet", "--end-time", "0.3"],
+    ));
+    assert!(ok, "{stderr}");
     let (a, b) = (
         std::fs::read(whole.join("probes.csv")).unwrap(),
         std::fs::read(part.join("probes.csv")).unwrap(),
@@ -199,19 +121,13 @@ fn bad_probes_are_errors_that_name_them() {
             vec!["a b", "letters, digits"],
         ),
     ] {
-        let dir = temp_dir("probes-bad");
-        let scene = write_scene(&dir, &format!("{base}{probe}\n"));
-        let o = wgsph()
-            .args(["run", scene.to_str().unwrap(), "--backend", "cpu", "--quiet"])
-            .args(["--out", dir.join("out").to_str().unwrap()])
-            .output()
-            .unwrap();
-        let err = String::from_utf8_lossy(&o.stderr);
-        assert!(!o.status.success(), "{probe}: accepted");
+        let case = Case::new("probes-bad", &format!("{base}{probe}\n"));
+        let (ok, err) = outcome(case.command("out", "cpu", &["--quiet"]));
+        assert!(!ok, "{probe}: accepted");
         for e in expect {
             assert!(err.contains(e), "{probe}: {err} lacks {e}");
         }
-        assert!(!dir.join("out").exists(), "{probe}: wrote output");
+        assert!(!case.at("out").exists(), "{probe}: wrote output");
     }
 }
 
@@ -222,9 +138,9 @@ fn gpu_probes_match_the_cpu() {
     if common::gpu().is_none() {
         return;
     }
-    let cpu = run(COLUMN, "probes-cpu", "cpu");
-    let g1 = run(COLUMN, "probes-gpu1", "gpu");
-    let g2 = run(COLUMN, "probes-gpu2", "gpu");
+    let (case, cpu) = run(COLUMN, "probes-cpu", "cpu");
+    let (g1, _) = case.run_on("gpu", "gpu1", &[]);
+    let (g2, _) = case.run_on("gpu", "gpu2", &[]);
     let (a, b) = (
         std::fs::read(g1.join("probes.csv")).unwrap(),
         std::fs::read(g2.join("probes.csv")).unwrap(),

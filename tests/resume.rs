@@ -3,7 +3,7 @@
 //! T2, on both paths; checkpoints of another format are refused by name.
 
 mod common;
-use common::{no_temp_files, run_ok, temp_dir, wgsph, write_scene, TINY};
+use common::{no_temp_files, outcome, resume_command, run_ok, summary, temp_dir, Case, TINY};
 
 use std::path::Path;
 use std::process::Command;
@@ -38,20 +38,24 @@ fn run_drop(out: &Path, backend: &str, end: f64) {
     run_ok(&args);
 }
 
-/// `wgsph run --resume DIR --end-time END` on `backend`; returns stderr.
-fn resume(dir: &Path, backend: &str, end: Option<f64>) -> String {
-    let end = end.map(|t| t.to_string());
-    let mut args = vec![
-        "run",
-        "--resume",
-        dir.to_str().unwrap(),
-        "--backend",
+/// `wgsph run --resume DIR --end-time END` on `backend`, asserting success; returns stderr.
+fn resume(dir: &Path, backend: &str, end: f64) -> String {
+    let (ok, stderr) = outcome(resume_command(
+        dir,
         backend,
-    ];
-    if let Some(t) = &end {
-        args.extend(["--end-time", t]);
-    }
-    run_ok(&args)
+        &["--end-time", &end.to_string()],
+    ));
+    assert!(ok, "resume {}: {stderr}", dir.display());
+    stderr
+}
+
+/// Asserts that resuming `dir` without a later end time is refused with `says`, and leaves
+/// its `stats.csv` alone.
+fn resume_refused(dir: &Path, backend: &str, says: &str) {
+    let before = std::fs::read(dir.join("stats.csv")).unwrap();
+    let (ok, stderr) = outcome(resume_command(dir, backend, &[]));
+    assert!(!ok && stderr.contains(says), "{stderr}");
+    assert_eq!(before, std::fs::read(dir.join("stats.csv")).unwrap());
 }
 
 /// Asserts that every frame and `stats.csv` of `whole` exist byte for byte in `part`.
@@ -103,7 +107,7 @@ fn splits_continue_exactly(backend: &str, points: &[f64]) {
     for &t1 in points {
         let part = dir.join(format!("split-{t1}"));
         run_drop(&part, backend, t1);
-        let stderr = resume(&part, backend, Some(DROP_END));
+        let stderr = resume(&part, backend, DROP_END);
         assert!(stderr.contains("resuming"), "{stderr}");
         assert_same_output(&whole, &part, &format!("{backend}, split at {t1} s"));
         no_temp_files(&part);
@@ -150,33 +154,13 @@ fn a_run_ended_between_frames_resumes_exactly() {
         );
         assert_eq!(summary.frames, 5, "frames 0 … 4 (0.2 s)");
         // Not past where it got to ...
-        let before = std::fs::read(part.join("stats.csv")).unwrap();
-        let o = wgsph()
-            .args([
-                "run",
-                "--resume",
-                part.to_str().unwrap(),
-                "--backend",
-                backend,
-            ])
-            .output()
-            .unwrap();
-        let stderr = String::from_utf8_lossy(&o.stderr);
-        assert!(
-            !o.status.success() && stderr.contains("already reached t = 0.225000"),
-            "{stderr}"
-        );
-        assert_eq!(before, std::fs::read(part.join("stats.csv")).unwrap());
+        resume_refused(&part, backend, "already reached t = 0.225000");
         // ... but from its last frame on, exactly as the run made in one go.
-        let stderr = resume(&part, backend, Some(DROP_END));
+        let stderr = resume(&part, backend, DROP_END);
         assert!(stderr.contains("from t = 0.200000 s"), "{stderr}");
         assert_same_output(&whole, &part, &format!("{backend}, ended at 0.225 s"));
         let _ = std::fs::remove_dir_all(&dir);
     }
-}
-
-fn summary(dir: &Path) -> wgsph::export::stats::Summary {
-    serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap()
 }
 
 /// A checkpoint of another format version, or a file that is not a checkpoint, is refused
@@ -204,20 +188,8 @@ fn checkpoints_of_another_format_are_refused_by_name() {
     ] {
         std::fs::write(&path, &bytes).unwrap();
         let stats = std::fs::read(part.join("stats.csv")).unwrap();
-        let o = wgsph()
-            .args([
-                "run",
-                "--resume",
-                part.to_str().unwrap(),
-                "--end-time",
-                "0.2",
-                "--backend",
-                "cpu",
-            ])
-            .output()
-            .unwrap();
-        let stderr = String::from_utf8_lossy(&o.stderr);
-        assert!(!o.status.success(), "a bad checkpoint was read: {stderr}");
+        let (ok, stderr) = outcome(resume_command(&part, "cpu", &["--end-time", "0.2"]));
+        assert!(!ok, "a bad checkpoint was read: {stderr}");
         assert!(
             stderr.contains(says) && stderr.contains("checkpoint.bin"),
             "{stderr}"
@@ -233,49 +205,20 @@ fn checkpoints_of_another_format_are_refused_by_name() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
 /// 0 → T in one go, and 0 → T/2 then --resume → T, end with identical frames and stats.
 /// T/2 is a frame time, so the first half ends on a step the uninterrupted run also takes
 /// (a run that ends between frames lands its last step on the end time instead).
 #[test]
 fn a_resumed_run_ends_with_the_bytes_of_an_uninterrupted_one() {
-    let dir = temp_dir("resume-half");
-    let scene = write_scene(
-        &dir,
+    let case = Case::new(
+        "resume-half",
         &TINY.replace("[\"ply\", \"vtk\", \"png\"]", "[\"ply\", \"vtk\"]"),
     );
-    let (whole, half) = (dir.join("whole"), dir.join("half"));
-    run_ok(&[
-        "run",
-        scene.to_str().unwrap(),
-        "--backend",
-        "cpu",
-        "--out",
-        whole.to_str().unwrap(),
-        "--quiet",
-        "--end-time",
-        "0.12",
-    ]);
-    run_ok(&[
-        "run",
-        scene.to_str().unwrap(),
-        "--backend",
-        "cpu",
-        "--out",
-        half.to_str().unwrap(),
-        "--quiet",
-        "--end-time",
-        "0.06",
-    ]);
+    let (whole, _) = case.run("whole", &["--end-time", "0.12"]);
+    let (half, _) = case.run("half", &["--end-time", "0.06"]);
     assert!(!half.join("frames/frame_00004.ply").exists());
-    let stderr = run_ok(&[
-        "run",
-        "--resume",
-        half.to_str().unwrap(),
-        "--backend",
-        "cpu",
-        "--end-time",
-        "0.12",
-    ]);
+    let stderr = resume(&half, "cpu", 0.12);
     assert!(stderr.contains("resuming"), "{stderr}");
     for f in [
         "frames/frame_00004.ply",
@@ -291,21 +234,7 @@ fn a_resumed_run_ends_with_the_bytes_of_an_uninterrupted_one() {
     }
     no_temp_files(&half);
     // Resuming a finished run without a later end time is refused, and touches nothing.
-    let before = std::fs::read(half.join("stats.csv")).unwrap();
-    let o = wgsph()
-        .args([
-            "run",
-            "--resume",
-            half.to_str().unwrap(),
-            "--backend",
-            "cpu",
-        ])
-        .output()
-        .unwrap();
-    assert!(!o.status.success());
-    assert!(String::from_utf8_lossy(&o.stderr).contains("already reached"));
-    assert_eq!(before, std::fs::read(half.join("stats.csv")).unwrap());
-    let _ = std::fs::remove_dir_all(&dir);
+    resume_refused(&half, "cpu", "already reached");
 }
 
 /// Ctrl-C finishes the step, writes a checkpoint, exits 130 saying how to resume, leaves no
@@ -313,30 +242,14 @@ fn a_resumed_run_ends_with_the_bytes_of_an_uninterrupted_one() {
 #[cfg(unix)]
 #[test]
 fn ctrl_c_writes_a_checkpoint_and_the_run_resumes_exactly() {
-    let dir = temp_dir("resume-ctrlc");
     let text = TINY
         .replace("[\"ply\", \"vtk\", \"png\"]", "[\"ply\"]")
         .replace("end = 0.1", "end = 0.6");
-    let scene = write_scene(&dir, &text);
-    let (whole, cut) = (dir.join("whole"), dir.join("cut"));
-    run_ok(&[
-        "run",
-        scene.to_str().unwrap(),
-        "--backend",
-        "cpu",
-        "--out",
-        whole.to_str().unwrap(),
-        "--quiet",
-    ]);
-    let child = wgsph()
-        .args([
-            "run",
-            scene.to_str().unwrap(),
-            "--backend",
-            "cpu",
-            "--out",
-            cut.to_str().unwrap(),
-        ])
+    let case = Case::new("resume-ctrlc", &text);
+    let (whole, _) = case.run("whole", &[]);
+    let cut = case.at("cut");
+    let child = case
+        .command("cut", "cpu", &[])
         .stderr(std::process::Stdio::piped())
         .stdout(std::process::Stdio::null())
         .spawn()
@@ -366,22 +279,14 @@ fn ctrl_c_writes_a_checkpoint_and_the_run_resumes_exactly() {
     );
     assert!(cut.join("checkpoint.bin").exists());
     no_temp_files(&cut);
-    let summary: wgsph::export::stats::Summary =
-        serde_json::from_str(&std::fs::read_to_string(cut.join("summary.json")).unwrap()).unwrap();
+    let summary = summary(&cut);
     assert!(summary.interrupted && summary.sim_time < 0.6);
-    run_ok(&[
-        "run",
-        "--resume",
-        cut.to_str().unwrap(),
-        "--backend",
-        "cpu",
-        "--quiet",
-    ]);
+    let (ok, stderr) = outcome(resume_command(&cut, "cpu", &["--quiet"]));
+    assert!(ok, "{stderr}");
     for f in ["frames/frame_00030.ply", "stats.csv"] {
         assert!(
             std::fs::read(whole.join(f)).unwrap() == std::fs::read(cut.join(f)).unwrap(),
             "{f} differs after an interrupted and resumed run"
         );
     }
-    let _ = std::fs::remove_dir_all(&dir);
 }

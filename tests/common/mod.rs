@@ -215,6 +215,25 @@ impl Drop for Case {
     }
 }
 
+/// `wgsph run --resume DIR --backend BACKEND ARGS…`.
+pub fn resume_command(dir: &Path, backend: &str, args: &[&str]) -> std::process::Command {
+    let mut c = wgsph();
+    c.args(["run", "--resume"])
+        .arg(dir)
+        .args(["--backend", backend])
+        .args(args);
+    c
+}
+
+/// (success, stderr) of a command.
+pub fn outcome(mut command: std::process::Command) -> (bool, String) {
+    let o = command.output().unwrap();
+    (
+        o.status.success(),
+        String::from_utf8_lossy(&o.stderr).into_owned(),
+    )
+}
+
 /// A run's `summary.json`.
 pub fn summary(out: &Path) -> wgsph::export::stats::Summary {
     let text = std::fs::read_to_string(out.join("summary.json")).unwrap();
@@ -289,25 +308,7 @@ end = {end}
 
 /// A small tank with a fluid block in its corner, for the CLI and export tests: 90 particles,
 /// 0.1 s, 50 fps, PLY, VTK and PNG frames of 320 × 180.
-pub const TINY: &str = r#"
-name = "tiny"
-[domain]
-min = [0.0, 0.0, 0.0]
-max = [0.2, 0.12, 0.03]
-[[fluid]]
-min = [0.0, 0.0, 0.0]
-max = [0.06, 0.08, 0.03]
-[physics]
-particle_radius = 0.005
-[time]
-end = 0.1
-[output]
-fps = 50
-formats = ["ply", "vtk", "png"]
-[render]
-width = 320
-height = 180
-"#;
+pub const TINY: &str = include_str!("../scenes/tiny.toml");
 
 /// A block thrown at 3 m/s at an obstacle that stands off the floor (so the fluid meets its
 /// face, its top and bottom faces and its edges), 1,200 particles at r = 5 mm, with `time` as
