@@ -5,9 +5,7 @@
 
 mod common;
 
-use common::{disordered, gpu, max_difference, sampled_params, scene};
-use wgsph::cpu::CpuIisph;
-use wgsph::gpu::GpuIisph;
+use common::{both_on, cpu_on, disordered, gpu, gpu_on, max_difference, sampled_params, scene};
 use wgsph::{Solver, StageData};
 
 /// A small dam break with viscosity, so every pass runs: 1,800 particles.
@@ -85,18 +83,12 @@ fn per_stage(text: &str, label: &str) {
 }
 
 fn per_stage_with(text: &str, label: &str, options: wgsph::gpu::shaders::KernelOptions) {
-    let Some(ctx) = gpu() else { return };
     let sc = scene(text);
     let (sampled, params) = disordered(&sc, 0.2, 0.2);
-    let mut cpu = CpuIisph::new(params, wgsph::step_rules::StepRules::of(&sc), &sampled);
-    let mut gpu = GpuIisph::with_options(
-        ctx,
-        params,
-        wgsph::step_rules::StepRules::of(&sc),
-        &sampled,
-        options,
-    )
-    .unwrap();
+    let Some(mut gpu) = gpu_on(&sc, &sampled, params, options) else {
+        return;
+    };
+    let mut cpu = cpu_on(&sc, &sampled, params);
     // These scenes' fluid indices fit 16 bits: the layout is the one asked for.
     assert_eq!(gpu.list_halves(), options.list_halves, "{label}");
     let dt = 2e-3;
@@ -146,22 +138,16 @@ fn stages_match_the_cpu_with_the_cubic_spline() {
 /// pass takes the cell walk that stands in for it: the stages still match the CPU.
 #[test]
 fn the_cell_walk_for_overflowed_lists_matches_the_cpu() {
-    let Some(ctx) = gpu() else { return };
     let sc = scene(SMALL);
     let (sampled, params) = disordered(&sc, 0.2, 0.2);
-    let mut cpu = CpuIisph::new(params, wgsph::step_rules::StepRules::of(&sc), &sampled);
     let options = wgsph::gpu::shaders::KernelOptions {
         list_capacity: [1, 1, 1],
         ..Default::default()
     };
-    let mut gpu = GpuIisph::with_options(
-        ctx,
-        params,
-        wgsph::step_rules::StepRules::of(&sc),
-        &sampled,
-        options,
-    )
-    .unwrap();
+    let Some(mut gpu) = gpu_on(&sc, &sampled, params, options) else {
+        return;
+    };
+    let mut cpu = cpu_on(&sc, &sampled, params);
     assert!(
         gpu.lists_overflowed() as usize > sampled.fluid_positions.len() / 2,
         "{} lists overflowed",
@@ -201,24 +187,8 @@ fn the_tiled_density_walk_matches_the_walk_lane_by_lane_bit_for_bit() {
             software_subgroups: false,
             ..options
         };
-        let ctx_lanes = gpu().unwrap();
-        let ctx_tiles = gpu().unwrap();
-        let mut tiles = GpuIisph::with_options(
-            ctx_tiles,
-            params,
-            wgsph::step_rules::StepRules::of(&sc),
-            &sampled,
-            options,
-        )
-        .unwrap();
-        let mut lanes = GpuIisph::with_options(
-            ctx_lanes,
-            params,
-            wgsph::step_rules::StepRules::of(&sc),
-            &sampled,
-            lanes_options,
-        )
-        .unwrap();
+        let mut tiles = gpu_on(&sc, &sampled, params, options).unwrap();
+        let mut lanes = gpu_on(&sc, &sampled, params, lanes_options).unwrap();
         assert!(tiles.software_subgroup().is_some() && lanes.software_subgroup().is_none());
         // Both count the overflowed lists alike; with none, s_i and a_ii come from the lists
         // alone (`source_diagonal_lists`), with one-entry lists from the entry that can walk.
@@ -242,12 +212,11 @@ fn the_tiled_density_walk_matches_the_walk_lane_by_lane_bit_for_bit() {
 
 #[test]
 fn one_whole_step_matches_the_cpu() {
-    let Some(ctx) = gpu() else { return };
     let sc = scene(&SMALL.replace("min_iterations = 5\nmax_iterations = 5", ""));
     let (sampled, params) = disordered(&sc, 0.1, 0.3);
-    let mut cpu = CpuIisph::new(params, wgsph::step_rules::StepRules::of(&sc), &sampled);
-    let mut gpu =
-        GpuIisph::new(ctx, params, wgsph::step_rules::StepRules::of(&sc), &sampled).unwrap();
+    let Some((mut cpu, mut gpu)) = both_on(&sc, &sampled, params) else {
+        return;
+    };
     let a = cpu.step(1.0).unwrap();
     let b = gpu.step(1.0).unwrap();
     eprintln!("cpu {a:?}\ngpu {b:?}");
@@ -287,13 +256,12 @@ const TANK: &str = include_str!("scenes/parity-tank.toml");
 /// pressures; and the first solve's tighter η takes the same iterations.
 #[test]
 fn first_guess_gradient_scale_and_pressure_limit_match_the_cpu() {
-    let Some(ctx) = gpu() else { return };
     let sc = scene(TANK);
     let (sampled, params) = sampled_params(&sc);
     assert!(sampled.fluid_pressures.iter().any(|&p| p > 900.0));
-    let mut cpu = CpuIisph::new(params, wgsph::step_rules::StepRules::of(&sc), &sampled);
-    let mut gpu =
-        GpuIisph::new(ctx, params, wgsph::step_rules::StepRules::of(&sc), &sampled).unwrap();
+    let Some((mut cpu, mut gpu)) = both_on(&sc, &sampled, params) else {
+        return;
+    };
     let (a, b) = (cpu.snapshot().unwrap(), gpu.snapshot().unwrap());
     assert_eq!(a.pressures, b.pressures, "the first guess");
     assert_eq!(a.pressures, sampled.fluid_pressures);
@@ -320,19 +288,19 @@ fn first_guess_gradient_scale_and_pressure_limit_match_the_cpu() {
     assert!(dp < 1e-3 * 981.0, "pressures differ by {dp} Pa");
     // A disordered block: a moment away from the lattice's moves the cubic spline's scale;
     // Wendland C2 keeps the lattice's on both paths.
-    let Some(ctx) = common::gpu() else { return };
     let sc = scene(SMALL);
     let (sampled, params) = disordered(&sc, 0.2, 0.2);
-    let cpu = CpuIisph::new(params, wgsph::step_rules::StepRules::of(&sc), &sampled);
-    let gpu = GpuIisph::new(ctx, params, wgsph::step_rules::StepRules::of(&sc), &sampled).unwrap();
+    let Some((cpu, gpu)) = both_on(&sc, &sampled, params) else {
+        return;
+    };
     assert_eq!(cpu.next_gradient_scale(), params.gradient_correction);
     assert_eq!(gpu.next_gradient_scale(), params.gradient_correction);
-    let Some(ctx) = common::gpu() else { return };
     let sc = scene(&SMALL.replace("viscosity = 0.01", "viscosity = 0.01\nkernel = \"cubic\""));
     assert_eq!(sc.physics.kernel, wgsph::scene::KernelShape::Cubic);
     let (sampled, params) = disordered(&sc, 0.2, 0.2);
-    let cpu = CpuIisph::new(params, wgsph::step_rules::StepRules::of(&sc), &sampled);
-    let gpu = GpuIisph::new(ctx, params, wgsph::step_rules::StepRules::of(&sc), &sampled).unwrap();
+    let Some((cpu, gpu)) = both_on(&sc, &sampled, params) else {
+        return;
+    };
     let (sc_cpu, sc_gpu) = (cpu.next_gradient_scale(), gpu.next_gradient_scale());
     eprintln!(
         "disordered block: gradient scale {sc_cpu} (cpu) / {sc_gpu} (gpu), lattice {}",
@@ -376,12 +344,11 @@ fn run_steps(solver: &mut dyn Solver, steps: usize) -> (f64, f64, f32) {
 
 #[test]
 fn a_200_step_dam_break_matches_the_cpu_by_statistics() {
-    let Some(ctx) = gpu() else { return };
     let sc = dam_break();
     let (sampled, params) = sampled_params(&sc);
-    let mut cpu = CpuIisph::new(params, wgsph::step_rules::StepRules::of(&sc), &sampled);
-    let mut gpu =
-        GpuIisph::new(ctx, params, wgsph::step_rules::StepRules::of(&sc), &sampled).unwrap();
+    let Some((mut cpu, mut gpu)) = both_on(&sc, &sampled, params) else {
+        return;
+    };
     let c = run_steps(&mut cpu, 200);
     let g = run_steps(&mut gpu, 200);
     eprintln!(
@@ -412,14 +379,13 @@ fn a_200_step_dam_break_matches_the_cpu_by_statistics() {
 
 #[test]
 fn two_gpu_runs_are_bit_identical() {
-    let Some(ctx) = gpu() else { return };
     let sc = dam_break();
     let (sampled, params) = disordered(&sc, 0.1, 0.3);
-    let mut first =
-        GpuIisph::new(ctx, params, wgsph::step_rules::StepRules::of(&sc), &sampled).unwrap();
-    let ctx = wgsph::gpu::GpuContext::new().unwrap().unwrap();
-    let mut second =
-        GpuIisph::new(ctx, params, wgsph::step_rules::StepRules::of(&sc), &sampled).unwrap();
+    let options = wgsph::gpu::shaders::KernelOptions::default();
+    let Some(mut first) = gpu_on(&sc, &sampled, params, options) else {
+        return;
+    };
+    let mut second = gpu_on(&sc, &sampled, params, options).unwrap();
     for _ in 0..40 {
         let a = first.step(1.0).unwrap();
         let b = second.step(1.0).unwrap();
@@ -433,18 +399,17 @@ fn two_gpu_runs_are_bit_identical() {
 /// A GPU run restored from a saved state continues bit for bit (checkpoints on the GPU path).
 #[test]
 fn a_restored_gpu_run_continues_bit_for_bit() {
-    let Some(ctx) = gpu() else { return };
     let sc = dam_break();
     let (sampled, params) = disordered(&sc, 0.1, 0.3);
-    let mut first =
-        GpuIisph::new(ctx, params, wgsph::step_rules::StepRules::of(&sc), &sampled).unwrap();
+    let options = wgsph::gpu::shaders::KernelOptions::default();
+    let Some(mut first) = gpu_on(&sc, &sampled, params, options) else {
+        return;
+    };
     for _ in 0..10 {
         first.step(1.0).unwrap();
     }
     let saved = first.state().unwrap();
-    let ctx = wgsph::gpu::GpuContext::new().unwrap().unwrap();
-    let mut second =
-        GpuIisph::new(ctx, params, wgsph::step_rules::StepRules::of(&sc), &sampled).unwrap();
+    let mut second = gpu_on(&sc, &sampled, params, options).unwrap();
     second.restore(&saved).unwrap();
     for _ in 0..10 {
         let (a, b) = (first.step(1.0).unwrap(), second.step(1.0).unwrap());
@@ -458,16 +423,15 @@ fn a_restored_gpu_run_continues_bit_for_bit() {
 /// WCSPH runs the same state equation and passes on both paths.
 #[test]
 fn wcsph_matches_the_cpu() {
-    let Some(ctx) = gpu() else { return };
     let sc = scene(&SMALL.replace(
         "min_iterations = 5\nmax_iterations = 5",
         "method = \"wcsph\"",
     ));
     let (sampled, params) = disordered(&sc, 0.05, 0.1);
     assert!(params.is_wcsph());
-    let mut cpu = CpuIisph::new(params, wgsph::step_rules::StepRules::of(&sc), &sampled);
-    let mut gpu =
-        GpuIisph::new(ctx, params, wgsph::step_rules::StepRules::of(&sc), &sampled).unwrap();
+    let Some((mut cpu, mut gpu)) = both_on(&sc, &sampled, params) else {
+        return;
+    };
     let (mut ec, mut eg) = (0.0, 0.0);
     for _ in 0..30 {
         let (a, b) = (cpu.step(1.0).unwrap(), gpu.step(1.0).unwrap());
@@ -543,12 +507,11 @@ fn contact_matches_the_cpu(
     steps: usize,
     obstacle: Option<(glam::Vec3, glam::Vec3)>,
 ) {
-    let Some(ctx) = gpu() else { return };
     let sc = scene(text);
     let (sampled, params) = sampled_params(&sc);
-    let mut cpu = CpuIisph::new(params, wgsph::step_rules::StepRules::of(&sc), &sampled);
-    let mut gpu =
-        GpuIisph::new(ctx, params, wgsph::step_rules::StepRules::of(&sc), &sampled).unwrap();
+    let Some((mut cpu, mut gpu)) = both_on(&sc, &sampled, params) else {
+        return;
+    };
     let (mut cc, mut cg, mut oc, mut og) = (0u32, 0u32, 0.0f64, 0.0f64);
     for step in 0..steps {
         let (a, b) = (cpu.step(1.0).unwrap(), gpu.step(1.0).unwrap());
@@ -583,12 +546,11 @@ fn contact_matches_the_cpu(
 /// at rest takes 5 per step on each, the same count every step, with the same Δt.
 #[test]
 fn a_deep_column_takes_the_same_fewest_iterations_on_both_paths() {
-    let Some(ctx) = gpu() else { return };
     let sc = common::column_scene(4, 80, 0.01, 1.0);
     let (sampled, params) = sampled_params(&sc);
-    let mut cpu = CpuIisph::new(params, wgsph::step_rules::StepRules::of(&sc), &sampled);
-    let mut gpu =
-        GpuIisph::new(ctx, params, wgsph::step_rules::StepRules::of(&sc), &sampled).unwrap();
+    let Some((mut cpu, mut gpu)) = both_on(&sc, &sampled, params) else {
+        return;
+    };
     for step in 0..10 {
         let (x, y) = (cpu.step(1.0).unwrap(), gpu.step(1.0).unwrap());
         assert_eq!(x.iterations, y.iterations, "step {step}");
@@ -611,7 +573,6 @@ fn a_deep_column_takes_the_same_fewest_iterations_on_both_paths() {
 /// records no dispatch of its own.
 #[test]
 fn probe_sums_on_the_device_match_their_cpu_twin() {
-    let Some(ctx) = gpu() else { return };
     let (text, _, _) = common::obstacle_impact_scene("end = 1.0\ndt = 0.002");
     let text = text.replace("[[obstacle]]", "[[obstacle]]\nname = \"box\"")
         + r#"
@@ -637,8 +598,14 @@ obstacle = "box"
     let (sampled, params) = sampled_params(&sc);
     let set = wgsph::probes::ProbeSet::new(&sc, &params).unwrap();
     assert_eq!(set.points(), &sampled.probe_points[..]);
-    let mut gpu =
-        GpuIisph::new(ctx, params, wgsph::step_rules::StepRules::of(&sc), &sampled).unwrap();
+    let Some(mut gpu) = gpu_on(
+        &sc,
+        &sampled,
+        params,
+        wgsph::gpu::shaders::KernelOptions::default(),
+    ) else {
+        return;
+    };
     let mut wet = 0;
     for step in 0..60 {
         gpu.probes_due(0.0);

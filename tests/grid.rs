@@ -19,18 +19,13 @@ impl Rng {
 }
 
 fn params() -> Params {
-    let scene = common::scene(
-        r#"
-        [domain]
-        min = [0.0, 0.0, 0.0]
-        max = [0.2, 0.15, 0.1]
-        [[fluid]]
-        min = [0.0, 0.0, 0.0]
-        max = [0.05, 0.05, 0.05]
-        [physics]
-        particle_radius = 0.005
-        "#,
-    );
+    let scene = common::scene(&common::tank(
+        "grid",
+        [0.2, 0.15, 0.1],
+        [0.0, 0.0, 0.0],
+        [0.05, 0.05, 0.05],
+        "",
+    ));
     Params::new(&scene, 0, 0)
 }
 

@@ -4,40 +4,9 @@
 
 mod common;
 
-use common::scene;
+use common::{scene, solver};
 use glam::Vec3;
-use wgsph::cpu::CpuIisph;
-use wgsph::gpu::GpuIisph;
-use wgsph::sampling::sample;
-use wgsph::{Params, Snapshot, Solver};
-
-fn solver(sc: &wgsph::Scene, gpu: bool) -> Option<(Box<dyn Solver>, Params)> {
-    let sampled = sample(sc);
-    let params = Params::new(
-        sc,
-        sampled.fluid_positions.len(),
-        sampled.boundary_positions.len(),
-    );
-    if gpu {
-        let ctx = common::gpu()?;
-        Some((
-            Box::new(
-                GpuIisph::new(ctx, params, wgsph::step_rules::StepRules::of(&sc), &sampled)
-                    .unwrap(),
-            ),
-            params,
-        ))
-    } else {
-        Some((
-            Box::new(CpuIisph::new(
-                params,
-                wgsph::step_rules::StepRules::of(&sc),
-                &sampled,
-            )),
-            params,
-        ))
-    }
-}
+use wgsph::{Params, Snapshot};
 
 fn energy(s: &Snapshot, p: &Params) -> f64 {
     let m = p.particle_mass as f64;
@@ -400,21 +369,13 @@ fn double_dam_break_keeps_symmetry_and_loses_energy() {
 /// A one-particle-thick sheet in free fall: no compression, so p = 0 and the speed is g t.
 #[test]
 fn a_thin_sheet_falls_without_pressure() {
-    let sc = scene(
-        r#"
-name = "sheet"
-[domain]
-min = [0.0, 0.0, 0.0]
-max = [0.3, 1.0, 0.3]
-[[fluid]]
-min = [0.05, 0.9, 0.05]
-max = [0.25, 0.91, 0.25]
-[physics]
-particle_radius = 0.005
-[time]
-end = 0.2
-"#,
-    );
+    let sc = scene(&common::tank(
+        "sheet",
+        [0.3, 1.0, 0.3],
+        [0.05, 0.9, 0.05],
+        [0.25, 0.91, 0.25],
+        "[time]\nend = 0.2",
+    ));
     let (mut s, _) = solver(&sc, false).unwrap();
     let mut pmax = 0.0f32;
     while s.time() < sc.time.end - 1e-9 {
@@ -438,24 +399,13 @@ end = 0.2
 /// A block resting in a corner: corner particles keep ρ within 1 % of ρ0; none leaks.
 #[test]
 fn corner_particles_keep_their_density() {
-    let sc = scene(
-        r#"
-name = "corner"
-[domain]
-min = [0.0, 0.0, 0.0]
-max = [0.2, 0.2, 0.2]
-[[fluid]]
-min = [0.0, 0.0, 0.0]
-max = [0.06, 0.06, 0.06]
-[physics]
-particle_radius = 0.005
-viscosity = 0.01
-[solver]
-max_density_error = 1e-4
-[time]
-end = 0.3
-"#,
-    );
+    let sc = scene(&common::tank(
+        "corner",
+        [0.2, 0.2, 0.2],
+        [0.0, 0.0, 0.0],
+        [0.06, 0.06, 0.06],
+        "viscosity = 0.01\n[solver]\nmax_density_error = 1e-4\n[time]\nend = 0.3",
+    ));
     let (mut s, params) = solver(&sc, false).unwrap();
     let mut escaped = 0;
     while s.time() < sc.time.end - 1e-9 {
@@ -503,25 +453,13 @@ struct StillWater {
 fn still_water(gpu: bool) -> Option<StillWater> {
     {
         let steps = if gpu { 1_000 } else { 10_000 };
-        let sc = scene(
-            r#"
-name = "pool"
-[domain]
-min = [0.0, 0.0, 0.0]
-max = [0.06, 0.1, 0.06]
-[[fluid]]
-min = [0.0, 0.0, 0.0]
-max = [0.06, 0.04, 0.06]
-[physics]
-particle_radius = 0.005
-viscosity = 0.01
-[solver]
-max_density_error = 1e-4
-[time]
-end = 100.0
-dt = 0.001
-"#,
-        );
+        let sc = scene(&common::tank(
+            "pool",
+            [0.06, 0.1, 0.06],
+            [0.0, 0.0, 0.0],
+            [0.06, 0.04, 0.06],
+            "viscosity = 0.01\n[solver]\nmax_density_error = 1e-4\n[time]\nend = 100.0\ndt = 0.001",
+        ));
         let (mut s, params) = solver(&sc, gpu)?;
         let start = s.snapshot().unwrap();
         let e0 = energy(&start, &params);

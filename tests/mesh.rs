@@ -166,37 +166,18 @@ fn bad_mesh_input_is_a_clear_error() {
     let e = mesh_fails(&["mesh", dir.join("nothing").to_str().unwrap()]);
     assert!(e.contains("summary.json") && e.contains("wgsph run"), "{e}");
 
-    let scene = common::write_scene(
-        &dir,
-        &common::TINY.replace(r#"formats = ["ply", "vtk", "png"]"#, r#"formats = ["vtk"]"#),
-    );
-    let run = dir.join("vtk-only");
-    run_ok(&[
-        "run",
-        scene.to_str().unwrap(),
-        "--out",
-        run.to_str().unwrap(),
-        "--backend",
-        "cpu",
-        "--quiet",
-    ]);
+    let vtk_only =
+        common::TINY.replace(r#"formats = ["ply", "vtk", "png"]"#, r#"formats = ["vtk"]"#);
+    let vtk_case = common::Case::new("mesh-bad-vtk", &vtk_only);
+    let (run, _) = vtk_case.run("vtk-only", &[]);
     let e = mesh_fails(&["mesh", run.to_str().unwrap()]);
     assert!(
         e.contains("no PLY frames") && e.contains("output.formats"),
         "{e}"
     );
 
-    let scene = common::write_scene(&dir, common::TINY);
-    let run = dir.join("tiny");
-    run_ok(&[
-        "run",
-        scene.to_str().unwrap(),
-        "--out",
-        run.to_str().unwrap(),
-        "--backend",
-        "cpu",
-        "--quiet",
-    ]);
+    let tiny = common::Case::new("mesh-bad-tiny", common::TINY);
+    let (run, _) = tiny.run("tiny", &[]);
     let e = mesh_fails(&["mesh", run.to_str().unwrap(), "--frames", "40..50"]);
     assert!(
         e.contains("no frames in 40..50") && e.contains("0..5"),

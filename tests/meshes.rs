@@ -6,9 +6,7 @@ mod common;
 
 use std::path::{Path, PathBuf};
 
-use common::{gpu, max_difference, temp_dir};
-use wgsph::cpu::CpuIisph;
-use wgsph::gpu::GpuIisph;
+use common::{max_difference, temp_dir};
 use wgsph::{Scene, Solver};
 
 fn assets() -> PathBuf {
@@ -85,28 +83,13 @@ fn a_mesh_box_flows_like_a_box_obstacle() {
     type BoxAndMesh = (&'static str, Box<dyn Solver>, Box<dyn Solver>);
     let mut solvers: Vec<BoxAndMesh> = vec![(
         "cpu",
-        Box::new(CpuIisph::new(
-            pb,
-            wgsph::step_rules::StepRules::of(&boxed),
-            &sb,
-        )),
-        Box::new(CpuIisph::new(
-            pm,
-            wgsph::step_rules::StepRules::of(&meshed),
-            &sm,
-        )),
+        Box::new(common::cpu_on(&boxed, &sb, pb)),
+        Box::new(common::cpu_on(&meshed, &sm, pm)),
     )];
-    if let Some(ctx) = gpu() {
-        let ctx2 = gpu().unwrap();
-        solvers.push((
-            "gpu",
-            Box::new(
-                GpuIisph::new(ctx, pb, wgsph::step_rules::StepRules::of(&boxed), &sb).unwrap(),
-            ),
-            Box::new(
-                GpuIisph::new(ctx2, pm, wgsph::step_rules::StepRules::of(&meshed), &sm).unwrap(),
-            ),
-        ));
+    let options = wgsph::gpu::shaders::KernelOptions::default();
+    if let Some(by_box) = common::gpu_on(&boxed, &sb, pb, options) {
+        let by_mesh = common::gpu_on(&meshed, &sm, pm, options).unwrap();
+        solvers.push(("gpu", Box::new(by_box), Box::new(by_mesh)));
     }
     for (label, mut by_box, mut by_mesh) in solvers {
         for k in 1..=6 {
@@ -150,10 +133,9 @@ fn nothing_passes_a_sphere_and_the_paths_agree() {
     let (sampled, params) = common::sampled_params(&sc);
     let field = &sampled.sdfs[0];
     let d = params.spacing();
-    let mut cpu = CpuIisph::new(params, wgsph::step_rules::StepRules::of(&sc), &sampled);
-    let mut gpu_solver = gpu().map(|ctx| {
-        GpuIisph::new(ctx, params, wgsph::step_rules::StepRules::of(&sc), &sampled).unwrap()
-    });
+    let mut cpu = common::cpu_on(&sc, &sampled, params);
+    let options = wgsph::gpu::shaders::KernelOptions::default();
+    let mut gpu_solver = common::gpu_on(&sc, &sampled, params, options);
     let (mut cc, mut cg, mut deepest, mut near) = (0u32, 0u32, 0.0f32, 0usize);
     let centre = glam::Vec3::new(0.4, 0.05, 0.05);
     for step in 0..150 {
@@ -363,10 +345,9 @@ dt = 0.002
     let field = &sampled.sdfs[0];
     let d = params.spacing();
     let centre = glam::Vec3::splat(0.15);
-    let mut cpu = CpuIisph::new(params, wgsph::step_rules::StepRules::of(&sc), &sampled);
-    let mut gpu_solver = gpu().map(|ctx| {
-        GpuIisph::new(ctx, params, wgsph::step_rules::StepRules::of(&sc), &sampled).unwrap()
-    });
+    let mut cpu = common::cpu_on(&sc, &sampled, params);
+    let options = wgsph::gpu::shaders::KernelOptions::default();
+    let mut gpu_solver = common::gpu_on(&sc, &sampled, params, options);
     let mut far = 0.0f32;
     for step in 0..120 {
         cpu.step(1.0).unwrap();

@@ -7,20 +7,20 @@ use wgsph::sampling::sample;
 use wgsph::scene::WALL_LAYERS;
 use wgsph::{Scene, Solver};
 
-const BOX: &str = r#"
-    [domain]
-    min = [0.0, 0.0, 0.0]
-    max = [0.08, 0.06, 0.05]
-    [[fluid]]
-    min = [0.0, 0.0, 0.0]
-    max = [0.08, 0.06, 0.05]
-    [physics]
-    particle_radius = 0.005
-"#;
+/// A box filled with fluid: 480 particles.
+fn full_box() -> String {
+    common::tank(
+        "sampling",
+        [0.08, 0.06, 0.05],
+        [0.0, 0.0, 0.0],
+        [0.08, 0.06, 0.05],
+        "",
+    )
+}
 
 #[test]
 fn a_full_box_starts_at_rest_density_everywhere() {
-    let scene = common::scene(BOX);
+    let scene = common::scene(&full_box());
     let (solver, params) = common::cpu_solver(&scene);
     let snap = solver.snapshot().unwrap();
     assert_eq!(snap.densities.len(), 8 * 6 * 5);
@@ -43,7 +43,8 @@ fn a_full_box_starts_at_rest_density_everywhere() {
 #[test]
 fn an_aligned_obstacle_keeps_the_density_exact_and_removes_fluid_inside() {
     let scene = common::scene(&format!(
-        "{BOX}\n[[obstacle]]\nmin = [0.03, 0.0, 0.0]\nmax = [0.05, 0.02, 0.05]\n"
+        "{}\n[[obstacle]]\nmin = [0.03, 0.0, 0.0]\nmax = [0.05, 0.02, 0.05]\n",
+        full_box()
     ));
     let sampled = sample(&scene);
     // The obstacle covers 2 × 2 × 5 lattice sites.
@@ -60,7 +61,7 @@ fn an_aligned_obstacle_keeps_the_density_exact_and_removes_fluid_inside() {
 
 #[test]
 fn boundary_samples_are_unique_and_never_on_or_inside_the_walls() {
-    let scene = common::scene(BOX);
+    let scene = common::scene(&full_box());
     let sampled = sample(&scene);
     let d = scene.spacing() as f32;
     let mut seen = HashSet::new();
@@ -89,7 +90,10 @@ fn boundary_samples_are_unique_and_never_on_or_inside_the_walls() {
 
 #[test]
 fn fluid_fully_inside_an_obstacle_is_an_error() {
-    let text = format!("{BOX}\n[[obstacle]]\nmin = [0.0, 0.0, 0.0]\nmax = [0.08, 0.06, 0.05]\n");
+    let text = format!(
+        "{}\n[[obstacle]]\nmin = [0.0, 0.0, 0.0]\nmax = [0.08, 0.06, 0.05]\n",
+        full_box()
+    );
     let scene = common::scene(&text);
     let err = match wgsph::Simulation::new(scene, wgsph::Backend::Cpu) {
         Err(e) => e.to_string(),
@@ -102,19 +106,13 @@ fn fluid_fully_inside_an_obstacle_is_an_error() {
 /// fluid that falls (the drop's cube) or has a free side (a dam-break column).
 #[test]
 fn resting_pressure_is_hydrostatic_only_for_fluid_walled_in_at_rest() {
-    let tank = common::scene(
-        r#"
-name = "tank"
-[domain]
-min = [0.0, 0.0, 0.0]
-max = [0.05, 0.2, 0.03]
-[[fluid]]
-min = [0.0, 0.0, 0.0]
-max = [0.05, 0.1, 0.03]
-[physics]
-particle_radius = 0.005
-"#,
-    );
+    let tank = common::scene(&common::tank(
+        "tank",
+        [0.05, 0.2, 0.03],
+        [0.0, 0.0, 0.0],
+        [0.05, 0.1, 0.03],
+        "",
+    ));
     let s = sample(&tank);
     let rho_g = 1000.0 * 9.81;
     for (x, &p) in s.fluid_positions.iter().zip(&s.fluid_pressures) {

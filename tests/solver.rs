@@ -6,21 +6,19 @@ use wgsph::Solver;
 
 /// A small tank with no gravity (so the wall pressure extrapolation has no hydrostatic
 /// offset and the operator is linear), fluid touching floor, walls and corners.
-const TANK_NO_GRAVITY: &str = r#"
-    [domain]
-    min = [0.0, 0.0, 0.0]
-    max = [0.08, 0.1, 0.06]
-    [[fluid]]
-    min = [0.0, 0.0, 0.0]
-    max = [0.08, 0.06, 0.06]
-    [physics]
-    particle_radius = 0.005
-    gravity = [0.0, 0.0, 0.0]
-"#;
+fn tank_no_gravity() -> String {
+    common::tank(
+        "solver",
+        [0.08, 0.1, 0.06],
+        [0.0, 0.0, 0.0],
+        [0.08, 0.06, 0.06],
+        "gravity = [0.0, 0.0, 0.0]",
+    )
+}
 
 #[test]
 fn diagonal_equals_the_operator_column() {
-    let scene = common::scene(TANK_NO_GRAVITY);
+    let scene = common::scene(&tank_no_gravity());
     let (mut solver, _) = common::cpu_solver(&scene);
     let n = solver.fluid_count() as u32;
     // Ids run x fastest, then y, then z: id 0 is the corner, others sit at faces and inside.
@@ -49,20 +47,13 @@ fn diagonal_equals_the_operator_column() {
 
 #[test]
 fn a_free_falling_block_has_no_pressure() {
-    let scene = common::scene(
-        r#"
-        [domain]
-        min = [0.0, 0.0, 0.0]
-        max = [0.3, 0.3, 0.3]
-        [[fluid]]
-        min = [0.1, 0.15, 0.1]
-        max = [0.2, 0.25, 0.2]
-        [physics]
-        particle_radius = 0.005
-        [time]
-        dt = 0.002
-        "#,
-    );
+    let scene = common::scene(&common::tank(
+        "solver",
+        [0.3, 0.3, 0.3],
+        [0.1, 0.15, 0.1],
+        [0.2, 0.25, 0.2],
+        "[time]\ndt = 0.002",
+    ));
     let (mut solver, params) = common::cpu_solver(&scene);
     let g = params.gravity();
     let mut t = 0.0f32;
@@ -94,20 +85,13 @@ fn a_free_falling_block_has_no_pressure() {
 
 #[test]
 fn an_isolated_particle_gets_zero_pressure_and_falls_freely() {
-    let scene = common::scene(
-        r#"
-        [domain]
-        min = [0.0, 0.0, 0.0]
-        max = [0.2, 0.2, 0.2]
-        [[fluid]]
-        min = [0.1, 0.1, 0.1]
-        max = [0.11, 0.11, 0.11]
-        [physics]
-        particle_radius = 0.005
-        [time]
-        dt = 0.002
-        "#,
-    );
+    let scene = common::scene(&common::tank(
+        "solver",
+        [0.2, 0.2, 0.2],
+        [0.1, 0.1, 0.1],
+        [0.11, 0.11, 0.11],
+        "[time]\ndt = 0.002",
+    ));
     let (mut solver, params) = common::cpu_solver(&scene);
     assert_eq!(solver.fluid_count(), 1);
     for _ in 0..10 {
@@ -120,16 +104,13 @@ fn an_isolated_particle_gets_zero_pressure_and_falls_freely() {
 
 #[test]
 fn runs_are_deterministic() {
-    let text = r#"
-        [domain]
-        min = [0.0, 0.0, 0.0]
-        max = [0.2, 0.15, 0.03]
-        [[fluid]]
-        min = [0.0, 0.0, 0.0]
-        max = [0.06, 0.1, 0.03]
-        [physics]
-        particle_radius = 0.005
-    "#;
+    let text = &common::tank(
+        "solver",
+        [0.2, 0.15, 0.03],
+        [0.0, 0.0, 0.0],
+        [0.06, 0.1, 0.03],
+        "",
+    );
     let run = || {
         let (mut s, _) = common::cpu_solver(&common::scene(text));
         for _ in 0..40 {

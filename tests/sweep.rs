@@ -1,41 +1,31 @@
 //! `wgsph sweep --quick` writes the CSV, the Markdown table and the plot, and its numbers obey
 //! the physics: a tighter η or a faster speed of sound gives less compression.
 
-use std::process::Command;
+mod common;
 
-const TINY: &str = r#"
-name = "tiny-sweep"
-[domain]
-min = [0.0, 0.0, 0.0]
-max = [0.3, 0.12, 0.03]
-[[fluid]]
-min = [0.0, 0.0, 0.0]
-max = [0.08, 0.08, 0.03]
-[physics]
-particle_radius = 0.005
-[time]
-end = 0.08
-"#;
+/// The sweep's tank: 192 particles, 0.08 s.
+fn tiny() -> String {
+    common::tank(
+        "tiny-sweep",
+        [0.3, 0.12, 0.03],
+        [0.0, 0.0, 0.0],
+        [0.08, 0.08, 0.03],
+        "[time]\nend = 0.08",
+    )
+}
 
 #[test]
 fn quick_sweep_writes_its_report_and_errors_fall_with_eta_and_c() {
-    let dir = std::env::temp_dir().join(format!("wgsph-sweep-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    let scene = dir.join("scene.toml");
-    std::fs::write(&scene, TINY).unwrap();
-    let out = dir.join("out");
-    let o = Command::new(env!("CARGO_BIN_EXE_wgsph"))
-        .args([
-            "sweep",
-            scene.to_str().unwrap(),
-            "--quick",
-            "--out",
-            out.to_str().unwrap(),
-        ])
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let case = common::Case::new("sweep", &tiny());
+    let out = case.at("out");
+    let sweep = || {
+        let mut c = common::wgsph();
+        c.args(["sweep", case.scene.to_str().unwrap(), "--quick", "--out"])
+            .arg(&out);
+        common::outcome(c)
+    };
+    let (ok, stderr) = sweep();
+    assert!(ok, "{stderr}");
     let csv = std::fs::read_to_string(out.join("sweep.csv")).unwrap();
     let mut lines = csv.lines();
     let header: Vec<&str> = lines.next().unwrap().split(',').collect();
@@ -94,17 +84,6 @@ fn quick_sweep_writes_its_report_and_errors_fall_with_eta_and_c() {
     let (_, w, h) = wgsph::export::png::read(&out.join("speed_vs_error.png")).unwrap();
     assert_eq!((w, h), (1400, 650));
     // A second sweep into the same folder is refused without --overwrite.
-    let o = Command::new(env!("CARGO_BIN_EXE_wgsph"))
-        .args([
-            "sweep",
-            scene.to_str().unwrap(),
-            "--quick",
-            "--out",
-            out.to_str().unwrap(),
-        ])
-        .output()
-        .unwrap();
-    assert!(!o.status.success());
-    assert!(String::from_utf8_lossy(&o.stderr).contains("--overwrite"));
-    let _ = std::fs::remove_dir_all(&dir);
+    let (ok, stderr) = sweep();
+    assert!(!ok && stderr.contains("--overwrite"), "{stderr}");
 }
