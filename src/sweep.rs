@@ -12,6 +12,7 @@ use plotters::prelude::*;
 use serde::Serialize;
 
 use crate::error::{Error, Result};
+use crate::export::chart::{draw_legend, log_tick_label, log_ticks, split_legend, Mark};
 use crate::export::write_atomic;
 use crate::scene::{Method, Scene};
 use crate::simulation::{Backend, Simulation};
@@ -274,28 +275,39 @@ fn draw(
             r.density_error_mean.max(1e-6)
         }),
     ];
+    let legend = [
+        (
+            "Pareto front".to_string(),
+            Mark::Line(RGBColor(120, 120, 120), 2),
+        ),
+        ("IISPH (η, CFL λ)".to_string(), Mark::Dot(BLUE)),
+        ("WCSPH (c, CFL λ)".to_string(), Mark::Dot(RED)),
+    ];
     for (panel, (name, err)) in panels.iter().zip(measures) {
+        let (panel, strip) = split_legend(panel);
+        draw_legend(&strip, &legend)?;
         let (c0, c1) = rows.iter().fold((f64::MAX, 0.0f64), |(a, b), r| {
             (a.min(cost(r)), b.max(cost(r)))
         });
         let (e0, e1) = rows.iter().fold((f64::MAX, 0.0f64), |(a, b), r| {
             (a.min(err(r)), b.max(err(r)))
         });
-        let mut chart = ChartBuilder::on(panel)
+        let (x0, x1, y0, y1) = (c0 / 1.5, c1 * 1.5, e0 / 1.5, e1 * 1.5);
+        let mut chart = ChartBuilder::on(&panel)
             .caption(name, ("sans-serif", 16))
             .margin(12)
             .x_label_area_size(40)
             .y_label_area_size(60)
             .build_cartesian_2d(
-                (c0 / 1.5..c1 * 1.5).log_scale(),
-                (e0 / 1.5..e1 * 1.5).log_scale(),
+                (x0..x1).log_scale().with_key_points(log_ticks(x0, x1)),
+                (y0..y1).log_scale().with_key_points(log_ticks(y0, y1)),
             )?;
         chart
             .configure_mesh()
             .x_desc("wall seconds per simulated second (log)")
             .y_desc("fraction of ρ0 (log)")
             .y_label_formatter(&|v| format!("{v:.0e}"))
-            .x_label_formatter(&|v| format!("{v:.0}"))
+            .x_label_formatter(&|v| log_tick_label(*v))
             .draw()?;
         // The Pareto front of this panel's measure.
         let on_front = |i: usize| {
@@ -311,13 +323,10 @@ fn draw(
             .map(|i| (cost(&rows[i]), err(&rows[i])))
             .collect();
         front.sort_by(|a, b| a.0.total_cmp(&b.0));
-        chart
-            .draw_series(LineSeries::new(
-                front.clone(),
-                RGBColor(120, 120, 120).stroke_width(2),
-            ))?
-            .label("Pareto front")
-            .legend(|(x, y)| PathElement::new([(x, y), (x + 16, y)], RGBColor(120, 120, 120)));
+        chart.draw_series(LineSeries::new(
+            front.clone(),
+            RGBColor(120, 120, 120).stroke_width(2),
+        ))?;
         chart.draw_series(
             front
                 .iter()
@@ -329,14 +338,7 @@ fn draw(
                 .filter(|r| r.solver == solver)
                 .map(|r| (cost(r), err(r)))
                 .collect();
-            chart
-                .draw_series(pts.iter().map(|&p| Circle::new(p, 5, color.filled())))?
-                .label(if solver == "iisph" {
-                    "IISPH (η, CFL λ)"
-                } else {
-                    "WCSPH (c, CFL λ)"
-                })
-                .legend(move |(x, y)| Circle::new((x + 8, y), 5, color.filled()));
+            chart.draw_series(pts.iter().map(|&p| Circle::new(p, 5, color.filled())))?;
             for r in rows.iter().filter(|r| r.solver == solver) {
                 chart.draw_series(std::iter::once(Text::new(
                     format!("{} λ{}", r.setting, r.cfl),
@@ -345,11 +347,6 @@ fn draw(
                 )))?;
             }
         }
-        chart
-            .configure_series_labels()
-            .border_style(BLACK)
-            .background_style(WHITE)
-            .draw()?;
     }
     root.present()?;
     Ok(())

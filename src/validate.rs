@@ -220,6 +220,7 @@ pub fn write(dir: &Path, rows: &[Row], traces: &[Trace], note: &str) -> Result<(
 }
 
 fn plot(path: &Path, traces: &[Trace]) -> Result<()> {
+    use crate::export::chart::{draw_legend, split_legend, Mark};
     use plotters::prelude::*;
     let (w, h) = (1500u32, 900u32);
     crate::export::png::register_font();
@@ -228,7 +229,13 @@ fn plot(path: &Path, traces: &[Trace]) -> Result<()> {
         let root = BitMapBackend::with_buffer(rgb, (w, h)).into_drawing_area();
         root.fill(&WHITE)?;
         let panels = root.split_evenly((2, 3));
+        let legend = [
+            ("experiment".to_string(), Mark::Line(BLACK, 1)),
+            ("wgsph".to_string(), Mark::Line(BLUE, 1)),
+        ];
         for (panel, t) in panels.iter().zip(traces) {
+            let (panel, strip) = split_legend(panel);
+            draw_legend(&strip, &legend)?;
             let unit = if t.probe.starts_with('H') {
                 "h/H"
             } else {
@@ -242,29 +249,18 @@ fn plot(path: &Path, traces: &[Trace]) -> Result<()> {
                 .map(|p| p.1)
                 .fold(0.1f64, f64::max)
                 * 1.05;
-            let mut chart = ChartBuilder::on(panel)
+            let mut chart = ChartBuilder::on(&panel)
                 .caption(format!("{} ({unit})", t.probe), ("sans-serif", 18))
                 .margin(10)
                 .x_label_area_size(30)
                 .y_label_area_size(50)
                 .build_cartesian_2d(0.0..7.0, 0.0..hi)?;
             chart.configure_mesh().x_desc("T = t √(g/H)").draw()?;
-            chart
-                .draw_series(LineSeries::new(t.experiment.iter().copied(), BLACK))?
-                .label("experiment")
-                .legend(|(x, y)| PathElement::new([(x, y), (x + 20, y)], BLACK));
-            chart
-                .draw_series(LineSeries::new(
-                    t.simulation.iter().copied().filter(|p| p.0 <= 7.0),
-                    BLUE,
-                ))?
-                .label("wgsph")
-                .legend(|(x, y)| PathElement::new([(x, y), (x + 20, y)], BLUE));
-            chart
-                .configure_series_labels()
-                .background_style(WHITE.mix(0.8))
-                .border_style(BLACK)
-                .draw()?;
+            chart.draw_series(LineSeries::new(t.experiment.iter().copied(), BLACK))?;
+            chart.draw_series(LineSeries::new(
+                t.simulation.iter().copied().filter(|p| p.0 <= 7.0),
+                BLUE,
+            ))?;
         }
         root.present()?;
         Ok(())

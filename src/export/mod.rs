@@ -2,6 +2,7 @@
 //! `summary.json`, `probes.csv` and `probes.png`, and checkpoints.
 
 pub mod bgeo;
+pub mod chart;
 pub mod checkpoint;
 pub mod plots;
 pub mod ply;

@@ -6,6 +6,7 @@ use std::path::Path;
 
 use plotters::prelude::*;
 
+use super::chart::{draw_legend, log_ticks, split_legend, Mark};
 use super::stats::FrameRow;
 use crate::error::{Error, Result};
 
@@ -42,43 +43,40 @@ fn draw(rgb: &mut [u8], rows: &[FrameRow], eta: f64, title: &str) -> DrawResult 
             .map(|r| pos(r.density_error_max))
             .fold(eta.max(1e-6), f64::max)
             * 2.0;
-        let mut chart = ChartBuilder::on(&panels[0])
+        let (panel, strip) = split_legend(&panels[0]);
+        let grey = RGBColor(150, 150, 150);
+        let legend = [
+            ("target η".to_string(), Mark::Line(grey, 3)),
+            ("mean".to_string(), Mark::Line(BLUE, 1)),
+            ("largest particle".to_string(), Mark::Line(RED, 1)),
+        ];
+        draw_legend(&strip, &legend)?;
+        let mut chart = ChartBuilder::on(&panel)
             .caption("density error (fraction of ρ0)", ("sans-serif", 18))
             .margin(10)
             .x_label_area_size(30)
             .y_label_area_size(60)
-            .build_cartesian_2d(0.0..t_end, (1e-7..hi).log_scale())?;
+            .build_cartesian_2d(
+                0.0..t_end,
+                (1e-7..hi).log_scale().with_key_points(log_ticks(1e-7, hi)),
+            )?;
         chart
             .configure_mesh()
             .x_desc("t (s)")
             .y_label_formatter(&|v| format!("{v:.0e}"))
             .draw()?;
-        chart
-            .draw_series(LineSeries::new(
-                [(0.0, eta), (t_end, eta)],
-                RGBColor(150, 150, 150).stroke_width(3),
-            ))?
-            .label("target η")
-            .legend(|(x, y)| PathElement::new([(x, y), (x + 16, y)], RGBColor(150, 150, 150)));
-        chart
-            .draw_series(LineSeries::new(
-                steps.iter().map(|r| (r.time, pos(r.density_error_mean))),
-                &BLUE,
-            ))?
-            .label("mean")
-            .legend(|(x, y)| PathElement::new([(x, y), (x + 16, y)], BLUE));
-        chart
-            .draw_series(LineSeries::new(
-                steps.iter().map(|r| (r.time, pos(r.density_error_max))),
-                &RED,
-            ))?
-            .label("largest particle")
-            .legend(|(x, y)| PathElement::new([(x, y), (x + 16, y)], RED));
-        chart
-            .configure_series_labels()
-            .border_style(BLACK)
-            .background_style(WHITE)
-            .draw()?;
+        chart.draw_series(LineSeries::new(
+            [(0.0, eta), (t_end, eta)],
+            grey.stroke_width(3),
+        ))?;
+        chart.draw_series(LineSeries::new(
+            steps.iter().map(|r| (r.time, pos(r.density_error_mean))),
+            &BLUE,
+        ))?;
+        chart.draw_series(LineSeries::new(
+            steps.iter().map(|r| (r.time, pos(r.density_error_max))),
+            &RED,
+        ))?;
     }
     // Iterations.
     {
@@ -124,7 +122,18 @@ fn draw(rgb: &mut [u8], rows: &[FrameRow], eta: f64, title: &str) -> DrawResult 
         let all = ke.iter().chain(&pe).chain(&total).map(|p| p.1);
         let (lo, hi) = all.fold((0.0f64, 0.0f64), |(a, b), v| (a.min(v), b.max(v)));
         let pad = 0.05 * (hi - lo).max(1e-9);
-        let mut chart = ChartBuilder::on(&panels[3])
+        let (panel, strip) = split_legend(&panels[3]);
+        let series = [
+            (ke, RED, "kinetic"),
+            (pe, BLUE, "potential"),
+            (total, BLACK, "total"),
+        ];
+        let legend: Vec<(String, Mark)> = series
+            .iter()
+            .map(|(_, color, name)| (name.to_string(), Mark::Line(*color, 1)))
+            .collect();
+        draw_legend(&strip, &legend)?;
+        let mut chart = ChartBuilder::on(&panel)
             .caption(
                 "energy (J, potential and total relative to the start)",
                 ("sans-serif", 18),
@@ -134,21 +143,9 @@ fn draw(rgb: &mut [u8], rows: &[FrameRow], eta: f64, title: &str) -> DrawResult 
             .y_label_area_size(60)
             .build_cartesian_2d(0.0..t_end, (lo - pad)..(hi + pad))?;
         chart.configure_mesh().x_desc("t (s)").draw()?;
-        for (data, color, name) in [
-            (ke, RED, "kinetic"),
-            (pe, BLUE, "potential"),
-            (total, BLACK, "total"),
-        ] {
-            chart
-                .draw_series(LineSeries::new(data, &color))?
-                .label(name)
-                .legend(move |(x, y)| PathElement::new([(x, y), (x + 16, y)], color));
+        for (data, color, _) in series {
+            chart.draw_series(LineSeries::new(data, &color))?;
         }
-        chart
-            .configure_series_labels()
-            .border_style(BLACK)
-            .background_style(WHITE)
-            .draw()?;
     }
     root.present()?;
     Ok(())

@@ -4,6 +4,7 @@
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
+use super::chart::{draw_legend, split_legend, Mark};
 use crate::probes::ProbeSet;
 use crate::scene::ProbeKind;
 
@@ -98,6 +99,17 @@ pub fn plot(csv: &Path, png_path: &Path, set: &ProbeSet) -> crate::error::Result
             let cols: Vec<usize> = (0..columns.len())
                 .filter(|&c| columns[c].1 == *kind)
                 .collect();
+            let rgb = |k: usize| {
+                let (r, g, b) = Palette99::pick(k).rgb();
+                RGBColor(r, g, b)
+            };
+            let (panel, strip) = split_legend(panel);
+            let legend: Vec<(String, Mark)> = cols
+                .iter()
+                .enumerate()
+                .map(|(k, &c)| (columns[c].0.clone(), Mark::Line(rgb(k), 2)))
+                .collect();
+            draw_legend(&strip, &legend)?;
             let vals = rows
                 .iter()
                 .flat_map(|r| cols.iter().filter_map(|&c| r.get(c + 1)));
@@ -109,7 +121,7 @@ pub fn plot(csv: &Path, png_path: &Path, set: &ProbeSet) -> crate::error::Result
                 ProbeKind::Velocity => "velocity (m/s)",
                 ProbeKind::Force => "force (N)",
             };
-            let mut chart = ChartBuilder::on(panel)
+            let mut chart = ChartBuilder::on(&panel)
                 .caption(caption, ("sans-serif", 18))
                 .margin(10)
                 .x_label_area_size(30)
@@ -117,20 +129,11 @@ pub fn plot(csv: &Path, png_path: &Path, set: &ProbeSet) -> crate::error::Result
                 .build_cartesian_2d(0.0..t_end, (lo - pad)..(hi + pad))?;
             chart.configure_mesh().x_desc("t (s)").draw()?;
             for (k, &c) in cols.iter().enumerate() {
-                let color = Palette99::pick(k).to_rgba();
-                chart
-                    .draw_series(LineSeries::new(
-                        rows.iter().filter_map(|r| Some((r[0], *r.get(c + 1)?))),
-                        color,
-                    ))?
-                    .label(columns[c].0.clone())
-                    .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], color));
+                chart.draw_series(LineSeries::new(
+                    rows.iter().filter_map(|r| Some((r[0], *r.get(c + 1)?))),
+                    rgb(k).stroke_width(2),
+                ))?;
             }
-            chart
-                .configure_series_labels()
-                .background_style(WHITE.mix(0.8))
-                .border_style(BLACK)
-                .draw()?;
         }
         root.present()?;
         Ok(())
