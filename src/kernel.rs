@@ -210,13 +210,10 @@ pub fn gradient_moment(volume: f32, minus_grad_dot_x: f32) -> f32 {
 }
 
 /// The gradient scale for the next step, from the current one and the mean moment of the
-/// interior particles (`moment_sum` over `interior` of them). The lattice correction
-/// (`lattice_gradient_correction`) is exact only while the fluid sits on its lattice: a still
-/// column relaxes after a second or so into a less regular arrangement whose moment was
-/// measured at 0.977, and its pressure then had to stand 2.5–3 % above ρ0 g (H − y) to carry
-/// the weight. Dividing the scale by the mean moment keeps the operators exact on average for
-/// any arrangement; the scale stays one number, so ∇W stays antisymmetric and momentum is
-/// conserved. Both paths call this with their own sums.
+/// interior particles (`moment_sum` over `interior` of them): dividing by the mean moment keeps
+/// the operators exact on average for whatever arrangement the fluid is in, and the scale stays
+/// one number, so ∇W stays antisymmetric (`docs/method.md#kernel-gradient-correction`). Both
+/// paths call this with their own sums.
 pub fn next_gradient_scale(current: f32, moment_sum: f64, interior: u32, lattice: f32) -> f32 {
     if interior < MIN_INTERIOR || moment_sum.is_nan() || moment_sum <= 0.0 {
         return current;

@@ -156,12 +156,8 @@ impl Params {
 
     /// The gradient scale the next step takes, from the current one and the interior
     /// particles' moment sum (`kernel::next_gradient_scale`). Only the cubic spline adapts:
-    /// Wendland C2 keeps the lattice's correction. Measured on a block that collapsed and
-    /// settled in a narrow tank (3,000 particles, ν = 0.01, 1–4 s), the interior pressure
-    /// gradient came to 0.986–0.990 ρ0 g with Wendland's fixed scale and 0.961–0.965 ρ0 g with
-    /// it adapted (cubic: 0.980–0.984 adapted, 1.016–1.023 fixed), and the adapted scale (8 %
-    /// above the lattice's in the hard cases' small dam break) let an impact at CFL 0.1 lift the
-    /// mechanical energy above E0; the still columns are the same either way.
+    /// Wendland C2 keeps the lattice's correction, which held a settled pool's pressure
+    /// gradient closer to ρ0 g (`docs/method.md#kernel-gradient-correction`).
     pub fn next_gradient_scale(&self, current: f32, moment_sum: f64, interior: u32) -> f32 {
         if !self.adapts_gradient_scale() {
             return self.gradient_correction;

@@ -1,15 +1,8 @@
 //! From a scene to particles: fluid blocks on a lattice of spacing d = 2r, domain walls and
-//! obstacles as static boundary samples (Akinci et al. 2012) that continue the fluid lattice
-//! beyond each wall plane, and the particle mass that makes an interior lattice particle exactly
-//! as dense as the rest density.
-//!
-//! Boundary samples sit at −½d, −3⁄2d, −5⁄2d beyond a wall plane, never on it: a sample on the
-//! plane would sit d/2 from the first fluid row and start the fluid 50–80 % over-dense.
-//! Each sample gets the pseudo-mass Ψ_b = m, i.e. the wall is frozen fluid: the lattice
-//! continues through it, so a fluid particle at a face, an edge or a corner sees exactly the
-//! neighbourhood of an interior particle and starts at ρ0 (tested in `tests/sampling.rs`).
-//! Akinci's Ψ_b = ρ0 / Σ_b' W_bb' over-weights the inner layer of a multi-layer wall (its samples
-//! lack neighbours on the fluid side) and starts the fluid 2.6–4.7 % over-dense.
+//! obstacles as static boundary samples that continue the fluid lattice beyond each wall plane
+//! (at −½d, −3⁄2d, −5⁄2d, never on it), each with Ψ_b = m: the wall is frozen fluid, so a fluid
+//! particle at a face, an edge or a corner starts at ρ0 (`tests/sampling.rs`). Why:
+//! `docs/method.md#walls`.
 
 use glam::Vec3;
 

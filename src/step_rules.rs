@@ -17,7 +17,7 @@ pub const ISOLATED_DIAGONAL: f32 = 1e-4;
 pub const MAX_RETRIES: u32 = 10;
 
 /// The first solve tightens η by this factor and may take this many times the iteration cap
-/// (it has no earlier pressure to warm-start from: `docs/method.md#the-first-solve`).
+/// (it has no earlier pressure to warm-start from: `docs/method.md#still-water-at-the-default-settings`).
 pub const FIRST_SOLVE_TIGHTENING: f32 = 0.03;
 pub const FIRST_SOLVE_CAP_FACTOR: u32 = 10;
 
@@ -65,7 +65,7 @@ impl StepRules {
     /// with the fluid `depth` layers deep (`fluid_depth`). The first solve converges
     /// `FIRST_SOLVE_TIGHTENING` tighter, up to `FIRST_SOLVE_CAP_FACTOR` times the cap; the
     /// fewest iterations are one per `LAYERS_PER_ITERATION` layers, rounded, and at least
-    /// `min_iterations` (`docs/method.md#still-water`).
+    /// `min_iterations` (`docs/method.md#still-water-at-the-default-settings`).
     pub fn solve_bounds(&self, steps: u64, depth: f32) -> SolveBounds {
         let (eta, cap) = if steps == 0 {
             (

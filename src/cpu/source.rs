@@ -128,12 +128,8 @@ pub(super) fn wall_share(w: f32, weight: f32) -> f32 {
 }
 
 /// The density part of the source, ρ0 − ρ_i, with the deficiency of free-surface particles left
-/// out (ρ_i taken as at least ρ0): a splash approaching a wall or other fluid must still not
-/// compress it. With the full ρ0 − ρ_i, a particle at 0.6 ρ0 could close in by 40 % before any
-/// pressure appeared; the double dam break then put 2,105 particles through the walls in 3 s,
-/// with the clamp 130. (Correcting only small deficiencies, below 1 % as bulk expansion, let
-/// the surface of still water creep together instead: its mean density rose 1.7 % in 4,000
-/// steps.)
+/// out (ρ_i taken as at least ρ0), so that a splash approaching a wall or other fluid must
+/// still not compress it (`docs/method.md#free-surface-deficiency-is-left-out-of-the-source`).
 pub fn density_term(rho0: f32, rho: f32) -> f32 {
     (rho0 - rho).min(0.0)
 }

@@ -103,11 +103,8 @@ pub struct SolverSettings {
     /// Jacobi relaxation ω (default 0.5).
     pub omega: f64,
     /// Factor on the previous step's pressure used as the initial guess (default 1: the whole
-    /// pressure). Jacobi converges the smooth, hydrostatic part of the pressure slowest and the
-    /// stopping rule barely sees it, so the warm start must carry it: with Ihmsen et al.'s 0.5
-    /// a resting 30-layer column needed 60 iterations per step and still ended 47 % off
-    /// ρ0 g (H − y); with 1 (and the hydrostatic first guess and the pressure time-step limit
-    /// that keep it stable) it needs 2.
+    /// pressure, which carries the smooth hydrostatic part that Jacobi converges slowest;
+    /// `docs/method.md#still-water-at-the-default-settings`).
     pub warm_start: f64,
     /// "compression" (default) or "signed" (SPlisHSPlasH's), see `ErrorMeasure`.
     pub error_measure: ErrorMeasure,
@@ -150,11 +147,8 @@ pub struct TimeSettings {
     /// Largest time step (s, default 0.005).
     pub dt_max: f64,
     /// λ_p in Δt ≤ λ_p · 2r / √(2 p̄ / ρ0), p̄ the mean pressure of the last step (default
-    /// 0.4; IISPH only). √(p/ρ0) is the speed at which the pressure's stiffness acts on the
-    /// particle lattice: steps past about 0.6 spacings per such time let a deep column at rest
-    /// grow a lattice mode at its floor by 1.5–2× per step (measured: unstable at 4–5 ms in
-    /// 30 layers, 3 ms in 60, stable at 5 ms in 10). 2 p̄ is the deepest pressure of a column
-    /// at rest, and unlike the largest pressure it does not jump with a single splash.
+    /// 0.4; IISPH only): longer steps let a deep column's lattice go unstable at its floor
+    /// (`docs/method.md#still-water-at-the-default-settings`).
     pub pressure_cfl: f64,
     /// Fixed time step (s); when set, CFL is not used (default: unset).
     pub dt: Option<f64>,
