@@ -36,10 +36,8 @@ fn slope(curve: &[(f64, f64)], lo: f64, hi: f64) -> f64 {
 fn surge_front_follows_koshizuka_and_oka() {
     let l = 0.15f64;
     let scene = common::scene(&common::tank(
-        "dam_break",
         [0.6, 0.4, 0.03],
-        [0.0, 0.0, 0.0],
-        [0.15, 0.3, 0.03],
+        [[0.0, 0.0, 0.0], [0.15, 0.3, 0.03]],
         "",
     ));
     let (mut solver, params) = common::cpu_solver(&scene);

@@ -20,10 +20,8 @@ impl Rng {
 
 fn params() -> Params {
     let scene = common::scene(&common::tank(
-        "grid",
         [0.2, 0.15, 0.1],
-        [0.0, 0.0, 0.0],
-        [0.05, 0.05, 0.05],
+        [[0.0, 0.0, 0.0], [0.05, 0.05, 0.05]],
         "",
     ));
     Params::new(&scene, 0, 0)

@@ -256,3 +256,132 @@ fn the_hydrostatic_preset_comes_to_rest_with_hydrostatic_pressure() {
         pb / (rho0 * g * height)
     );
 }
+
+/// What a still-water run measured.
+struct StillWater {
+    steps: u32,
+    /// Surface height change (m).
+    drift: f32,
+    /// Largest rise of the mechanical energy above E0, and its change at the end, as a rise of
+    /// the centre of mass in spacings (ΔE / (M g d)).
+    rise_max: f64,
+    rise_end: f64,
+    /// Largest kinetic energy over E0.
+    kinetic_max: f64,
+    /// Worst mean density error after the first 100 steps.
+    worst_err: f64,
+    /// Mean density over ρ0 after the first 1,000 steps (settled), and the largest departure of
+    /// the mean density from it over the rest of the run (fractions of ρ0).
+    density_settled: f64,
+    density_creep: f64,
+    escaped: u32,
+}
+
+/// Still water for 10⁴ steps (10³ on the GPU, lavapipe is slow), energy every 100 steps.
+fn still_water(gpu: bool) -> Option<StillWater> {
+    {
+        let steps = if gpu { 1_000 } else { 10_000 };
+        let sc = common::scene(&common::tank(
+            [0.06, 0.1, 0.06],
+            [[0.0, 0.0, 0.0], [0.06, 0.04, 0.06]],
+            "viscosity = 0.01\n[solver]\nmax_density_error = 1e-4\n[time]\nend = 100.0\ndt = 0.001",
+        ));
+        let (mut s, params) = common::solver(&sc, gpu)?;
+        let start = s.snapshot().unwrap();
+        let e0 = common::energy(&start, &params);
+        let mgd =
+            s.fluid_count() as f64 * params.particle_mass as f64 * 9.81 * params.spacing() as f64;
+        let surface = |snap: &Snapshot| snap.positions.iter().map(|x| x.y).fold(f32::MIN, f32::max);
+        let top0 = surface(&start);
+        let (mut worst_err, mut rise_max, mut kinetic_max) = (0.0f64, f64::MIN, 0.0f64);
+        let mean_density = |snap: &Snapshot| {
+            snap.densities.iter().map(|&r| r as f64).sum::<f64>()
+                / (snap.densities.len() as f64 * params.rest_density as f64)
+        };
+        let (mut density_settled, mut density_creep) = (0.0f64, 0.0f64);
+        let mut escaped = 0;
+        let mut end = start.clone();
+        for k in 0..steps {
+            let st = s.step(1.0).unwrap();
+            escaped += st.escaped;
+            if k >= 100 {
+                worst_err = worst_err.max(st.density_error_mean);
+            }
+            if k % 100 == 99 {
+                end = s.snapshot().unwrap();
+                rise_max = rise_max.max((common::energy(&end, &params) - e0) / mgd);
+                let m = params.particle_mass as f64;
+                let ke: f64 = end
+                    .velocities
+                    .iter()
+                    .map(|v| 0.5 * m * v.length_squared() as f64)
+                    .sum();
+                kinetic_max = kinetic_max.max(ke / e0);
+                let rho = mean_density(&end);
+                if k + 1 == steps.min(1_000) {
+                    density_settled = rho;
+                } else if k + 1 > 1_000 {
+                    density_creep = density_creep.max((rho - density_settled).abs());
+                }
+            }
+        }
+        let r = StillWater {
+            steps,
+            drift: surface(&end) - top0,
+            rise_max,
+            rise_end: (common::energy(&end, &params) - e0) / mgd,
+            kinetic_max,
+            worst_err,
+            density_settled,
+            density_creep,
+            escaped,
+        };
+        eprintln!(
+            "still water ({}), {steps} steps: surface drift {:+.2e} m (d = 0.01), centre of mass at most {:+.4} d above its start (energy), {:+.4} d at the end, kinetic energy ≤ {:.1e} E0, worst mean density error {:.2e}, mean density {:.5} ρ0 after 10³ steps and within {:.1e} of it after, {} put back",
+            if gpu { "gpu" } else { "cpu" },
+            r.drift,
+            r.rise_max,
+            r.rise_end,
+            r.kinetic_max,
+            r.worst_err,
+            r.density_settled,
+            r.density_creep,
+            r.escaped
+        );
+        Some(r)
+    }
+}
+
+/// Still water: no drift, no leaks, η held, no creep of the mean density. Measured (CPU, 10⁴
+/// steps): the cubic lattice relaxes once, its centre of mass rising 0.0011 d (11 µm) and
+/// staying there; the surface moves 0.024 d; the mean density stays within 1.3e-5 of its
+/// settled value; the kinetic energy stays below 3e-7 E0. The bounds: surface within 0.1 d,
+/// the one-time rise under 0.005 d, kinetic energy (the sign of any instability) below
+/// 1e-5 E0, the mean density within 1e-4 of where it settled.
+#[test]
+fn still_water_does_not_drift_leak_or_creep_for_ten_thousand_steps() {
+    for gpu in [false, true] {
+        let Some(r) = still_water(gpu) else {
+            continue;
+        };
+        assert!(r.drift.abs() < 0.1 * 0.01, "surface drifted {}", r.drift);
+        assert!(
+            r.worst_err <= 1e-4 + 1e-9,
+            "density error {} above η",
+            r.worst_err
+        );
+        assert_eq!(r.escaped, 0);
+        assert!(r.rise_max < 0.005, "centre of mass rose {} d", r.rise_max);
+        assert!(r.kinetic_max < 1e-5, "kinetic energy {} E0", r.kinetic_max);
+        if r.steps >= 10_000 {
+            // No creep: the mean density stays where it settled (measured within 1.3e-5 of
+            // it; the solve once accepted every compression of deficient surface particles,
+            // and the mean density rose 1.7 % in 4,000 steps).
+            assert!(
+                r.density_creep < 1e-4,
+                "the mean density crept by {} of ρ0 after settling",
+                r.density_creep
+            );
+        }
+    }
+}

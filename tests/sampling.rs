@@ -10,10 +10,8 @@ use wgsph::{Scene, Solver};
 /// A box filled with fluid: 480 particles.
 fn full_box() -> String {
     common::tank(
-        "sampling",
         [0.08, 0.06, 0.05],
-        [0.0, 0.0, 0.0],
-        [0.08, 0.06, 0.05],
+        [[0.0, 0.0, 0.0], [0.08, 0.06, 0.05]],
         "",
     )
 }
@@ -107,10 +105,8 @@ fn fluid_fully_inside_an_obstacle_is_an_error() {
 #[test]
 fn resting_pressure_is_hydrostatic_only_for_fluid_walled_in_at_rest() {
     let tank = common::scene(&common::tank(
-        "tank",
         [0.05, 0.2, 0.03],
-        [0.0, 0.0, 0.0],
-        [0.05, 0.1, 0.03],
+        [[0.0, 0.0, 0.0], [0.05, 0.1, 0.03]],
         "",
     ));
     let s = sample(&tank);

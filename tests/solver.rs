@@ -8,10 +8,8 @@ use wgsph::Solver;
 /// offset and the operator is linear), fluid touching floor, walls and corners.
 fn tank_no_gravity() -> String {
     common::tank(
-        "solver",
         [0.08, 0.1, 0.06],
-        [0.0, 0.0, 0.0],
-        [0.08, 0.06, 0.06],
+        [[0.0, 0.0, 0.0], [0.08, 0.06, 0.06]],
         "gravity = [0.0, 0.0, 0.0]",
     )
 }
@@ -48,10 +46,8 @@ fn diagonal_equals_the_operator_column() {
 #[test]
 fn a_free_falling_block_has_no_pressure() {
     let scene = common::scene(&common::tank(
-        "solver",
         [0.3, 0.3, 0.3],
-        [0.1, 0.15, 0.1],
-        [0.2, 0.25, 0.2],
+        [[0.1, 0.15, 0.1], [0.2, 0.25, 0.2]],
         "[time]\ndt = 0.002",
     ));
     let (mut solver, params) = common::cpu_solver(&scene);
@@ -86,10 +82,8 @@ fn a_free_falling_block_has_no_pressure() {
 #[test]
 fn an_isolated_particle_gets_zero_pressure_and_falls_freely() {
     let scene = common::scene(&common::tank(
-        "solver",
         [0.2, 0.2, 0.2],
-        [0.1, 0.1, 0.1],
-        [0.11, 0.11, 0.11],
+        [[0.1, 0.1, 0.1], [0.11, 0.11, 0.11]],
         "[time]\ndt = 0.002",
     ));
     let (mut solver, params) = common::cpu_solver(&scene);
@@ -104,13 +98,7 @@ fn an_isolated_particle_gets_zero_pressure_and_falls_freely() {
 
 #[test]
 fn runs_are_deterministic() {
-    let text = &common::tank(
-        "solver",
-        [0.2, 0.15, 0.03],
-        [0.0, 0.0, 0.0],
-        [0.06, 0.1, 0.03],
-        "",
-    );
+    let text = &common::tank([0.2, 0.15, 0.03], [[0.0, 0.0, 0.0], [0.06, 0.1, 0.03]], "");
     let run = || {
         let (mut s, _) = common::cpu_solver(&common::scene(text));
         for _ in 0..40 {

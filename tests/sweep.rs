@@ -6,10 +6,8 @@ mod common;
 /// The sweep's tank: 192 particles, 0.08 s.
 fn tiny() -> String {
     common::tank(
-        "tiny-sweep",
         [0.3, 0.12, 0.03],
-        [0.0, 0.0, 0.0],
-        [0.08, 0.08, 0.03],
+        [[0.0, 0.0, 0.0], [0.08, 0.08, 0.03]],
         "[time]\nend = 0.08",
     )
 }

@@ -77,12 +77,13 @@ pub fn run_to(solver: &mut dyn Solver, end: f64) -> Vec<wgsph::StepStats> {
     stats
 }
 
-/// The text of a box tank at r = 5 mm: `domain` its upper corner (the lower is the origin),
-/// one fluid block from `lo` to `hi`, and `physics` the rest of the `[physics]` section and any
-/// sections after it (TOML).
-pub fn tank(name: &str, domain: [f64; 3], lo: [f64; 3], hi: [f64; 3], physics: &str) -> String {
+/// The text of a box tank at r = 5 mm named "tank": `domain` its upper corner (the lower is the
+/// origin), one fluid block from `fluid[0]` to `fluid[1]`, and `physics` the rest of the
+/// `[physics]` section and any sections after it (TOML).
+pub fn tank(domain: [f64; 3], fluid: [[f64; 3]; 2], physics: &str) -> String {
+    let [lo, hi] = fluid;
     format!(
-        "name = \"{name}\"\n[domain]\nmin = [0.0, 0.0, 0.0]\nmax = {domain:?}\n\
+        "name = \"tank\"\n[domain]\nmin = [0.0, 0.0, 0.0]\nmax = {domain:?}\n\
          [[fluid]]\nmin = {lo:?}\nmax = {hi:?}\n[physics]\nparticle_radius = 0.005\n{physics}\n"
     )
 }
@@ -337,4 +338,15 @@ particle_radius = 0.005
         glam::Vec3::new(0.25, 0.06, 0.0),
         glam::Vec3::new(0.32, 0.12, 0.04),
     )
+}
+
+/// Kinetic plus potential energy of a state (J), the potential from the origin.
+pub fn energy(s: &wgsph::Snapshot, p: &Params) -> f64 {
+    let m = p.particle_mass as f64;
+    let g = p.gravity();
+    s.positions
+        .iter()
+        .zip(&s.velocities)
+        .map(|(x, v)| 0.5 * m * v.length_squared() as f64 - m * g.dot(*x) as f64)
+        .sum()
 }
