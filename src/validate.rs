@@ -2,9 +2,9 @@
 //! (H = 0.3 m; `tests/data/lobovsky2014_H300_*.csv`, provenance in their headers), in
 //! T = t √(g/H): the water levels at H1–H4 (mean absolute difference over T ≤ 7, bound 0.05 H
 //! at H1–H3) and the pressure at the end wall's 3 and 15 mm sensors (the first impact, p first
-//! above 0.2 ρ0 g H, bound 5 % in T; the mean over T ∈ [peak + 0.5, peak + 2.5] after the
-//! experiment's peak, bound 20 %). Writes `validation.csv`, `validation.md` and
-//! `validation.png`.
+//! above 0.2 ρ0 g H, bound 5 % in T; over T ∈ [peak + 0.5, peak + 2.5] after the experiment's
+//! peak, the mean, bound 20 % at P1, and the noise, both from 5 ms samples). Writes
+//! `validation.csv`, `validation.md` and `validation.png`.
 
 use std::path::Path;
 
@@ -60,6 +60,64 @@ fn interp(curve: &[(f64, f64)], t: f64) -> f64 {
     let k = curve.partition_point(|p| p.0 < t).clamp(1, curve.len() - 1);
     let (a, b) = (curve[k - 1], curve[k]);
     a.1 + (b.1 - a.1) * (t - a.0) / (b.0 - a.0)
+}
+
+/// The interval between the samples a sensor's window mean and noise are taken from (s): what
+/// a logger sampling every 5 ms records.
+pub const SAMPLE_INTERVAL: f64 = 0.005;
+
+/// Samples either side of the centre in the moving mean that `window_noise` measures about:
+/// 21 samples of 5 ms.
+pub const NOISE_HALF_WIDTH: i64 = 10;
+
+/// `trace` (T, value) sampled every `SAMPLE_INTERVAL` in T (the first point at or after each
+/// sample time, as `output.probe_dt` records), over sample indices `k0..=k1`.
+fn sampled(trace: &[(f64, f64)], k0: i64, k1: i64) -> Vec<(f64, f64)> {
+    let dt = SAMPLE_INTERVAL * (G / H).sqrt();
+    (k0..=k1)
+        .filter_map(|k| {
+            let t = k as f64 * dt;
+            let at = trace.partition_point(|p| p.0 < t - 1e-12);
+            trace.get(at).map(|p| (t, p.1))
+        })
+        .collect()
+}
+
+/// The sample indices of the window (T0, T1).
+fn window_samples(window: (f64, f64)) -> (i64, i64) {
+    let dt = SAMPLE_INTERVAL * (G / H).sqrt();
+    (
+        (window.0 / dt).ceil() as i64,
+        (window.1 / dt).floor() as i64,
+    )
+}
+
+/// The mean of `trace` over the window's 5 ms samples.
+pub fn window_mean(trace: &[(f64, f64)], window: (f64, f64)) -> f64 {
+    let (k0, k1) = window_samples(window);
+    let v = sampled(trace, k0, k1);
+    v.iter().map(|p| p.1).sum::<f64>() / v.len().max(1) as f64
+}
+
+/// The noise of `trace` over the window: the RMS of its 5 ms samples minus their centred moving
+/// mean over 21 samples (105 ms), which keeps the slow signal and takes out the step-to-step
+/// scatter.
+pub fn window_noise(trace: &[(f64, f64)], window: (f64, f64)) -> f64 {
+    let (k0, k1) = window_samples(window);
+    let half = NOISE_HALF_WIDTH;
+    let v = sampled(trace, k0 - half, k1 + half);
+    if v.len() < (2 * half + 1) as usize {
+        return f64::NAN;
+    }
+    let mut sum = 0.0;
+    let mut count = 0;
+    for c in half as usize..v.len() - half as usize {
+        let around = &v[c - half as usize..=c + half as usize];
+        let mean = around.iter().map(|p| p.1).sum::<f64>() / around.len() as f64;
+        sum += (v[c].1 - mean).powi(2);
+        count += 1;
+    }
+    (sum / count.max(1) as f64).sqrt()
 }
 
 /// Compares a `lobovsky` run's `probes.csv` text with the experiment.
@@ -144,26 +202,30 @@ pub fn compare(probes_csv: &str) -> Result<(Vec<Row>, Vec<Trace>)> {
             .copied()
             .fold((0.0, f64::MIN), |a, p| if p.1 > a.1 { p } else { a })
             .0;
-        let mean = |v: &[(f64, f64)]| {
-            let w: Vec<f64> = v
-                .iter()
-                .filter(|p| p.0 >= peak + 0.5 && p.0 <= peak + 2.5)
-                .map(|p| p.1)
-                .collect();
-            w.iter().sum::<f64>() / w.len().max(1) as f64
-        };
-        let (me, ms) = (mean(&e), mean(&s));
+        let window = (peak + 0.5, peak + 2.5);
+        let (me, ms) = (window_mean(&e, window), window_mean(&s, window));
         rows.push(Row {
             probe: probe.into(),
             metric: format!(
                 "mean p/(ρ0 g H) over T ∈ [{:.2}, {:.2}] (difference relative)",
-                peak + 0.5,
-                peak + 2.5
+                window.0, window.1
             ),
             simulation: ms,
             experiment: me,
             difference: ms / me - 1.0,
             bound: (probe == "P1").then_some(0.2),
+        });
+        let (ne, ns) = (window_noise(&e, window), window_noise(&s, window));
+        rows.push(Row {
+            probe: probe.into(),
+            metric: format!(
+                "noise of p/(ρ0 g H) over T ∈ [{:.2}, {:.2}] (RMS about a 105 ms mean; absolute)",
+                window.0, window.1
+            ),
+            simulation: ns,
+            experiment: ne,
+            difference: ns - ne,
+            bound: None,
         });
         traces.push(Trace {
             probe: probe.into(),
@@ -270,4 +332,43 @@ fn plot(path: &Path, traces: &[Trace]) -> Result<()> {
         message: format!("could not draw the validation: {e}"),
     })?;
     crate::export::png::write(path, &rgb, w, h)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{window_mean, window_noise, G, H, SAMPLE_INTERVAL};
+
+    /// A slow signal has no noise and keeps its mean; scatter of ±a from sample to sample is
+    /// noise of nearly a.
+    #[test]
+    fn noise_is_the_scatter_about_the_moving_mean() {
+        let dt = SAMPLE_INTERVAL * (G / H).sqrt();
+        // Every step 1 ms, as a run's probes.csv.
+        let steps: Vec<f64> = (0..8000).map(|k| k as f64 * dt / 5.0).collect();
+        let slow: Vec<(f64, f64)> = steps
+            .iter()
+            .map(|&t| (t, 1.0 + 0.2 * (0.3 * t).sin()))
+            .collect();
+        let window = (3.0, 5.0);
+        assert!(
+            window_noise(&slow, window) < 2e-3,
+            "{}",
+            window_noise(&slow, window)
+        );
+        let m = window_mean(&slow, window);
+        assert!((m - 1.0 - 0.2 * (0.3f64 * 4.0).sin()).abs() < 0.01, "{m}");
+        let jitter: Vec<(f64, f64)> = steps
+            .iter()
+            .map(|&t| {
+                let k = (t / dt).round() as i64;
+                (t, 1.0 + if k % 2 == 0 { 0.5 } else { -0.5 })
+            })
+            .collect();
+        // The 21-sample mean of ±0.5 is ±0.5/21 about 1, so each sample stands 0.5 · 20/21 off it.
+        let n = window_noise(&jitter, window);
+        assert!(
+            (n - 0.5 * 20.0 / 21.0).abs() < 1e-9,
+            "alternating ±0.5 reads {n}"
+        );
+    }
 }

@@ -50,7 +50,7 @@ pub(crate) fn validate(args: ValidateArgs) -> wgsph::Result<()> {
         .out
         .unwrap_or_else(|| PathBuf::from("out").join("validate-lobovsky"));
     let root = RunFolder::create(&out, args.overwrite)?;
-    let folder = RunFolder::create(&root.root.join("run"), false)?;
+    let folder = RunFolder::create(&root.root.join("run"), args.overwrite)?;
     let r = scene.physics.particle_radius;
     let mut sim = Simulation::new(scene, backend_of(args.backend))?;
     eprintln!(
