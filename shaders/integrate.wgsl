@@ -108,3 +108,42 @@ fn confine(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: 
         atomicAdd(&info[INFO_ESCAPED], 1u);
     }
 }
+
+// Particle shifting of the accepted step (the twin of `CpuIisph::shift` and `shifted`): a
+// particle at least `shift_min_density` ρ0 dense moves by δ = −A d |v| Δt (G + B)/ρ0, at most
+// `SHIFT_CAP` spacings, unless that leaves the domain or enters an obstacle.
+@compute @workgroup_size(WG)
+fn shift_particles(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
+                   @builtin(local_invocation_id) lid: vec3<u32>) {
+    let i = invocation(wid, nwg, lid, WG);
+    if i >= params.fluid_count { return; }
+    let rho0 = params.rest_density;
+    // Fading in over the last 5 % below `shift_min_density` ρ0 (`SHIFT_FADE`).
+    let weight = min((rho[i] / rho0 - params.shift_min_density) / 0.05 + 1.0, 1.0);
+    if !(weight > 0.0) { return; }
+    let xn = x_new[i].xyz;
+    let d = 2.0 * params.particle_radius;
+    let grad = grad_sum[i].xyz;
+    var delta = (-weight * params.shifting * d * length(v_new[i].xyz) * step_u.dt / rho0) * grad;
+    // Near the free surface only along it (the normal part fades over the surface band).
+    let c = length(grad) * params.support_radius / rho0;
+    let normal_part = 1.0 - clamp((SHIFT_SURFACE_HI - c) / (SHIFT_SURFACE_HI - SHIFT_SURFACE_LO), 0.0, 1.0);
+    let g2 = dot(grad, grad);
+    if normal_part > 0.0 && g2 > 0.0 {
+        delta -= (normal_part * dot(delta, grad) / g2) * grad;
+    }
+    let cap = SHIFT_CAP * d;
+    let len = length(delta);
+    if len > cap { delta *= cap / len; }
+    let y = xn + delta;
+    let lo = params.domain_min.xyz;
+    let hi = params.domain_max.xyz;
+    if !(len > 0.0) || any(y < lo) || any(y > hi) { return; }
+    for (var k = 0u; k < obstacle_count(); k++) {
+        if inside_box(k, y) { return; }
+    }
+    for (var k = 0u; k < sdf_count(); k++) {
+        if sdf_sample(k, y).x < 0.0 { return; }
+    }
+    x_new[i] = vec4<f32>(y, 0.0);
+}

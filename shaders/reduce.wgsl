@@ -29,7 +29,7 @@ fn reduce_state(@builtin(local_invocation_id) lid: vec3<u32>) {
         atomicStore(&info[INFO_COMPRESSION_MAX], bitcast<u32>(total.y));
         atomicStore(&info[INFO_MOMENT_SUM], bitcast<u32>(total.z));
         if params.method == 0u {
-            atomicStore(&info[INFO_PRESSURE_MEAN], bitcast<u32>(total.w / n));
+            atomicStore(&info[INFO_PRESSURE_SUM], bitcast<u32>(total.w));
         }
     }
 }

@@ -1,13 +1,21 @@
 // What the pressure solve needs from v* (the twin of `cpu/source.rs`): the source s_i, G_i + B_i
 // and the exact diagonal a_ii.
 
-// ρ0 − ρ_i with the deficiency of free-surface particles left out (the twin of
-// `cpu::source::density_term`).
-fn density_term(rho0: f32, rho_i: f32) -> f32 {
-    return min(rho0 - rho_i, 0.0);
+// The density part of the source (the twin of `cpu::source::density_term`): a compression
+// removed at the step's compression rate, an expansion at its expansion rate times `expands`
+// (the interior factor away from walls, 0 next to one).
+fn density_term(rho0: f32, rho_i: f32, expands: f32) -> f32 {
+    let error = rho0 - rho_i;
+    return step_u.compression_rate * min(error, 0.0) + expands * step_u.expansion_rate * max(error, 0.0);
 }
 
-// s_i = density_term(ρ0, ρ_i) − Δt Σ_j m (v*_i − v*_j)·∇W_ij − Δt Σ_b Ψ v*_i·∇W_ib, G_i + B_i, and
+// How far particle i's expansion is recompressed: its interior factor, 0 next to a wall.
+fn expansion_share(grad: vec3<f32>, walled: bool) -> f32 {
+    return select(interior_factor(params, grad), 0.0, walled);
+}
+
+
+// s_i = density_term(ρ0, ρ_i, interior) − Δt Σ_j m (v*_i − v*_j)·∇W_ij − Δt Σ_b Ψ v*_i·∇W_ib, G_i + B_i, and
 // the exact diagonal a_ii (see `CpuIisph::compute_diagonal` for the derivation):
 //   a_ii = Δt² [(G_i + B_i)·∂a_i/∂p_i − Σ_j m ∇W_ij·∂a_j/∂p_i],
 // over this step's lists and summed in the CPU's order: the wall samples' part of ∂a_j/∂p_i
@@ -80,12 +88,14 @@ fn source_at(i: u32, walks: bool) {
         }
         // The boundary part of G_i + B_i and of ∂a_i/∂p_i.
         var da_wall = vec3<f32>(0.0);
+        var walled = false;
         for (var row = 0u; row < block_rows(block); row++) {
             let span = wall_span(block, row);
             for (var k = span.x; k < span.y; k++) {
                 let d = xi - b_x[k].xyz;
                 let r2 = dot(d, d);
                 if r2 < h2 {
+                    walled = true;
                     let r = sqrt(r2);
                     let gw = d * kernel_grad_factor(kernel, r);
                     grad += psi * gw;
@@ -97,7 +107,7 @@ fn source_at(i: u32, walks: bool) {
                 }
             }
         }
-        let s = density_term(rho0, rho_i) - dt * flux;
+        let s = density_term(rho0, rho_i, expansion_share(grad, walled)) - dt * flux;
         grad_sum[i] = vec4<f32>(grad, 0.0);
 
         var sum = dot(grad, -grad * inv_rho2 - da_wall);
@@ -158,7 +168,7 @@ fn source_at(i: u32, walks: bool) {
         grad += psi * gw;
         flux += psi * dot(vi, gw);
     }
-    let s = density_term(rho0, rho_i) - dt * flux;
+    let s = density_term(rho0, rho_i, expansion_share(grad, wall_neighbours > 0u)) - dt * flux;
     grad_sum[i] = vec4<f32>(grad, 0.0);
 
     // ∂a_i/∂p_i, and in the same pass over i's samples the wall part of

@@ -20,6 +20,7 @@ pub mod kernel;
 pub mod mesh;
 pub mod params;
 pub mod probes;
+pub mod reduction;
 pub mod sampling;
 pub mod scene;
 pub mod simulation;

@@ -62,7 +62,35 @@ pub struct Params {
     pub boundary_psi: f32,
     /// 0 the cubic spline, 1 Wendland C2.
     pub kernel_shape: u32,
+    /// The particle-shifting coefficient A (`solver.shifting`; 0: no shifting, and always 0
+    /// for WCSPH).
+    pub shifting: f32,
+    /// Particles below this fraction of ρ0 (at the free surface) are not shifted.
+    pub shift_min_density: f32,
+    /// The interior band of c = |G_i + B_i| h / ρ0: below `interior_lo` a particle is interior
+    /// (its expansion is recompressed), above `interior_hi` it is at the free surface (it
+    /// may expand freely), linear between.
+    pub interior_lo: f32,
+    pub interior_hi: f32,
 }
+
+/// Particles denser than this fraction of ρ0 are shifted: the ones at a free surface, whose
+/// kernel is cut, are not.
+pub const SHIFT_MIN_DENSITY: f32 = 0.95;
+
+/// The largest shift of one step, in spacings.
+pub const SHIFT_CAP: f32 = 0.1;
+
+/// (lo, hi) of c = |G_i + B_i| h / ρ0 over which a shift loses its part normal to the free
+/// surface: shifting the surface band outward raised the energy of a dam break at CFL 1 above
+/// its start by a tenth of what it could release, and starting the fade at 0.1 (the interior
+/// band) took the regularity the wall's run-up needs (`docs/method.md#particle-shifting`).
+pub const SHIFT_SURFACE_BAND: [f32; 2] = [0.3, 0.6];
+
+/// (lo, hi) of the interior factor's band in c = |G_i + B_i| h / ρ0: on the lattice the
+/// surface layer reads 0.88–1.0 and every other layer less than 10⁻⁵; in a splash the interior
+/// reads 0.02–0.2 (`docs/method.md#volume-through-a-splash`).
+pub const INTERIOR_BAND: [f32; 2] = [0.1, 0.3];
 
 pub const METHOD_IISPH: u32 = 0;
 pub const METHOD_WCSPH: u32 = 1;
@@ -128,6 +156,14 @@ impl Params {
             sound_speed: s.sound_speed(scene) as f32,
             boundary_psi: lattice_mass(&kernel, d, rho0),
             kernel_shape: kernel.is_wendland() as u32,
+            shifting: if s.method == crate::scene::Method::Iisph {
+                s.shifting as f32
+            } else {
+                0.0
+            },
+            shift_min_density: SHIFT_MIN_DENSITY,
+            interior_lo: INTERIOR_BAND[0],
+            interior_hi: INTERIOR_BAND[1],
         }
         .with_kernel_constants()
     }
@@ -212,5 +248,14 @@ impl Params {
 
     pub fn gravity(&self) -> glam::Vec3 {
         self.gravity.truncate()
+    }
+
+    /// The interior factor of a particle whose G_i + B_i is `grad`: 1 inside the fluid, 0 at
+    /// its free surface, linear over `INTERIOR_BAND` (the twin of `interior_factor` in
+    /// `source.wgsl`).
+    #[inline]
+    pub fn interior_factor(&self, grad: glam::Vec3) -> f32 {
+        let c = grad.length() * self.support_radius / self.rest_density;
+        ((self.interior_hi - c) / (self.interior_hi - self.interior_lo)).clamp(0.0, 1.0)
     }
 }

@@ -33,6 +33,20 @@ pub struct StepRules {
     pub max_density_error: f32,
     pub min_iterations: u32,
     pub max_iterations: u32,
+    /// The time over which expanded interior fluid is recompressed (s; 0: never).
+    pub expansion_time: f32,
+}
+
+/// How much of each density error one step's source asks the pressure to remove
+/// (`StepRules::density_rates`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DensityRates {
+    /// Of a compression: Δt / Δt_CFL, at most 1, so that a step shorter than the flow's own
+    /// (a fixed Δt, a step that lands on a frame) removes it over the CFL step's time, not
+    /// within itself with a pressure ∝ 1/Δt².
+    pub compression: f32,
+    /// Of an interior expansion: Δt / `expansion_time`, at most 1 (0 without).
+    pub expansion: f32,
 }
 
 /// What one pressure solve may do (`StepRules::solve_bounds`).
@@ -53,6 +67,7 @@ impl StepRules {
             max_density_error: scene.solver.max_density_error as f32,
             min_iterations: scene.solver.min_iterations,
             max_iterations: scene.solver.max_iterations,
+            expansion_time: scene.solver.expansion_time as f32,
         }
     }
 
@@ -97,27 +112,9 @@ impl StepRules {
         pressure_mean: f32,
         dt_limit: f64,
     ) -> (f32, bool) {
-        let ts = &self.time;
-        let mut clamped = false;
-        let mut dt = if let Some(fixed) = ts.dt {
-            fixed as f32
-        } else {
-            let lambda_d = ts.cfl as f32 * params.spacing();
-            let mut dt = if params.is_wcsph() {
-                lambda_d / (params.sound_speed + vmax)
-            } else if vmax > 0.0 {
-                lambda_d / vmax
-            } else {
-                ts.dt_max as f32
-            };
-            let pressure_speed = (2.0 * pressure_mean / params.rest_density).sqrt();
-            if !params.is_wcsph() && pressure_speed > 0.0 {
-                dt = dt.min(ts.pressure_cfl as f32 * params.spacing() / pressure_speed);
-            }
-            if dt < ts.dt_min as f32 {
-                clamped = true;
-            }
-            dt.clamp(ts.dt_min as f32, ts.dt_max as f32)
+        let (mut dt, clamped) = match self.time.dt {
+            Some(fixed) => (fixed as f32, false),
+            None => self.cfl_step(params, vmax, pressure_mean),
         };
         let limit = dt_limit as f32;
         if limit <= dt {
@@ -126,6 +123,39 @@ impl StepRules {
             dt = 0.5 * limit;
         }
         (dt, clamped)
+    }
+
+    /// The step the CFL rules give (λ d / vmax and the pressure limit, clamped to
+    /// [dt_min, dt_max]) whatever a fixed Δt or the caller's bound make of it, and whether it
+    /// was clamped at dt_min.
+    pub fn cfl_step(&self, params: &Params, vmax: f32, pressure_mean: f32) -> (f32, bool) {
+        let ts = &self.time;
+        let lambda_d = ts.cfl as f32 * params.spacing();
+        let mut dt = if params.is_wcsph() {
+            lambda_d / (params.sound_speed + vmax)
+        } else if vmax > 0.0 {
+            lambda_d / vmax
+        } else {
+            ts.dt_max as f32
+        };
+        let pressure_speed = (2.0 * pressure_mean / params.rest_density).sqrt();
+        if !params.is_wcsph() && pressure_speed > 0.0 {
+            dt = dt.min(ts.pressure_cfl as f32 * params.spacing() / pressure_speed);
+        }
+        let clamped = dt < ts.dt_min as f32;
+        (dt.clamp(ts.dt_min as f32, ts.dt_max as f32), clamped)
+    }
+
+    /// The density rates of a step of `dt` whose CFL step is `cfl_dt` (`cfl_step`).
+    pub fn density_rates(&self, dt: f32, cfl_dt: f32) -> DensityRates {
+        DensityRates {
+            compression: if dt < cfl_dt { dt / cfl_dt } else { 1.0 },
+            expansion: if self.expansion_time > 0.0 {
+                (dt / self.expansion_time).min(1.0)
+            } else {
+                0.0
+            },
+        }
     }
 }
 

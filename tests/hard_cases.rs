@@ -6,6 +6,7 @@
 mod common;
 
 use common::{energy, scene, solver};
+use wgsph::Solver;
 use glam::Vec3;
 
 fn dam_break(cfl: f64, kernel: &str) -> wgsph::Scene {
@@ -48,76 +49,112 @@ struct LargeStep {
     overshoot: f64,
 }
 
+/// One run of `large_time_steps`, its initial positions jittered by `jitter` spacings.
+fn large_time_step_run(kernel: &str, cfl: f64, jitter: f32) -> LargeStep {
+    let sc = dam_break(cfl, kernel);
+    let (sampled, params) = common::disordered(&sc, jitter, 0.0);
+    let mut s = common::cpu_on(&sc, &sampled, params);
+    let d = params.spacing();
+    let (mut steps, mut it, mut capped) = (0u32, 0u64, 0u32);
+    let mut r = LargeStep {
+        cfl,
+        vmax_surge: 0.0,
+        vmax_jet: 0.0,
+        rise_step: 0.0,
+        rise_step_time: 0.0,
+        rise_total: 0.0,
+        escaped: 0,
+        contacts: 0,
+        overshoot: 0.0,
+    };
+    let e0 = energy(&s.snapshot().unwrap(), &params);
+    // The lowest energy the fluid can reach: at rest, spread over the floor.
+    let e_min = {
+        let n = s.fluid_count() as f64;
+        let depth = n * (d as f64).powi(3) / (0.6 * 0.04);
+        n * params.particle_mass as f64 * 9.81 * 0.5 * depth
+    };
+    let mut e_prev = e0;
+    let mut hit = false;
+    while s.time() < sc.time.end - 1e-9 {
+        let st = s.step(sc.time.end - s.time()).expect("no NaN");
+        steps += 1;
+        it += st.iterations as u64;
+        r.escaped += st.escaped;
+        r.contacts += st.wall_contacts;
+        r.overshoot = r.overshoot.max(st.wall_overshoot / d as f64);
+        capped += st.hit_iteration_cap as u32;
+        let snap = s.snapshot().unwrap();
+        hit |= snap.positions.iter().any(|x| x.x > 0.6 - d);
+        if hit {
+            r.vmax_jet = r.vmax_jet.max(st.max_speed as f32);
+        } else {
+            r.vmax_surge = r.vmax_surge.max(st.max_speed as f32);
+        }
+        let e = energy(&snap, &params);
+        if (e - e_prev) / (e0 - e_min) > r.rise_step {
+            r.rise_step = (e - e_prev) / (e0 - e_min);
+            r.rise_step_time = s.time();
+        }
+        r.rise_total = r.rise_total.max((e - e0) / (e0 - e_min));
+        e_prev = e;
+        // Never lost: every particle is still there, finite and inside the domain.
+        assert_eq!(snap.positions.len(), s.fluid_count());
+        assert!(snap.positions.iter().all(|x| x.is_finite()
+            && x.cmpge(Vec3::ZERO).all()
+            && x.cmple(Vec3::new(0.6, 0.3, 0.04)).all()));
+    }
+    eprintln!(
+        "{kernel}, CFL {cfl}, jitter {jitter:.0e} d: {steps} steps, {:.2} iterations/step, {capped} at the cap, max |v| {:.3} m/s on the floor, {:.3} m/s in the run-up jet, energy rise per step ≤ {:.1e} (at t = {:.3} s), overall ≤ {:.1e} of E0 − E_min; {} wall contacts (deepest overshoot stopped {:.3} d), {} put back",
+        it as f64 / steps as f64,
+        r.vmax_surge,
+        r.vmax_jet,
+        r.rise_step,
+        r.rise_step_time,
+        r.rise_total,
+        r.contacts,
+        r.overshoot,
+        r.escaped
+    );
+    r
+}
+
+/// The initial jitters (spacings) of the runs each CFL number is measured with: rounding-level
+/// differences, which are enough to move a single run's rarest events (the deepest overshoot,
+/// the largest one-step energy rise, the fastest particle) by up to 2× (measured: only changing
+/// the order of the mean pressure's sum moved the cubic spline's deepest overshoot at CFL 0.4
+/// from 0.008 to 0.015 d). Those are held as the median of the runs; what must hold in every
+/// run (nothing lost, energy never above E0, the surge within Ritter's bound) is held in each.
+const ENSEMBLE: [f32; 3] = [0.0, 1e-6, 2e-6];
+
+/// The median of three.
+fn median3(mut v: [f64; 3]) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[1]
+}
+
 /// Large time steps: CFL 0.1 → 1.0 on a small dam break that hits the far wall, with the
-/// kernel `kernel`. Symptoms: iterations, particles through walls, speeds, energy, NaN.
+/// kernel `kernel`. Symptoms: iterations, particles through walls, speeds, energy, NaN. Each
+/// CFL number's record holds the worst of the `ENSEMBLE` runs for the properties every run
+/// must keep and the median for the rare events.
 fn large_time_steps(kernel: &str) -> Vec<LargeStep> {
     let mut out = Vec::new();
     for cfl in [0.1, 0.4, 1.0] {
-        let sc = dam_break(cfl, kernel);
-        let (mut s, params) = solver(&sc, false).unwrap();
-        let d = params.spacing();
-        let (mut steps, mut it, mut capped) = (0u32, 0u64, 0u32);
-        let mut r = LargeStep {
+        let runs = ENSEMBLE.map(|j| large_time_step_run(kernel, cfl, j));
+        let median =
+            |f: &dyn Fn(&LargeStep) -> f64| median3([f(&runs[0]), f(&runs[1]), f(&runs[2])]);
+        let worst = |f: &dyn Fn(&LargeStep) -> f64| runs.iter().map(f).fold(f64::MIN, f64::max);
+        out.push(LargeStep {
             cfl,
-            vmax_surge: 0.0,
-            vmax_jet: 0.0,
-            rise_step: 0.0,
-            rise_step_time: 0.0,
-            rise_total: 0.0,
-            escaped: 0,
-            contacts: 0,
-            overshoot: 0.0,
-        };
-        let e0 = energy(&s.snapshot().unwrap(), &params);
-        // The lowest energy the fluid can reach: at rest, spread over the floor.
-        let e_min = {
-            let n = s.fluid_count() as f64;
-            let depth = n * (d as f64).powi(3) / (0.6 * 0.04);
-            n * params.particle_mass as f64 * 9.81 * 0.5 * depth
-        };
-        let mut e_prev = e0;
-        let mut hit = false;
-        while s.time() < sc.time.end - 1e-9 {
-            let st = s.step(sc.time.end - s.time()).expect("no NaN");
-            steps += 1;
-            it += st.iterations as u64;
-            r.escaped += st.escaped;
-            r.contacts += st.wall_contacts;
-            r.overshoot = r.overshoot.max(st.wall_overshoot / d as f64);
-            capped += st.hit_iteration_cap as u32;
-            let snap = s.snapshot().unwrap();
-            hit |= snap.positions.iter().any(|x| x.x > 0.6 - d);
-            if hit {
-                r.vmax_jet = r.vmax_jet.max(st.max_speed as f32);
-            } else {
-                r.vmax_surge = r.vmax_surge.max(st.max_speed as f32);
-            }
-            let e = energy(&snap, &params);
-            if (e - e_prev) / (e0 - e_min) > r.rise_step {
-                r.rise_step = (e - e_prev) / (e0 - e_min);
-                r.rise_step_time = s.time();
-            }
-            r.rise_total = r.rise_total.max((e - e0) / (e0 - e_min));
-            e_prev = e;
-            // Never lost: every particle is still there, finite and inside the domain.
-            assert_eq!(snap.positions.len(), s.fluid_count());
-            assert!(snap.positions.iter().all(|x| x.is_finite()
-                && x.cmpge(Vec3::ZERO).all()
-                && x.cmple(Vec3::new(0.6, 0.3, 0.04)).all()));
-        }
-        eprintln!(
-            "{kernel}, CFL {cfl}: {steps} steps, {:.2} iterations/step, {capped} at the cap, max |v| {:.3} m/s on the floor, {:.3} m/s in the run-up jet, energy rise per step ≤ {:.1e} (at t = {:.3} s), overall ≤ {:.1e} of E0 − E_min; {} wall contacts (deepest overshoot stopped {:.3} d), {} put back",
-            it as f64 / steps as f64,
-            r.vmax_surge,
-            r.vmax_jet,
-            r.rise_step,
-            r.rise_step_time,
-            r.rise_total,
-            r.contacts,
-            r.overshoot,
-            r.escaped
-        );
-        out.push(r);
+            vmax_surge: worst(&|r| r.vmax_surge as f64) as f32,
+            vmax_jet: median(&|r| r.vmax_jet as f64) as f32,
+            rise_step: median(&|r| r.rise_step),
+            rise_step_time: median(&|r| r.rise_step_time),
+            rise_total: worst(&|r| r.rise_total),
+            escaped: runs.iter().map(|r| r.escaped).sum(),
+            contacts: median(&|r| r.contacts as f64) as u32,
+            overshoot: median(&|r| r.overshoot),
+        });
     }
     out
 }

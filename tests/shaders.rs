@@ -194,6 +194,10 @@ fn wgsl_structs_match_their_rust_twins() {
             sound_speed: 41.0,
             boundary_psi: 42.0,
             kernel_shape: 43,
+            shifting: 44.0,
+            shift_min_density: 45.0,
+            interior_lo: 46.0,
+            interior_hi: 47.0,
         },
         [
             gravity,
@@ -221,6 +225,10 @@ fn wgsl_structs_match_their_rust_twins() {
             sound_speed,
             boundary_psi,
             kernel_shape,
+            shifting,
+            shift_min_density,
+            interior_lo,
+            interior_hi,
         ]
     );
     check_uniform!(
@@ -234,8 +242,20 @@ fn wgsl_structs_match_their_rust_twins() {
             inv_dt: 5.0,
             eta: 6.0,
             min_iterations: 7,
+            compression_rate: 8.0,
+            expansion_rate: 9.0,
         },
-        [dt, sub_dt, tiny, finish, inv_dt, eta, min_iterations]
+        [
+            dt,
+            sub_dt,
+            tiny,
+            finish,
+            inv_dt,
+            eta,
+            min_iterations,
+            compression_rate,
+            expansion_rate
+        ]
     );
     check_uniform!(
         &module,

@@ -27,6 +27,10 @@ struct Params {
     sound_speed: f32,
     boundary_psi: f32,        // Ψ_b of the wall samples (kg)
     kernel_shape: u32,        // 0 cubic spline, 1 Wendland C2 (the passes read KERNEL_SHAPE)
+    shifting: f32,            // particle shifting's coefficient A (0: none)
+    shift_min_density: f32,   // fraction of ρ0 below which a particle is not shifted
+    interior_lo: f32,         // the interior factor's band in c = |G + B| h / ρ0
+    interior_hi: f32,
 }
 
 // What changes from step to step (written by the host before a submission).
@@ -45,6 +49,10 @@ struct StepUniform {
     eta: f32,
     // The fewest iterations of this solve (more for deep fluid, `solve_bounds`).
     min_iterations: u32,
+    // The share of a compression and of an interior expansion this step's source removes
+    // (`StepRules::density_rates`).
+    compression_rate: f32,
+    expansion_rate: f32,
 }
 
 // One particle's row of the pressure equation A p = s: its source s_i and diagonal a_ii.
@@ -97,6 +105,13 @@ struct Kernel {
 // The kernel's shape as a pipeline constant (`Params::kernel_shape`, 0 cubic spline, 1 Wendland
 // C2), so each pass compiles only its own kernel's branch.
 override KERNEL_SHAPE: u32 = 1u;
+
+// 1 inside the fluid, 0 at its free surface, from c = |G_i + B_i| h / ρ0 (the twin of
+// `Params::interior_factor`).
+fn interior_factor(p: Params, grad: vec3<f32>) -> f32 {
+    let c = length(grad) * p.support_radius / p.rest_density;
+    return clamp((p.interior_hi - c) / (p.interior_hi - p.interior_lo), 0.0, 1.0);
+}
 
 fn kernel_of(p: Params) -> Kernel {
     return Kernel(p.support_radius, p.kernel_k, p.kernel_l, KERNEL_SHAPE == 1u);

@@ -5,6 +5,11 @@ fn obstacle_count() -> u32 {
     return arrayLength(&obstacles) / 2u;
 }
 
+// Whether x lies inside box k (not on its surface), as `CpuIisph::shift` asks.
+fn inside_box(k: u32, x: vec3<f32>) -> bool {
+    return all(x > obstacles[2u * k].xyz) && all(x < obstacles[2u * k + 1u].xyz);
+}
+
 // Where a step from x (outside box k or on its surface) to xn enters the box's interior: the
 // axis it crosses last (slab entry) in .x, or 3 when xn is not inside or x already was; the
 // face's coordinate in .y. The crossing fractions |face − x| / |xn − x| are compared

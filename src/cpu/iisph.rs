@@ -34,6 +34,9 @@ pub struct CpuIisph {
     /// The fluid's depth in layers at this step's start (IISPH, `fluid_depth`): the fewest
     /// iterations of its solve (`solve_bounds`).
     pub(super) depth: f32,
+    /// The CFL step of this step (`StepRules::cfl_step`; 0 before the first), against which
+    /// the density rates measure its Δt.
+    pub(super) cfl_dt: f32,
     /// The obstacles' boxes for the wall contact (`Sampled::obstacles`).
     pub(super) obstacles: Vec<(Vec3, Vec3)>,
     /// The mesh obstacles' distance fields for the wall contact (`Sampled::sdfs`).
@@ -125,6 +128,7 @@ impl CpuIisph {
             time: 0.0,
             steps: 0,
             depth: 0.0,
+            cfl_dt: 0.0,
             obstacles: sampled.obstacles.clone(),
             fields: sampled.sdfs.clone(),
             probe_points: sampled.probe_points.clone(),

@@ -59,6 +59,34 @@ impl CpuIisph {
         })
     }
 
+    /// Particle shifting (Fickian, Lind et al. 2012) after the step of `dt`: each particle at
+    /// least `shift_min_density` ρ0 dense moves down its concentration gradient by
+    /// δ = −A d |v| Δt ∇C_i, ∇C_i = (G_i + B_i)/ρ0 from this step's source stage, at most
+    /// `SHIFT_CAP` spacings; a shift that would leave the domain or enter an obstacle is not
+    /// made. Velocities are kept. `docs/method.md#particle-shifting`.
+    pub(super) fn shift(&mut self, dt: f32) {
+        let params = &self.params;
+        if params.shifting <= 0.0 {
+            return;
+        }
+        let (gs, rho, boxes, fields) = (&self.grad_sum, &self.rho, &self.obstacles, &self.fields);
+        self.x_new
+            .par_iter_mut()
+            .zip(self.v_new.par_iter())
+            .enumerate()
+            .for_each(|(i, (x, v))| {
+                if let Some(y) = shifted(params, *x, *v, gs[i], rho[i], dt) {
+                    let in_obstacle = boxes
+                        .iter()
+                        .any(|&(lo, hi)| y.cmpgt(lo).all() && y.cmplt(hi).all())
+                        || fields.iter().any(|f| f.sample(y).0 < 0.0);
+                    if !in_obstacle {
+                        *x = y;
+                    }
+                }
+            });
+    }
+
     /// Puts particles that left the domain back ½ spacing inside it, removing the velocity
     /// component that carried them out. Returns how many.
     pub(super) fn confine(&mut self) -> u32 {
@@ -85,6 +113,49 @@ impl CpuIisph {
             })
             .sum()
     }
+}
+
+/// How far below `shift_min_density` (a fraction of ρ0) the shift fades to nothing.
+const SHIFT_FADE: f32 = 0.05;
+
+/// The position particle shifting moves `x` to (`CpuIisph::shift`, the twin of `shifted` in
+/// `integrate.wgsl`), or None where it does not move it: below `shift_min_density` ρ0, no
+/// gradient, or out of the domain.
+#[inline]
+pub(super) fn shifted(
+    params: &crate::params::Params,
+    x: Vec3,
+    v: Vec3,
+    grad: Vec3,
+    rho: f32,
+    dt: f32,
+) -> Option<Vec3> {
+    // Fading in over the last 5 % below `shift_min_density` ρ0: a cut-off there made the shift
+    // of a particle near it, and so the flow, jump with the last bit of its density.
+    let weight =
+        ((rho / params.rest_density - params.shift_min_density) / SHIFT_FADE + 1.0).min(1.0);
+    if !(weight > 0.0) {
+        return None;
+    }
+    let d = params.spacing();
+    let mut delta = (-weight * params.shifting * d * v.length() * dt / params.rest_density) * grad;
+    // Near the free surface only along it: its normal part fades over `SHIFT_SURFACE_BAND`, so
+    // that the surface is not pushed outward (Lind et al. 2012).
+    let c = grad.length() * params.support_radius / params.rest_density;
+    let [lo, hi] = crate::params::SHIFT_SURFACE_BAND;
+    let normal_part = 1.0 - ((hi - c) / (hi - lo)).clamp(0.0, 1.0);
+    let g2 = grad.dot(grad);
+    if normal_part > 0.0 && g2 > 0.0 {
+        delta -= (normal_part * delta.dot(grad) / g2) * grad;
+    }
+    let cap = crate::params::SHIFT_CAP * d;
+    let len = delta.length();
+    if len > cap {
+        delta *= cap / len;
+    }
+    let y = x + delta;
+    let (lo, hi) = (params.domain_min.truncate(), params.domain_max.truncate());
+    (len > 0.0 && y.cmpge(lo).all() && y.cmple(hi).all()).then_some(y)
 }
 
 /// Where a step from `x` (outside the box [lo, hi] or on its surface) to `xn` enters the box's

@@ -46,19 +46,14 @@ pub(super) fn density_error(
 }
 
 impl CpuIisph {
-    /// The mean pressure p̄ (for the pressure time-step limit), summed in fixed chunks (in the
-    /// error sums' scratch, which no solve is using).
+    /// The mean pressure p̄ (for the pressure time-step limit), summed in the GPU's order
+    /// (`reduction::sum`), so that both paths take the same steps.
     pub(super) fn mean_pressure(&mut self) -> f32 {
         let n = self.p.len();
         if n == 0 {
             return 0.0;
         }
-        self.p
-            .par_chunks(ERROR_CHUNK)
-            .map(|c| (c.iter().map(|&p| p as f64).sum::<f64>(), 0.0f32))
-            .collect_into_vec(&mut self.partial);
-        let sum: f64 = self.partial.iter().map(|c| c.0).sum();
-        (sum / n as f64) as f32
+        crate::reduction::sum(&self.p) / n as f32
     }
 
     /// The fluid's height along gravity (`fluid_height`, from the same offsets the GPU

@@ -7,15 +7,18 @@ use glam::Vec3;
 use rayon::prelude::*;
 
 use super::iisph::CpuIisph;
+use crate::step_rules::DensityRates;
 
 impl CpuIisph {
-    /// The source term s_i = density_term(ρ0, ρ_i) − Δt Σ_j m (v*_i − v*_j)·∇W_ij
+    /// The source term s_i = density_term(…) − Δt Σ_j m (v*_i − v*_j)·∇W_ij
     /// − Δt Σ_b Ψ_b v*_i·∇W_ib, G_i + B_i and the diagonal a_ii for a step of `dt`.
     pub(super) fn source_and_diagonal(&mut self, dt: f32) {
         let n = self.x.len();
         let m = self.params.particle_mass;
         let rho0 = self.params.rest_density;
         let psi = self.psi;
+        let rates = self.rules.density_rates(dt, self.cfl_dt);
+        let params = &self.params;
         let (fluid_nbrs, wall_nbrs, vs, rho) =
             (&self.fluid_nbrs, &self.wall_nbrs, &self.v_star, &self.rho);
         self.s.resize(n, 0.0);
@@ -35,7 +38,14 @@ impl CpuIisph {
                     grad += psi * pair.grad;
                     flux += psi * vs[i].dot(pair.grad);
                 }
-                *s = density_term(rho0, rho[i]) - dt * flux;
+                // Expansion is recompressed inside the fluid, away from walls: at a wall it let
+                // thinned fluid onto the wall plane (`docs/method.md#volume-through-a-splash`).
+                let expands = if wall_nbrs.of(i).is_empty() {
+                    params.interior_factor(grad)
+                } else {
+                    0.0
+                };
+                *s = density_term(rho0, rho[i], rates, expands) - dt * flux;
                 *g = grad;
             });
         self.compute_diagonal(dt);
@@ -127,11 +137,14 @@ pub(super) fn wall_share(w: f32, weight: f32) -> f32 {
     }
 }
 
-/// The density part of the source, ρ0 − ρ_i, with the deficiency of free-surface particles left
-/// out (ρ_i taken as at least ρ0), so that a splash approaching a wall or other fluid must
-/// still not compress it (`docs/method.md#free-surface-deficiency-is-left-out-of-the-source`).
-pub fn density_term(rho0: f32, rho: f32) -> f32 {
-    (rho0 - rho).min(0.0)
+/// The density part of the source (the twin of `density_term` in `source.wgsl`): a
+/// compression ρ_i > ρ0 is removed at `rates.compression`; an expansion ρ_i < ρ0 at
+/// `rates.expansion` times `expands`: the interior factor away from walls, 0 at the free
+/// surface (where a cut kernel is no expansion, and a splash must still not be compressed
+/// into a wall) and next to a wall. `docs/method.md#the-density-term`.
+pub fn density_term(rho0: f32, rho: f32, rates: DensityRates, expands: f32) -> f32 {
+    let error = rho0 - rho;
+    rates.compression * error.min(0.0) + expands * rates.expansion * error.max(0.0)
 }
 
 /// The generation of the next a_ii computation, process-wide. (It was a per-solver count, so

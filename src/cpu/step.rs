@@ -53,6 +53,7 @@ impl CpuIisph {
             self.depth = fluid_depth(&self.params, p, self.fluid_height());
             p
         };
+        self.cfl_dt = self.rules.cfl_step(&self.params, vmax, pressure_mean).0;
         self.rules
             .choose_dt(&self.params, vmax, pressure_mean, dt_limit)
     }
@@ -127,6 +128,7 @@ impl Solver for CpuIisph {
             });
         }
         let escaped = self.confine();
+        self.timed(|t| &mut t.integrate, |s| s.shift(dt));
         self.commit();
         let max_speed = self
             .v

@@ -26,6 +26,10 @@ pub struct StepUniform {
     pub eta: f32,
     /// The fewest iterations of this solve (`StepRules::solve_bounds`: more for deep fluid).
     pub min_iterations: u32,
+    /// The share of a compression and of an interior expansion this step's source asks the
+    /// pressure to remove (`StepRules::density_rates`).
+    pub compression_rate: f32,
+    pub expansion_rate: f32,
 }
 
 /// One level of the multi-level scan (twin of `ScanLevel` in `common.wgsl`, laid out by

@@ -29,8 +29,9 @@ pub use super::data::{uniform_bytes, ScanLevel, StepUniform, LIST_FF, LIST_FW, L
 pub use super::info::INFO_SLOTS;
 use super::readback::{Info, Profiler};
 
-/// Must equal `RED_WG` in `common.wgsl` (`tests/shaders.rs` checks it).
-pub const RED_WG: u32 = 256;
+/// Values per workgroup of a reduction (`common.wgsl`'s `RED_WG`, held to it by
+/// `tests/shaders.rs`).
+pub use crate::reduction::RED_WG;
 /// Default workgroup size of the particle passes (`WG` in `common.wgsl`).
 pub const DEFAULT_WORKGROUP: u32 = 64;
 /// The most fluid particles whose indices fit a list entry of 16 bits (`HALVES`).
@@ -44,6 +45,8 @@ pub struct GpuIisph {
     pub(super) time: f64,
     pub(super) steps: u64,
     pub(super) dt_prev: f32,
+    /// The CFL step of this step (`StepRules::cfl_step`; 0 before the first).
+    pub(super) cfl_dt: f32,
     pub(super) diagonal_scale: f32,
     /// The kernel-gradient scale of the passes since the last commit (its `kernel_l` is in the
     /// params uniform), and the one the next commit takes, from that commit's moment.
@@ -176,6 +179,7 @@ impl GpuIisph {
             time: 0.0,
             steps: 0,
             dt_prev,
+            cfl_dt: 0.0,
             diagonal_scale,
             gradient_scale: params.gradient_correction,
             next_gradient_scale: params.gradient_correction,

@@ -49,8 +49,8 @@ info_slots! {
     INFO_CONTACTS,
     /// the deepest overshoot it prevented (m)
     INFO_OVERSHOOT,
-    /// mean p after the sort (the pressure time-step limit)
-    INFO_PRESSURE_MEAN,
+    /// Σ p after the sort, in `reduction::sum`'s order (the host divides: p̄ for the time step)
+    INFO_PRESSURE_SUM,
     /// Σ of the interior particles' gradient moments
     INFO_MOMENT_SUM,
     /// how many particles are interior

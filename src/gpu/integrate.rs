@@ -4,16 +4,17 @@ use super::iisph::GpuIisph;
 use super::shaders::family;
 
 family!(
-    /// Symplectic Euler stopped at the walls, with the host's checks; confinement (`integrate.wgsl`).
+    /// Symplectic Euler stopped at the walls, with the host's checks; confinement; particle
+    /// shifting (`integrate.wgsl`).
     INTEGRATE,
     IntegrateKernels,
     "integrate",
     files: ["helpers/solve_flags.wgsl", "helpers/obstacles.wgsl", "helpers/workgroup_fold.wgsl", "integrate.wgsl"],
     uniform: [params, step_u],
-    read: [x, p, id, rho, v_star, a_p, obstacles, sdf],
+    read: [x, p, id, rho, v_star, a_p, grad_sum, obstacles, sdf],
     write: [x_new, v_new, p_tmp, id_tmp, info],
     scan_levels: false,
-    entries: [integrate, confine],
+    entries: [integrate, confine, shift_particles],
 );
 
 impl GpuIisph {
@@ -28,5 +29,11 @@ impl GpuIisph {
     pub(super) fn encode_confine(&self, pass: &mut wgpu::ComputePass<'_>) {
         let (k, g) = (&self.kernels.integrate, &self.groups.integrate);
         self.particles(pass, g, &k.confine);
+    }
+
+    /// Particle shifting of the accepted step (`CpuIisph::shift`).
+    pub(super) fn encode_shift(&self, pass: &mut wgpu::ComputePass<'_>) {
+        let (k, g) = (&self.kernels.integrate, &self.groups.integrate);
+        self.particles(pass, g, &k.shift_particles);
     }
 }

@@ -469,7 +469,13 @@ impl Kernels {
 const COMMON: &str = include_str!("../../shaders/helpers/common.wgsl");
 
 /// The shared definitions alone (no bindings): `common.wgsl` and the constants generated from
-/// their Rust sources (the `info` slots), for every family and for validation.
+/// their Rust sources (the `info` slots, the shift's cap), for every family and for validation.
 pub fn common() -> String {
-    format!("{COMMON}\n{}", super::info::wgsl_constants())
+    let [lo, hi] = crate::params::SHIFT_SURFACE_BAND;
+    format!(
+        "{COMMON}\n{}// Particle shifting's cap (spacings) and surface band (generated, `params`).\n\
+         const SHIFT_CAP: f32 = {:?};\nconst SHIFT_SURFACE_LO: f32 = {lo:?};\nconst SHIFT_SURFACE_HI: f32 = {hi:?};\n",
+        super::info::wgsl_constants(),
+        crate::params::SHIFT_CAP
+    )
 }

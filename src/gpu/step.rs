@@ -60,9 +60,10 @@ impl GpuIisph {
     }
 
     /// Δt from the GPU's reduction of max|v + Δt_prev g| after the last sort.
-    pub(super) fn choose_dt(&self, dt_limit: f64) -> (f32, bool) {
+    pub(super) fn choose_dt(&mut self, dt_limit: f64) -> (f32, bool) {
         let vmax = self.info.f(INFO_CFL_SPEED);
-        let pressure_mean = self.info.f(INFO_PRESSURE_MEAN);
+        let pressure_mean = self.mean_pressure();
+        self.cfl_dt = self.rules.cfl_step(&self.params, vmax, pressure_mean).0;
         self.rules
             .choose_dt(&self.params, vmax, pressure_mean, dt_limit)
     }
@@ -75,7 +76,15 @@ impl GpuIisph {
             self.info.f(INFO_HEIGHT_TOP),
             self.info.f(INFO_HEIGHT_BOTTOM),
         );
-        fluid_depth(&self.params, self.info.f(INFO_PRESSURE_MEAN), height)
+        fluid_depth(&self.params, self.mean_pressure(), height)
+    }
+
+    /// p̄ from the last commit's sum, divided on the host as the CPU divides its own.
+    pub(super) fn mean_pressure(&self) -> f32 {
+        if self.n == 0 {
+            return 0.0;
+        }
+        self.info.f(INFO_PRESSURE_SUM) / self.n as f32
     }
 
     /// Explicit viscosity substeps for a step of `dt` (as on the CPU).
@@ -99,6 +108,7 @@ impl GpuIisph {
     pub(super) fn solve(&mut self, dt: f32, restore: bool) -> Result<(Info, u32)> {
         let substeps = self.substeps(dt);
         let bounds = self.rules.solve_bounds(self.steps, self.depth());
+        let rates = self.rules.density_rates(dt, self.cfl_dt);
         let mut uniform = StepUniform {
             dt,
             sub_dt: if substeps > 0 {
@@ -111,6 +121,8 @@ impl GpuIisph {
             inv_dt: 1.0 / dt,
             eta: bounds.eta,
             min_iterations: bounds.min,
+            compression_rate: rates.compression,
+            expansion_rate: rates.expansion,
         };
         let max_it = bounds.cap.max(1);
         let first = self.last_iterations.max(bounds.min).clamp(1, max_it);
@@ -231,6 +243,9 @@ impl GpuIisph {
         {
             let mut pass = self.begin_pass(&mut enc, "wgsph.integrate.confine", "confine");
             self.encode_confine(&mut pass);
+            if self.params.shifting > 0.0 {
+                self.encode_shift(&mut pass);
+            }
         }
         self.encode_prepare(&mut enc);
         let extra = if probes {

@@ -116,6 +116,15 @@ pub struct SolverSettings {
     pub speed_of_sound: Option<f64>,
     /// WCSPH: the stiffness (B for Tait, k for linear, in Pa) given directly instead of c.
     pub stiffness: Option<f64>,
+    /// IISPH: the particle-shifting coefficient A (default 0: off). After
+    /// each step a particle moves by −A d |v| Δt ∇C down its concentration gradient, capped at
+    /// 0.1 d, which keeps the arrangement regular and its pressure quiet
+    /// (`docs/method.md#particle-shifting`).
+    pub shifting: f64,
+    /// IISPH: the time (s) over which interior fluid that has expanded is recompressed to its
+    /// rest density (default 1; 0: never), so that water keeps its volume through a splash
+    /// (`docs/method.md#volume-through-a-splash`).
+    pub expansion_time: f64,
 }
 
 impl Default for SolverSettings {
@@ -131,6 +140,8 @@ impl Default for SolverSettings {
             equation: Equation::Tait,
             speed_of_sound: None,
             stiffness: None,
+            shifting: 0.0,
+            expansion_time: 1.0,
         }
     }
 }

@@ -227,6 +227,22 @@ impl Scene {
                 }
             }
         }
+        for (name, v, what) in [
+            (
+                "shifting",
+                s.shifting,
+                "a coefficient (6 by default, 0 for none)",
+            ),
+            (
+                "expansion_time",
+                s.expansion_time,
+                "a time in seconds (1 by default, 0 for never)",
+            ),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return fail(format!("solver.{name} = {v} must be {what}"));
+            }
+        }
         if !(s.max_density_error.is_finite()
             && s.max_density_error > 0.0
             && s.max_density_error < 1.0)
