@@ -15,13 +15,16 @@ const SMALL: &str = include_str!("scenes/parity-small.toml");
 /// long enough that the surge is still running after 200 steps of a fixed 2 ms (so both
 /// paths reach the same times).
 fn dam_break() -> wgsph::Scene {
-    scene(
-        &SMALL
-            .replace("min_iterations = 5\nmax_iterations = 5", "")
-            .replace("viscosity = 0.01", "")
-            .replace("max = [0.6, 0.3, 0.04]", "max = [1.2, 0.3, 0.04]")
-            .replace("end = 1.0", "end = 1.0\ndt = 0.002"),
-    )
+    scene(&dam_break_text())
+}
+
+/// The text of `dam_break`.
+fn dam_break_text() -> String {
+    SMALL
+        .replace("min_iterations = 5\nmax_iterations = 5", "")
+        .replace("viscosity = 0.01", "")
+        .replace("max = [0.6, 0.3, 0.04]", "max = [1.2, 0.3, 0.04]")
+        .replace("end = 1.0", "end = 1.0\ndt = 0.002")
 }
 
 /// Mean iterations, mean density error, and the surge front (largest x) after `steps`.
@@ -354,4 +357,32 @@ obstacle = "box"
         wet > 1000,
         "the probes must read fluid ({wet} wet point sums)"
     );
+}
+
+/// Particle shifting (`solver.shifting`) moves the same particles by the same amounts on both
+/// paths: after 60 steps of a dam break the two agree to 10⁻³ d, while the shift itself has
+/// moved the fluid by more than 0.01 d from a run without it.
+#[test]
+fn particle_shifting_matches_the_cpu() {
+    let shifted = scene(&dam_break_text().replace("[solver]", "[solver]\nshifting = 6.0"));
+    let plain = dam_break();
+    let (sampled, params) = disordered(&shifted, 0.05, 0.0);
+    let Some((mut cpu, mut gpu)) = both_on(&shifted, &sampled, params) else {
+        return;
+    };
+    let (plain_sampled, plain_params) = disordered(&plain, 0.05, 0.0);
+    assert_eq!(plain_sampled.fluid_positions, sampled.fluid_positions);
+    let mut reference = common::cpu_on(&plain, &plain_sampled, plain_params);
+    for _ in 0..60 {
+        let (a, b) = (cpu.step(1.0).unwrap(), gpu.step(1.0).unwrap());
+        assert_eq!(a.dt, b.dt);
+        reference.step(1.0).unwrap();
+    }
+    let (c, g) = (cpu.snapshot().unwrap(), gpu.snapshot().unwrap());
+    let d = params.spacing();
+    let apart = max_difference(&c.positions, &g.positions) / d;
+    let moved = max_difference(&c.positions, &reference.snapshot().unwrap().positions) / d;
+    eprintln!("after 60 steps: CPU and GPU {apart:.2e} d apart; shifting moved the fluid {moved:.3} d");
+    assert!(apart <= 1e-3, "CPU and GPU shifted {apart} d apart");
+    assert!(moved > 0.01, "shifting moved nothing: {moved} d");
 }

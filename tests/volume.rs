@@ -1,0 +1,86 @@
+//! Volume through a splash (docs/method.md, "Volume through a splash"): a block dropped into
+//! a pool, left to settle; the settled level against the one its particle count gives.
+//! `cargo test --release --test volume -- --nocapture` prints the figures.
+
+mod common;
+
+use common::{run_to, scene, solver};
+
+/// A 6 cm block dropped 4 cm onto a pool 6 cm deep (0.3 × 0.1 m, r = 5 mm, ν = 0.01, 2,016
+/// particles), settled for `end` s, with `[solver] expansion_time = tau`. Returns the
+/// settled pool's level over the one its particle count gives (N d³ / A), as a fraction, the
+/// level taken from positions alone: the mean over the pool's 1 cm columns of the top
+/// particle's height plus d/2, which on the lattice is the number of layers times d. And the
+/// settled speed (m/s). `None` on the GPU path without an adapter.
+fn settled_pool(tau: f64, end: f64, on_gpu: bool) -> Option<(f64, f32)> {
+    let sc = scene(&format!(
+        r#"
+name = "pool"
+[domain]
+min = [0.0, 0.0, 0.0]
+max = [0.3, 0.3, 0.1]
+[[fluid]]
+min = [0.0, 0.0, 0.0]
+max = [0.3, 0.06, 0.1]
+[[fluid]]
+min = [0.12, 0.1, 0.02]
+max = [0.18, 0.16, 0.08]
+[physics]
+particle_radius = 0.005
+viscosity = 0.01
+[solver]
+expansion_time = {tau}
+[time]
+end = {end}
+"#
+    ));
+    let (mut s, params) = solver(&sc, on_gpu)?;
+    let stats = run_to(s.as_mut(), end);
+    let snap = s.snapshot().unwrap();
+    let d = params.spacing() as f64;
+    let n = snap.positions.len() as f64;
+    let expected = n * d.powi(3) / (0.3 * 0.1);
+    let (nx, nz) = (30usize, 10usize);
+    let mut top = vec![f64::MIN; nx * nz];
+    for x in &snap.positions {
+        let (i, k) = ((x.x as f64 / d) as usize, (x.z as f64 / d) as usize);
+        let c = &mut top[i.min(nx - 1) * nz + k.min(nz - 1)];
+        *c = c.max(x.y as f64);
+    }
+    let level = top.iter().map(|t| t + 0.5 * d).sum::<f64>() / top.len() as f64;
+    let speed = stats.last().unwrap().max_speed as f32;
+    Some((level / expected - 1.0, speed))
+}
+
+/// The expansion term brings a splashed pool's volume back: settled (below 1 cm/s), it stands
+/// within 2 % of the level its particles give on the lattice, and at less than half the
+/// excess it has without the term (expansion_time = 0).
+#[test]
+fn a_splashed_pool_settles_to_its_volume() {
+    let (with, v_with) = settled_pool(1.0, 4.0, false).unwrap();
+    let (without, v_without) = settled_pool(0.0, 4.0, false).unwrap();
+    eprintln!(
+        "settled level over N d³/A: {:+.2} % with the expansion term (max |v| {:.1} mm/s), {:+.2} % without ({:.1} mm/s)",
+        100.0 * with,
+        1e3 * v_with,
+        100.0 * without,
+        1e3 * v_without
+    );
+    assert!(v_with < 0.01 && v_without < 0.01, "not settled: {v_with}, {v_without} m/s");
+    assert!(with.abs() < 0.02, "level {:+.2} % with the expansion term", 100.0 * with);
+    assert!(
+        with.abs() < 0.5 * without.abs(),
+        "the expansion term leaves {:+.2} % against {:+.2} % without",
+        100.0 * with,
+        100.0 * without
+    );
+}
+
+/// The same on the GPU path, with the expansion term (the default).
+#[test]
+fn a_splashed_pool_settles_to_its_volume_on_the_gpu() {
+    let Some((level, v)) = settled_pool(1.0, 4.0, true) else { return };
+    eprintln!("GPU: settled level {:+.2} % of N d³/A, max |v| {:.1} mm/s", 100.0 * level, 1e3 * v);
+    assert!(v < 0.01, "not settled: {v} m/s");
+    assert!(level.abs() < 0.02, "level {:+.2} % on the GPU path", 100.0 * level);
+}
