@@ -54,6 +54,37 @@ fn run_writes_frames_stats_and_summary() {
     common::no_temp_files(&out);
 }
 
+/// A run whose stdout and stderr are closed (`wgsph run | head`, a closed terminal) finishes
+/// and writes all its files; the closing line names every file the run wrote.
+#[test]
+fn a_closed_pipe_costs_no_output() {
+    let case = Case::new("cli-pipe", TINY);
+    let mut child = case
+        .command("out", "cpu", &[])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    drop(child.stderr.take());
+    let status = child.wait().unwrap();
+    assert!(status.success(), "exit {status} with the pipes closed");
+    let out = case.at("out");
+    for f in ["summary.json", "stats.csv", "checkpoint.bin", "plots.png", "frames/frame_00005.ply"] {
+        assert!(out.join(f).exists(), "{f} missing after a closed pipe");
+    }
+    assert_eq!(summary(&out).frames, 6);
+
+    // With the pipes open, the closing line lists what is there.
+    let o = case.command("listed", "cpu", &[]).output().unwrap();
+    let line = String::from_utf8_lossy(&o.stdout).into_owned();
+    let listed = case.at("listed");
+    for entry in std::fs::read_dir(&listed).unwrap().flatten() {
+        let name = entry.file_name().to_string_lossy().into_owned();
+        assert!(line.contains(&name), "{name} is not in the closing line: {line}");
+    }
+}
+
 #[test]
 fn a_non_empty_output_folder_is_refused_and_left_alone() {
     let case = Case::new("cli-refuse", TINY);

@@ -9,6 +9,31 @@ use clap::{Parser, Subcommand};
 use wgsph::scene::PRESETS;
 use wgsph::Backend;
 
+/// `println!` that never panics: a closed pipe (`wgsph run | head`) must neither stop a run
+/// nor cost its outputs, so a line that cannot be written is dropped.
+macro_rules! say {
+    ($($t:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stdout(), $($t)*);
+    }};
+}
+
+/// `print!` that never panics (see `say!`).
+macro_rules! say_raw {
+    ($($t:tt)*) => {{
+        use std::io::Write as _;
+        let _ = write!(std::io::stdout(), $($t)*);
+    }};
+}
+
+/// `eprintln!` that never panics (see `say!`).
+macro_rules! tell {
+    ($($t:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stderr(), $($t)*);
+    }};
+}
+
 mod args;
 mod run;
 mod tools;
@@ -62,7 +87,7 @@ fn main() -> ExitCode {
         Command::Mesh(args) => tools::mesh(args),
         Command::Scenes => {
             for p in PRESETS {
-                println!("{:<18} {}", p.name, p.description);
+                say!("{:<18} {}", p.name, p.description);
             }
             Ok(())
         }
@@ -70,7 +95,7 @@ fn main() -> ExitCode {
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {e}");
+            tell!("error: {e}");
             ExitCode::FAILURE
         }
     }

@@ -64,13 +64,13 @@ pub(crate) fn run(args: RunArgs) -> wgsph::Result<bool> {
     };
     let out = folder.root.clone();
     for w in &sim.warnings {
-        eprintln!("warning: {w}");
+        tell!("warning: {w}");
     }
     if let (Some(note), false) = (&sim.backend_note, quiet) {
-        eprintln!("note: {note}");
+        tell!("note: {note}");
     }
     if !quiet {
-        eprintln!(
+        tell!(
             "wgsph: {} scene '{}'{}, {} fluid + {} boundary particles, r = {} m, backend {}, writing to {}",
             if resume.is_some() { "resuming" } else { "running" },
             sim.scene.name,
@@ -92,7 +92,7 @@ pub(crate) fn run(args: RunArgs) -> wgsph::Result<bool> {
         if INTERRUPT.swap(true, Ordering::SeqCst) {
             std::process::exit(130);
         }
-        eprintln!("\nwgsph: stopping after this step (Ctrl-C again to quit at once) ...");
+        tell!("\nwgsph: stopping after this step (Ctrl-C again to quit at once) ...");
     });
     let terminal = std::io::stderr().is_terminal();
     let bar = (terminal && !quiet).then(|| {
@@ -123,7 +123,7 @@ pub(crate) fn run(args: RunArgs) -> wgsph::Result<bool> {
             bar.set_message(line);
         } else if last_print.elapsed().as_secs_f64() >= 1.0 || p.time >= p.end {
             last_print = std::time::Instant::now();
-            eprintln!("{line} | {:.0} s left", p.eta_seconds);
+            tell!("{line} | {:.0} s left", p.eta_seconds);
         }
     };
     let summary = sim.run_with(
@@ -139,26 +139,26 @@ pub(crate) fn run(args: RunArgs) -> wgsph::Result<bool> {
         bar.finish_and_clear();
     }
     if summary.dt_min_clamps > 0 {
-        eprintln!(
+        tell!(
             "warning: {} steps wanted a CFL time step below time.dt_min = {} s and were clamped to it; \
              the flow is faster than the scene expects (lower time.dt_min or check for a blow-up)",
             summary.dt_min_clamps, sim.scene.time.dt_min
         );
     }
     if summary.iteration_cap_hits > 0 && summary.solver == "iisph" {
-        eprintln!(
+        tell!(
             "warning: {} steps stopped at solver.max_iterations = {} before meeting η (see stats.csv)",
             summary.iteration_cap_hits, sim.scene.solver.max_iterations
         );
     }
     if summary.escaped_particles > 0 {
-        eprintln!(
+        tell!(
             "warning: {} times a particle left the domain and was put back inside (counted in stats.csv `escaped`)",
             summary.escaped_particles
         );
     }
     if summary.interrupted {
-        eprintln!(
+        tell!(
             "wgsph: interrupted at t = {:.4} s after {} steps; frames so far, stats.csv and a checkpoint are in {}.\n\
              Resume with: wgsph run --resume {}",
             summary.sim_time,
@@ -177,10 +177,10 @@ pub(crate) fn run(args: RunArgs) -> wgsph::Result<bool> {
                 summary.iterations_mean, summary.iterations_max, summary.iteration_cap_hits
             )
         };
-        println!(
+        say!(
             "Simulated {:.3} s of '{}' in {:.1} s of wall time on the {} path: {} steps (mean Δt {:.2} ms), \
              {solver}, mean density error {:.4} % (largest single particle {:.2} %), {} wall contacts \
-             (deepest overshoot stopped {:.3} spacings), {} escaped particles. {} frames, stats.csv, plots.png and summary.json are in {}.",
+             (deepest overshoot stopped {:.3} spacings), {} escaped particles. In {}: {}.",
             summary.sim_time,
             summary.scene,
             summary.wall_seconds,
@@ -192,9 +192,36 @@ pub(crate) fn run(args: RunArgs) -> wgsph::Result<bool> {
             summary.wall_contacts,
             summary.wall_overshoot_max / (2.0 * summary.particle_radius),
             summary.escaped_particles,
-            summary.frames,
-            out.display()
+            out.display(),
+            written(&out, summary.frames)
         );
     }
     Ok(false)
+}
+
+/// What a run wrote into `out`, as the closing line lists it: every file at the top, sorted,
+/// and each folder with its count of files (`frames/` holds the `frames` frames).
+fn written(out: &std::path::Path, frames: usize) -> String {
+    let mut names: Vec<(String, Option<usize>)> = std::fs::read_dir(out)
+        .into_iter()
+        .flatten()
+        .flatten()
+        .map(|e| {
+            let name = e.file_name().to_string_lossy().into_owned();
+            let count = e.path().is_dir().then(|| {
+                std::fs::read_dir(e.path()).map_or(0, |d| d.flatten().count())
+            });
+            (name, count)
+        })
+        .collect();
+    names.sort();
+    names
+        .iter()
+        .map(|(name, count)| match count {
+            Some(n) if name == "frames" => format!("{name}/ ({frames} frames, {n} files)"),
+            Some(n) => format!("{name}/ ({n} files)"),
+            None => name.clone(),
+        })
+        .collect::<Vec<_>>()
+        .join(", ")
 }

@@ -30,7 +30,7 @@ pub(crate) fn mesh(args: MeshArgs) -> wgsph::Result<()> {
     let made = wgsph::mesh::mesh_run(&args.run, args.frames, args.format, None, &|| bar.inc(1))?;
     bar.finish_and_clear();
     let triangles: usize = made.iter().map(|m| m.triangles).sum();
-    eprintln!(
+    tell!(
         "wgsph: {} meshes ({} triangles in all) in {}",
         made.len(),
         triangles,
@@ -53,7 +53,7 @@ pub(crate) fn validate(args: ValidateArgs) -> wgsph::Result<()> {
     let folder = RunFolder::create(&root.root.join("run"), args.overwrite)?;
     let r = scene.physics.particle_radius;
     let mut sim = Simulation::new(scene, backend_of(args.backend))?;
-    eprintln!(
+    tell!(
         "wgsph: validating against Lobovsky et al. 2014: {} fluid particles, r = {r} m, to t = {} s",
         sim.solver.fluid_count(),
         sim.scene.time.end
@@ -71,7 +71,7 @@ pub(crate) fn validate(args: ValidateArgs) -> wgsph::Result<()> {
     );
     wgsph::validate::write(&root.root, &rows, &traces, &note)?;
     for row in &rows {
-        println!(
+        say!(
             "{:<3} {:<60} simulation {:>8.4}  experiment {:>8.4}  difference {:+.4}{}",
             row.probe,
             row.metric,
@@ -85,7 +85,7 @@ pub(crate) fn validate(args: ValidateArgs) -> wgsph::Result<()> {
             }
         );
     }
-    eprintln!(
+    tell!(
         "validation.csv, validation.md and validation.png are in {}",
         root.root.display()
     );
@@ -106,7 +106,7 @@ pub(crate) fn sweep(args: SweepArgs) -> wgsph::Result<()> {
     wgsph::sweep::check_dir(&out, args.overwrite)?;
     let backend = backend_of(args.backend);
     let rows = wgsph::sweep::sweep(&scene, backend, args.quick, &mut |k, n, r| {
-        eprintln!(
+        tell!(
             "[{k}/{n}] {} {} cfl {}: {:.2} s per simulated s, max compression {:.3} %, {:.2} iterations/step",
             r.solver,
             r.setting,
@@ -129,11 +129,11 @@ pub(crate) fn sweep(args: SweepArgs) -> wgsph::Result<()> {
         }
     );
     wgsph::sweep::write(&out, &rows, &scene, &machine)?;
-    print!(
+    say_raw!(
         "{}",
         wgsph::sweep::markdown(&rows, 2.0 * scene.physics.particle_radius)
     );
-    eprintln!(
+    tell!(
         "sweep.csv, sweep.md and speed_vs_error.png are in {}",
         out.display()
     );
@@ -173,9 +173,9 @@ pub(crate) fn bench(args: BenchArgs) -> wgsph::Result<()> {
         for t in timed {
             let row = t.finish()?;
             if args.json {
-                println!("{}", serde_json::to_string(&row).expect("row serialises"));
+                say!("{}", serde_json::to_string(&row).expect("row serialises"));
             } else {
-                eprintln!(
+                tell!(
                     "{} on {}: {} particles, {:.2} ms/step",
                     row.backend, row.device, row.fluid_particles, row.ms_per_step
                 );
@@ -184,7 +184,7 @@ pub(crate) fn bench(args: BenchArgs) -> wgsph::Result<()> {
         }
     }
     if !args.json {
-        println!(
+        say!(
             "scene '{}', eta {} %, {} timed steps after {} warm-up steps{}\n",
             scene.name,
             100.0 * scene.solver.max_density_error,
@@ -199,9 +199,9 @@ pub(crate) fn bench(args: BenchArgs) -> wgsph::Result<()> {
                 String::new()
             }
         );
-        print!("{}", wgsph::bench::table(&rows));
-        print!("{}", wgsph::bench::ratio_lines(&rows));
-        print!("{}", wgsph::bench::stage_table(&rows));
+        say_raw!("{}", wgsph::bench::table(&rows));
+        say_raw!("{}", wgsph::bench::ratio_lines(&rows));
+        say_raw!("{}", wgsph::bench::stage_table(&rows));
     }
     Ok(())
 }
