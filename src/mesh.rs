@@ -241,12 +241,14 @@ pub fn ply_frames(run: &Path) -> Vec<usize> {
 
 /// Meshes the run's PLY frames within `range` (inclusive; all without one) into
 /// `meshes/frame_NNNNN.<ext>`, in parallel over frames; `progress` is called once per frame
-/// done. Returns the frames made, in order.
+/// done. Meshes already there are refused unless `overwrite`, as `wgsph run` refuses a used
+/// folder. Returns the frames made, in order.
 pub fn mesh_run(
     run: &Path,
     range: Option<(usize, usize)>,
     format: MeshFormat,
     settings: Option<SurfaceSettings>,
+    overwrite: bool,
     progress: &(dyn Fn() + Sync),
 ) -> Result<Vec<MeshedFrame>> {
     let r = run_particle_radius(run)?;
@@ -277,6 +279,18 @@ pub fn mesh_run(
         });
     }
     let out = run.join("meshes");
+    let target = |frame: usize| out.join(format!("frame_{frame:05}.{}", format.extension()));
+    let existing = frames.iter().filter(|&&f| target(f).exists()).count();
+    if existing > 0 && !overwrite {
+        return Err(Error::Output {
+            path: out.clone(),
+            message: format!(
+                "already holds {existing} of these {} meshes: pass --overwrite to replace them, \
+                 or --frames to mesh others",
+                frames.len()
+            ),
+        });
+    }
     std::fs::create_dir_all(&out).map_err(|e| Error::Output {
         path: out.clone(),
         message: format!("cannot be created ({e}): wgsph mesh writes the meshes there"),
@@ -291,7 +305,7 @@ pub fn mesh_run(
                 message: "is not a binary PLY frame of wgsph's".into(),
             })?;
             let mesh = surface(&positions, &s)?;
-            let path = out.join(format!("frame_{frame:05}.{}", format.extension()));
+            let path = target(frame);
             mesh.write(&path, format)?;
             progress();
             Ok(MeshedFrame {

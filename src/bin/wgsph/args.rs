@@ -15,6 +15,9 @@ pub(crate) struct MeshArgs {
     /// Mesh file format.
     #[arg(long, value_enum, default_value = "obj")]
     pub(crate) format: wgsph::mesh::MeshFormat,
+    /// Replace meshes an earlier `wgsph mesh` wrote.
+    #[arg(long)]
+    pub(crate) overwrite: bool,
     /// No progress bar.
     #[arg(long)]
     pub(crate) quiet: bool,

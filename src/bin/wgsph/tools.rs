@@ -27,7 +27,14 @@ pub(crate) fn mesh(args: MeshArgs) -> wgsph::Result<()> {
     } else {
         bar.set_draw_target(indicatif::ProgressDrawTarget::hidden());
     }
-    let made = wgsph::mesh::mesh_run(&args.run, args.frames, args.format, None, &|| bar.inc(1))?;
+    let made = wgsph::mesh::mesh_run(
+        &args.run,
+        args.frames,
+        args.format,
+        None,
+        args.overwrite,
+        &|| bar.inc(1),
+    )?;
     bar.finish_and_clear();
     let triangles: usize = made.iter().map(|m| m.triangles).sum();
     tell!(
