@@ -234,6 +234,36 @@ fn without_an_adapter_gpu_is_an_error_and_auto_falls_back() {
     assert_eq!(summary.adapter, None);
 }
 
+/// Before set-up a run says what it will cost: its particle counts, memory (with what this
+/// machine has) and a wall-time estimate; a CPU run estimated over an hour is refused, with
+/// the estimate and nothing written, unless `--yes`.
+#[test]
+fn a_long_run_says_so_and_needs_yes() {
+    let case = Case::new("cli-long", TINY);
+    let (ok, stderr) = outcome(case.command("short", "cpu", &[]));
+    assert!(ok, "{stderr}");
+    assert!(
+        stderr.contains("about 90 fluid + ") && stderr.contains("available") && stderr.contains("of wall time"),
+        "{stderr}"
+    );
+    // 10⁶ simulated seconds of 90 particles: hundreds of hours.
+    let (ok, stderr) = outcome(case.command("long", "cpu", &["--end-time", "1e6"]));
+    assert!(!ok);
+    assert!(stderr.contains(" h of wall time") && stderr.contains("--yes"), "{stderr}");
+    assert!(!case.at("long").exists(), "nothing is written on a refused run");
+    // With --yes it starts (and is stopped here).
+    let mut child = case
+        .command("long", "cpu", &["--end-time", "1e6", "--yes"])
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(1500));
+    let _ = child.kill();
+    let o = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(stderr.contains("running scene 'tiny'"), "{stderr}");
+}
+
 /// A machine without a session's runtime folder (`XDG_RUNTIME_DIR`, as on the development
 /// machine) probes its Vulkan devices without a word: a run that succeeds prints no `error:`.
 #[test]
@@ -258,10 +288,13 @@ fn an_unwritable_output_folder_is_refused_before_running() {
     std::fs::write(&blocker, b"keep me").unwrap();
     let (ok, err) = outcome(case.command("a-file/run", "cpu", &[]));
     assert!(!ok);
+    // The estimate line, then one error line.
+    let last = err.lines().last().unwrap_or("");
     assert!(
-        err.starts_with("error: ") && err.contains("--out") && !err.contains("panicked"),
+        last.starts_with("error: ") && last.contains("--out") && !err.contains("panicked"),
         "{err}"
     );
+    assert_eq!(err.matches("error:").count(), 1, "{err}");
     assert_eq!(std::fs::read(&blocker).unwrap(), b"keep me");
 }
 

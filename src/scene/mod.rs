@@ -291,8 +291,17 @@ impl Scene {
     /// Fluid plus boundary particle count estimated from volumes, before sampling.
     pub fn estimated_particles(&self) -> f64 {
         let d = self.spacing();
-        let fluid: f64 = self
-            .fluid
+        let e = self.domain.extent();
+        let layers = WALL_LAYERS as f64;
+        let outer: f64 = (0..3).map(|a| e[a] / d + 2.0 * layers).product();
+        let inner: f64 = (0..3).map(|a| e[a] / d).product();
+        self.estimated_fluid_particles() + (outer - inner)
+    }
+
+    /// The fluid blocks' lattice sites, before overlaps and obstacles are taken out.
+    pub fn estimated_fluid_particles(&self) -> f64 {
+        let d = self.spacing();
+        self.fluid
             .iter()
             .map(|f| {
                 let b = f.aabb();
@@ -300,11 +309,6 @@ impl Scene {
                     .map(|a| ((b.max[a] - b.min[a]) / d).max(0.0))
                     .product::<f64>()
             })
-            .sum();
-        let e = self.domain.extent();
-        let layers = WALL_LAYERS as f64;
-        let outer: f64 = (0..3).map(|a| e[a] / d + 2.0 * layers).product();
-        let inner: f64 = (0..3).map(|a| e[a] / d).product();
-        fluid + (outer - inner)
+            .sum()
     }
 }

@@ -3,9 +3,9 @@
 use super::*;
 use crate::error::{Error, Result};
 
-/// The largest number of particles (fluid + boundary) a scene may ask for on the CPU path;
-/// beyond it the neighbour lists alone pass ~10 GiB.
-pub const MAX_PARTICLES: usize = 20_000_000;
+/// The most particles (fluid + boundary) a run can index, whatever the memory; below it a
+/// scene is held to this machine's memory (`crate::footprint`).
+pub const MAX_PARTICLES: usize = 1 << 31;
 
 impl Scene {
     /// Checks every value a run depends on; the message names the field, the value and what
@@ -343,11 +343,25 @@ impl Scene {
                 return fail("render.eye and render.target must differ".into());
             }
         }
+        if let Some(available) = crate::footprint::available_memory() {
+            let f = crate::footprint::Footprint::of(self, 1);
+            if f.host_bytes > available {
+                return fail(format!(
+                    "about {:.0} fluid + {:.0} wall particles at particle_radius = {} m need about {} of memory, and this machine has {} available: use a larger radius (particle_radius = {:.2e} m fits) or a smaller domain",
+                    f.fluid,
+                    f.boundary,
+                    p.particle_radius,
+                    crate::footprint::bytes(f.host_bytes),
+                    crate::footprint::bytes(available),
+                    f.radius_within(self, available)
+                ));
+            }
+        }
         let estimate = self.estimated_particles();
         if estimate > MAX_PARTICLES as f64 {
             return fail(format!(
-                "about {:.0} particles at particle_radius = {} m exceeds the limit of {MAX_PARTICLES}: use a larger radius or a smaller domain",
-                estimate, p.particle_radius
+                "about {estimate:.0} particles at particle_radius = {} m exceeds the {MAX_PARTICLES} a run can index: use a larger radius or a smaller domain",
+                p.particle_radius
             ));
         }
         Ok(())

@@ -157,4 +157,8 @@ pub(crate) struct RunArgs {
     /// No progress output and no summary paragraph.
     #[arg(long)]
     pub(crate) quiet: bool,
+    /// Start a run estimated to take over an hour of wall time (without it such a run is
+    /// refused, with the estimate).
+    #[arg(long)]
+    pub(crate) yes: bool,
 }

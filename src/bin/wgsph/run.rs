@@ -54,7 +54,11 @@ pub(crate) fn run(args: RunArgs) -> wgsph::Result<bool> {
         }
         let origin = format!("{} (with command-line overrides)", scene.name);
         scene.validate(&origin)?;
+        let estimate = footprint(&scene, matches!(args.backend, crate::args::BackendArg::Gpu), quiet);
         let sim = Simulation::new(scene, backend)?;
+        if sim.adapter.is_none() {
+            refuse_long(&estimate, &origin, args.yes)?;
+        }
         let out = args
             .out
             .clone()
@@ -224,4 +228,36 @@ fn written(out: &std::path::Path, frames: usize) -> String {
         })
         .collect::<Vec<_>>()
         .join(", ")
+}
+
+/// Says what the scene will cost before it is set up (memory beyond this machine's was
+/// already refused by `Scene::validate`), and returns the estimate.
+fn footprint(scene: &Scene, on_gpu: bool, quiet: bool) -> wgsph::footprint::Footprint {
+    let threads = rayon::current_num_threads();
+    let f = wgsph::footprint::Footprint::of(scene, threads);
+    if !quiet {
+        tell!(
+            "wgsph: {}",
+            f.describe(wgsph::footprint::available_memory(), on_gpu, threads)
+        );
+    }
+    f
+}
+
+/// Refuses a CPU run estimated over an hour of wall time unless `yes`.
+fn refuse_long(f: &wgsph::footprint::Footprint, origin: &str, yes: bool) -> wgsph::Result<()> {
+    use wgsph::footprint::{duration, LONG_RUN};
+    let threads = rayon::current_num_threads();
+    if f.cpu_seconds > LONG_RUN && !yes {
+        return Err(wgsph::Error::Scene {
+            origin: origin.to_string(),
+            message: format!(
+                "the run is estimated at {} of wall time on the CPU path's {threads} threads ({} steps of {:.0} fluid particles): pass --yes to start it anyway, or use a larger particle_radius, a shorter time.end or the GPU path",
+                duration(f.cpu_seconds),
+                f.steps,
+                f.fluid
+            ),
+        });
+    }
+    Ok(())
 }
