@@ -66,6 +66,8 @@ pub struct Sampled {
     pub boundary_positions: Vec<Vec3>,
     /// Fluid particles dropped because they were seeded inside an obstacle.
     pub removed_in_obstacles: usize,
+    /// The same per obstacle, in scene order.
+    pub removed_per_obstacle: Vec<usize>,
     /// Fluid particles dropped because another block already had a particle there.
     pub removed_overlaps: usize,
     /// The box obstacles' boxes (lower, upper corner), in scene order: the wall contact stops
@@ -87,14 +89,20 @@ fn lattice_1d(lo: f64, hi: f64, d: f64) -> Vec<f64> {
 /// Samples the fluid blocks; particles inside obstacles are removed and counted, and where
 /// blocks overlap the later block's coincident particles are dropped.
 pub fn sample_fluid(scene: &Scene) -> (Vec<Vec3>, Vec<Vec3>, usize, usize) {
-    sample_fluid_in(scene, &solids(scene, &mesh_sdfs(scene)))
+    let (x, v, inside, overlaps) = sample_fluid_in(scene, &solids(scene, &mesh_sdfs(scene)));
+    (x, v, inside.iter().sum(), overlaps)
 }
 
-fn sample_fluid_in(scene: &Scene, solids: &[Solid]) -> (Vec<Vec3>, Vec<Vec3>, usize, usize) {
+/// The fluid's sites and velocities, the sites dropped inside each obstacle (scene order, each
+/// counted at the first that holds it) and those dropped as overlaps.
+fn sample_fluid_in(
+    scene: &Scene,
+    solids: &[Solid],
+) -> (Vec<Vec3>, Vec<Vec3>, Vec<usize>, usize) {
     let d = scene.spacing();
     let mut positions = Vec::new();
     let mut velocities = Vec::new();
-    let mut in_obstacles = 0;
+    let mut in_obstacles = vec![0; solids.len()];
     let mut overlaps = 0;
     // Particles closer than half a spacing to an earlier block's particle count as duplicates.
     let mut seen = std::collections::HashSet::new();
@@ -122,8 +130,8 @@ fn sample_fluid_in(scene: &Scene, solids: &[Solid]) -> (Vec<Vec3>, Vec<Vec3>, us
                             continue;
                         }
                     }
-                    if solids.iter().any(|o| o.contains(p, 0.5 * d)) {
-                        in_obstacles += 1;
+                    if let Some(k) = solids.iter().position(|o| o.contains(p, 0.5 * d)) {
+                        in_obstacles[k] += 1;
                         continue;
                     }
                     if !seen.insert(key(p)) {
@@ -250,12 +258,72 @@ fn mesh_samples(b: &Aabb, field: &SdfGrid, d: f64, dom: &Aabb, out: &mut Vec<Vec
     }
 }
 
+/// The first probe that would read nothing, as a message naming it and what would work: a
+/// pressure or velocity point more than half a spacing inside an obstacle, a pressure probe's
+/// normal pointing into a solid or out of the domain (one spacing along it is not fluid space),
+/// or a height gauge whose whole line lies inside obstacles. `sdfs` from `mesh_sdfs`.
+pub fn probe_problem(scene: &Scene, sdfs: &[SdfGrid]) -> Option<String> {
+    let solid = solids(scene, sdfs);
+    let d = scene.spacing();
+    let dom = &scene.domain;
+    let obstacle_name = |k: usize| match &scene.obstacle[k].name {
+        Some(n) => format!("obstacle {n:?}"),
+        None => format!("obstacle[{k}]"),
+    };
+    // Which obstacle holds p deeper than `depth` (a negative clearance).
+    let inside = |p: [f64; 3], depth: f64| solid.iter().position(|o| o.contains(p, -depth));
+    let in_domain = |p: [f64; 3]| (0..3).all(|a| p[a] > dom.min[a] && p[a] < dom.max[a]);
+    for pr in &scene.probe {
+        let n = &pr.name;
+        match pr.kind.as_str() {
+            "pressure" | "velocity" => {
+                if let Some(k) = inside(pr.at, 0.5 * d) {
+                    return Some(format!(
+                        "probe {n:?}: at = {:?} is inside {}, where no fluid can be, so it would read 0: move it onto the obstacle's face or into the fluid's space",
+                        pr.at,
+                        obstacle_name(k)
+                    ));
+                }
+                if let (Some(nv), "pressure") = (pr.normal, pr.kind.as_str()) {
+                    let len = nv.iter().map(|c| c * c).sum::<f64>().sqrt();
+                    let ahead: [f64; 3] = std::array::from_fn(|a| pr.at[a] + d * nv[a] / len);
+                    let into = inside(ahead, 0.0).map(obstacle_name).or_else(|| {
+                        (!in_domain(ahead)).then(|| "the domain's wall".to_string())
+                    });
+                    if let Some(what) = into {
+                        let flipped = nv.map(|c| if c == 0.0 { 0.0 } else { -c });
+                        return Some(format!(
+                            "probe {n:?}: normal = {nv:?} points into {what}; the normal points from the face into the fluid (here perhaps {flipped:?})"
+                        ));
+                    }
+                }
+            }
+            "height" => {
+                let steps = ((dom.max[1] - dom.min[1]) / d).ceil().max(1.0) as usize;
+                let crosses = (0..steps).any(|k| {
+                    let y = dom.min[1] + (k as f64 + 0.5) * d;
+                    inside([pr.at[0], y, pr.at[2]], 0.0).is_none()
+                });
+                if !crosses {
+                    return Some(format!(
+                        "probe {n:?}: the gauge line at x = {}, z = {} runs inside obstacles over the domain's whole height, so it would never see fluid: move it",
+                        pr.at[0], pr.at[2]
+                    ));
+                }
+            }
+            _ => {}
+        }
+    }
+    None
+}
+
 /// Samples a whole scene.
 pub fn sample(scene: &Scene) -> Sampled {
     let sdfs = mesh_sdfs(scene);
     let solid = solids(scene, &sdfs);
-    let (fluid_positions, fluid_velocities, removed_in_obstacles, removed_overlaps) =
+    let (fluid_positions, fluid_velocities, removed_per_obstacle, removed_overlaps) =
         sample_fluid_in(scene, &solid);
+    let removed_in_obstacles = removed_per_obstacle.iter().sum();
     let fluid_pressures = resting_pressure_in(scene, &solid, &fluid_positions, &fluid_velocities);
     Sampled {
         fluid_positions,
@@ -263,6 +331,7 @@ pub fn sample(scene: &Scene) -> Sampled {
         fluid_pressures,
         boundary_positions: sample_boundary_in(scene, &sdfs),
         removed_in_obstacles,
+        removed_per_obstacle,
         removed_overlaps,
         obstacles: scene
             .obstacle

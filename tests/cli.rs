@@ -264,6 +264,23 @@ fn a_long_run_says_so_and_needs_yes() {
     assert!(stderr.contains("running scene 'tiny'"), "{stderr}");
 }
 
+/// The warning about fluid seeded inside obstacles says how much went into which.
+#[test]
+fn removed_fluid_is_counted_per_obstacle() {
+    let scene = TINY.replace(
+        "[physics]",
+        "[[obstacle]]\nname = \"step\"\nmin = [0.0, 0.0, 0.0]\nmax = [0.02, 0.02, 0.03]\n\
+         [[obstacle]]\nmin = [0.03, 0.0, 0.0]\nmax = [0.05, 0.01, 0.03]\n[physics]",
+    );
+    let case = Case::new("cli-removed", &scene);
+    let (_, stderr) = case.run("out", &[]);
+    // 2 × 2 × 3 sites under "step", 2 × 1 × 3 under the second.
+    assert!(
+        stderr.contains("removed 18 fluid particles seeded inside obstacles (12 in \"step\", 6 in obstacle[1])"),
+        "{stderr}"
+    );
+}
+
 /// A machine without a session's runtime folder (`XDG_RUNTIME_DIR`, as on the development
 /// machine) probes its Vulkan devices without a word: a run that succeeds prints no `error:`.
 #[test]

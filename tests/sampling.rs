@@ -47,6 +47,7 @@ fn an_aligned_obstacle_keeps_the_density_exact_and_removes_fluid_inside() {
     let sampled = sample(&scene);
     // The obstacle covers 2 × 2 × 5 lattice sites.
     assert_eq!(sampled.removed_in_obstacles, 20);
+    assert_eq!(sampled.removed_per_obstacle, vec![20]);
     assert_eq!(sampled.fluid_positions.len(), 8 * 6 * 5 - 20);
     let (solver, params) = common::cpu_solver(&scene);
     for (i, &rho) in solver.snapshot().unwrap().densities.iter().enumerate() {

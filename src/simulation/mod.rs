@@ -98,11 +98,28 @@ impl Simulation {
     pub fn new(scene: Scene, backend: Backend) -> Result<Simulation> {
         scene.validate(&scene.name)?;
         let sampled: Sampled = sample(&scene);
+        if let Some(message) = crate::sampling::probe_problem(&scene, &sampled.sdfs) {
+            return Err(crate::Error::Scene {
+                origin: scene.name.clone(),
+                message,
+            });
+        }
         let mut warnings = Vec::new();
         if sampled.removed_in_obstacles > 0 {
+            let each: Vec<String> = sampled
+                .removed_per_obstacle
+                .iter()
+                .enumerate()
+                .filter(|(_, &n)| n > 0)
+                .map(|(k, n)| match &scene.obstacle[k].name {
+                    Some(name) => format!("{n} in {name:?}"),
+                    None => format!("{n} in obstacle[{k}]"),
+                })
+                .collect();
             warnings.push(format!(
-                "removed {} fluid particles seeded inside obstacles",
-                sampled.removed_in_obstacles
+                "removed {} fluid particles seeded inside obstacles ({})",
+                sampled.removed_in_obstacles,
+                each.join(", ")
             ));
         }
         if sampled.removed_overlaps > 0 {
