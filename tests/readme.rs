@@ -174,3 +174,18 @@ fn every_docs_link_in_the_code_resolves() {
     }
     assert!(links >= 5, "{links} links found");
 }
+
+/// `docs/outputs.md` lists every field `summary.json` has and every column of `stats.csv`.
+#[test]
+fn every_output_field_is_documented() {
+    let doc = std::fs::read_to_string(root().join("docs/outputs.md")).unwrap();
+    let summary = serde_json::to_value(wgsph::export::stats::Summary::default()).unwrap();
+    let fields: Vec<&String> = summary.as_object().unwrap().keys().collect();
+    let columns = wgsph::export::stats::CSV_HEADER.split(',');
+    for name in fields.iter().map(|s| s.as_str()).chain(columns) {
+        assert!(
+            doc.contains(&format!("| `{name}` |")),
+            "docs/outputs.md does not document `{name}`"
+        );
+    }
+}
