@@ -154,6 +154,12 @@ impl Timed {
                 .map(|(name, t)| (name.to_string(), t / wall))
                 .collect();
         }
+        // What the stages do not cover (the host's own work, waiting on the device), so that
+        // the shares add up to the whole step.
+        if !stages.is_empty() {
+            let covered: f64 = stages.iter().map(|(_, share)| share).sum();
+            stages.push(("other (host, waiting)".into(), (1.0 - covered).max(0.0)));
+        }
         let n = sim.solver.fluid_count();
         let steps_f = steps.max(1) as f64;
         let ms_per_step = 1e3 * seconds / steps_f;
@@ -255,7 +261,7 @@ pub fn table(rows: &[BenchRow]) -> String {
     );
     for r in rows {
         s += &format!(
-            "| {} | {} | {} | {} | {:.2} | {:.2} | {:.3} | {:.3e} | {:.3} | {:.2} | {} | {} | {} |\n",
+            "| {} | {} | {} | {} | {:.2} | {:.2} | {:.3} | {:.3e} | {:.3} | {} | {} | {} | {} |\n",
             r.backend,
             r.device,
             r.fluid_particles,
@@ -265,7 +271,11 @@ pub fn table(rows: &[BenchRow]) -> String {
             r.ms_per_iteration,
             r.particle_steps_per_second,
             1e3 * r.dt_mean,
-            r.round_trips_per_step,
+            if r.backend == "cpu" {
+                "–".to_string()
+            } else {
+                format!("{:.2}", r.round_trips_per_step)
+            },
             r.round_trip_ms.map_or("–".into(), |t| format!("{t:.3}")),
             r.dispatches_per_step
                 .map_or("–".into(), |d| format!("{d:.1}")),

@@ -347,9 +347,8 @@ fn bench_prints_rows_with_costs_and_stages() {
     assert_eq!(row["fluid_particles"], 90);
     assert_eq!(row["steps"], 3);
     assert!(row["ms_per_step"].as_f64().unwrap() > 0.0);
-    // Every stage of the CPU step, each a share of the step's wall time; disjoint, so they sum
-    // to at most 1. (How much of the step they cover is a timing, which a loaded machine moves:
-    // benchmarks report it, this test does not assert it.)
+    // Every stage of the CPU step, each a share of the step's wall time, and the rest as
+    // "other": disjoint, so they sum to 1.
     let stages = row["stages"].as_array().unwrap();
     let names: Vec<&str> = stages.iter().map(|s| s[0].as_str().unwrap()).collect();
     assert_eq!(
@@ -362,14 +361,24 @@ fn bench_prints_rows_with_costs_and_stages() {
             "viscosity bound",
             "v*, source, a_ii",
             "Jacobi",
-            "integrate"
+            "integrate",
+            "other (host, waiting)"
         ]
     );
     let shares: Vec<f64> = stages.iter().map(|s| s[1].as_f64().unwrap()).collect();
     assert!(
-        shares.iter().all(|&s| s >= 0.0) && shares.iter().sum::<f64>() <= 1.0 + 1e-6,
+        shares.iter().all(|&s| s >= 0.0) && (shares.iter().sum::<f64>() - 1.0).abs() < 1e-6,
         "stage shares {shares:?}"
     );
+    // The CPU path makes no round trips: its row says so with a dash, not 0.00.
+    let o = wgsph()
+        .args(["bench", case.scene.to_str().unwrap(), "--backend", "cpu", "--steps", "2", "--warmup", "1"])
+        .output()
+        .unwrap();
+    let table = String::from_utf8_lossy(&o.stdout);
+    let cpu_row = table.lines().find(|l| l.starts_with("| cpu |")).expect("a cpu row");
+    let cells: Vec<&str> = cpu_row.split('|').map(str::trim).collect();
+    assert_eq!(cells[10], "–", "round trips/step on the CPU: {cpu_row}");
 }
 
 /// `wgsph bench --rounds` times every configuration in rounds taken in turn: each row holds
