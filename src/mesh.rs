@@ -221,8 +221,17 @@ pub fn run_particle_radius(run: &Path) -> Result<f32> {
         })
 }
 
-/// The frame numbers of a run's PLY frames, ascending.
-pub fn ply_frames(run: &Path) -> Vec<usize> {
+/// The frame formats `wgsph mesh` reads, in the order it prefers them: the extension and
+/// the reader of a frame's positions.
+const FRAME_READERS: [(&str, fn(&[u8]) -> Option<Vec<Vec3>>); 3] = [
+    ("ply", crate::export::ply::positions),
+    ("vtk", crate::export::vtk::positions),
+    ("bgeo", crate::export::bgeo::positions),
+];
+
+/// The frame numbers of a run's frames in `extension`, ascending.
+fn frames_in(run: &Path, extension: &str) -> Vec<usize> {
+    let suffix = format!(".{extension}");
     let mut frames: Vec<usize> = std::fs::read_dir(run.join("frames"))
         .into_iter()
         .flatten()
@@ -230,7 +239,7 @@ pub fn ply_frames(run: &Path) -> Vec<usize> {
         .filter_map(|e| {
             let name = e.file_name().to_string_lossy().to_string();
             name.strip_prefix("frame_")?
-                .strip_suffix(".ply")?
+                .strip_suffix(suffix.as_str())?
                 .parse()
                 .ok()
         })
@@ -239,7 +248,19 @@ pub fn ply_frames(run: &Path) -> Vec<usize> {
     frames
 }
 
-/// Meshes the run's PLY frames within `range` (inclusive; all without one) into
+/// The frame numbers of a run's frames, ascending, in the first of PLY, VTK and bgeo it has,
+/// with that format's index in `FRAME_READERS`.
+pub fn run_frames(run: &Path) -> (Vec<usize>, usize) {
+    for (k, (extension, _)) in FRAME_READERS.iter().enumerate() {
+        let frames = frames_in(run, extension);
+        if !frames.is_empty() {
+            return (frames, k);
+        }
+    }
+    (Vec::new(), 0)
+}
+
+/// Meshes the run's frames (PLY, else VTK, else bgeo) within `range` (inclusive; all without one) into
 /// `meshes/frame_NNNNN.<ext>`, in parallel over frames; `progress` is called once per frame
 /// done. Meshes already there are refused unless `overwrite`, as `wgsph run` refuses a used
 /// folder. Returns the frames made, in order.
@@ -253,12 +274,13 @@ pub fn mesh_run(
 ) -> Result<Vec<MeshedFrame>> {
     let r = run_particle_radius(run)?;
     let s = settings.unwrap_or_else(|| SurfaceSettings::for_radius(r));
-    let all = ply_frames(run);
+    let (all, reader) = run_frames(run);
+    let (extension, read_positions) = FRAME_READERS[reader];
     if all.is_empty() {
         return Err(Error::Output {
             path: run.to_path_buf(),
-            message: "has no PLY frames (frames/frame_NNNNN.ply): run the scene with \"ply\" \
-                      in output.formats (the default)"
+            message: "has no particle frames (frames/frame_NNNNN.ply, .vtk or .bgeo): run the \
+                      scene with \"ply\" (the default), \"vtk\" or \"bgeo\" in output.formats"
                 .into(),
         });
     }
@@ -298,11 +320,11 @@ pub fn mesh_run(
     frames
         .par_iter()
         .map(|&frame| {
-            let src = run.join("frames").join(format!("frame_{frame:05}.ply"));
+            let src = run.join("frames").join(format!("frame_{frame:05}.{extension}"));
             let bytes = std::fs::read(&src).map_err(|e| Error::io("read", &src, e))?;
-            let positions = crate::export::ply::positions(&bytes).ok_or_else(|| Error::Output {
+            let positions = read_positions(&bytes).ok_or_else(|| Error::Output {
                 path: src.clone(),
-                message: "is not a binary PLY frame of wgsph's".into(),
+                message: format!("is not a {extension} frame of wgsph's"),
             })?;
             let mesh = surface(&positions, &s)?;
             let path = target(frame);

@@ -166,13 +166,13 @@ fn bad_mesh_input_is_a_clear_error() {
     let e = mesh_fails(&["mesh", dir.join("nothing").to_str().unwrap()]);
     assert!(e.contains("summary.json") && e.contains("wgsph run"), "{e}");
 
-    let vtk_only =
-        common::TINY.replace(r#"formats = ["ply", "vtk", "png"]"#, r#"formats = ["vtk"]"#);
-    let vtk_case = common::Case::new("mesh-bad-vtk", &vtk_only);
-    let (run, _) = vtk_case.run("vtk-only", &[]);
+    let png_only =
+        common::TINY.replace(r#"formats = ["ply", "vtk", "png"]"#, r#"formats = ["png"]"#);
+    let png_case = common::Case::new("mesh-bad-png", &png_only);
+    let (run, _) = png_case.run("png-only", &[]);
     let e = mesh_fails(&["mesh", run.to_str().unwrap()]);
     assert!(
-        e.contains("no PLY frames") && e.contains("output.formats"),
+        e.contains("no particle frames") && e.contains("output.formats"),
         "{e}"
     );
 
@@ -198,4 +198,36 @@ fn bad_mesh_input_is_a_clear_error() {
     run_ok(&["mesh", run_s, "--frames", "0..2", "--overwrite", "--quiet"]);
     assert!(run.join("meshes/frame_00002.obj").is_file());
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// `wgsph mesh` reads a run's VTK or bgeo frames where it has no PLY ones: the three hold the
+/// same positions, and a run with only VTK (or only bgeo) frames meshes to the same surfaces.
+#[test]
+fn vtk_and_bgeo_frames_mesh_like_ply() {
+    let all = common::TINY.replace(
+        r#"formats = ["ply", "vtk", "png"]"#,
+        r#"formats = ["ply", "vtk", "bgeo"]"#,
+    );
+    let case = common::Case::new("mesh-formats", &all);
+    let (run, _) = case.run("all", &[]);
+    let frame = |ext: &str| std::fs::read(run.join(format!("frames/frame_00003.{ext}"))).unwrap();
+    let ply = wgsph::export::ply::positions(&frame("ply")).unwrap();
+    assert_eq!(wgsph::export::vtk::positions(&frame("vtk")).unwrap(), ply);
+    assert_eq!(wgsph::export::bgeo::positions(&frame("bgeo")).unwrap(), ply);
+    run_ok(&["mesh", run.to_str().unwrap(), "--frames", "3", "--quiet"]);
+    let from_ply = std::fs::read(run.join("meshes/frame_00003.obj")).unwrap();
+    for ext in ["vtk", "bgeo"] {
+        let one = common::TINY.replace(
+            r#"formats = ["ply", "vtk", "png"]"#,
+            &format!(r#"formats = ["{ext}"]"#),
+        );
+        let only = common::Case::new(&format!("mesh-{ext}-only"), &one);
+        let (run, _) = only.run("run", &[]);
+        run_ok(&["mesh", run.to_str().unwrap(), "--frames", "3", "--quiet"]);
+        assert_eq!(
+            std::fs::read(run.join("meshes/frame_00003.obj")).unwrap(),
+            from_ply,
+            "the mesh from {ext} frames differs from the PLY one"
+        );
+    }
 }

@@ -93,3 +93,38 @@ pub fn encode(snapshot: &Snapshot, a: &Attributes, particle_radius: f32) -> Vec<
 pub fn write(path: &Path, snapshot: &Snapshot, a: &Attributes, particle_radius: f32) -> Result<()> {
     write_atomic(path, &encode(snapshot, a, particle_radius))
 }
+
+/// The particle positions of a (gzipped) frame this module wrote (for `wgsph mesh`); None for
+/// any other file.
+pub fn positions(bytes: &[u8]) -> Option<Vec<glam::Vec3>> {
+    let mut raw = Vec::new();
+    std::io::Read::read_to_end(&mut flate2::read::GzDecoder::new(bytes), &mut raw).ok()?;
+    let mut at = 0usize;
+    let mut take = |len: usize| -> Option<&[u8]> {
+        let s = raw.get(at..at + len)?;
+        at += len;
+        Some(s)
+    };
+    if take(5)? != b"BgeoV" {
+        return None;
+    }
+    let mut header = [0i32; 9];
+    for h in &mut header {
+        *h = i32::from_be_bytes(take(4)?.try_into().ok()?);
+    }
+    let (n, attributes) = (usize::try_from(header[1]).ok()?, header[5]);
+    let mut per_point = 4usize;
+    for _ in 0..attributes {
+        let len = u16::from_be_bytes(take(2)?.try_into().ok()?) as usize;
+        take(len)?;
+        let size = u16::from_be_bytes(take(2)?.try_into().ok()?) as usize;
+        take(4 + 4 * size)?;
+        per_point += size;
+    }
+    let data = take(4 * per_point * n)?;
+    let f = |k: usize| f32::from_be_bytes(data[4 * k..4 * k + 4].try_into().unwrap());
+    Some((0..n).map(|i| {
+        let p = i * per_point;
+        glam::Vec3::new(f(p), f(p + 1), f(p + 2))
+    }).collect())
+}

@@ -124,3 +124,20 @@ impl Series {
         s
     }
 }
+
+/// The particle positions of a frame this module wrote (for `wgsph mesh`); None for any other
+/// file.
+pub fn positions(bytes: &[u8]) -> Option<Vec<glam::Vec3>> {
+    let key = b"\nPOINTS ";
+    let at = bytes.windows(key.len()).position(|w| w == key)? + key.len();
+    let end = at + bytes[at..].iter().position(|&b| b == b'\n')?;
+    let line = std::str::from_utf8(&bytes[at..end]).ok()?;
+    let mut words = line.split_whitespace();
+    let n: usize = words.next()?.parse().ok()?;
+    if words.next()? != "float" {
+        return None;
+    }
+    let data = bytes.get(end + 1..end + 1 + 12 * n)?;
+    let f = |k: usize| f32::from_be_bytes(data[4 * k..4 * k + 4].try_into().unwrap());
+    Some((0..n).map(|i| glam::Vec3::new(f(3 * i), f(3 * i + 1), f(3 * i + 2))).collect())
+}

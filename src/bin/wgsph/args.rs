@@ -6,7 +6,7 @@ use clap::ValueEnum;
 
 #[derive(clap::Args)]
 pub(crate) struct MeshArgs {
-    /// The run folder (its summary.json and frames/frame_NNNNN.ply).
+    /// The run folder (its summary.json and frames/frame_NNNNN.ply, .vtk or .bgeo).
     #[arg(default_value = "out/dam-break")]
     pub(crate) run: PathBuf,
     /// Frames to mesh: A..B (both included), A.., ..B or N (default: all).

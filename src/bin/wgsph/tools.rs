@@ -10,7 +10,7 @@ use crate::args::{BenchArgs, Case, MeshArgs, SweepArgs, ValidateArgs};
 use crate::backend_of;
 
 pub(crate) fn mesh(args: MeshArgs) -> wgsph::Result<()> {
-    let frames = wgsph::mesh::ply_frames(&args.run);
+    let (frames, _) = wgsph::mesh::run_frames(&args.run);
     let count = frames
         .iter()
         .filter(|f| args.frames.is_none_or(|(a, b)| (a..=b).contains(*f)))
