@@ -12,7 +12,9 @@ use plotters::prelude::*;
 use serde::Serialize;
 
 use crate::error::{Error, Result};
-use crate::export::chart::{draw_legend, log_tick_label, log_ticks, split_legend, Mark};
+use crate::export::chart::{
+    draw_legend, log_tick_label, log_ticks, place_labels, split_legend, Mark,
+};
 use crate::export::write_atomic;
 use crate::scene::{Method, Scene};
 use crate::simulation::{Backend, Simulation};
@@ -35,15 +37,28 @@ pub struct SweepRow {
     pub density_error_mean: f64,
     /// Largest single-particle compression over all steps (fraction).
     pub density_error_max: f64,
-    /// |front − front of the finest run| at the end (m).
+    /// The RMS over x of the end's height profile against the finest run's (m): how far the
+    /// fluid is from where the finest run put it, for any scene (a front can stand still at a
+    /// wall while the flow behind it differs).
     pub deviation: f64,
     pub wall_per_sim_second: f64,
     pub escaped: u64,
     /// The surge front at the end (m): the x below which all but 0.5 % of the fluid lies.
     pub front: f64,
+    /// The earlier row this run is identical to (same solver and setting, the same steps and
+    /// bit-equal final positions): its CFL number did not change the run (`time.dt_max` capped
+    /// the step in both). It is left out of the Pareto front.
+    pub same_as: Option<usize>,
+    /// The fluid's height profile at the end: its volume per unit area in x-bins two spacings
+    /// wide across the domain (m).
+    #[serde(skip)]
+    pub profile: Vec<f64>,
+    /// A hash of the final positions' bits.
+    #[serde(skip)]
+    state: u64,
 }
 
-pub const CSV_HEADER: &str = "solver,setting,cfl,steps,dt_mean,iterations_mean,iterations_max,density_error_mean,density_error_max,deviation,wall_per_sim_second,escaped,front";
+pub const CSV_HEADER: &str = "solver,setting,cfl,steps,dt_mean,iterations_mean,iterations_max,density_error_mean,density_error_max,deviation,wall_per_sim_second,escaped,front,same_as";
 
 /// One configuration to run.
 #[derive(Clone, Debug)]
@@ -93,6 +108,31 @@ fn front(xs: &mut [f32]) -> f64 {
     xs.sort_by(|a, b| a.total_cmp(b));
     let k = xs.len() - 1 - xs.len() / 200;
     xs[k] as f64
+}
+
+/// The height profile of `positions`: the volume per unit area (m) of the fluid in x-bins two
+/// spacings wide across the domain, each particle standing for d³.
+fn profile(positions: &[glam::Vec3], scene: &Scene) -> Vec<f64> {
+    let d = scene.spacing();
+    let (lo, hi) = (scene.domain.min[0], scene.domain.max[0]);
+    let bins = ((hi - lo) / (2.0 * d)).ceil().max(1.0) as usize;
+    let area = 2.0 * d * (scene.domain.max[2] - scene.domain.min[2]);
+    let mut h = vec![0.0; bins];
+    for p in positions {
+        let k = (((p.x as f64 - lo) / (2.0 * d)) as usize).min(bins - 1);
+        h[k] += d.powi(3) / area;
+    }
+    h
+}
+
+/// A hash of the positions' bits.
+fn state_hash(positions: &[glam::Vec3]) -> u64 {
+    use std::hash::{Hash, Hasher};
+    let mut hasher = std::collections::hash_map::DefaultHasher::new();
+    for p in positions {
+        p.to_array().map(f32::to_bits).hash(&mut hasher);
+    }
+    hasher.finish()
 }
 
 /// Runs the grid on `scene` (to its end time) and returns one row per run, the finest IISPH
@@ -159,6 +199,9 @@ pub fn sweep(
             wall_per_sim_second: wall / sim.solver.time(),
             escaped,
             front: front(&mut xs),
+            same_as: None,
+            profile: profile(&snap.positions, scene),
+            state: state_hash(&snap.positions),
         };
         progress(k + 1, configs.len(), &row);
         rows.push(row);
@@ -168,21 +211,45 @@ pub fn sweep(
         .iter()
         .filter(|r| r.solver == "iisph")
         .min_by(|a, b| a.value.total_cmp(&b.value).then(a.cfl.total_cmp(&b.cfl)))
-        .map(|r| r.front)
-        .unwrap_or(0.0);
+        .map(|r| r.profile.clone())
+        .unwrap_or_default();
     for r in &mut rows {
-        r.deviation = (r.front - reference).abs();
+        let n = r.profile.len().max(1) as f64;
+        let sq: f64 = r
+            .profile
+            .iter()
+            .zip(&reference)
+            .map(|(a, b)| (a - b).powi(2))
+            .sum();
+        r.deviation = (sq / n).sqrt();
     }
+    mark_same_runs(&mut rows);
     Ok(rows)
 }
 
+/// Marks each row identical to an earlier one (`SweepRow::same_as`).
+fn mark_same_runs(rows: &mut [SweepRow]) {
+    for i in 0..rows.len() {
+        rows[i].same_as = (0..i).find(|&j| {
+            let (a, b) = (&rows[j], &rows[i]);
+            a.same_as.is_none()
+                && a.solver == b.solver
+                && a.value == b.value
+                && a.steps == b.steps
+                && a.state == b.state
+        });
+    }
+}
+
 /// Indices of the runs on the Pareto front (no other run is both cheaper and more accurate
-/// in `density_error_max`).
+/// in `density_error_max`); a run identical to an earlier one is not counted twice.
 pub fn pareto(rows: &[SweepRow]) -> Vec<usize> {
     (0..rows.len())
+        .filter(|&i| rows[i].same_as.is_none())
         .filter(|&i| {
             !rows.iter().enumerate().any(|(j, o)| {
-                j != i
+                o.same_as.is_none()
+                    && j != i
                     && o.wall_per_sim_second <= rows[i].wall_per_sim_second
                     && o.density_error_max <= rows[i].density_error_max
                     && (o.wall_per_sim_second < rows[i].wall_per_sim_second
@@ -197,7 +264,7 @@ pub fn csv(rows: &[SweepRow]) -> String {
     s.push('\n');
     for r in rows {
         s += &format!(
-            "{},{},{},{},{:.6e},{:.3},{},{:.6e},{:.6e},{:.6e},{:.4},{},{:.6}\n",
+            "{},{},{},{},{:.6e},{:.3},{},{:.6e},{:.6e},{:.6e},{:.4},{},{:.6},{}\n",
             r.solver,
             r.setting,
             r.cfl,
@@ -210,7 +277,8 @@ pub fn csv(rows: &[SweepRow]) -> String {
             r.deviation,
             r.wall_per_sim_second,
             r.escaped,
-            r.front
+            r.front,
+            r.same_as.map_or(String::new(), |k| k.to_string())
         );
     }
     s
@@ -219,7 +287,7 @@ pub fn csv(rows: &[SweepRow]) -> String {
 pub fn markdown(rows: &[SweepRow], spacing: f64) -> String {
     let front = pareto(rows);
     let mut s = String::from(
-        "| solver | setting | CFL | steps | mean Δt (ms) | iterations mean / max | density error mean / max (%) | front deviation (spacings) | wall s per sim s | escaped | Pareto |\n|---|---|---:|---:|---:|---:|---:|---:|---:|---:|:---:|\n",
+        "| solver | setting | CFL | steps | mean Δt (ms) | iterations mean / max | density error mean / max (%) | profile deviation (spacings) | wall s per sim s | escaped | Pareto |\n|---|---|---:|---:|---:|---:|---:|---:|---:|---:|:---:|\n",
     );
     for (i, r) in rows.iter().enumerate() {
         s += &format!(
@@ -236,7 +304,11 @@ pub fn markdown(rows: &[SweepRow], spacing: f64) -> String {
             r.deviation / spacing,
             r.wall_per_sim_second,
             r.escaped,
-            if front.contains(&i) { "●" } else { "" }
+            match r.same_as {
+                Some(k) => format!("the run of CFL {} (its Δt was capped alike)", rows[k].cfl),
+                None if front.contains(&i) => "●".into(),
+                None => String::new(),
+            }
         );
     }
     s
@@ -332,20 +404,36 @@ fn draw(
                 .iter()
                 .map(|&p| Circle::new(p, 9, BLACK.stroke_width(1))),
         )?;
+        let shown: Vec<&SweepRow> = rows.iter().filter(|r| r.same_as.is_none()).collect();
         for (solver, color) in [("iisph", BLUE), ("wcsph", RED)] {
-            let pts: Vec<(f64, f64)> = rows
+            let pts: Vec<(f64, f64)> = shown
                 .iter()
                 .filter(|r| r.solver == solver)
                 .map(|r| (cost(r), err(r)))
                 .collect();
             chart.draw_series(pts.iter().map(|&p| Circle::new(p, 5, color.filled())))?;
-            for r in rows.iter().filter(|r| r.solver == solver) {
-                chart.draw_series(std::iter::once(Text::new(
-                    format!("{} λ{}", r.setting, r.cfl),
-                    (cost(r) * 1.05, err(r) * 1.1),
-                    ("sans-serif", 11).into_font().color(&color),
-                )))?;
-            }
+        }
+        // Labels beside their points, each where it overlaps no label placed before it.
+        let texts: Vec<String> = shown
+            .iter()
+            .map(|r| format!("{} λ{}", r.setting, r.cfl))
+            .collect();
+        let anchors: Vec<(i32, i32)> = shown
+            .iter()
+            .map(|r| chart.backend_coord(&(cost(r), err(r))))
+            .collect();
+        let sizes: Vec<(i32, i32)> = texts.iter().map(|t| (6 * t.chars().count() as i32, 12)).collect();
+        let offsets = place_labels(&anchors, &sizes);
+        for ((r, text), offset) in shown.iter().zip(&texts).zip(offsets) {
+            let color = if r.solver == "iisph" { BLUE } else { RED };
+            chart.draw_series(std::iter::once(
+                EmptyElement::at((cost(r), err(r)))
+                    + Text::new(
+                        text.clone(),
+                        offset,
+                        ("sans-serif", 11).into_font().color(&color),
+                    ),
+            ))?;
         }
     }
     root.present()?;
@@ -384,7 +472,7 @@ pub fn write(dir: &Path, rows: &[SweepRow], scene: &Scene, machine: &str) -> Res
     write_atomic(&dir.join("sweep.csv"), csv(rows).as_bytes())?;
     let d = 2.0 * scene.physics.particle_radius;
     let md = format!(
-        "# Sweep of '{}' to t = {} s\n\n{machine}\n\nErrors are the actual compression after each step; the front deviation is against the finest IISPH run.\n\n{}",
+        "# Sweep of '{}' to t = {} s\n\n{machine}\n\nErrors are the actual compression after each step; the profile deviation is the RMS over x of the fluid's height profile at the end against the finest IISPH run's; a run identical to an earlier one (its CFL number capped alike by `time.dt_max`) is named and counted once.\n\n{}",
         scene.name,
         scene.time.end,
         markdown(rows, d)

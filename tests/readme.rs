@@ -117,6 +117,16 @@ fn every_command_in_the_readme_parses() {
                 );
                 commands += 1;
             }
+            Some(&"cargo") if words.get(3) == Some(&"--") => {
+                // `cargo run --release -- ARGS`: the binary's arguments must parse.
+                assert_eq!(words[..3], ["cargo", "run", "--release"], "README command `{command}`");
+                let o = common::wgsph().args(&words[4..]).arg("--help").output().unwrap();
+                assert!(
+                    o.status.success(),
+                    "README command `{command}` does not parse: {}",
+                    String::from_utf8_lossy(&o.stderr)
+                );
+            }
             Some(&"cargo") => {
                 assert!(
                     ["cargo run --release", "cargo test --release"].contains(&command),

@@ -85,3 +85,29 @@ fn quick_sweep_writes_its_report_and_errors_fall_with_eta_and_c() {
     let (ok, stderr) = sweep();
     assert!(!ok && stderr.contains("--overwrite"), "{stderr}");
 }
+
+/// A CFL number that `time.dt_max` caps does not change the run: the sweep names such a row
+/// as the same run as the earlier one, and counts it once (not on the Pareto front).
+#[test]
+fn runs_that_dt_max_makes_identical_are_counted_once() {
+    let scene = tiny().replace("end = 0.08", "end = 0.08\ndt_max = 0.001");
+    let case = common::Case::new("sweep-capped", &scene);
+    let out = case.at("out");
+    let mut c = common::wgsph();
+    c.args(["sweep", case.scene.to_str().unwrap(), "--quick", "--out"])
+        .arg(&out);
+    let (ok, stderr) = common::outcome(c);
+    assert!(ok, "{stderr}");
+    let csv = std::fs::read_to_string(out.join("sweep.csv")).unwrap();
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let same = header.iter().position(|h| *h == "same_as").unwrap();
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    // Rows 0–2: IISPH at CFL 0.4; 3–5 the same η at CFL 0.8, every step capped at 1 ms.
+    for k in 0..3 {
+        assert_eq!(rows[k][same], "", "row {k}");
+        assert_eq!(rows[3 + k][same], k.to_string(), "row {}: {:?}", 3 + k, rows[3 + k]);
+    }
+    let md = std::fs::read_to_string(out.join("sweep.md")).unwrap();
+    assert_eq!(md.matches("the run of CFL 0.4").count(), 3, "{md}");
+}

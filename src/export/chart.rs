@@ -134,3 +134,65 @@ mod tests {
         assert_eq!(labels, ["0.03", "0.5", "3", "20"]);
     }
 }
+
+/// Pixel offsets (from each anchor to its label's top-left corner) for labels of `sizes`
+/// (width, height) beside the points `anchors`: each takes the first of eight places around its
+/// point whose box overlaps no label placed before it nor any point, else the least crowded.
+pub fn place_labels(anchors: &[(i32, i32)], sizes: &[(i32, i32)]) -> Vec<(i32, i32)> {
+    type Rect = (i32, i32, i32, i32);
+    let overlap = |a: Rect, b: Rect| a.0 < b.2 && b.0 < a.2 && a.1 < b.3 && b.1 < a.3;
+    let points: Vec<Rect> = anchors.iter().map(|&(x, y)| (x - 5, y - 5, x + 5, y + 5)).collect();
+    let mut placed: Vec<Rect> = Vec::new();
+    let mut out = Vec::new();
+    for (&(x, y), &(w, h)) in anchors.iter().zip(sizes) {
+        let candidates = [
+            (7, -h - 3),
+            (7, 3),
+            (-w - 7, -h - 3),
+            (-w - 7, 3),
+            (-w / 2, -h - 8),
+            (-w / 2, 8),
+            (7, -h / 2),
+            (-w - 7, -h / 2),
+        ];
+        let rect = |(dx, dy): (i32, i32)| (x + dx, y + dy, x + dx + w, y + dy + h);
+        let clashes = |o: (i32, i32)| {
+            placed.iter().chain(&points).filter(|&&r| overlap(rect(o), r)).count()
+        };
+        let best = candidates
+            .iter()
+            .copied()
+            .min_by_key(|&o| clashes(o))
+            .expect("candidates");
+        placed.push(rect(best));
+        out.push(best);
+    }
+    out
+}
+
+#[cfg(test)]
+mod label_tests {
+    use super::place_labels;
+
+    /// Labels of points close together (the sweep's IISPH cluster) do not overlap each other.
+    #[test]
+    fn labels_of_crowded_points_do_not_overlap() {
+        let anchors = [(100, 100), (104, 102), (108, 98), (100, 110), (300, 40)];
+        let sizes = [(80, 12); 5];
+        let offsets = place_labels(&anchors, &sizes);
+        let rects: Vec<(i32, i32, i32, i32)> = anchors
+            .iter()
+            .zip(&offsets)
+            .map(|(&(x, y), &(dx, dy))| (x + dx, y + dy, x + dx + 80, y + dy + 12))
+            .collect();
+        for i in 0..rects.len() {
+            for j in 0..i {
+                let (a, b) = (rects[i], rects[j]);
+                assert!(
+                    !(a.0 < b.2 && b.0 < a.2 && a.1 < b.3 && b.1 < a.3),
+                    "labels {i} and {j} overlap: {a:?} {b:?}"
+                );
+            }
+        }
+    }
+}

@@ -6,6 +6,7 @@ pub mod chart;
 pub mod checkpoint;
 pub mod plots;
 pub mod ply;
+pub mod preview;
 pub mod png;
 pub mod probes;
 pub mod stats;

@@ -23,6 +23,19 @@ pub(crate) struct MeshArgs {
     pub(crate) quiet: bool,
 }
 
+#[derive(clap::Args)]
+pub(crate) struct PreviewArgs {
+    /// A preset name or a scene TOML file.
+    #[arg(default_value = "dam-break")]
+    pub(crate) scene: String,
+    /// The image to write (default: out/<scene>-preview.png).
+    #[arg(long)]
+    pub(crate) out: Option<PathBuf>,
+    /// Particle radius (m), overriding physics.particle_radius.
+    #[arg(long)]
+    pub(crate) particle_radius: Option<f64>,
+}
+
 #[derive(Clone, Copy, ValueEnum)]
 pub(crate) enum Case {
     /// Lobovsky et al. 2014, H = 0.3 m: water levels H1–H4, pressure at 3 and 15 mm.
@@ -58,6 +71,9 @@ pub(crate) struct SweepArgs {
     /// Simulated end time of every run (default: the scene's; with --quick at most 0.3 s).
     #[arg(long)]
     pub(crate) end_time: Option<f64>,
+    /// Particle radius (m) of every run, overriding physics.particle_radius.
+    #[arg(long)]
+    pub(crate) particle_radius: Option<f64>,
     #[arg(long, value_enum, default_value = "cpu")]
     pub(crate) backend: BackendArg,
     /// Output folder (default: out/sweep-<scene>).

@@ -65,6 +65,9 @@ enum Command {
     Validate(ValidateArgs),
     /// Surface meshes of a run's frames (splashsurf_lib), into the run's meshes/.
     Mesh(MeshArgs),
+    /// Set a scene up without simulating: its counts, memory and time estimate, and frame 0
+    /// with its probes drawn (preview.png).
+    Preview(PreviewArgs),
 }
 
 fn main() -> ExitCode {
@@ -82,6 +85,7 @@ fn main() -> ExitCode {
             Err(e) => Err(e),
         },
         Command::Bench(args) => tools::bench(args),
+        Command::Preview(args) => tools::preview(args),
         Command::Sweep(args) => tools::sweep(args),
         Command::Validate(args) => tools::validate(args),
         Command::Mesh(args) => tools::mesh(args),

@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use wgsph::export::RunFolder;
 use wgsph::{Backend, Scene, Simulation};
 
-use crate::args::{BenchArgs, Case, MeshArgs, SweepArgs, ValidateArgs};
+use crate::args::{BenchArgs, Case, MeshArgs, PreviewArgs, SweepArgs, ValidateArgs};
 use crate::backend_of;
 
 pub(crate) fn mesh(args: MeshArgs) -> wgsph::Result<()> {
@@ -106,7 +106,10 @@ pub(crate) fn sweep(args: SweepArgs) -> wgsph::Result<()> {
     } else if args.quick {
         scene.time.end = scene.time.end.min(0.3);
     }
-    scene.validate(&scene.name.clone())?;
+    if let Some(r) = args.particle_radius {
+        scene.physics.particle_radius = r;
+    }
+    scene.validate(&format!("{} (with command-line overrides)", scene.name))?;
     let out = args
         .out
         .unwrap_or_else(|| PathBuf::from("out").join(format!("sweep-{}", scene.name)));
@@ -210,5 +213,45 @@ pub(crate) fn bench(args: BenchArgs) -> wgsph::Result<()> {
         say_raw!("{}", wgsph::bench::ratio_lines(&rows));
         say_raw!("{}", wgsph::bench::stage_table(&rows));
     }
+    Ok(())
+}
+
+/// `wgsph preview`: the scene set up, not simulated; a probe that would read nothing is said,
+/// not refused, so that the image shows where it is.
+pub(crate) fn preview(args: PreviewArgs) -> wgsph::Result<()> {
+    let mut scene = Scene::load(&args.scene)?;
+    if let Some(r) = args.particle_radius {
+        scene.physics.particle_radius = r;
+    }
+    scene.validate(&format!("{} (with command-line overrides)", scene.name))?;
+    let threads = rayon::current_num_threads();
+    let estimate = wgsph::footprint::Footprint::of(&scene, threads);
+    tell!(
+        "wgsph: {}",
+        estimate.describe(wgsph::footprint::available_memory(), false, threads)
+    );
+    let sampled = wgsph::sampling::sample(&scene);
+    if let Some(problem) = wgsph::sampling::probe_problem(&scene, &sampled.sdfs) {
+        tell!("warning: {problem}");
+    }
+    let out = args
+        .out
+        .unwrap_or_else(|| PathBuf::from("out").join(format!("{}-preview.png", scene.name)));
+    if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).map_err(|e| wgsph::Error::Output {
+            path: dir.to_path_buf(),
+            message: format!("cannot be created ({e}): choose a writable --out"),
+        })?;
+    }
+    let (rgb, w, h) = wgsph::export::preview::render(&scene, &sampled);
+    wgsph::export::png::write(&out, &rgb, w, h)?;
+    say!(
+        "Preview of '{}': {} fluid + {} wall particles, {} probes, in {}.",
+        scene.name,
+        sampled.fluid_positions.len(),
+        sampled.boundary_positions.len(),
+        scene.probe.len(),
+        out.display()
+    );
     Ok(())
 }
