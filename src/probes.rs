@@ -14,8 +14,10 @@
 //!   standing on the floor, not spray or a jet above an air gap. 0 when dry.
 //! - **velocity** at a point: Σ_f (m/ρ_f) v_f W / Σ_f (m/ρ_f) W (Shepard); 0 when dry.
 //! - **force** on a named obstacle: the pressure (as above, with the face's outward normal)
-//!   integrated over its six faces on a grid of d/2, each point's p dA pushing into the
-//!   obstacle. Faces flush with a wall are dry and add nothing.
+//!   integrated over its surface, each point's p dA pushing into the obstacle: a box's six
+//!   faces on a grid of d/2, a mesh's triangles each cut into triangles of edges up to d/2.
+//!   Faces flush with a wall are dry and add nothing. With `about = c` also the torque
+//!   Σ (x − c) × (−p dA) about c.
 //!
 //! Each probe reads a fixed set of points (`ProbePoint`, from the scene alone): a pressure
 //! sensor its disc's seven, a height gauge its vertical line's samples, a velocity probe one,
@@ -203,8 +205,13 @@ impl ProbePoints {
                         .as_deref()
                         .and_then(|name| named(scene, name))
                         .expect("a validated force probe's obstacle");
-                    let b = o.aabb();
-                    face_points(v3(b.min), v3(b.max), 0.5 * d, &mut push);
+                    match &o.geometry {
+                        None => {
+                            let b = o.aabb();
+                            face_points(v3(b.min), v3(b.max), 0.5 * d, &mut push);
+                        }
+                        Some(mesh) => mesh_points(mesh, o.invert, 0.5 * d, &mut push),
+                    }
                 }
             }
             out.ranges.push(first..out.points.len());
@@ -238,6 +245,43 @@ fn face_points(lo: Vec3, hi: Vec3, cell: f32, push: &mut impl FnMut(Vec3, Vec3, 
                     q[u] = lo[u] + (a as f32 + 0.5) * du;
                     q[v] = lo[v] + (b as f32 + 0.5) * dv;
                     push(q, n, n * (du * dv));
+                }
+            }
+        }
+    }
+}
+
+/// A mesh's surface cut into triangles with edges up to about `cell`: each one's centroid,
+/// the outward normal of its triangle (into the fluid: inward for an `invert`ed container)
+/// and its area times that normal.
+fn mesh_points(
+    mesh: &crate::geometry::TriMesh,
+    invert: bool,
+    cell: f32,
+    push: &mut impl FnMut(Vec3, Vec3, Vec3),
+) {
+    let sign = if invert { -1.0 } else { 1.0 };
+    for t in &mesh.triangles {
+        let [a, b, c] = t.map(|k| mesh.vertices[k as usize]);
+        let cross = (b - a).cross(c - a);
+        if cross.length() == 0.0 {
+            continue;
+        }
+        let n = (sign * cross.normalize()).as_vec3();
+        let longest = (b - a).length().max((c - b).length()).max((a - c).length());
+        let k = (longest / cell as f64).ceil().max(1.0) as usize;
+        // k² triangles of the same area: k(k+1)/2 upright, k(k−1)/2 inverted.
+        let area = (0.5 * cross.length() / (k * k) as f64) as f32;
+        let at = |i: f64, j: f64| a + (b - a) * (i / k as f64) + (c - a) * (j / k as f64);
+        for i in 0..k {
+            for j in 0..k - i {
+                let (fi, fj) = (i as f64, j as f64);
+                let up = (at(fi, fj) + at(fi + 1.0, fj) + at(fi, fj + 1.0)) / 3.0;
+                push(up.as_vec3(), n, n * area);
+                if i + j + 1 < k {
+                    let down =
+                        (at(fi + 1.0, fj) + at(fi, fj + 1.0) + at(fi + 1.0, fj + 1.0)) / 3.0;
+                    push(down.as_vec3(), n, n * area);
                 }
             }
         }
@@ -289,7 +333,7 @@ impl ProbeSet {
     pub fn values(&self, sums: &[PointSums]) -> Vec<f64> {
         assert_eq!(sums.len(), self.points().len(), "one sum per probe point");
         let mut out = Vec::new();
-        for ((_, kind), range) in self.probes.iter().zip(&self.points.ranges) {
+        for ((probe, kind), range) in self.probes.iter().zip(&self.points.ranges) {
             let at = &sums[range.clone()];
             match kind {
                 ProbeKind::Pressure => {
@@ -303,11 +347,20 @@ impl ProbeSet {
                 ProbeKind::Velocity => out.extend(at[0].velocity().to_array().map(|c| c as f64)),
                 ProbeKind::Force => {
                     let areas = &self.points.areas[range.clone()];
-                    let mut f = glam::DVec3::ZERO;
-                    for (s, area) in at.iter().zip(areas) {
-                        f -= (*area * s.pressure()).as_dvec3();
+                    let points = &self.points.points[range.clone()];
+                    let about = probe.about.map(|c| glam::DVec3::from_array(c));
+                    let (mut f, mut torque) = (glam::DVec3::ZERO, glam::DVec3::ZERO);
+                    for ((s, area), point) in at.iter().zip(areas).zip(points) {
+                        let df = -(*area * s.pressure()).as_dvec3();
+                        f += df;
+                        if let Some(c) = about {
+                            torque += (point.at.as_dvec3() - c).cross(df);
+                        }
                     }
                     out.extend([f.x, f.y, f.z].map(|c| c as f32 as f64));
+                    if about.is_some() {
+                        out.extend([torque.x, torque.y, torque.z].map(|c| c as f32 as f64));
+                    }
                 }
             }
         }
@@ -345,6 +398,11 @@ impl ProbeSet {
                 ProbeKind::Velocity | ProbeKind::Force => {
                     for c in ["x", "y", "z"] {
                         out.push((format!("{}_{c}", p.name), *kind));
+                    }
+                    if p.about.is_some() {
+                        for c in ["tx", "ty", "tz"] {
+                            out.push((format!("{}_{c}", p.name), *kind));
+                        }
                     }
                 }
             }

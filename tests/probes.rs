@@ -73,6 +73,53 @@ fn probes_read_water_at_rest() {
     assert!(f[0].abs() < 0.03 * weight && f[2].abs() < 0.03 * weight);
 }
 
+/// A force probe on a mesh obstacle (the built-in unit cube scaled to the box of
+/// `probe-obstacle.toml`) reads what the box's does, within 2 %, the weight of the water above
+/// it within 3 %; its torque about the tank's origin is the lever of the cube's centre times
+/// that force, within 5 %.
+#[test]
+fn a_force_probe_on_a_mesh_obstacle_reads_the_boxs_force_and_torque() {
+    let mesh = OBSTACLE
+        .replace(
+            "min = [0.05, 0.0, 0.03]\nmax = [0.15, 0.05, 0.07]",
+            "mesh = \"builtin:cube.stl\"\nscale = [0.1, 0.05, 0.04]\ntranslate = [0.05, 0.0, 0.03]",
+        )
+        .replace("obstacle = \"block\"", "obstacle = \"block\"\nabout = [0.0, 0.0, 0.0]");
+    assert!(mesh.contains("builtin:cube.stl") && mesh.contains("about"));
+    let (_box_case, box_out) = run(OBSTACLE, "probes-box", "cpu");
+    let (_mesh_case, mesh_out) = run(&mesh, "probes-mesh", "cpu");
+    let (_, box_rows) = read_probes(&box_out);
+    let (h, mesh_rows) = read_probes(&mesh_out);
+    assert_eq!(
+        h,
+        ["time", "F_x", "F_y", "F_z", "F_tx", "F_ty", "F_tz"].map(String::from)
+    );
+    let (b, m) = (box_rows.last().unwrap(), mesh_rows.last().unwrap());
+    let weight = 1000.0 * 9.81 * 0.15 * (0.1 * 0.04);
+    let f = [m[1], m[2], m[3]];
+    let torque = [m[4], m[5], m[6]];
+    // The cube's centre: the force's line of action by symmetry.
+    let c = [0.1, 0.025, 0.05];
+    let lever = [
+        c[1] * f[2] - c[2] * f[1],
+        c[2] * f[0] - c[0] * f[2],
+        c[0] * f[1] - c[1] * f[0],
+    ];
+    eprintln!(
+        "mesh cube: force {f:?} N (box {:?}, weight above {weight:.3} N), torque {torque:?} N m (c × F = {lever:?})",
+        &b[1..4]
+    );
+    assert!((m[2] / b[2] - 1.0).abs() < 0.02, "F_y {} on the mesh, {} on the box", m[2], b[2]);
+    assert!((-f[1] / weight - 1.0).abs() < 0.03, "F_y = {} N", f[1]);
+    assert!(f[0].abs() < 0.03 * weight && f[2].abs() < 0.03 * weight, "{f:?}");
+    for k in [0, 2] {
+        assert!(
+            (torque[k] / lever[k] - 1.0).abs() < 0.05,
+            "torque {torque:?} against c × F = {lever:?}"
+        );
+    }
+}
+
 /// A run stopped at 0.1 s and resumed to 0.3 s writes the `probes.csv` of a run made in one go.
 #[test]
 fn probes_continue_exactly_across_a_resume() {

@@ -119,6 +119,9 @@ pub fn plot(csv: &Path, png_path: &Path, set: &ProbeSet) -> crate::error::Result
                 ProbeKind::Pressure => "pressure (Pa)",
                 ProbeKind::Height => "height (m)",
                 ProbeKind::Velocity => "velocity (m/s)",
+                ProbeKind::Force if cols.iter().any(|&c| columns[c].0.ends_with("_tx")) => {
+                    "force (N), torque (N m)"
+                }
                 ProbeKind::Force => "force (N)",
             };
             let mut chart = ChartBuilder::on(&panel)

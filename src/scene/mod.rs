@@ -227,6 +227,9 @@ pub struct Probe {
     /// Force: the obstacle whose pressure force is summed.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub obstacle: Option<String>,
+    /// Force: also the torque of that force about this point (N m, three more columns).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub about: Option<[f64; 3]>,
 }
 
 /// A whole scene as read from TOML.

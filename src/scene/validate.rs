@@ -176,16 +176,6 @@ impl Scene {
                             "probe {n:?} names obstacle {o:?}, which no obstacle is called (named obstacles: {known:?})"
                         ));
                     }
-                    Some(o)
-                        if self
-                            .obstacle
-                            .iter()
-                            .any(|b| b.name.as_deref() == Some(o.as_str()) && b.mesh.is_some()) =>
-                    {
-                        return fail(format!(
-                            "probe {n:?}: force probes sum the pressure over a box's six faces, and obstacle {o:?} is a mesh: name a box obstacle"
-                        ));
-                    }
                     _ => {}
                 }
             }
@@ -194,6 +184,13 @@ impl Scene {
                 if !(len.is_finite() && len > 0.0) {
                     return fail(format!(
                         "probe {n:?}: normal = {nv:?} must be a non-zero direction (into the fluid)"
+                    ));
+                }
+            }
+            if let Some(c) = pr.about {
+                if kind != ProbeKind::Force || !c.iter().all(|v| v.is_finite()) {
+                    return fail(format!(
+                        "probe {n:?}: about = {c:?} is the point a force probe's torque is taken about: give it to a force probe, with finite coordinates"
                     ));
                 }
             }
