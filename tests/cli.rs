@@ -264,6 +264,45 @@ fn a_long_run_says_so_and_needs_yes() {
     assert!(stderr.contains("running scene 'tiny'"), "{stderr}");
 }
 
+/// On a software adapter the device's memory is the host's: a scene whose host part fits but
+/// whose host and device parts together do not is refused on the GPU path before set-up
+/// (naming both figures), while its scene check passes.
+#[test]
+fn a_gpu_run_beyond_a_software_adapters_memory_is_refused() {
+    let Some(ctx) = common::gpu() else { return };
+    let Some(available) = wgsph::footprint::available_memory() else { return };
+    if !ctx.software {
+        return;
+    }
+    drop(ctx);
+    let base = wgsph::Scene::load("dam-break").unwrap();
+    // The radius at which the host part is 85 % of what is available (counts go as r⁻³).
+    let at = |r: f64| {
+        let mut s = base.clone();
+        s.physics.particle_radius = r;
+        wgsph::footprint::Footprint::of(&s, 1)
+    };
+    let (mut lo, mut hi) = (1e-4f64, 5e-3f64);
+    for _ in 0..40 {
+        let mid = (lo * hi).sqrt();
+        if at(mid).host_bytes > 0.85 * available { lo = mid } else { hi = mid }
+    }
+    let f = at(hi);
+    assert!(f.host_bytes + f.device_bytes > available, "{f:?} against {available}");
+    let r = format!("{hi:.6e}");
+    let start = std::time::Instant::now();
+    let o = wgsph()
+        .args(["run", "dam-break", "--backend", "gpu", "--quiet", "--particle-radius", &r, "--out"])
+        .arg(std::env::temp_dir().join(format!("wgsph-software-mem-{}", std::process::id())))
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success(), "accepted: {err}");
+    assert!(err.contains("software adapter") && err.contains("on the device") && err.contains("available"), "{err}");
+    // Refused before sampling millions of particles.
+    assert!(start.elapsed().as_secs_f64() < 20.0, "took {:?}", start.elapsed());
+}
+
 /// The warning about fluid seeded inside obstacles says how much went into which.
 #[test]
 fn removed_fluid_is_counted_per_obstacle() {

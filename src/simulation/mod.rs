@@ -97,6 +97,23 @@ fn choose_gpu(backend: Backend) -> Result<(Option<GpuContext>, Option<String>)> 
 impl Simulation {
     pub fn new(scene: Scene, backend: Backend) -> Result<Simulation> {
         scene.validate(&scene.name)?;
+        let (gpu, backend_note) = choose_gpu(backend)?;
+        if let (Some(ctx), Some(available)) = (&gpu, crate::footprint::available_memory()) {
+            // A software adapter's device memory is this machine's: both sides must fit.
+            let f = crate::footprint::Footprint::of(&scene, 1);
+            if ctx.software && f.host_bytes + f.device_bytes > available {
+                return Err(crate::Error::Scene {
+                    origin: scene.name.clone(),
+                    message: format!(
+                        "on the software adapter {} the run needs about {} on the host and {} on the device, both in this machine's {} available: use a larger particle_radius (the CPU path needs only the host's part)",
+                        ctx.info,
+                        crate::footprint::bytes(f.host_bytes),
+                        crate::footprint::bytes(f.device_bytes),
+                        crate::footprint::bytes(available)
+                    ),
+                });
+            }
+        }
         let sampled: Sampled = sample(&scene);
         if let Some(message) = crate::sampling::probe_problem(&scene, &sampled.sdfs) {
             return Err(crate::Error::Scene {
@@ -139,7 +156,6 @@ impl Simulation {
             sampled.fluid_positions.len(),
             sampled.boundary_positions.len(),
         );
-        let (gpu, backend_note) = choose_gpu(backend)?;
         let adapter = gpu.as_ref().map(|c| c.info.clone());
         let solver: Box<dyn Solver> = match gpu {
             None => Box::new(CpuIisph::new(
