@@ -13,7 +13,7 @@ pub mod bench;
 pub mod cpu;
 pub mod error;
 pub mod export;
-pub mod footprint;
+pub use scene::footprint;
 pub mod geometry;
 pub mod gpu;
 pub mod grid;

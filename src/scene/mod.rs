@@ -7,6 +7,7 @@
 
 use serde::{Deserialize, Serialize};
 
+pub mod footprint;
 mod load;
 mod settings;
 mod validate;

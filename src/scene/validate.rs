@@ -340,16 +340,16 @@ impl Scene {
                 return fail("render.eye and render.target must differ".into());
             }
         }
-        if let Some(available) = crate::footprint::available_memory() {
-            let f = crate::footprint::Footprint::of(self, 1);
+        if let Some(available) = super::footprint::available_memory() {
+            let f = super::footprint::Footprint::of(self, 1);
             if f.host_bytes > available {
                 return fail(format!(
                     "about {:.0} fluid + {:.0} wall particles at particle_radius = {} m need about {} of memory, and this machine has {} available: use a larger radius (particle_radius = {:.2e} m fits) or a smaller domain",
                     f.fluid,
                     f.boundary,
                     p.particle_radius,
-                    crate::footprint::bytes(f.host_bytes),
-                    crate::footprint::bytes(available),
+                    super::footprint::bytes(f.host_bytes),
+                    super::footprint::bytes(available),
                     f.radius_within(self, available)
                 ));
             }

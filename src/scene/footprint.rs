@@ -2,7 +2,7 @@
 //! host and the device, and a first estimate of the wall time, so that a run too large for this
 //! machine is refused with figures instead of being killed hours in (`docs/method.md#footprint`).
 
-use crate::scene::Scene;
+use super::Scene;
 
 /// Host bytes a run holds whatever its size: the program, the renderer's buffers, the output
 /// writers (measured: 24 MB for the 9,000-particle dam break without frames, 80 MB with them).
