@@ -75,7 +75,7 @@ impl Grid {
         self.linear(self.cell_coords(p))
     }
 
-    /// Sorts `positions` (with their ids, a permutation of 0..n) into cells, stable by id.
+    /// Sorts `positions` (with their unique ids) into cells, stable by id.
     /// Afterwards `order` maps sorted slots to input indices.
     pub fn build(&mut self, positions: &[Vec3], ids: &[u32]) {
         let n = positions.len();
@@ -97,10 +97,18 @@ impl Grid {
         for c in 0..cells {
             self.cell_start[c + 1] += self.cell_start[c];
         }
-        // Stable scatter in id order: within a cell, slots are ordered by particle id.
+        // Stable scatter in id order: within a cell, slots are ordered by particle id. Ids
+        // are 0..n until particles are emitted or removed; then the indices are sorted by id.
         self.index_of_id.resize(n, 0);
-        for (i, &id) in ids.iter().enumerate() {
-            self.index_of_id[id as usize] = i as u32;
+        if ids.iter().all(|&id| (id as usize) < n) {
+            for (i, &id) in ids.iter().enumerate() {
+                self.index_of_id[id as usize] = i as u32;
+            }
+        } else {
+            for (k, slot) in self.index_of_id.iter_mut().enumerate() {
+                *slot = k as u32;
+            }
+            self.index_of_id.par_sort_unstable_by_key(|&i| ids[i as usize]);
         }
         self.order.resize(n, 0);
         self.cursor.clear();

@@ -13,6 +13,7 @@ pub mod bench;
 pub mod cpu;
 pub mod error;
 pub mod export;
+pub mod flows;
 pub use scene::footprint;
 pub mod geometry;
 pub mod gpu;

@@ -78,6 +78,8 @@ pub struct Sampled {
     pub sdfs: Vec<SdfGrid>,
     /// The points the scene's probes read (`probes::ProbePoints`), for the GPU path's buffers.
     pub probe_points: Vec<crate::probes::ProbePoint>,
+    /// The emitters, sinks and open faces.
+    pub flows: crate::flows::Flows,
 }
 
 /// Lattice coordinates along one axis for a block [lo, hi]: lo + (k + ½) d, as many as fit.
@@ -186,12 +188,20 @@ fn sample_boundary_in(scene: &Scene, sdfs: &[SdfGrid]) -> Vec<Vec3> {
         .collect();
     let mut out = Vec::new();
     let interior = |k: usize, n: usize| k >= WALL_LAYERS && k < WALL_LAYERS + n;
+    // A sample behind an open face (below its lower or above its upper plane) is left out:
+    // the face has no wall, and fluid leaving through it is removed (`flows`).
+    let open = dom.open_faces();
+    let behind_open = |k: [usize; 3]| {
+        (0..3).any(|a| {
+            (open[2 * a] && k[a] < WALL_LAYERS) || (open[2 * a + 1] && k[a] >= WALL_LAYERS + axes[a].1)
+        })
+    };
     for (kz, &z) in axes[2].0.iter().enumerate() {
         for (ky, &y) in axes[1].0.iter().enumerate() {
             for (kx, &x) in axes[0].0.iter().enumerate() {
                 let inside =
                     interior(kx, axes[0].1) && interior(ky, axes[1].1) && interior(kz, axes[2].1);
-                if !inside {
+                if !inside && !behind_open([kx, ky, kz]) {
                     out.push(Vec3::new(x as f32, y as f32, z as f32));
                 }
             }
@@ -201,7 +211,7 @@ fn sample_boundary_in(scene: &Scene, sdfs: &[SdfGrid]) -> Vec<Vec3> {
     for o in &scene.obstacle {
         if o.geometry.is_some() {
             let field = fields.next().expect("one field per mesh obstacle");
-            mesh_samples(&o.aabb(), field, d, dom, &mut out);
+            mesh_samples(&o.aabb(), field, d, &dom.aabb(), &mut out);
             continue;
         }
         let cs: Vec<Vec<f64>> = (0..3)
@@ -343,6 +353,7 @@ pub fn sample(scene: &Scene) -> Sampled {
             })
             .collect(),
         probe_points: crate::probes::ProbePoints::of(scene).points,
+        flows: crate::flows::Flows::of(scene),
         sdfs,
     }
 }

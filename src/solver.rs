@@ -43,6 +43,10 @@ pub struct StepStats {
     /// (1/N) Σ max(ρ_i/ρ0 − 1, 0) and the largest single particle's (fractions of ρ0).
     pub compression_mean: f64,
     pub compression_max: f64,
+    /// Particles the emitters laid at the end of the step.
+    pub emitted: u32,
+    /// Particles the sinks and open faces removed at the end of the step.
+    pub removed: u32,
 }
 
 /// A simulation backend: the CPU reference path or the GPU path.

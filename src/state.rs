@@ -6,9 +6,11 @@ use glam::Vec3;
 
 use crate::error::Result;
 
-/// The fluid in id order.
+/// The fluid in ascending id order. Ids are unique over a run: 0 … n − 1 at its start, and
+/// each emitted particle a new one; a removed particle's id is never reused.
 #[derive(Clone, Debug, Default)]
 pub struct Snapshot {
+    pub ids: Vec<u32>,
     pub positions: Vec<Vec3>,
     pub velocities: Vec<Vec3>,
     pub densities: Vec<f32>,
@@ -21,13 +23,24 @@ impl Snapshot {
     pub fn from_sorted(ids: &[u32], at: impl Fn(usize) -> (Vec3, Vec3, f32, f32)) -> Snapshot {
         let n = ids.len();
         let mut s = Snapshot {
+            ids: vec![0; n],
             positions: vec![Vec3::ZERO; n],
             velocities: vec![Vec3::ZERO; n],
             densities: vec![0.0; n],
             pressures: vec![0.0; n],
         };
-        for (k, &id) in ids.iter().enumerate() {
-            let i = id as usize;
+        // Dense ids (no particle removed) index directly; otherwise sort the slots by id.
+        let dense = ids.iter().all(|&id| (id as usize) < n);
+        let mut slots: Vec<usize> = (0..n).collect();
+        if dense {
+            for (k, &id) in ids.iter().enumerate() {
+                slots[id as usize] = k;
+            }
+        } else {
+            slots.sort_unstable_by_key(|&k| ids[k]);
+        }
+        for (i, &k) in slots.iter().enumerate() {
+            s.ids[i] = ids[k];
             (
                 s.positions[i],
                 s.velocities[i],
@@ -72,12 +85,19 @@ pub struct SolverState {
     /// The kernel-gradient scale the current neighbour sums use (see
     /// `Params::gradient_correction`; it follows the particle arrangement from step to step).
     pub gradient_scale: f32,
+    /// Each particle's id, ascending (0 … n − 1 until something is emitted or removed).
+    pub ids: Vec<u32>,
+    /// The id the next emitted particle gets.
+    pub next_id: u32,
+    /// The layers each emitter has laid (`flows::Flows::layers_due`).
+    pub layers: Vec<u64>,
 }
 
 impl SolverState {
-    /// Refuses a state whose particle count is not the scene's `n`.
-    pub fn check_count(&self, n: usize) -> Result<()> {
-        if self.positions.len() == n {
+    /// Refuses a state whose particle count is not the scene's `n` where nothing emits or
+    /// removes (`varying` false); with emitters, sinks or open faces any count is the scene's.
+    pub fn check_count(&self, n: usize, varying: bool) -> Result<()> {
+        if varying || (self.positions.len() == n && self.ids.len() == n) {
             Ok(())
         } else {
             Err(crate::Error::Unsupported(format!(
@@ -95,6 +115,7 @@ impl SolverState {
         dt_prev: f32,
         gradient_scale: f32,
     ) -> SolverState {
+        let next_id = snapshot.ids.iter().max().map_or(0, |&m| m + 1);
         SolverState {
             time,
             steps,
@@ -103,6 +124,9 @@ impl SolverState {
             velocities: snapshot.velocities,
             pressures: snapshot.pressures,
             gradient_scale,
+            ids: snapshot.ids,
+            next_id,
+            layers: Vec::new(),
         }
     }
 }

@@ -35,7 +35,7 @@ fn run_writes_frames_stats_and_summary() {
         .collect();
     assert_eq!(rows.len(), 6);
     for (k, r) in rows.iter().enumerate() {
-        assert_eq!(r.len(), 11);
+        assert_eq!(r.len(), 14);
         assert_eq!(r[0] as usize, k);
         assert!(
             (r[1] - k as f64 / 50.0).abs() < 1e-6,

@@ -43,6 +43,11 @@ pub struct CpuIisph {
     pub(super) fields: Vec<crate::geometry::SdfGrid>,
     /// The points the probes read (`Sampled::probe_points`).
     pub(super) probe_points: Vec<crate::probes::ProbePoint>,
+    /// The emitters, sinks and open faces (`Sampled::flows`), the id the next emitted
+    /// particle gets, and the layers each emitter has laid.
+    pub(super) flows: crate::flows::Flows,
+    pub(super) next_id: u32,
+    pub(super) layers: Vec<u64>,
     /// |a_ii| of an interior lattice particle per unit Δt².
     pub(super) diagonal_scale: f32,
     /// The kernel-gradient scale of the current neighbour lists, and the one the next lists
@@ -132,6 +137,9 @@ impl CpuIisph {
             obstacles: sampled.obstacles.clone(),
             fields: sampled.sdfs.clone(),
             probe_points: sampled.probe_points.clone(),
+            flows: sampled.flows.clone(),
+            next_id: n as u32,
+            layers: vec![0; sampled.flows.nozzles.len()],
             diagonal_scale,
             gradient_scale: params.gradient_correction,
             next_gradient_scale: params.gradient_correction,

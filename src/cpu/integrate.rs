@@ -90,8 +90,11 @@ impl CpuIisph {
     /// Puts particles that left the domain back ½ spacing inside it, removing the velocity
     /// component that carried them out. Returns how many.
     pub(super) fn confine(&mut self) -> u32 {
-        let lo = self.params.domain_min.truncate();
-        let hi = self.params.domain_max.truncate();
+        // Not through an open face: what leaves there is outflow (`flows`).
+        let (lo, hi) = self.flows.planes(
+            self.params.domain_min.truncate(),
+            self.params.domain_max.truncate(),
+        );
         let inset = self.params.particle_radius;
         self.x_new
             .par_iter_mut()

@@ -3,6 +3,7 @@
 
 pub mod boundary;
 mod density;
+mod flows;
 pub mod iisph;
 mod integrate;
 mod jacobi;

@@ -118,6 +118,7 @@ impl Solver for CpuIisph {
         self.timed(|t| &mut t.viscosity, Self::viscosity_rate);
         let (dt, clamped) = self.choose_dt(dt_limit);
         let (dt, retries, (iterations, mean, max, capped)) = self.step_with_retries(dt);
+        self.drive_inflow(dt);
         if let Some((id, quantity)) = self.find_non_finite() {
             return Err(Error::Numerical {
                 step: self.steps + 1,
@@ -129,6 +130,7 @@ impl Solver for CpuIisph {
         }
         let escaped = self.confine();
         self.timed(|t| &mut t.integrate, |s| s.shift(dt));
+        let (emitted, removed) = self.exchange(advance_time(self.time, dt, dt_limit));
         self.commit();
         let max_speed = self
             .v
@@ -154,6 +156,8 @@ impl Solver for CpuIisph {
             compression_max,
             wall_contacts: self.contacts.0,
             wall_overshoot: self.contacts.1 as f64,
+            emitted,
+            removed,
         })
     }
 
@@ -173,22 +177,29 @@ impl Solver for CpuIisph {
     }
 
     fn state(&self) -> Result<SolverState> {
-        Ok(SolverState::from_snapshot(
+        let mut state = SolverState::from_snapshot(
             self.snapshot()?,
             self.time,
             self.steps,
             self.dt_prev,
             self.gradient_scale,
-        ))
+        );
+        state.next_id = self.next_id;
+        state.layers.clone_from(&self.layers);
+        Ok(state)
     }
 
     fn restore(&mut self, state: &SolverState) -> Result<()> {
         let n = self.x.len();
-        state.check_count(n)?;
+        state.check_count(n, !self.flows.is_empty())?;
         self.x.clone_from(&state.positions);
         self.v.clone_from(&state.velocities);
         self.p.clone_from(&state.pressures);
-        self.id = (0..n as u32).collect();
+        self.id.clone_from(&state.ids);
+        self.next_id = state.next_id;
+        if state.layers.len() == self.layers.len() {
+            self.layers.clone_from(&state.layers);
+        }
         self.time = state.time;
         self.steps = state.steps;
         self.dt_prev = state.dt_prev;

@@ -68,7 +68,7 @@ pub fn encode_raw(snapshot: &Snapshot, a: &Attributes, particle_radius: f32) -> 
         }
         f(&mut out, particle_radius);
         if a.id {
-            out.extend_from_slice(&(i as i32).to_be_bytes());
+            out.extend_from_slice(&(snapshot.ids[i] as i32).to_be_bytes());
         }
         if a.density {
             f(&mut out, snapshot.densities[i]);

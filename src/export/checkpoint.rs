@@ -2,8 +2,9 @@
 //! `checkpoint.bin` in the run folder, replaced atomically.
 //!
 //! Layout (little-endian): the magic `WGSPH-CK`, the format version (u32), the byte length of
-//! a JSON header (u64), the header, then positions, velocities (3 × f32 each) and pressures
-//! (f32) of every fluid particle in id order. Pressures are kept for the warm start and the
+//! a JSON header (u64), the header, then positions, velocities (3 × f32 each), pressures
+//! (f32) and ids (u32) of every fluid particle in id order; the header holds the next id and
+//! the emitters' layers. Pressures are kept for the warm start and the
 //! kernel-gradient scale for the neighbour sums, so a resumed run continues bit for bit. A
 //! file with another magic, or of another version, is refused with a message that says which:
 //! it is never read as this layout.
@@ -22,7 +23,7 @@ const MAGIC: &[u8; 8] = b"WGSPH-CK";
 const MAGIC_V1: &[u8; 8] = b"WGSPHCK1";
 /// The format this build writes and reads. Bump it whenever the layout or the meaning of a
 /// field changes.
-pub const VERSION: u32 = 2;
+pub const VERSION: u32 = 3;
 pub const FILE: &str = "checkpoint.bin";
 /// Bytes before the header: magic, version, header length.
 const PREAMBLE: usize = 8 + 4 + 8;
@@ -55,6 +56,8 @@ struct Header {
     steps: u64,
     dt_prev: f32,
     gradient_scale: f32,
+    next_id: u32,
+    layers: Vec<u64>,
     run: RunState,
 }
 
@@ -93,11 +96,13 @@ pub fn encode(c: &Checkpoint) -> Vec<u8> {
         steps: s.steps,
         dt_prev: s.dt_prev,
         gradient_scale: s.gradient_scale,
+        next_id: s.next_id,
+        layers: s.layers.clone(),
         run: c.run.clone(),
     })
     .expect("checkpoint header serialises");
     let n = s.positions.len();
-    let mut out = Vec::with_capacity(PREAMBLE + header.len() + n * 28);
+    let mut out = Vec::with_capacity(PREAMBLE + header.len() + n * 32);
     out.extend_from_slice(MAGIC);
     out.extend_from_slice(&VERSION.to_le_bytes());
     out.extend_from_slice(&(header.len() as u64).to_le_bytes());
@@ -109,6 +114,9 @@ pub fn encode(c: &Checkpoint) -> Vec<u8> {
     }
     for p in &s.pressures {
         out.extend_from_slice(&p.to_le_bytes());
+    }
+    for id in &s.ids {
+        out.extend_from_slice(&id.to_le_bytes());
     }
     out
 }
@@ -159,7 +167,7 @@ pub fn decode(bytes: &[u8]) -> std::result::Result<Checkpoint, String> {
     let h: Header = serde_json::from_slice(body).map_err(|e| bad(format!("header: {e}")))?;
     let n = h.fluid_count;
     let data = &bytes[PREAMBLE + body.len()..];
-    if n.checked_mul(28) != Some(data.len()) {
+    if n.checked_mul(32) != Some(data.len()) {
         return Err(bad(format!("{} data bytes for {n} particles", data.len())));
     }
     let f = |k: usize| f32::from_le_bytes(data[4 * k..4 * k + 4].try_into().unwrap());
@@ -177,6 +185,11 @@ pub fn decode(bytes: &[u8]) -> std::result::Result<Checkpoint, String> {
             positions: (0..n).map(|i| vec(0, i)).collect(),
             velocities: (0..n).map(|i| vec(3 * n, i)).collect(),
             pressures: (0..n).map(|i| f(6 * n + i)).collect(),
+            ids: (0..n)
+                .map(|i| u32::from_le_bytes(data[4 * (7 * n + i)..4 * (7 * n + i) + 4].try_into().unwrap()))
+                .collect(),
+            next_id: h.next_id,
+            layers: h.layers,
         },
         run: h.run,
     })
@@ -198,6 +211,9 @@ mod tests {
                 positions: vec![Vec3::new(1.0, 2.0, 3.0), Vec3::new(-1.0, 0.5, 0.25)],
                 velocities: vec![Vec3::new(0.1, -0.2, 0.3), Vec3::ZERO],
                 pressures: vec![1234.5, 0.0],
+                ids: vec![3, 17],
+                next_id: 20,
+                layers: vec![5],
             },
             run: RunState {
                 next_frame: 3,
@@ -225,7 +241,7 @@ mod tests {
         assert!(decode(&v1)
             .unwrap_err()
             .contains("format 1, written by an older"));
-        for (version, who) in [(1u32, "an older"), (3, "a newer")] {
+        for (version, who) in [(2u32, "an older"), (VERSION + 1, "a newer")] {
             let mut b = good.clone();
             b[8..12].copy_from_slice(&version.to_le_bytes());
             let e = decode(&b).unwrap_err();

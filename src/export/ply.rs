@@ -54,7 +54,7 @@ pub fn encode_with(snapshot: &Snapshot, a: &Attributes) -> Vec<u8> {
             out.extend_from_slice(&snapshot.pressures[i].to_le_bytes());
         }
         if a.id {
-            out.extend_from_slice(&(i as u32).to_le_bytes());
+            out.extend_from_slice(&snapshot.ids[i].to_le_bytes());
         }
     }
     out

@@ -154,7 +154,7 @@ impl Renderer {
             ColorBy::Density => ([0.99 * rho0, 1.01 * rho0], "density (kg/m³)"),
             ColorBy::Speed => ([0.0, (scene.drop_speed() as f32).max(1e-3)], "speed (m/s)"),
         };
-        let mut boxes = vec![scene.domain];
+        let mut boxes = vec![scene.domain.aabb()];
         boxes.extend(
             scene
                 .obstacle

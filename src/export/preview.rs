@@ -17,6 +17,7 @@ pub fn render(scene: &Scene, sampled: &Sampled) -> (Vec<u8>, u32, u32) {
     let n = sampled.fluid_positions.len();
     let rho0 = scene.physics.rest_density as f32;
     let snapshot = Snapshot {
+        ids: (0..n as u32).collect(),
         positions: sampled.fluid_positions.clone(),
         velocities: sampled.fluid_velocities.clone(),
         densities: vec![rho0; n],

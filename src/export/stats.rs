@@ -31,12 +31,17 @@ pub struct FrameRow {
     pub max_speed: f64,
     /// Particles put back into the domain since the start of the run.
     pub escaped: u64,
+    /// Fluid particles at the frame.
+    pub particles: usize,
+    /// Particles emitted, and removed by sinks and open faces, since the previous frame.
+    pub emitted: u64,
+    pub removed: u64,
 }
 
 /// Parses one data line of `stats.csv`.
 pub fn parse_row(line: &str) -> Option<FrameRow> {
     let f: Vec<&str> = line.split(',').collect();
-    if f.len() != 11 {
+    if f.len() != 14 {
         return None;
     }
     let x = |k: usize| f[k].parse::<f64>().ok();
@@ -52,10 +57,13 @@ pub fn parse_row(line: &str) -> Option<FrameRow> {
         potential_energy: x(8)?,
         max_speed: x(9)?,
         escaped: f[10].parse().ok()?,
+        particles: f[11].parse().ok()?,
+        emitted: f[12].parse().ok()?,
+        removed: f[13].parse().ok()?,
     })
 }
 
-pub const CSV_HEADER: &str = "frame,time,steps,dt,iterations,density_error_mean,density_error_max,kinetic_energy,potential_energy,max_speed,escaped";
+pub const CSV_HEADER: &str = "frame,time,steps,dt,iterations,density_error_mean,density_error_max,kinetic_energy,potential_energy,max_speed,escaped,particles,emitted,removed";
 
 /// Appends rows to `stats.csv`, flushing each one.
 pub struct StatsWriter {
@@ -99,7 +107,7 @@ impl StatsWriter {
 
     pub fn write(&mut self, r: &FrameRow) -> Result<()> {
         let s = format!(
-            "{},{:.6},{},{:.6e},{:.3},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{}",
+            "{},{:.6},{},{:.6e},{:.3},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{},{},{},{}",
             r.frame,
             r.time,
             r.steps,
@@ -110,7 +118,10 @@ impl StatsWriter {
             r.kinetic_energy,
             r.potential_energy,
             r.max_speed,
-            r.escaped
+            r.escaped,
+            r.particles,
+            r.emitted,
+            r.removed
         );
         self.line(&s)
     }
@@ -161,6 +172,11 @@ pub struct Summary {
     pub step_retries: u64,
     /// Fluid particles removed at set-up because they were seeded inside an obstacle.
     pub removed_in_obstacles: usize,
+    /// Particles the emitters laid, and the sinks and open faces removed, over the run.
+    #[serde(default)]
+    pub emitted_particles: u64,
+    #[serde(default)]
+    pub removed_particles: u64,
     pub particle_radius: f64,
     pub max_density_error_target: f64,
     pub cfl: f64,

@@ -63,7 +63,7 @@ pub fn encode(snapshot: &Snapshot, time: f64, a: &Attributes) -> Vec<u8> {
     }
     if a.id {
         out.extend_from_slice(b"SCALARS id int 1\nLOOKUP_TABLE default\n");
-        i32s(&mut out, 0..n as i32);
+        i32s(&mut out, snapshot.ids.iter().map(|&id| id as i32));
     }
     out
 }

@@ -292,6 +292,8 @@ impl Solver for GpuIisph {
             compression_max: after.f(INFO_COMPRESSION_MAX) as f64,
             wall_contacts: info.words[INFO_CONTACTS],
             wall_overshoot: info.f(INFO_OVERSHOOT) as f64,
+            emitted: 0,
+            removed: 0,
         })
     }
 
@@ -344,7 +346,7 @@ impl Solver for GpuIisph {
 
     fn restore(&mut self, state: &SolverState) -> Result<()> {
         let n = self.n as usize;
-        state.check_count(n)?;
+        state.check_count(n, false)?;
         let q = &self.ctx.queue;
         q.write_buffer(
             &self.bufs.x_new,

@@ -39,6 +39,75 @@ impl Aabb {
     }
 }
 
+/// The domain: a box whose faces are walls, except those listed `open` ("-x", "+x", "-y",
+/// "+y", "-z", "+z"), which have no wall samples: fluid that leaves through them is removed.
+#[derive(Clone, Debug, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct Domain {
+    pub min: [f64; 3],
+    pub max: [f64; 3],
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub open: Vec<String>,
+}
+
+/// The face names `domain.open` takes, in the order of `Domain::open_faces`.
+pub const FACES: [&str; 6] = ["-x", "+x", "-y", "+y", "-z", "+z"];
+
+impl Domain {
+    pub fn extent(&self) -> [f64; 3] {
+        [0, 1, 2].map(|a| self.max[a] - self.min[a])
+    }
+
+    pub fn contains(&self, p: [f64; 3]) -> bool {
+        (0..3).all(|a| p[a] >= self.min[a] && p[a] <= self.max[a])
+    }
+
+    pub fn aabb(&self) -> Aabb {
+        Aabb { min: self.min, max: self.max }
+    }
+
+    /// Whether each face is open: [-x, +x, -y, +y, -z, +z].
+    pub fn open_faces(&self) -> [bool; 6] {
+        FACES.map(|f| self.open.iter().any(|o| o == f))
+    }
+}
+
+/// A nozzle (`[[emitter]]`): whole layers of fluid on the run's lattice leave its face, a
+/// rectangle (`size = [w, h]`) or a circle (`size = [diameter]`) centred on `center` across
+/// `normal`, at `speed` along the normal from `start` to `end`. Not a wall: it stands anywhere
+/// in the domain.
+#[derive(Clone, Debug, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct Emitter {
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub name: Option<String>,
+    pub center: [f64; 3],
+    pub normal: [f64; 3],
+    #[serde(default = "default_shape")]
+    pub shape: String,
+    pub size: Vec<f64>,
+    pub speed: f64,
+    #[serde(default)]
+    pub start: f64,
+    /// Default: the run's end.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub end: Option<f64>,
+}
+
+fn default_shape() -> String {
+    "rect".into()
+}
+
+/// A box (`[[sink]]`) whose fluid is removed at the end of every step.
+#[derive(Clone, Debug, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct Sink {
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub name: Option<String>,
+    pub min: [f64; 3],
+    pub max: [f64; 3],
+}
+
 /// Fluid filled on a lattice of spacing 2r: a box (`min`, `max`), or the inside of a closed
 /// mesh (`mesh`, placed as an obstacle's): the lattice sites inside its surface.
 #[derive(Clone, Debug, PartialEq, Deserialize, Serialize)]
@@ -239,9 +308,17 @@ pub struct Probe {
 pub struct Scene {
     #[serde(default = "default_name")]
     pub name: String,
-    /// The closed box; its six walls are sampled with boundary particles.
-    pub domain: Aabb,
+    /// The box; its walls (all six unless some are `open`) are sampled with boundary
+    /// particles.
+    pub domain: Domain,
+    #[serde(default)]
     pub fluid: Vec<FluidBlock>,
+    /// Nozzles that pour fluid in.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub emitter: Vec<Emitter>,
+    /// Boxes that remove the fluid entering them.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub sink: Vec<Sink>,
     /// Static boxes inside the domain, sampled like the walls.
     #[serde(default)]
     pub obstacle: Vec<Obstacle>,

@@ -54,8 +54,8 @@ impl Scene {
                 ));
             }
         }
-        if self.fluid.is_empty() {
-            return fail("no [[fluid]] block: add at least one".into());
+        if self.fluid.is_empty() && self.emitter.is_empty() {
+            return fail("no [[fluid]] block and no [[emitter]]: add at least one".into());
         }
         let eps = 1e-9 * (1.0 + dom.extent().iter().fold(0.0f64, |m, &x| m.max(x.abs())));
         for (k, block) in self.fluid.iter().enumerate() {
@@ -201,6 +201,9 @@ impl Scene {
                     ));
                 }
             }
+        }
+        if let Some(message) = self.flows_problem() {
+            return fail(message);
         }
         let pdt = self.output.probe_dt;
         if !(pdt.is_finite() && pdt >= 0.0) {
@@ -362,5 +365,97 @@ impl Scene {
             ));
         }
         Ok(())
+    }
+}
+
+impl Scene {
+    /// The first problem with `domain.open`, the emitters or the sinks, as a message naming it
+    /// and what would work.
+    fn flows_problem(&self) -> Option<String> {
+        let dom = &self.domain;
+        let d = self.spacing();
+        for (k, face) in dom.open.iter().enumerate() {
+            if !FACES.contains(&face.as_str()) {
+                return Some(format!(
+                    "domain.open[{k}] = {face:?} is not a face: use any of {FACES:?}"
+                ));
+            }
+            if dom.open[..k].contains(face) {
+                return Some(format!("domain.open names {face:?} twice"));
+            }
+        }
+        let finite3 = |v: &[f64; 3]| v.iter().all(|c| c.is_finite());
+        for (k, e) in self.emitter.iter().enumerate() {
+            let who = match &e.name {
+                Some(n) => format!("emitter {n:?}"),
+                None => format!("emitter[{k}]"),
+            };
+            if !finite3(&e.center) || !finite3(&e.normal) {
+                return Some(format!("{who}: center and normal must be finite"));
+            }
+            let len = e.normal.iter().map(|c| c * c).sum::<f64>().sqrt();
+            if len == 0.0 {
+                return Some(format!(
+                    "{who}: normal = {:?} must be a non-zero direction (the way the water leaves)",
+                    e.normal
+                ));
+            }
+            let wide = match (e.shape.as_str(), e.size.as_slice()) {
+                ("rect", [w, h]) => w.min(*h),
+                ("circle", [diameter]) => *diameter,
+                ("rect" | "circle", _) => {
+                    return Some(format!(
+                        "{who}: size = {:?} does not fit shape = {:?}: a rect takes size = [w, h], a circle size = [diameter] (m)",
+                        e.size, e.shape
+                    ))
+                }
+                (other, _) => {
+                    return Some(format!(
+                        "{who}: shape = {other:?} is not one of [\"rect\", \"circle\"]"
+                    ))
+                }
+            };
+            if !(wide.is_finite() && wide >= d) {
+                return Some(format!(
+                    "{who}: size = {:?} must be at least one particle spacing (2r = {d} m) across, or the nozzle holds no particle",
+                    e.size
+                ));
+            }
+            if !(e.speed.is_finite() && e.speed > 0.0) {
+                return Some(format!("{who}: speed = {} must be a positive speed (m/s)", e.speed));
+            }
+            let end = e.end.unwrap_or(self.time.end);
+            if !(e.start.is_finite() && e.start >= 0.0 && end.is_finite() && end > e.start) {
+                return Some(format!(
+                    "{who}: start = {} and end = {end} must satisfy 0 ≤ start < end (s)",
+                    e.start
+                ));
+            }
+            if (0..3).any(|a| e.center[a] <= dom.min[a] || e.center[a] >= dom.max[a]) {
+                return Some(format!(
+                    "{who}: center = {:?} is outside the domain ({:?} to {:?}): put the nozzle inside",
+                    e.center, dom.min, dom.max
+                ));
+            }
+        }
+        for (k, sink) in self.sink.iter().enumerate() {
+            let who = match &sink.name {
+                Some(n) => format!("sink {n:?}"),
+                None => format!("sink[{k}]"),
+            };
+            if !finite3(&sink.min) || !finite3(&sink.max) || (0..3).any(|a| sink.min[a] >= sink.max[a]) {
+                return Some(format!(
+                    "{who}: min = {:?} and max = {:?} must be finite with min < max on every axis",
+                    sink.min, sink.max
+                ));
+            }
+            if (0..3).any(|a| sink.max[a] <= dom.min[a] || sink.min[a] >= dom.max[a]) {
+                return Some(format!(
+                    "{who} lies wholly outside the domain ({:?} to {:?}): it would remove nothing",
+                    dom.min, dom.max
+                ));
+            }
+        }
+        None
     }
 }

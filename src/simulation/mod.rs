@@ -97,7 +97,19 @@ fn choose_gpu(backend: Backend) -> Result<(Option<GpuContext>, Option<String>)> 
 impl Simulation {
     pub fn new(scene: Scene, backend: Backend) -> Result<Simulation> {
         scene.validate(&scene.name)?;
-        let (gpu, backend_note) = choose_gpu(backend)?;
+        // Emitters, sinks and open faces run on the CPU path only, so far.
+        let flowing = !scene.emitter.is_empty() || !scene.sink.is_empty() || !scene.domain.open.is_empty();
+        if flowing && backend == Backend::Gpu {
+            return Err(crate::Error::Scene {
+                origin: scene.name.clone(),
+                message: "emitters, sinks and open domain faces run on the CPU path only so far: run it with --backend cpu (or auto)".into(),
+            });
+        }
+        let (gpu, backend_note) = if flowing {
+            (None, (backend == Backend::Auto).then(|| "emitters, sinks and open faces run on the CPU path".to_string()))
+        } else {
+            choose_gpu(backend)?
+        };
         if let (Some(ctx), Some(available)) = (&gpu, crate::footprint::available_memory()) {
             // A software adapter's device memory is this machine's: both sides must fit.
             let f = crate::footprint::Footprint::of(&scene, 1);
@@ -377,6 +389,8 @@ impl Simulation {
             dt_min_clamps: acc.dt_min_clamps,
             step_retries: acc.retries,
             removed_in_obstacles: self.removed_in_obstacles,
+            emitted_particles: acc.emitted,
+            removed_particles: acc.removed,
             particle_radius: self.scene.physics.particle_radius,
             max_density_error_target: self.scene.solver.max_density_error,
             cfl: self.scene.time.cfl,

@@ -200,6 +200,9 @@ impl Simulation {
             potential_energy: pe,
             max_speed: max_speed as f64,
             escaped,
+            particles: snap.positions.len(),
+            emitted: interval.emitted,
+            removed: interval.removed,
         };
         out.stats.write(&row)?;
         out.rows.push(row);
@@ -225,6 +228,10 @@ pub(super) struct Accumulator {
     pub(super) wall_contacts: u64,
     #[serde(default)]
     pub(super) wall_overshoot_max: f64,
+    #[serde(default)]
+    pub(super) emitted: u64,
+    #[serde(default)]
+    pub(super) removed: u64,
 }
 
 impl Accumulator {
@@ -241,6 +248,8 @@ impl Accumulator {
         self.retries += s.retries as u64;
         self.wall_contacts += s.wall_contacts as u64;
         self.wall_overshoot_max = self.wall_overshoot_max.max(s.wall_overshoot);
+        self.emitted += s.emitted as u64;
+        self.removed += s.removed as u64;
     }
     pub(super) fn n(&self) -> f64 {
         self.steps.max(1) as f64

@@ -1,0 +1,69 @@
+//! Emitters, sinks and open faces on the CPU path (`crate::flows`): the inflow regions'
+//! prescribed motion after the solve, and at the end of a step the removal of what left and
+//! the new layers. No GPU twin yet: the GPU path refuses such scenes.
+
+use glam::Vec3;
+
+use super::iisph::CpuIisph;
+
+impl CpuIisph {
+    /// The fluid in an inflow region at the step's start moves with its nozzle: u n, from
+    /// where it was, whatever the solve gave it (so the emitted layers stay a spacing apart).
+    pub(super) fn drive_inflow(&mut self, dt: f32) {
+        if self.flows.nozzles.is_empty() {
+            return;
+        }
+        for i in 0..self.x.len() {
+            if let Some(k) = self.flows.inflow(self.x[i]) {
+                let z = &self.flows.nozzles[k];
+                self.v_new[i] = z.speed * z.normal;
+                self.x_new[i] = self.x[i] + dt * self.v_new[i];
+            }
+        }
+    }
+
+    /// At the end of a step reaching time `t`: removes the particles in sinks or beyond open
+    /// faces, then lays each emitter's layers due by `t`, with new ids. Works on the step's
+    /// result (x_new, v_new) with the ids and warm-start pressures of the same slots; returns
+    /// (emitted, removed).
+    pub(super) fn exchange(&mut self, t: f64) -> (u32, u32) {
+        if self.flows.is_empty() {
+            return (0, 0);
+        }
+        let n = self.x_new.len();
+        let mut keep = 0;
+        for i in 0..n {
+            if !self.flows.removes(self.x_new[i]) {
+                self.x_new[keep] = self.x_new[i];
+                self.v_new[keep] = self.v_new[i];
+                self.id[keep] = self.id[i];
+                self.p[keep] = self.p[i];
+                keep += 1;
+            }
+        }
+        let removed = (n - keep) as u32;
+        self.x_new.truncate(keep);
+        self.v_new.truncate(keep);
+        self.id.truncate(keep);
+        self.p.truncate(keep);
+        let mut emitted = 0u32;
+        for k in 0..self.flows.nozzles.len() {
+            let due = self.flows.layers_due(k, t);
+            let velocity = self.flows.nozzles[k].speed * self.flows.nozzles[k].normal;
+            for layer in self.layers[k]..due {
+                let sites: Vec<Vec3> = self.flows.layer_at(k, layer, t).collect();
+                for x in sites {
+                    self.x_new.push(x);
+                    self.v_new.push(velocity);
+                    self.id.push(self.next_id);
+                    self.p.push(0.0);
+                    self.next_id += 1;
+                    emitted += 1;
+                }
+            }
+            self.layers[k] = self.layers[k].max(due);
+        }
+        self.a_p.resize(self.x_new.len(), Vec3::ZERO);
+        (emitted, removed)
+    }
+}

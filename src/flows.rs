@@ -1,0 +1,206 @@
+//! Water that comes in and goes out, path-neutral: emitters (`[[emitter]]`) lay whole layers
+//! of fluid on the run's lattice, and sinks (`[[sink]]`) and open domain faces
+//! (`domain.open`) remove the fluid that enters them, at the end of a step
+//! (`docs/method.md#emitters-and-sinks`).
+//!
+//! A nozzle is a rectangle or a disc of lattice sites across its normal n. Layer k leaves its
+//! plane at t_k = start + k d / u and is then at u (t − t_k) along n. The fluid within the
+//! nozzle's inflow region (`INFLOW_LAYERS` spacings along n from its plane, within its face)
+//! moves at u n, prescribed, so the layers stay d apart until they leave it: new particles
+//! neither overlap the last layer nor leave a gap, and the emitted fluid starts at ρ0. The
+//! nozzle is not a wall: it stands anywhere, and the fluid ahead of it is pushed by the
+//! prescribed layers as by a piston.
+
+use glam::Vec3;
+
+use crate::scene::Scene;
+
+/// How deep the inflow region is, in spacings along the normal.
+pub const INFLOW_LAYERS: f32 = 2.0;
+
+/// One nozzle, ready to emit.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Nozzle {
+    pub center: Vec3,
+    /// The unit normal: the way the water leaves.
+    pub normal: Vec3,
+    /// The in-plane axes (u, w) and the face's half extents along them (a disc: its radius
+    /// twice, with `round`).
+    axes: [Vec3; 2],
+    half: [f32; 2],
+    round: bool,
+    /// The lattice sites of one layer, on the nozzle's plane.
+    pub sites: Vec<Vec3>,
+    pub speed: f32,
+    speed64: f64,
+    pub start: f64,
+    pub end: f64,
+}
+
+/// The scene's emitters, sinks and open faces.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Flows {
+    pub nozzles: Vec<Nozzle>,
+    sinks: Vec<(Vec3, Vec3)>,
+    /// [-x, +x, -y, +y, -z, +z].
+    pub open: [bool; 6],
+    lo: Vec3,
+    hi: Vec3,
+    d: f32,
+    /// The spacing as the scene gives it, for the layers' times.
+    d64: f64,
+}
+
+fn v3(a: [f64; 3]) -> Vec3 {
+    Vec3::new(a[0] as f32, a[1] as f32, a[2] as f32)
+}
+
+/// In-plane axes for the normal `n`: the world axis least along n, made normal to it, then
+/// n × u, so that an axis-aligned nozzle's lattice runs along the domain's.
+fn plane_axes(n: Vec3) -> [Vec3; 2] {
+    let e = [Vec3::X, Vec3::Y, Vec3::Z]
+        .into_iter()
+        .min_by(|a, b| a.dot(n).abs().total_cmp(&b.dot(n).abs()))
+        .expect("three axes");
+    let u = (e - e.dot(n) * n).normalize();
+    [u, n.cross(u)]
+}
+
+/// Lattice offsets across an extent of `2 half` at spacing `d`: round(2 half / d) sites,
+/// centred.
+fn lattice(half: f32, d: f32) -> Vec<f32> {
+    let m = ((2.0 * half / d).round() as usize).max(1);
+    (0..m).map(|i| (i as f32 - 0.5 * (m as f32 - 1.0)) * d).collect()
+}
+
+impl Flows {
+    pub fn of(scene: &Scene) -> Flows {
+        let d = scene.spacing() as f32;
+        let nozzles = scene
+            .emitter
+            .iter()
+            .map(|e| {
+                let normal = v3(e.normal).normalize();
+                let axes = plane_axes(normal);
+                let round = e.shape == "circle";
+                let half = if round {
+                    [0.5 * e.size[0] as f32; 2]
+                } else {
+                    [0.5 * e.size[0] as f32, 0.5 * e.size[1] as f32]
+                };
+                let center = v3(e.center);
+                let mut sites = Vec::new();
+                for &a in &lattice(half[0], d) {
+                    for &b in &lattice(half[1], d) {
+                        if !round || a * a + b * b <= half[0] * half[0] {
+                            sites.push(center + a * axes[0] + b * axes[1]);
+                        }
+                    }
+                }
+                Nozzle {
+                    center,
+                    normal,
+                    axes,
+                    half,
+                    round,
+                    sites,
+                    speed: e.speed as f32,
+                    speed64: e.speed,
+                    start: e.start,
+                    end: e.end.unwrap_or(scene.time.end),
+                }
+            })
+            .collect();
+        Flows {
+            nozzles,
+            sinks: scene.sink.iter().map(|s| (v3(s.min), v3(s.max))).collect(),
+            open: scene.domain.open_faces(),
+            lo: v3(scene.domain.min),
+            hi: v3(scene.domain.max),
+            d,
+            d64: scene.spacing(),
+        }
+    }
+
+    /// Whether the scene has nothing that emits or removes.
+    pub fn is_empty(&self) -> bool {
+        self.nozzles.is_empty() && self.sinks.is_empty() && !self.open.contains(&true)
+    }
+
+    /// How many layers nozzle `k` has laid by time `t`: none before its start, then one when
+    /// it starts and one more each d / u, until its end.
+    pub fn layers_due(&self, k: usize, t: f64) -> u64 {
+        let z = &self.nozzles[k];
+        if t < z.start {
+            return 0;
+        }
+        // Layer j leaves at start + j d / u; those leaving before `end` are laid.
+        let per_layer = self.d64 / z.speed64;
+        let by_t = ((t - z.start) / per_layer + 1e-9).floor() as u64 + 1;
+        let in_all = ((z.end - z.start) / per_layer - 1e-9).ceil().max(0.0) as u64;
+        by_t.min(in_all)
+    }
+
+    /// Where layer `layer` of nozzle `k` is at time `t`: its sites moved u (t − t_layer)
+    /// along the normal.
+    pub fn layer_at(&self, k: usize, layer: u64, t: f64) -> impl Iterator<Item = Vec3> + '_ {
+        let z = &self.nozzles[k];
+        let t_layer = z.start + layer as f64 * self.d64 / z.speed64;
+        let along = (z.speed64 * (t - t_layer)).max(0.0) as f32;
+        z.sites.iter().map(move |&s| s + along * z.normal)
+    }
+
+    /// The nozzle whose inflow region holds `x`, if any: within its face (half a spacing to
+    /// spare) and from half a spacing behind its plane to `INFLOW_LAYERS` spacings ahead.
+    pub fn inflow(&self, x: Vec3) -> Option<usize> {
+        self.nozzles.iter().position(|z| {
+            let r = x - z.center;
+            let along = r.dot(z.normal);
+            if !(along >= -0.5 * self.d && along < INFLOW_LAYERS * self.d) {
+                return false;
+            }
+            let (a, b) = (r.dot(z.axes[0]), r.dot(z.axes[1]));
+            let m = 0.5 * self.d;
+            if z.round {
+                a * a + b * b <= (z.half[0] + m) * (z.half[0] + m)
+            } else {
+                a.abs() <= z.half[0] + m && b.abs() <= z.half[1] + m
+            }
+        })
+    }
+
+    /// Whether fluid at `x` is removed: inside a sink, or beyond an open face's plane.
+    pub fn removes(&self, x: Vec3) -> bool {
+        let beyond = (0..3).any(|a| {
+            (self.open[2 * a] && x[a] < self.lo[a]) || (self.open[2 * a + 1] && x[a] > self.hi[a])
+        });
+        beyond
+            || self
+                .sinks
+                .iter()
+                .any(|(lo, hi)| x.cmpge(*lo).all() && x.cmple(*hi).all())
+    }
+
+    /// The wall planes with the open ones moved to infinity (the wall contact and the guard
+    /// rail leave fluid free to go through an open face).
+    pub fn planes(&self, lo: Vec3, hi: Vec3) -> (Vec3, Vec3) {
+        let (mut lo, mut hi) = (lo, hi);
+        for a in 0..3 {
+            if self.open[2 * a] {
+                lo[a] = f32::NEG_INFINITY;
+            }
+            if self.open[2 * a + 1] {
+                hi[a] = f32::INFINITY;
+            }
+        }
+        (lo, hi)
+    }
+
+    /// The particles the emitters lay over the whole run: sites × layers (for capacities and
+    /// the footprint).
+    pub fn emitted_over_run(&self) -> u64 {
+        (0..self.nozzles.len())
+            .map(|k| self.nozzles[k].sites.len() as u64 * self.layers_due(k, f64::INFINITY))
+            .sum()
+    }
+}
