@@ -63,7 +63,6 @@ impl CpuIisph {
             }
             self.layers[k] = self.layers[k].max(due);
         }
-        self.a_p.resize(self.x_new.len(), Vec3::ZERO);
         (emitted, removed)
     }
 }

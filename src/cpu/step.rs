@@ -28,6 +28,8 @@ impl CpuIisph {
 
     /// Sort, neighbour lists, density, active boundary: everything that depends on positions.
     pub(super) fn prepare(&mut self) {
+        // The count changes where fluid is emitted or removed, and on a restore.
+        self.a_p.resize(self.x.len(), glam::Vec3::ZERO);
         self.timed(|t| &mut t.sort, Self::sort);
         self.timed(|t| &mut t.neighbours, Self::build_lists);
         self.timed(|t| &mut t.density, Self::compute_density);

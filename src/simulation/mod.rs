@@ -157,7 +157,7 @@ impl Simulation {
                 sampled.removed_overlaps
             ));
         }
-        if sampled.fluid_positions.is_empty() {
+        if sampled.fluid_positions.is_empty() && scene.emitter.is_empty() {
             return Err(crate::Error::Scene {
                 origin: scene.name.clone(),
                 message: "no fluid particle is left after removing those inside obstacles: move the fluid blocks or the obstacles".into(),
