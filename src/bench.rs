@@ -58,7 +58,7 @@ pub fn radius_for(scene: &Scene, target: usize) -> f64 {
 
 /// Runs `warmup` steps, then times `steps` steps.
 pub fn bench(scene: &Scene, backend: Backend, warmup: u64, steps: u64) -> Result<BenchRow> {
-    let mut timed = Timed::new(scene, backend, warmup)?;
+    let mut timed = Timed::new(scene, backend, 0.0, warmup)?;
     timed.round(steps)?;
     timed.finish()
 }
@@ -81,9 +81,13 @@ pub struct Timed {
 }
 
 impl Timed {
-    /// The simulation of `scene` on `backend`, after `warmup` untimed steps.
-    pub fn new(scene: &Scene, backend: Backend, warmup: u64) -> Result<Timed> {
+    /// The simulation of `scene` on `backend`, run untimed to the time `from` (s; a pour at
+    /// its peak count, say) and then for `warmup` untimed steps.
+    pub fn new(scene: &Scene, backend: Backend, from: f64, warmup: u64) -> Result<Timed> {
         let mut sim = Simulation::new(scene.clone(), backend)?;
+        while sim.solver.time() < from - 1e-9 {
+            sim.solver.step(from - sim.solver.time())?;
+        }
         for _ in 0..warmup {
             sim.solver.step(f64::INFINITY)?;
         }

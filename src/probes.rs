@@ -9,7 +9,8 @@
 //!   is the mean over the sensor's disc (its centre and six points at 0.6 r). No fluid within
 //!   h: the sensor is dry and reads 0. Negative values read 0 (the solver's p ≥ 0).
 //! - **height** along the vertical line through (x, z): the fluid fraction
-//!   c(y) = Σ_f (m / ρ_f) W(q − x_f) is sampled every d/8 upward from d/2 above the floor; the
+//!   c(y) = Σ_f (m / ρ_f) W(q − x_f) is sampled every d/8 upward from d/2 above the floor (the
+//!   domain's, or the top of the highest box obstacle under the line); the
 //!   height is where c first falls below ½, linearly interpolated: the top of the water
 //!   standing on the floor, not spray or a jet above an air gap. 0 when dry.
 //! - **velocity** at a point: Σ_f (m/ρ_f) v_f W / Σ_f (m/ρ_f) W (Shepard); 0 when dry.
@@ -189,9 +190,21 @@ impl ProbePoints {
                     }
                 },
                 ProbeKind::Height => {
-                    // Every d/8 upward from d/2 above the floor, to the domain's top.
+                    // Every d/8 upward from d/2 above the floor, to the domain's top; the floor
+                    // is the top of the highest box obstacle under the line, if any (a raised
+                    // tank floor).
+                    let floor = scene
+                        .obstacle
+                        .iter()
+                        .filter(|o| o.geometry.is_none())
+                        .filter(|o| {
+                            (o.min[0]..=o.max[0]).contains(&probe.at[0])
+                                && (o.min[2]..=o.max[2]).contains(&probe.at[2])
+                        })
+                        .map(|o| o.max[1] as f32)
+                        .fold(lo_y, f32::max);
                     let step = d / 8.0;
-                    let mut y = lo_y + 0.5 * d;
+                    let mut y = floor + 0.5 * d;
                     push(Vec3::new(at.x, y, at.z), Vec3::ZERO, Vec3::ZERO);
                     while y < hi_y {
                         y = (y + step).min(hi_y);

@@ -152,7 +152,7 @@ impl Renderer {
         let (default, label) = match r.color_by {
             ColorBy::Pressure => ([0.0, rho0 * g * height], "pressure (Pa)"),
             ColorBy::Density => ([0.99 * rho0, 1.01 * rho0], "density (kg/m³)"),
-            ColorBy::Speed => ([0.0, (scene.drop_speed() as f32).max(1e-3)], "speed (m/s)"),
+            ColorBy::Speed => ([0.0, (scene.speed_scale() as f32).max(1e-3)], "speed (m/s)"),
         };
         let mut boxes = vec![scene.domain.aabb()];
         boxes.extend(

@@ -90,6 +90,20 @@ fn draw_probes(rgb: &mut [u8], size: (u32, u32), renderer: &Renderer, scene: &Sc
         }
         names.push((probe.name.clone(), (x, y)));
     }
+    // Emitters: each layer site as a dot, the normal as a line from the centre.
+    let flows = crate::flows::Flows::of(scene);
+    for (k, nozzle) in flows.nozzles.iter().enumerate() {
+        for &site in &nozzle.sites {
+            if let Some(p) = at(site) {
+                let _ = root.draw(&Circle::new(p, 1, color.filled()));
+            }
+        }
+        if let (Some(a), Some(b)) = (at(nozzle.center), at(nozzle.center + 5.0 * d * nozzle.normal)) {
+            let _ = root.draw(&PathElement::new(vec![a, b], color.stroke_width(2)));
+            let name = scene.emitter[k].name.clone().unwrap_or_else(|| format!("emitter[{k}]"));
+            names.push((name, a));
+        }
+    }
     let anchors: Vec<(i32, i32)> = names.iter().map(|(_, a)| *a).collect();
     let sizes: Vec<(i32, i32)> = names
         .iter()

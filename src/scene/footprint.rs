@@ -41,13 +41,28 @@ pub struct Footprint {
 impl Footprint {
     /// The estimate for `scene` on `threads` CPU threads.
     pub fn of(scene: &Scene, threads: usize) -> Footprint {
-        let fluid = scene.estimated_fluid_particles();
-        let boundary = (scene.estimated_particles() - fluid).max(0.0);
+        // The emitters' particles count as if none left: u A (end − start) / d³ each.
+        let emitted: f64 = scene
+            .emitter
+            .iter()
+            .map(|e| {
+                let area = match e.size.as_slice() {
+                    [w, h] => w * h,
+                    [diameter] => std::f64::consts::PI * 0.25 * diameter * diameter,
+                    _ => 0.0,
+                };
+                let duration = (e.end.unwrap_or(scene.time.end) - e.start).max(0.0);
+                area * e.speed * duration / scene.spacing().powi(3)
+            })
+            .sum();
+        let fluid = scene.estimated_fluid_particles() + emitted;
+        let boundary = (scene.estimated_particles() - scene.estimated_fluid_particles()).max(0.0);
         let d = scene.spacing();
         let top = scene
             .fluid
             .iter()
             .map(|f| f.aabb().max[1])
+            .chain(scene.emitter.iter().map(|e| e.center[1]))
             .fold(scene.domain.min[1], f64::max);
         let g = scene.physics.gravity.iter().map(|c| c * c).sum::<f64>().sqrt();
         let speed = (2.0 * g * (top - scene.domain.min[1])).sqrt();

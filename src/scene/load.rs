@@ -36,8 +36,13 @@ pub const PRESETS: &[Preset] = &[
     },
     Preset {
         name: "pour",
-        description: "a block of water poured onto a sphere (a mesh obstacle) resting on a tank's floor",
+        description: "water poured from a nozzle onto a sphere (a mesh obstacle) on a tank's floor, and drained",
         toml: include_str!("../../scenes/pour.toml"),
+    },
+    Preset {
+        name: "fill-and-drain",
+        description: "a tank filled from above while an orifice in its floor drains it into a sink",
+        toml: include_str!("../../scenes/fill-and-drain.toml"),
     },
     Preset {
         name: "drop",

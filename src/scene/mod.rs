@@ -352,6 +352,16 @@ impl Scene {
         2.0 * self.physics.particle_radius
     }
 
+    /// The speed scale of the scene's flow (m/s): the drop speed of its tallest fluid block,
+    /// or of an emitter's stream falling from its nozzle to the floor, whichever is faster.
+    pub fn speed_scale(&self) -> f64 {
+        let g = self.physics.gravity.iter().map(|v| v * v).sum::<f64>().sqrt();
+        self.emitter
+            .iter()
+            .map(|e| (e.speed * e.speed + 2.0 * g * (e.center[1] - self.domain.min[1]).max(0.0)).sqrt())
+            .fold(self.drop_speed(), f64::max)
+    }
+
     /// √(2 |g| H) for the tallest fluid block: the speed scale of a collapsing column (m/s).
     pub fn drop_speed(&self) -> f64 {
         let g = self

@@ -102,6 +102,9 @@ pub(crate) struct BenchArgs {
     /// Untimed steps first (pipelines warm, the flow starts moving).
     #[arg(long, default_value_t = 3)]
     pub(crate) warmup: u64,
+    /// Run the scene untimed to this simulated time (s) first: a pour at its peak count.
+    #[arg(long, default_value_t = 0.0)]
+    pub(crate) from: f64,
     /// η, overriding solver.max_density_error.
     #[arg(long)]
     pub(crate) eta: Option<f64>,

@@ -173,7 +173,7 @@ pub(crate) fn bench(args: BenchArgs) -> wgsph::Result<()> {
         }
         let mut timed = Vec::new();
         for &b in &args.backend {
-            timed.push(wgsph::bench::Timed::new(&s, backend_of(b), args.warmup)?);
+            timed.push(wgsph::bench::Timed::new(&s, backend_of(b), args.from, args.warmup)?);
         }
         for _ in 0..args.rounds {
             for t in &mut timed {
@@ -195,11 +195,12 @@ pub(crate) fn bench(args: BenchArgs) -> wgsph::Result<()> {
     }
     if !args.json {
         say!(
-            "scene '{}', eta {} %, {} timed steps after {} warm-up steps{}\n",
+            "scene '{}', eta {} %, {} timed steps after {} warm-up steps{}{}\n",
             scene.name,
             100.0 * scene.solver.max_density_error,
             args.steps * args.rounds,
             args.warmup,
+            if args.from > 0.0 { format!(" from t = {} s", args.from) } else { String::new() },
             if args.rounds > 1 {
                 format!(
                     ", in {} rounds of {} taken in turn",
