@@ -12,15 +12,24 @@ use common::temp_dir;
 #[test]
 fn lobovsky_water_levels_and_impact_time() {
     let out = temp_dir("lobovsky").join("out");
-    let stdout = wgsph_stdout(&[
-        "validate",
-        "lobovsky",
-        "--particle-radius",
-        "0.01",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
+    let o = common::wgsph()
+        .args(["validate", "lobovsky", "--particle-radius", "0.01", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    let (stdout, stderr) = (
+        String::from_utf8_lossy(&o.stdout).to_string(),
+        String::from_utf8_lossy(&o.stderr).to_string(),
+    );
     eprint!("{stdout}");
+    // Exits non-zero exactly when a row says FAIL, and names the failed rows (today the mean
+    // wall pressure after the impact, docs/known-problems.md).
+    let fails: Vec<&str> = stdout.lines().filter(|l| l.ends_with("FAIL")).collect();
+    assert_eq!(o.status.success(), fails.is_empty(), "{stderr}");
+    for line in &fails {
+        let probe = line.split_whitespace().next().unwrap();
+        assert!(stderr.contains("validation failed") && stderr.contains(probe), "{stderr}");
+    }
     let csv = std::fs::read_to_string(out.join("validation.csv")).unwrap();
     let rows: Vec<Vec<String>> = csv
         .lines()
@@ -63,14 +72,4 @@ fn lobovsky_water_levels_and_impact_time() {
         .unwrap();
     assert!(!o.status.success());
     assert!(String::from_utf8_lossy(&o.stderr).contains("lobovsky"));
-}
-
-fn wgsph_stdout(args: &[&str]) -> String {
-    let o = common::wgsph().args(args).output().unwrap();
-    assert!(
-        o.status.success(),
-        "wgsph {args:?}: {}",
-        String::from_utf8_lossy(&o.stderr)
-    );
-    String::from_utf8_lossy(&o.stdout).to_string()
 }

@@ -96,7 +96,22 @@ pub(crate) fn validate(args: ValidateArgs) -> wgsph::Result<()> {
         "validation.csv, validation.md and validation.png are in {}",
         root.root.display()
     );
-    Ok(())
+    // A row outside its bound fails the command, so that scripts and CI can rely on it.
+    let failed: Vec<String> = rows
+        .iter()
+        .filter(|r| r.passes() == Some(false))
+        .map(|r| format!("{} {} ({:+.4})", r.probe, r.metric, r.difference))
+        .collect();
+    if failed.is_empty() {
+        Ok(())
+    } else {
+        Err(wgsph::Error::Unsupported(format!(
+            "validation failed: {} of {} bounded rows outside their bounds: {}",
+            failed.len(),
+            rows.iter().filter(|r| r.bound.is_some()).count(),
+            failed.join("; ")
+        )))
+    }
 }
 
 pub(crate) fn sweep(args: SweepArgs) -> wgsph::Result<()> {
