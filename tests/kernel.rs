@@ -117,6 +117,10 @@ fn gradient_matches_finite_differences() {
     }
 }
 
+/// The lattice correction c is computed from the x–x moment alone; that one scalar must make
+/// the whole moment tensor −Σ V x ⊗ ∇W the identity (isotropy of the cubic lattice: equal
+/// diagonal, vanishing off-diagonal terms), so the corrected gradient of any linear field is
+/// exact, not only of f = x. The raw kernels' own errors are pinned to their f64 values.
 #[test]
 fn corrected_gradient_is_exact_for_linear_fields_on_the_lattice() {
     let d = 0.01f32;
@@ -130,13 +134,33 @@ fn corrected_gradient_is_exact_for_linear_fields_on_the_lattice() {
             1.0 / c
         );
         let k = raw.with_gradient_scale(c);
-        // Gradient of the linear field f = x from the standard SPH difference form, V = 1/Σ W.
         let v = 1.0 / lattice(d).iter().map(|x| k.w(x.length())).sum::<f32>();
-        let g: f32 = lattice(d)
-            .iter()
-            .map(|x| v * (x.x - 0.0) * -k.grad_w(*x).x)
-            .sum();
-        assert!((g - 1.0).abs() < 1e-5, "{name}: ∂x/∂x = {g}");
+        // The moment tensor M_ab = −Σ V x_a ∂W/∂x_b.
+        let mut m = [[0.0f64; 3]; 3];
+        for x in lattice(d) {
+            let g = k.grad_w(x);
+            for a in 0..3 {
+                for b in 0..3 {
+                    m[a][b] -= (v * x[a] * g[b]) as f64;
+                }
+            }
+        }
+        for a in 0..3 {
+            for b in 0..3 {
+                let want = if a == b { 1.0 } else { 0.0 };
+                assert!((m[a][b] - want).abs() < 1e-5, "{name}: M[{a}][{b}] = {}", m[a][b]);
+            }
+        }
+        // So a generic linear field's gradient comes out exact in every component.
+        let grad = [2.0f64, -3.0, 0.5];
+        let field = |x: glam::Vec3| grad[0] * x.x as f64 + grad[1] * x.y as f64 + grad[2] * x.z as f64;
+        for b in 0..3 {
+            let g: f64 = lattice(d)
+                .iter()
+                .map(|&x| -(v as f64) * field(x) * k.grad_w(x)[b] as f64)
+                .sum();
+            assert!((g - grad[b]).abs() < 1e-4, "{name}: ∂f/∂x_{b} = {g}, not {}", grad[b]);
+        }
     }
 }
 
