@@ -163,7 +163,9 @@ fn wall_contact(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) 
     let vmin = (params.domain_min.xyz - xi) * step_u.inv_dt;
     let vmax = (params.domain_max.xyz - xi) * step_u.inv_dt;
     let vs = v_star[i].xyz + step_u.dt * params.gravity.xyz;
-    var vc = min(max(vs, vmin), vmax);
+    // Selects rather than min/max, which may turn a NaN into a bound and hide it from the
+    // non-finite guard (`contact_velocity` on the CPU).
+    var vc = select(select(vs, vmax, vs > vmax), vmin, vs < vmin);
     // The obstacles (`CpuIisph::wall_contact`): a v* whose step would end inside a box keeps,
     // along the axis of the face it enters through, the speed that reaches the face.
     for (var k = 0u; k < obstacle_count(); k++) {

@@ -171,3 +171,41 @@ fn the_fewest_iterations_follow_the_depth() {
     let (_, p0) = common::cpu_solver(&flat);
     assert_eq!(fluid_depth(&p0, 1e4, 1.0), 0.0);
 }
+
+/// The non-finite guard (README: a NaN or Inf stops the run naming step, time, particle and
+/// quantity, and keeps the last good state): a state with one NaN velocity injected fails its
+/// next step with `Error::Numerical` naming that particle, and the solver still holds the
+/// state it had before the step, on both paths.
+#[test]
+fn a_nan_stops_the_step_naming_the_particle_and_keeps_the_last_state() {
+    let scene = common::scene(&common::tank(
+        [0.1, 0.1, 0.04],
+        [[0.0, 0.0, 0.0], [0.05, 0.05, 0.04]],
+        "",
+    ));
+    for on_gpu in [false, true] {
+        let Some((mut s, _)) = common::solver(&scene, on_gpu) else {
+            continue;
+        };
+        s.step(1.0).unwrap();
+        let mut state = s.state().unwrap();
+        let victim = 17;
+        state.velocities[victim].y = f32::NAN;
+        s.restore(&state).unwrap();
+        let before = s.snapshot().unwrap();
+        let e = s.step(1.0).expect_err("a NaN velocity must stop the step");
+        let text = e.to_string();
+        eprintln!("{}: {text}", if on_gpu { "gpu" } else { "cpu" });
+        assert!(matches!(e, wgsph::Error::Numerical { .. }), "{text}");
+        assert!(
+            text.contains(&format!("particle {victim} ")) && text.contains("non-finite") && text.contains("step 2"),
+            "{text}"
+        );
+        let after = s.snapshot().unwrap();
+        let same = |a: &[glam::Vec3], b: &[glam::Vec3]| {
+            a.iter().zip(b).all(|(x, y)| x.to_array().map(f32::to_bits) == y.to_array().map(f32::to_bits))
+        };
+        assert!(same(&before.positions, &after.positions), "positions changed");
+        assert_eq!(s.steps(), 1, "the failed step must not count");
+    }
+}

@@ -186,5 +186,16 @@ pub(super) fn obstacle_contact_velocity(
 /// reaches its plane within the step.
 #[inline]
 pub(super) fn contact_velocity(v: Vec3, x: Vec3, lo: Vec3, hi: Vec3, inv_dt: f32) -> Vec3 {
-    v.max((lo - x) * inv_dt).min((hi - x) * inv_dt)
+    // Comparisons rather than max/min, which would turn a NaN into the bound and hide it from
+    // the non-finite guard (the twin in `predict.wgsl` selects the same way).
+    let (vmin, vmax) = ((lo - x) * inv_dt, (hi - x) * inv_dt);
+    let mut out = v;
+    for a in 0..3 {
+        if v[a] < vmin[a] {
+            out[a] = vmin[a];
+        } else if v[a] > vmax[a] {
+            out[a] = vmax[a];
+        }
+    }
+    out
 }
