@@ -84,3 +84,47 @@ fn a_splashed_pool_settles_to_its_volume_on_the_gpu() {
     assert!(v < 0.01, "not settled: {v} m/s");
     assert!(level.abs() < 0.02, "level {:+.2} % on the GPU path", 100.0 * level);
 }
+
+/// The fluid keeps its volume to better than η = 0.1 % while it moves (README): the density of
+/// every particle of a dam break is recomputed from the positions alone (m Σ_j W_ij over the
+/// fluid plus Ψ Σ_b W_ib over the wall samples, brute force, independent of the solver's
+/// stored densities and of its residual), every 0.1 s to 0.5 s, and the mean compression
+/// (1/N) Σ max(ρ_i/ρ0 − 1, 0) is below η at every sample, as is the share of the fluid
+/// compressed by more than 1 %.
+#[test]
+fn a_moving_fluid_keeps_its_volume_measured_from_positions() {
+    let sc = common::scene(&common::tank(
+        [0.6, 0.3, 0.04],
+        [[0.0, 0.0, 0.0], [0.2, 0.15, 0.04]],
+        "",
+    ));
+    let sampled = wgsph::sampling::sample(&sc);
+    let walls = sampled.boundary_positions.clone();
+    let (mut s, params) = common::solver(&sc, false).unwrap();
+    let kernel = params.kernel();
+    let (m, psi, rho0) = (params.particle_mass, params.boundary_psi, params.rest_density);
+    let eta = sc.solver.max_density_error;
+    for k in 1..=5 {
+        let t = 0.1 * k as f64;
+        common::run_to(s.as_mut(), t);
+        let x = s.snapshot().unwrap().positions;
+        let rho: Vec<f32> = x
+            .iter()
+            .map(|&xi| {
+                let fluid: f32 = x.iter().map(|&xj| kernel.w((xi - xj).length())).sum();
+                let wall: f32 = walls.iter().map(|&xb| kernel.w((xi - xb).length())).sum();
+                m * fluid + psi * wall
+            })
+            .collect();
+        let n = rho.len() as f64;
+        let mean = rho.iter().map(|r| ((r / rho0 - 1.0) as f64).max(0.0)).sum::<f64>() / n;
+        let over = rho.iter().filter(|r| **r > 1.01 * rho0).count() as f64 / n;
+        eprintln!(
+            "t = {t:.1} s: mean compression from positions {:.4} %, {:.2} % of the fluid over 1 %",
+            100.0 * mean,
+            100.0 * over
+        );
+        assert!(mean < eta, "t = {t}: mean compression {mean} from positions, η = {eta}");
+        assert!(over < 0.01, "t = {t}: {over} of the fluid compressed over 1 %");
+    }
+}
