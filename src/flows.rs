@@ -70,7 +70,9 @@ fn plane_axes(n: Vec3) -> [Vec3; 2] {
 /// centred.
 fn lattice(half: f32, d: f32) -> Vec<f32> {
     let m = ((2.0 * half / d).round() as usize).max(1);
-    (0..m).map(|i| (i as f32 - 0.5 * (m as f32 - 1.0)) * d).collect()
+    (0..m)
+        .map(|i| (i as f32 - 0.5 * (m as f32 - 1.0)) * d)
+        .collect()
 }
 
 impl Flows {

@@ -108,7 +108,8 @@ impl Grid {
             for (k, slot) in self.index_of_id.iter_mut().enumerate() {
                 *slot = k as u32;
             }
-            self.index_of_id.par_sort_unstable_by_key(|&i| ids[i as usize]);
+            self.index_of_id
+                .par_sort_unstable_by_key(|&i| ids[i as usize]);
         }
         self.order.resize(n, 0);
         self.cursor.clear();

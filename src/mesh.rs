@@ -320,7 +320,9 @@ pub fn mesh_run(
     frames
         .par_iter()
         .map(|&frame| {
-            let src = run.join("frames").join(format!("frame_{frame:05}.{extension}"));
+            let src = run
+                .join("frames")
+                .join(format!("frame_{frame:05}.{extension}"));
             let bytes = std::fs::read(&src).map_err(|e| Error::io("read", &src, e))?;
             let positions = read_positions(&bytes).ok_or_else(|| Error::Output {
                 path: src.clone(),

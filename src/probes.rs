@@ -292,8 +292,7 @@ fn mesh_points(
                 let up = (at(fi, fj) + at(fi + 1.0, fj) + at(fi, fj + 1.0)) / 3.0;
                 push(up.as_vec3(), n, n * area);
                 if i + j + 1 < k {
-                    let down =
-                        (at(fi + 1.0, fj) + at(fi, fj + 1.0) + at(fi + 1.0, fj + 1.0)) / 3.0;
+                    let down = (at(fi + 1.0, fj) + at(fi, fj + 1.0) + at(fi + 1.0, fj + 1.0)) / 3.0;
                     push(down.as_vec3(), n, n * area);
                 }
             }

@@ -97,10 +97,7 @@ pub fn sample_fluid(scene: &Scene) -> (Vec<Vec3>, Vec<Vec3>, usize, usize) {
 
 /// The fluid's sites and velocities, the sites dropped inside each obstacle (scene order, each
 /// counted at the first that holds it) and those dropped as overlaps.
-fn sample_fluid_in(
-    scene: &Scene,
-    solids: &[Solid],
-) -> (Vec<Vec3>, Vec<Vec3>, Vec<usize>, usize) {
+fn sample_fluid_in(scene: &Scene, solids: &[Solid]) -> (Vec<Vec3>, Vec<Vec3>, Vec<usize>, usize) {
     let d = scene.spacing();
     let mut positions = Vec::new();
     let mut velocities = Vec::new();
@@ -193,7 +190,8 @@ fn sample_boundary_in(scene: &Scene, sdfs: &[SdfGrid]) -> Vec<Vec3> {
     let open = dom.open_faces();
     let behind_open = |k: [usize; 3]| {
         (0..3).any(|a| {
-            (open[2 * a] && k[a] < WALL_LAYERS) || (open[2 * a + 1] && k[a] >= WALL_LAYERS + axes[a].1)
+            (open[2 * a] && k[a] < WALL_LAYERS)
+                || (open[2 * a + 1] && k[a] >= WALL_LAYERS + axes[a].1)
         })
     };
     for (kz, &z) in axes[2].0.iter().enumerate() {
@@ -297,9 +295,9 @@ pub fn probe_problem(scene: &Scene, sdfs: &[SdfGrid]) -> Option<String> {
                 if let (Some(nv), "pressure") = (pr.normal, pr.kind.as_str()) {
                     let len = nv.iter().map(|c| c * c).sum::<f64>().sqrt();
                     let ahead: [f64; 3] = std::array::from_fn(|a| pr.at[a] + d * nv[a] / len);
-                    let into = inside(ahead, 0.0).map(obstacle_name).or_else(|| {
-                        (!in_domain(ahead)).then(|| "the domain's wall".to_string())
-                    });
+                    let into = inside(ahead, 0.0)
+                        .map(obstacle_name)
+                        .or_else(|| (!in_domain(ahead)).then(|| "the domain's wall".to_string()));
                     if let Some(what) = into {
                         let flipped = nv.map(|c| if c == 0.0 { 0.0 } else { -c });
                         return Some(format!(

@@ -422,7 +422,10 @@ fn draw(
             .iter()
             .map(|r| chart.backend_coord(&(cost(r), err(r))))
             .collect();
-        let sizes: Vec<(i32, i32)> = texts.iter().map(|t| (6 * t.chars().count() as i32, 12)).collect();
+        let sizes: Vec<(i32, i32)> = texts
+            .iter()
+            .map(|t| (6 * t.chars().count() as i32, 12))
+            .collect();
         let offsets = place_labels(&anchors, &sizes);
         for ((r, text), offset) in shown.iter().zip(&texts).zip(offsets) {
             let color = if r.solver == "iisph" { BLUE } else { RED };

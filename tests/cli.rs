@@ -70,7 +70,13 @@ fn a_closed_pipe_costs_no_output() {
     let status = child.wait().unwrap();
     assert!(status.success(), "exit {status} with the pipes closed");
     let out = case.at("out");
-    for f in ["summary.json", "stats.csv", "checkpoint.bin", "plots.png", "frames/frame_00005.ply"] {
+    for f in [
+        "summary.json",
+        "stats.csv",
+        "checkpoint.bin",
+        "plots.png",
+        "frames/frame_00005.ply",
+    ] {
         assert!(out.join(f).exists(), "{f} missing after a closed pipe");
     }
     assert_eq!(summary(&out).frames, 6);
@@ -81,7 +87,10 @@ fn a_closed_pipe_costs_no_output() {
     let listed = case.at("listed");
     for entry in std::fs::read_dir(&listed).unwrap().flatten() {
         let name = entry.file_name().to_string_lossy().into_owned();
-        assert!(line.contains(&name), "{name} is not in the closing line: {line}");
+        assert!(
+            line.contains(&name),
+            "{name} is not in the closing line: {line}"
+        );
     }
 }
 
@@ -243,14 +252,22 @@ fn a_long_run_says_so_and_needs_yes() {
     let (ok, stderr) = outcome(case.command("short", "cpu", &[]));
     assert!(ok, "{stderr}");
     assert!(
-        stderr.contains("about 90 fluid + ") && stderr.contains("available") && stderr.contains("of wall time"),
+        stderr.contains("about 90 fluid + ")
+            && stderr.contains("available")
+            && stderr.contains("of wall time"),
         "{stderr}"
     );
     // 10⁶ simulated seconds of 90 particles: hundreds of hours.
     let (ok, stderr) = outcome(case.command("long", "cpu", &["--end-time", "1e6"]));
     assert!(!ok);
-    assert!(stderr.contains(" h of wall time") && stderr.contains("--yes"), "{stderr}");
-    assert!(!case.at("long").exists(), "nothing is written on a refused run");
+    assert!(
+        stderr.contains(" h of wall time") && stderr.contains("--yes"),
+        "{stderr}"
+    );
+    assert!(
+        !case.at("long").exists(),
+        "nothing is written on a refused run"
+    );
     // With --yes it starts (and is stopped here).
     let mut child = case
         .command("long", "cpu", &["--end-time", "1e6", "--yes"])
@@ -270,7 +287,9 @@ fn a_long_run_says_so_and_needs_yes() {
 #[test]
 fn a_gpu_run_beyond_a_software_adapters_memory_is_refused() {
     let Some(ctx) = common::gpu() else { return };
-    let Some(available) = wgsph::footprint::available_memory() else { return };
+    let Some(available) = wgsph::footprint::available_memory() else {
+        return;
+    };
     if !ctx.software {
         return;
     }
@@ -285,22 +304,47 @@ fn a_gpu_run_beyond_a_software_adapters_memory_is_refused() {
     let (mut lo, mut hi) = (1e-4f64, 5e-3f64);
     for _ in 0..40 {
         let mid = (lo * hi).sqrt();
-        if at(mid).host_bytes > 0.85 * available { lo = mid } else { hi = mid }
+        if at(mid).host_bytes > 0.85 * available {
+            lo = mid
+        } else {
+            hi = mid
+        }
     }
     let f = at(hi);
-    assert!(f.host_bytes + f.device_bytes > available, "{f:?} against {available}");
+    assert!(
+        f.host_bytes + f.device_bytes > available,
+        "{f:?} against {available}"
+    );
     let r = format!("{hi:.6e}");
     let start = std::time::Instant::now();
     let o = wgsph()
-        .args(["run", "dam-break", "--backend", "gpu", "--quiet", "--particle-radius", &r, "--out"])
+        .args([
+            "run",
+            "dam-break",
+            "--backend",
+            "gpu",
+            "--quiet",
+            "--particle-radius",
+            &r,
+            "--out",
+        ])
         .arg(std::env::temp_dir().join(format!("wgsph-software-mem-{}", std::process::id())))
         .output()
         .unwrap();
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(!o.status.success(), "accepted: {err}");
-    assert!(err.contains("software adapter") && err.contains("on the device") && err.contains("available"), "{err}");
+    assert!(
+        err.contains("software adapter")
+            && err.contains("on the device")
+            && err.contains("available"),
+        "{err}"
+    );
     // Refused before sampling millions of particles.
-    assert!(start.elapsed().as_secs_f64() < 20.0, "took {:?}", start.elapsed());
+    assert!(
+        start.elapsed().as_secs_f64() < 20.0,
+        "took {:?}",
+        start.elapsed()
+    );
 }
 
 /// The warning about fluid seeded inside obstacles says how much went into which.
@@ -315,7 +359,9 @@ fn removed_fluid_is_counted_per_obstacle() {
     let (_, stderr) = case.run("out", &[]);
     // 2 × 2 × 3 sites under "step", 2 × 1 × 3 under the second.
     assert!(
-        stderr.contains("removed 18 fluid particles seeded inside obstacles (12 in \"step\", 6 in obstacle[1])"),
+        stderr.contains(
+            "removed 18 fluid particles seeded inside obstacles (12 in \"step\", 6 in obstacle[1])"
+        ),
         "{stderr}"
     );
 }
@@ -411,11 +457,23 @@ fn bench_prints_rows_with_costs_and_stages() {
     );
     // The CPU path makes no round trips: its row says so with a dash, not 0.00.
     let o = wgsph()
-        .args(["bench", case.scene.to_str().unwrap(), "--backend", "cpu", "--steps", "2", "--warmup", "1"])
+        .args([
+            "bench",
+            case.scene.to_str().unwrap(),
+            "--backend",
+            "cpu",
+            "--steps",
+            "2",
+            "--warmup",
+            "1",
+        ])
         .output()
         .unwrap();
     let table = String::from_utf8_lossy(&o.stdout);
-    let cpu_row = table.lines().find(|l| l.starts_with("| cpu |")).expect("a cpu row");
+    let cpu_row = table
+        .lines()
+        .find(|l| l.starts_with("| cpu |"))
+        .expect("a cpu row");
     let cells: Vec<&str> = cpu_row.split('|').map(str::trim).collect();
     assert_eq!(cells[10], "–", "round trips/step on the CPU: {cpu_row}");
 }

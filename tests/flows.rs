@@ -6,8 +6,8 @@
 mod common;
 
 use common::{outcome, resume_command, scene, Case};
-use wgsph::Solver;
 use glam::Vec3;
+use wgsph::Solver;
 
 /// A 0.2 × 0.3 × 0.1 m tank, empty at the start, filled from a 4 × 4 cm nozzle 5 cm under its
 /// top pointing down at 1 m/s, then `rest` (TOML appended).
@@ -74,9 +74,18 @@ fn an_emitter_pours_u_a_t() {
         100.0 * near_max
     );
     assert_eq!(n as u64, emitted);
-    assert!((volume / expected - 1.0).abs() < 0.02, "{volume} against {expected}");
-    assert!(mean <= sc.solver.max_density_error, "mean compression {mean}");
-    assert!(near_max < 0.03, "density spike under the nozzle: {near_max}");
+    assert!(
+        (volume / expected - 1.0).abs() < 0.02,
+        "{volume} against {expected}"
+    );
+    assert!(
+        mean <= sc.solver.max_density_error,
+        "mean compression {mean}"
+    );
+    assert!(
+        near_max < 0.03,
+        "density spike under the nozzle: {near_max}"
+    );
     // Ids are unique, ascending, and the emitted ones are new.
     assert!(snap.ids.windows(2).all(|w| w[0] < w[1]));
 }
@@ -150,7 +159,11 @@ formats = ["ply"]
         summary.fluid_particles,
         summary.escaped_particles
     );
-    assert!(summary.removed_particles > 200, "{}", summary.removed_particles);
+    assert!(
+        summary.removed_particles > 200,
+        "{}",
+        summary.removed_particles
+    );
     assert_eq!(
         summary.emitted_particles - summary.removed_particles,
         summary.fluid_particles as u64
@@ -159,7 +172,10 @@ formats = ["ply"]
     for k in 0..=6 {
         let bytes = std::fs::read(out.join(format!("frames/frame_{k:05}.ply"))).unwrap();
         let xs = wgsph::export::ply::positions(&bytes).unwrap();
-        assert!(xs.iter().all(|x| x.x <= 0.3), "frame {k}: a particle beyond the open face");
+        assert!(
+            xs.iter().all(|x| x.x <= 0.3),
+            "frame {k}: a particle beyond the open face"
+        );
     }
 }
 
@@ -172,17 +188,27 @@ fn a_pour_resumes_exactly() {
     let (whole, _) = case.run("whole", &[]);
     let (again, _) = case.run("again", &[]);
     let (part, _) = case.run("part", &["--end-time", "0.3"]);
-    let (ok, stderr) = outcome(resume_command(&part, "cpu", &["--quiet", "--end-time", "0.8"]));
+    let (ok, stderr) = outcome(resume_command(
+        &part,
+        "cpu",
+        &["--quiet", "--end-time", "0.8"],
+    ));
     assert!(ok, "{stderr}");
     for k in [3, 8] {
         let frame = |dir: &std::path::Path| {
             std::fs::read(dir.join(format!("frames/frame_{k:05}.ply"))).unwrap()
         };
         assert!(frame(&whole) == frame(&again), "frame {k}: two runs differ");
-        assert!(frame(&whole) == frame(&part), "frame {k}: the resumed run differs");
+        assert!(
+            frame(&whole) == frame(&part),
+            "frame {k}: the resumed run differs"
+        );
     }
     let (a, b) = (common::summary(&whole), common::summary(&part));
-    assert_eq!((a.emitted_particles, a.removed_particles), (b.emitted_particles, b.removed_particles));
+    assert_eq!(
+        (a.emitted_particles, a.removed_particles),
+        (b.emitted_particles, b.removed_particles)
+    );
     assert!(a.removed_particles > 0 && a.emitted_particles > 0);
 }
 
@@ -192,7 +218,10 @@ fn a_pour_resumes_exactly() {
 fn the_gpu_path_refuses_flows_and_auto_runs_them_on_the_cpu() {
     let case = Case::new("flows-gpu", &filling(""));
     let (ok, stderr) = outcome(case.command("gpu", "gpu", &["--quiet"]));
-    assert!(!ok && stderr.contains("CPU path only") && stderr.contains("--backend cpu"), "{stderr}");
+    assert!(
+        !ok && stderr.contains("CPU path only") && stderr.contains("--backend cpu"),
+        "{stderr}"
+    );
     let (out, _) = case.run_on("auto", "auto", &["--end-time", "0.1"]);
     assert_eq!(common::summary(&out).backend, "cpu");
 }
@@ -252,7 +281,11 @@ end = 1.6
         }
     }
     let h0 = samples[0].1;
-    let used: Vec<(f64, f64)> = samples.iter().copied().filter(|&(_, h)| h >= 5.0 * d).collect();
+    let used: Vec<(f64, f64)> = samples
+        .iter()
+        .copied()
+        .filter(|&(_, h)| h >= 5.0 * d)
+        .collect();
     // √h = √h0 − k t with k = C_d (A_o/A_t) √(g/2): least squares for k through (0, √h0).
     let (num, den) = used.iter().fold((0.0, 0.0), |(n, m), &(t, h)| {
         (n + t * (h0.sqrt() - h.sqrt()), m + t * t)
@@ -267,7 +300,11 @@ end = 1.6
     for &(t, h) in &samples {
         eprintln!("t {t:.2} s: h {h:.4} m, fit {:.4}", fit(t));
     }
-    eprintln!("Torricelli: C_d = {cd:.3} over {} samples down to h = 5 d; the fit within {:.1} % of h(t)", used.len(), 100.0 * worst);
+    eprintln!(
+        "Torricelli: C_d = {cd:.3} over {} samples down to h = 5 d; the fit within {:.1} % of h(t)",
+        used.len(),
+        100.0 * worst
+    );
     assert!(used.len() >= 10, "the level fell below 5 d too soon");
     assert!((0.55..=0.75).contains(&cd), "C_d = {cd}");
     assert!(worst < 0.05, "the fit is {worst} off h(t)");

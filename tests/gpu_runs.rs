@@ -382,7 +382,9 @@ fn particle_shifting_matches_the_cpu() {
     let d = params.spacing();
     let apart = max_difference(&c.positions, &g.positions) / d;
     let moved = max_difference(&c.positions, &reference.snapshot().unwrap().positions) / d;
-    eprintln!("after 60 steps: CPU and GPU {apart:.2e} d apart; shifting moved the fluid {moved:.3} d");
+    eprintln!(
+        "after 60 steps: CPU and GPU {apart:.2e} d apart; shifting moved the fluid {moved:.3} d"
+    );
     assert!(apart <= 1e-3, "CPU and GPU shifted {apart} d apart");
     assert!(moved > 0.01, "shifting moved nothing: {moved} d");
 }

@@ -17,13 +17,22 @@ fn tiny(section: &str, time: &str) -> String {
 /// so at its end.
 #[test]
 fn a_solve_stopped_at_the_cap_is_counted_and_reported() {
-    let case = Case::new("guard-cap", &tiny("[solver]\nmin_iterations = 1\nmax_iterations = 1", ""));
+    let case = Case::new(
+        "guard-cap",
+        &tiny("[solver]\nmin_iterations = 1\nmax_iterations = 1", ""),
+    );
     let (out, stderr) = case.run("out", &[]);
     let s = summary(&out);
-    eprintln!("cap 1: {} of {} steps at the cap", s.iteration_cap_hits, s.steps);
+    eprintln!(
+        "cap 1: {} of {} steps at the cap",
+        s.iteration_cap_hits, s.steps
+    );
     assert!(s.iteration_cap_hits > 0, "no step hit a cap of 1");
     assert!(
-        stderr.contains(&format!("warning: {} steps stopped at solver.max_iterations = 1", s.iteration_cap_hits)),
+        stderr.contains(&format!(
+            "warning: {} steps stopped at solver.max_iterations = 1",
+            s.iteration_cap_hits
+        )),
         "{stderr}"
     );
 }
@@ -31,14 +40,25 @@ fn a_solve_stopped_at_the_cap_is_counted_and_reported() {
 /// A CFL step below dt_min is clamped to it, counted, and reported.
 #[test]
 fn a_cfl_step_below_dt_min_is_clamped_and_reported() {
-    let case = Case::new("guard-dtmin", &tiny("", "cfl = 0.05\ndt_min = 0.004\ndt_max = 0.005"));
+    let case = Case::new(
+        "guard-dtmin",
+        &tiny("", "cfl = 0.05\ndt_min = 0.004\ndt_max = 0.005"),
+    );
     let (out, stderr) = case.run("out", &[]);
     let s = summary(&out);
-    eprintln!("dt_min 4 ms at CFL 0.05: {} of {} steps clamped, mean Δt {:.2} ms", s.dt_min_clamps, s.steps, 1e3 * s.dt_mean);
+    eprintln!(
+        "dt_min 4 ms at CFL 0.05: {} of {} steps clamped, mean Δt {:.2} ms",
+        s.dt_min_clamps,
+        s.steps,
+        1e3 * s.dt_mean
+    );
     assert!(s.dt_min_clamps > 0, "no step clamped");
     assert!(s.dt_mean >= 0.004 - 1e-9, "Δt below dt_min: {}", s.dt_mean);
     assert!(
-        stderr.contains(&format!("warning: {} steps wanted a CFL time step below time.dt_min = 0.004 s", s.dt_min_clamps)),
+        stderr.contains(&format!(
+            "warning: {} steps wanted a CFL time step below time.dt_min = 0.004 s",
+            s.dt_min_clamps
+        )),
         "{stderr}"
     );
 }
@@ -49,15 +69,27 @@ fn a_cfl_step_below_dt_min_is_clamped_and_reported() {
 #[test]
 fn a_step_that_moves_too_far_is_retried_with_half_the_dt() {
     let text = TINY
-        .replace("max = [0.06, 0.08, 0.03]", "max = [0.06, 0.08, 0.03]\nvelocity = [3.0, 0.0, 0.0]")
+        .replace(
+            "max = [0.06, 0.08, 0.03]",
+            "max = [0.06, 0.08, 0.03]\nvelocity = [3.0, 0.0, 0.0]",
+        )
         .replace("end = 0.1", "end = 0.05\ndt = 0.01")
         .replace("fps = 50", "fps = 20");
     let case = Case::new("guard-retry", &text);
     let (out, _) = case.run("out", &[]);
     let s = summary(&out);
-    eprintln!("3 m/s at Δt 10 ms: {} retries in {} steps, mean Δt {:.2} ms", s.step_retries, s.steps, 1e3 * s.dt_mean);
+    eprintln!(
+        "3 m/s at Δt 10 ms: {} retries in {} steps, mean Δt {:.2} ms",
+        s.step_retries,
+        s.steps,
+        1e3 * s.dt_mean
+    );
     assert!(s.step_retries > 0, "no retry");
-    assert!(s.dt_mean < 0.01, "every step took the full Δt: {}", s.dt_mean);
+    assert!(
+        s.dt_mean < 0.01,
+        "every step took the full Δt: {}",
+        s.dt_mean
+    );
     assert_eq!(s.escaped_particles, 0);
 }
 
@@ -88,11 +120,17 @@ fn a_particle_outside_the_walls_is_brought_back_in_one_step() {
             snap.velocities[0]
         );
         assert!(
-            snap.positions.iter().all(|x| x.cmpge(glam::Vec3::ZERO).all()
-                && x.cmple(glam::Vec3::new(0.2, 0.12, 0.03)).all()),
+            snap.positions
+                .iter()
+                .all(|x| x.cmpge(glam::Vec3::ZERO).all()
+                    && x.cmple(glam::Vec3::new(0.2, 0.12, 0.03)).all()),
             "a particle is still outside"
         );
-        assert!(snap.velocities[0].y >= 0.0, "still moving out: {:?}", snap.velocities[0]);
+        assert!(
+            snap.velocities[0].y >= 0.0,
+            "still moving out: {:?}",
+            snap.velocities[0]
+        );
         assert_eq!(st.escaped, 0, "the contact should have brought it back");
     }
 }

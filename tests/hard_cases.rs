@@ -6,8 +6,8 @@
 mod common;
 
 use common::{energy, scene, solver};
-use wgsph::Solver;
 use glam::Vec3;
+use wgsph::Solver;
 
 fn dam_break(cfl: f64, kernel: &str) -> wgsph::Scene {
     scene(&format!(

@@ -148,18 +148,27 @@ fn corrected_gradient_is_exact_for_linear_fields_on_the_lattice() {
         for a in 0..3 {
             for b in 0..3 {
                 let want = if a == b { 1.0 } else { 0.0 };
-                assert!((m[a][b] - want).abs() < 1e-5, "{name}: M[{a}][{b}] = {}", m[a][b]);
+                assert!(
+                    (m[a][b] - want).abs() < 1e-5,
+                    "{name}: M[{a}][{b}] = {}",
+                    m[a][b]
+                );
             }
         }
         // So a generic linear field's gradient comes out exact in every component.
         let grad = [2.0f64, -3.0, 0.5];
-        let field = |x: glam::Vec3| grad[0] * x.x as f64 + grad[1] * x.y as f64 + grad[2] * x.z as f64;
+        let field =
+            |x: glam::Vec3| grad[0] * x.x as f64 + grad[1] * x.y as f64 + grad[2] * x.z as f64;
         for b in 0..3 {
             let g: f64 = lattice(d)
                 .iter()
                 .map(|&x| -(v as f64) * field(x) * k.grad_w(x)[b] as f64)
                 .sum();
-            assert!((g - grad[b]).abs() < 1e-4, "{name}: ∂f/∂x_{b} = {g}, not {}", grad[b]);
+            assert!(
+                (g - grad[b]).abs() < 1e-4,
+                "{name}: ∂f/∂x_{b} = {g}, not {}",
+                grad[b]
+            );
         }
     }
 }

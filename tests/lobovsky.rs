@@ -28,7 +28,10 @@ fn lobovsky_water_levels_and_impact_time() {
     assert_eq!(o.status.success(), fails.is_empty(), "{stderr}");
     for line in &fails {
         let probe = line.split_whitespace().next().unwrap();
-        assert!(stderr.contains("validation failed") && stderr.contains(probe), "{stderr}");
+        assert!(
+            stderr.contains("validation failed") && stderr.contains(probe),
+            "{stderr}"
+        );
     }
     let csv = std::fs::read_to_string(out.join("validation.csv")).unwrap();
     let rows: Vec<Vec<String>> = csv

@@ -192,9 +192,18 @@ fn bad_mesh_input_is_a_clear_error() {
     let mesh = run.join("meshes/frame_00001.obj");
     let before = std::fs::metadata(&mesh).unwrap().modified().unwrap();
     let e = mesh_fails(&["mesh", run_s, "--frames", "0..2"]);
-    assert!(e.contains("already holds 1 of these 3 meshes") && e.contains("--overwrite"), "{e}");
-    assert_eq!(std::fs::metadata(&mesh).unwrap().modified().unwrap(), before);
-    assert!(!run.join("meshes/frame_00000.obj").exists(), "nothing written when refused");
+    assert!(
+        e.contains("already holds 1 of these 3 meshes") && e.contains("--overwrite"),
+        "{e}"
+    );
+    assert_eq!(
+        std::fs::metadata(&mesh).unwrap().modified().unwrap(),
+        before
+    );
+    assert!(
+        !run.join("meshes/frame_00000.obj").exists(),
+        "nothing written when refused"
+    );
     run_ok(&["mesh", run_s, "--frames", "0..2", "--overwrite", "--quiet"]);
     assert!(run.join("meshes/frame_00002.obj").is_file());
     let _ = std::fs::remove_dir_all(&dir);

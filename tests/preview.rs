@@ -26,7 +26,10 @@ fn every_preset_previews_with_its_probes() {
             String::from_utf8_lossy(&o.stderr),
         );
         assert!(o.status.success(), "{}: {stderr}", preset.name);
-        assert!(stderr.contains("of wall time") && stdout.contains("fluid + "), "{stderr}{stdout}");
+        assert!(
+            stderr.contains("of wall time") && stdout.contains("fluid + "),
+            "{stderr}{stdout}"
+        );
         let (rgb, w, h) = wgsph::export::png::read(&out).unwrap();
         assert_eq!((w, h), (960, 540), "{}", preset.name);
         let marks = magenta(&rgb);
@@ -55,6 +58,9 @@ fn a_misplaced_probe_is_previewed_with_a_warning() {
         .unwrap();
     let stderr = String::from_utf8_lossy(&o.stderr);
     assert!(o.status.success(), "{stderr}");
-    assert!(stderr.contains("warning: probe \"P\"") && stderr.contains("inside obstacle[0]"), "{stderr}");
+    assert!(
+        stderr.contains("warning: probe \"P\"") && stderr.contains("inside obstacle[0]"),
+        "{stderr}"
+    );
     assert!(out.is_file());
 }

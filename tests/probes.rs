@@ -84,7 +84,10 @@ fn a_force_probe_on_a_mesh_obstacle_reads_the_boxs_force_and_torque() {
             "min = [0.05, 0.0, 0.03]\nmax = [0.15, 0.05, 0.07]",
             "mesh = \"builtin:cube.stl\"\nscale = [0.1, 0.05, 0.04]\ntranslate = [0.05, 0.0, 0.03]",
         )
-        .replace("obstacle = \"block\"", "obstacle = \"block\"\nabout = [0.0, 0.0, 0.0]");
+        .replace(
+            "obstacle = \"block\"",
+            "obstacle = \"block\"\nabout = [0.0, 0.0, 0.0]",
+        );
     assert!(mesh.contains("builtin:cube.stl") && mesh.contains("about"));
     let (_box_case, box_out) = run(OBSTACLE, "probes-box", "cpu");
     let (_mesh_case, mesh_out) = run(&mesh, "probes-mesh", "cpu");
@@ -109,9 +112,17 @@ fn a_force_probe_on_a_mesh_obstacle_reads_the_boxs_force_and_torque() {
         "mesh cube: force {f:?} N (box {:?}, weight above {weight:.3} N), torque {torque:?} N m (c × F = {lever:?})",
         &b[1..4]
     );
-    assert!((m[2] / b[2] - 1.0).abs() < 0.02, "F_y {} on the mesh, {} on the box", m[2], b[2]);
+    assert!(
+        (m[2] / b[2] - 1.0).abs() < 0.02,
+        "F_y {} on the mesh, {} on the box",
+        m[2],
+        b[2]
+    );
     assert!((-f[1] / weight - 1.0).abs() < 0.03, "F_y = {} N", f[1]);
-    assert!(f[0].abs() < 0.03 * weight && f[2].abs() < 0.03 * weight, "{f:?}");
+    assert!(
+        f[0].abs() < 0.03 * weight && f[2].abs() < 0.03 * weight,
+        "{f:?}"
+    );
     for k in [0, 2] {
         assert!(
             (torque[k] / lever[k] - 1.0).abs() < 0.05,

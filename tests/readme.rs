@@ -119,8 +119,16 @@ fn every_command_in_the_readme_parses() {
             }
             Some(&"cargo") if words.get(3) == Some(&"--") => {
                 // `cargo run --release -- ARGS`: the binary's arguments must parse.
-                assert_eq!(words[..3], ["cargo", "run", "--release"], "README command `{command}`");
-                let o = common::wgsph().args(&words[4..]).arg("--help").output().unwrap();
+                assert_eq!(
+                    words[..3],
+                    ["cargo", "run", "--release"],
+                    "README command `{command}`"
+                );
+                let o = common::wgsph()
+                    .args(&words[4..])
+                    .arg("--help")
+                    .output()
+                    .unwrap();
                 assert!(
                     o.status.success(),
                     "README command `{command}` does not parse: {}",

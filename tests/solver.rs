@@ -198,14 +198,21 @@ fn a_nan_stops_the_step_naming_the_particle_and_keeps_the_last_state() {
         eprintln!("{}: {text}", if on_gpu { "gpu" } else { "cpu" });
         assert!(matches!(e, wgsph::Error::Numerical { .. }), "{text}");
         assert!(
-            text.contains(&format!("particle {victim} ")) && text.contains("non-finite") && text.contains("step 2"),
+            text.contains(&format!("particle {victim} "))
+                && text.contains("non-finite")
+                && text.contains("step 2"),
             "{text}"
         );
         let after = s.snapshot().unwrap();
         let same = |a: &[glam::Vec3], b: &[glam::Vec3]| {
-            a.iter().zip(b).all(|(x, y)| x.to_array().map(f32::to_bits) == y.to_array().map(f32::to_bits))
+            a.iter()
+                .zip(b)
+                .all(|(x, y)| x.to_array().map(f32::to_bits) == y.to_array().map(f32::to_bits))
         };
-        assert!(same(&before.positions, &after.positions), "positions changed");
+        assert!(
+            same(&before.positions, &after.positions),
+            "positions changed"
+        );
         assert_eq!(s.steps(), 1, "the failed step must not count");
     }
 }

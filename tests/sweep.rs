@@ -106,7 +106,13 @@ fn runs_that_dt_max_makes_identical_are_counted_once() {
     // Rows 0–2: IISPH at CFL 0.4; 3–5 the same η at CFL 0.8, every step capped at 1 ms.
     for k in 0..3 {
         assert_eq!(rows[k][same], "", "row {k}");
-        assert_eq!(rows[3 + k][same], k.to_string(), "row {}: {:?}", 3 + k, rows[3 + k]);
+        assert_eq!(
+            rows[3 + k][same],
+            k.to_string(),
+            "row {}: {:?}",
+            3 + k,
+            rows[3 + k]
+        );
     }
     let md = std::fs::read_to_string(out.join("sweep.md")).unwrap();
     assert_eq!(md.matches("the run of CFL 0.4").count(), 3, "{md}");

@@ -66,8 +66,15 @@ fn a_splashed_pool_settles_to_its_volume() {
         100.0 * without,
         1e3 * v_without
     );
-    assert!(v_with < 0.01 && v_without < 0.01, "not settled: {v_with}, {v_without} m/s");
-    assert!(with.abs() < 0.02, "level {:+.2} % with the expansion term", 100.0 * with);
+    assert!(
+        v_with < 0.01 && v_without < 0.01,
+        "not settled: {v_with}, {v_without} m/s"
+    );
+    assert!(
+        with.abs() < 0.02,
+        "level {:+.2} % with the expansion term",
+        100.0 * with
+    );
     assert!(
         with.abs() < 0.5 * without.abs(),
         "the expansion term leaves {:+.2} % against {:+.2} % without",
@@ -79,10 +86,20 @@ fn a_splashed_pool_settles_to_its_volume() {
 /// The same on the GPU path, with the expansion term (the default).
 #[test]
 fn a_splashed_pool_settles_to_its_volume_on_the_gpu() {
-    let Some((level, v)) = settled_pool(1.0, 4.0, true) else { return };
-    eprintln!("GPU: settled level {:+.2} % of N d³/A, max |v| {:.1} mm/s", 100.0 * level, 1e3 * v);
+    let Some((level, v)) = settled_pool(1.0, 4.0, true) else {
+        return;
+    };
+    eprintln!(
+        "GPU: settled level {:+.2} % of N d³/A, max |v| {:.1} mm/s",
+        100.0 * level,
+        1e3 * v
+    );
     assert!(v < 0.01, "not settled: {v} m/s");
-    assert!(level.abs() < 0.02, "level {:+.2} % on the GPU path", 100.0 * level);
+    assert!(
+        level.abs() < 0.02,
+        "level {:+.2} % on the GPU path",
+        100.0 * level
+    );
 }
 
 /// The fluid keeps its volume to better than η = 0.1 % while it moves (README): the density of
@@ -102,7 +119,11 @@ fn a_moving_fluid_keeps_its_volume_measured_from_positions() {
     let walls = sampled.boundary_positions.clone();
     let (mut s, params) = common::solver(&sc, false).unwrap();
     let kernel = params.kernel();
-    let (m, psi, rho0) = (params.particle_mass, params.boundary_psi, params.rest_density);
+    let (m, psi, rho0) = (
+        params.particle_mass,
+        params.boundary_psi,
+        params.rest_density,
+    );
     let eta = sc.solver.max_density_error;
     for k in 1..=5 {
         let t = 0.1 * k as f64;
@@ -117,14 +138,24 @@ fn a_moving_fluid_keeps_its_volume_measured_from_positions() {
             })
             .collect();
         let n = rho.len() as f64;
-        let mean = rho.iter().map(|r| ((r / rho0 - 1.0) as f64).max(0.0)).sum::<f64>() / n;
+        let mean = rho
+            .iter()
+            .map(|r| ((r / rho0 - 1.0) as f64).max(0.0))
+            .sum::<f64>()
+            / n;
         let over = rho.iter().filter(|r| **r > 1.01 * rho0).count() as f64 / n;
         eprintln!(
             "t = {t:.1} s: mean compression from positions {:.4} %, {:.2} % of the fluid over 1 %",
             100.0 * mean,
             100.0 * over
         );
-        assert!(mean < eta, "t = {t}: mean compression {mean} from positions, η = {eta}");
-        assert!(over < 0.01, "t = {t}: {over} of the fluid compressed over 1 %");
+        assert!(
+            mean < eta,
+            "t = {t}: mean compression {mean} from positions, η = {eta}"
+        );
+        assert!(
+            over < 0.01,
+            "t = {t}: {over} of the fluid compressed over 1 %"
+        );
     }
 }

@@ -123,8 +123,12 @@ pub fn positions(bytes: &[u8]) -> Option<Vec<glam::Vec3>> {
     }
     let data = take(4 * per_point * n)?;
     let f = |k: usize| f32::from_be_bytes(data[4 * k..4 * k + 4].try_into().unwrap());
-    Some((0..n).map(|i| {
-        let p = i * per_point;
-        glam::Vec3::new(f(p), f(p + 1), f(p + 2))
-    }).collect())
+    Some(
+        (0..n)
+            .map(|i| {
+                let p = i * per_point;
+                glam::Vec3::new(f(p), f(p + 1), f(p + 2))
+            })
+            .collect(),
+    )
 }

@@ -141,7 +141,10 @@ mod tests {
 pub fn place_labels(anchors: &[(i32, i32)], sizes: &[(i32, i32)]) -> Vec<(i32, i32)> {
     type Rect = (i32, i32, i32, i32);
     let overlap = |a: Rect, b: Rect| a.0 < b.2 && b.0 < a.2 && a.1 < b.3 && b.1 < a.3;
-    let points: Vec<Rect> = anchors.iter().map(|&(x, y)| (x - 5, y - 5, x + 5, y + 5)).collect();
+    let points: Vec<Rect> = anchors
+        .iter()
+        .map(|&(x, y)| (x - 5, y - 5, x + 5, y + 5))
+        .collect();
     let mut placed: Vec<Rect> = Vec::new();
     let mut out = Vec::new();
     for (&(x, y), &(w, h)) in anchors.iter().zip(sizes) {
@@ -157,7 +160,11 @@ pub fn place_labels(anchors: &[(i32, i32)], sizes: &[(i32, i32)]) -> Vec<(i32, i
         ];
         let rect = |(dx, dy): (i32, i32)| (x + dx, y + dy, x + dx + w, y + dy + h);
         let clashes = |o: (i32, i32)| {
-            placed.iter().chain(&points).filter(|&&r| overlap(rect(o), r)).count()
+            placed
+                .iter()
+                .chain(&points)
+                .filter(|&&r| overlap(rect(o), r))
+                .count()
         };
         let best = candidates
             .iter()

@@ -186,7 +186,13 @@ pub fn decode(bytes: &[u8]) -> std::result::Result<Checkpoint, String> {
             velocities: (0..n).map(|i| vec(3 * n, i)).collect(),
             pressures: (0..n).map(|i| f(6 * n + i)).collect(),
             ids: (0..n)
-                .map(|i| u32::from_le_bytes(data[4 * (7 * n + i)..4 * (7 * n + i) + 4].try_into().unwrap()))
+                .map(|i| {
+                    u32::from_le_bytes(
+                        data[4 * (7 * n + i)..4 * (7 * n + i) + 4]
+                            .try_into()
+                            .unwrap(),
+                    )
+                })
                 .collect(),
             next_id: h.next_id,
             layers: h.layers,

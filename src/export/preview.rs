@@ -98,9 +98,15 @@ fn draw_probes(rgb: &mut [u8], size: (u32, u32), renderer: &Renderer, scene: &Sc
                 let _ = root.draw(&Circle::new(p, 1, color.filled()));
             }
         }
-        if let (Some(a), Some(b)) = (at(nozzle.center), at(nozzle.center + 5.0 * d * nozzle.normal)) {
+        if let (Some(a), Some(b)) = (
+            at(nozzle.center),
+            at(nozzle.center + 5.0 * d * nozzle.normal),
+        ) {
             let _ = root.draw(&PathElement::new(vec![a, b], color.stroke_width(2)));
-            let name = scene.emitter[k].name.clone().unwrap_or_else(|| format!("emitter[{k}]"));
+            let name = scene.emitter[k]
+                .name
+                .clone()
+                .unwrap_or_else(|| format!("emitter[{k}]"));
             names.push((name, a));
         }
     }

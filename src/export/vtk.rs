@@ -139,5 +139,9 @@ pub fn positions(bytes: &[u8]) -> Option<Vec<glam::Vec3>> {
     }
     let data = bytes.get(end + 1..end + 1 + 12 * n)?;
     let f = |k: usize| f32::from_be_bytes(data[4 * k..4 * k + 4].try_into().unwrap());
-    Some((0..n).map(|i| glam::Vec3::new(f(3 * i), f(3 * i + 1), f(3 * i + 2))).collect())
+    Some(
+        (0..n)
+            .map(|i| glam::Vec3::new(f(3 * i), f(3 * i + 1), f(3 * i + 2)))
+            .collect(),
+    )
 }

@@ -63,7 +63,10 @@ impl Domain {
     }
 
     pub fn aabb(&self) -> Aabb {
-        Aabb { min: self.min, max: self.max }
+        Aabb {
+            min: self.min,
+            max: self.max,
+        }
     }
 
     /// Whether each face is open: [-x, +x, -y, +y, -z, +z].
@@ -355,10 +358,18 @@ impl Scene {
     /// The speed scale of the scene's flow (m/s): the drop speed of its tallest fluid block,
     /// or of an emitter's stream falling from its nozzle to the floor, whichever is faster.
     pub fn speed_scale(&self) -> f64 {
-        let g = self.physics.gravity.iter().map(|v| v * v).sum::<f64>().sqrt();
+        let g = self
+            .physics
+            .gravity
+            .iter()
+            .map(|v| v * v)
+            .sum::<f64>()
+            .sqrt();
         self.emitter
             .iter()
-            .map(|e| (e.speed * e.speed + 2.0 * g * (e.center[1] - self.domain.min[1]).max(0.0)).sqrt())
+            .map(|e| {
+                (e.speed * e.speed + 2.0 * g * (e.center[1] - self.domain.min[1]).max(0.0)).sqrt()
+            })
             .fold(self.drop_speed(), f64::max)
     }
 

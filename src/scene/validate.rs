@@ -422,7 +422,10 @@ impl Scene {
                 ));
             }
             if !(e.speed.is_finite() && e.speed > 0.0) {
-                return Some(format!("{who}: speed = {} must be a positive speed (m/s)", e.speed));
+                return Some(format!(
+                    "{who}: speed = {} must be a positive speed (m/s)",
+                    e.speed
+                ));
             }
             let end = e.end.unwrap_or(self.time.end);
             if !(e.start.is_finite() && e.start >= 0.0 && end.is_finite() && end > e.start) {
@@ -443,7 +446,10 @@ impl Scene {
                 Some(n) => format!("sink {n:?}"),
                 None => format!("sink[{k}]"),
             };
-            if !finite3(&sink.min) || !finite3(&sink.max) || (0..3).any(|a| sink.min[a] >= sink.max[a]) {
+            if !finite3(&sink.min)
+                || !finite3(&sink.max)
+                || (0..3).any(|a| sink.min[a] >= sink.max[a])
+            {
                 return Some(format!(
                     "{who}: min = {:?} and max = {:?} must be finite with min < max on every axis",
                     sink.min, sink.max

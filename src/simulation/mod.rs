@@ -98,7 +98,8 @@ impl Simulation {
     pub fn new(scene: Scene, backend: Backend) -> Result<Simulation> {
         scene.validate(&scene.name)?;
         // Emitters, sinks and open faces run on the CPU path only, so far.
-        let flowing = !scene.emitter.is_empty() || !scene.sink.is_empty() || !scene.domain.open.is_empty();
+        let flowing =
+            !scene.emitter.is_empty() || !scene.sink.is_empty() || !scene.domain.open.is_empty();
         if flowing && backend == Backend::Gpu {
             return Err(crate::Error::Scene {
                 origin: scene.name.clone(),
@@ -106,7 +107,11 @@ impl Simulation {
             });
         }
         let (gpu, backend_note) = if flowing {
-            (None, (backend == Backend::Auto).then(|| "emitters, sinks and open faces run on the CPU path".to_string()))
+            (
+                None,
+                (backend == Backend::Auto)
+                    .then(|| "emitters, sinks and open faces run on the CPU path".to_string()),
+            )
         } else {
             choose_gpu(backend)?
         };

@@ -54,7 +54,11 @@ pub(crate) fn run(args: RunArgs) -> wgsph::Result<bool> {
         }
         let origin = format!("{} (with command-line overrides)", scene.name);
         scene.validate(&origin)?;
-        let estimate = footprint(&scene, matches!(args.backend, crate::args::BackendArg::Gpu), quiet);
+        let estimate = footprint(
+            &scene,
+            matches!(args.backend, crate::args::BackendArg::Gpu),
+            quiet,
+        );
         let sim = Simulation::new(scene, backend)?;
         if sim.adapter.is_none() {
             refuse_long(&estimate, &origin, args.yes)?;
@@ -212,9 +216,10 @@ fn written(out: &std::path::Path, frames: usize) -> String {
         .flatten()
         .map(|e| {
             let name = e.file_name().to_string_lossy().into_owned();
-            let count = e.path().is_dir().then(|| {
-                std::fs::read_dir(e.path()).map_or(0, |d| d.flatten().count())
-            });
+            let count = e
+                .path()
+                .is_dir()
+                .then(|| std::fs::read_dir(e.path()).map_or(0, |d| d.flatten().count()));
             (name, count)
         })
         .collect();

@@ -188,7 +188,12 @@ pub(crate) fn bench(args: BenchArgs) -> wgsph::Result<()> {
         }
         let mut timed = Vec::new();
         for &b in &args.backend {
-            timed.push(wgsph::bench::Timed::new(&s, backend_of(b), args.from, args.warmup)?);
+            timed.push(wgsph::bench::Timed::new(
+                &s,
+                backend_of(b),
+                args.from,
+                args.warmup,
+            )?);
         }
         for _ in 0..args.rounds {
             for t in &mut timed {
@@ -202,7 +207,10 @@ pub(crate) fn bench(args: BenchArgs) -> wgsph::Result<()> {
             } else {
                 tell!(
                     "{} on {}: {} particles, {:.2} ms/step",
-                    row.backend, row.device, row.fluid_particles, row.ms_per_step
+                    row.backend,
+                    row.device,
+                    row.fluid_particles,
+                    row.ms_per_step
                 );
             }
             rows.push(row);
@@ -215,7 +223,11 @@ pub(crate) fn bench(args: BenchArgs) -> wgsph::Result<()> {
             100.0 * scene.solver.max_density_error,
             args.steps * args.rounds,
             args.warmup,
-            if args.from > 0.0 { format!(" from t = {} s", args.from) } else { String::new() },
+            if args.from > 0.0 {
+                format!(" from t = {} s", args.from)
+            } else {
+                String::new()
+            },
             if args.rounds > 1 {
                 format!(
                     ", in {} rounds of {} taken in turn",
