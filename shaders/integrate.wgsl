@@ -119,7 +119,7 @@ fn shift_particles(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroup
     if i >= params.fluid_count { return; }
     let rho0 = params.rest_density;
     // Fading in over the last 5 % below `shift_min_density` ρ0 (`SHIFT_FADE`).
-    let weight = min((rho[i] / rho0 - params.shift_min_density) / 0.05 + 1.0, 1.0);
+    let weight = min((rho[i] / rho0 - params.shift_min_density) / SHIFT_FADE + 1.0, 1.0);
     if !(weight > 0.0) { return; }
     let xn = x_new[i].xyz;
     let d = 2.0 * params.particle_radius;

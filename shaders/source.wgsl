@@ -14,7 +14,6 @@ fn expansion_share(grad: vec3<f32>, walled: bool) -> f32 {
     return select(interior_factor(params, grad), 0.0, walled);
 }
 
-
 // s_i = density_term(ρ0, ρ_i, interior) − Δt Σ_j m (v*_i − v*_j)·∇W_ij − Δt Σ_b Ψ v*_i·∇W_ib, G_i + B_i, and
 // the exact diagonal a_ii (see `CpuIisph::compute_diagonal` for the derivation):
 //   a_ii = Δt² [(G_i + B_i)·∂a_i/∂p_i − Σ_j m ∇W_ij·∂a_j/∂p_i],

@@ -81,6 +81,9 @@ pub const SHIFT_MIN_DENSITY: f32 = 0.95;
 /// The largest shift of one step, in spacings.
 pub const SHIFT_CAP: f32 = 0.1;
 
+/// How far below `shift_min_density` (a fraction of ρ0) the shift fades to nothing.
+pub const SHIFT_FADE: f32 = 0.05;
+
 /// (lo, hi) of c = |G_i + B_i| h / ρ0 over which a shift loses its part normal to the free
 /// surface: shifting the surface band outward raised the energy of a dam break at CFL 1 above
 /// its start by a tenth of what it could release, and starting the fade at 0.1 (the interior

@@ -104,17 +104,18 @@ impl StepRules {
     /// (`TimeSettings::pressure_cfl`), clamped to [dt_min, dt_max], then fitted to the caller's
     /// bound: when the bound (a frame time) is less than two steps away it is reached in one or
     /// two equal steps, never with a sliver. Returns (Δt, whether the CFL step was clamped at
-    /// dt_min).
+    /// dt_min, the CFL step itself: what `density_rates` measures Δt against).
     pub fn choose_dt(
         &self,
         params: &Params,
         vmax: f32,
         pressure_mean: f32,
         dt_limit: f64,
-    ) -> (f32, bool) {
+    ) -> (f32, bool, f32) {
+        let (cfl_dt, clamped) = self.cfl_step(params, vmax, pressure_mean);
         let (mut dt, clamped) = match self.time.dt {
             Some(fixed) => (fixed as f32, false),
-            None => self.cfl_step(params, vmax, pressure_mean),
+            None => (cfl_dt, clamped),
         };
         let limit = dt_limit as f32;
         if limit <= dt {
@@ -122,7 +123,7 @@ impl StepRules {
         } else if limit < 2.0 * dt {
             dt = 0.5 * limit;
         }
-        (dt, clamped)
+        (dt, clamped, cfl_dt)
     }
 
     /// The step the CFL rules give (λ d / vmax and the pressure limit, clamped to

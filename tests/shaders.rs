@@ -317,6 +317,15 @@ fn shared_constants_match_their_rust_twins() {
         constant(&module, "RED_WG"),
         naga::Literal::U32(wgsph::gpu::iisph::RED_WG)
     );
+    // The CPU's copy of the reduction order (`reduction::sum`) has the shader's lane count.
+    let lanes = include_str!("../shaders/helpers/workgroup_sum.wgsl");
+    assert!(
+        lanes.contains(&format!(
+            "const RED_LANES: u32 = {}u;",
+            wgsph::reduction::RED_LANES
+        )),
+        "RED_LANES differs between reduction.rs and workgroup_sum.wgsl"
+    );
     assert_eq!(
         constant(&module, "INTERIOR_DENSITY"),
         naga::Literal::F32(wgsph::kernel::INTERIOR_DENSITY)

@@ -3,6 +3,7 @@
 //! the new layers. No GPU twin yet: the GPU path refuses such scenes.
 
 use glam::Vec3;
+use rayon::prelude::*;
 
 use super::iisph::CpuIisph;
 
@@ -13,13 +14,18 @@ impl CpuIisph {
         if self.flows.nozzles.is_empty() {
             return;
         }
-        for i in 0..self.x.len() {
-            if let Some(k) = self.flows.inflow(self.x[i]) {
-                let z = &self.flows.nozzles[k];
-                self.v_new[i] = z.speed * z.normal;
-                self.x_new[i] = self.x[i] + dt * self.v_new[i];
-            }
-        }
+        let (x, flows) = (&self.x, &self.flows);
+        self.x_new
+            .par_iter_mut()
+            .zip(self.v_new.par_iter_mut())
+            .enumerate()
+            .for_each(|(i, (xn, vn))| {
+                if let Some(k) = flows.inflow(x[i]) {
+                    let z = &flows.nozzles[k];
+                    *vn = z.speed * z.normal;
+                    *xn = x[i] + dt * *vn;
+                }
+            });
     }
 
     /// At the end of a step reaching time `t`: removes the particles in sinks or beyond open

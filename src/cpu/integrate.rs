@@ -118,9 +118,6 @@ impl CpuIisph {
     }
 }
 
-/// How far below `shift_min_density` (a fraction of ρ0) the shift fades to nothing.
-const SHIFT_FADE: f32 = 0.05;
-
 /// The position particle shifting moves `x` to (`CpuIisph::shift`, the twin of `shifted` in
 /// `integrate.wgsl`), or None where it does not move it: below `shift_min_density` ρ0, no
 /// gradient, or out of the domain.
@@ -136,7 +133,8 @@ pub(super) fn shifted(
     // Fading in over the last 5 % below `shift_min_density` ρ0: a cut-off there made the shift
     // of a particle near it, and so the flow, jump with the last bit of its density.
     let weight =
-        ((rho / params.rest_density - params.shift_min_density) / SHIFT_FADE + 1.0).min(1.0);
+        ((rho / params.rest_density - params.shift_min_density) / crate::params::SHIFT_FADE + 1.0)
+            .min(1.0);
     if !(weight > 0.0) {
         return None;
     }

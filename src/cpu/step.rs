@@ -55,9 +55,11 @@ impl CpuIisph {
             self.depth = fluid_depth(&self.params, p, self.fluid_height());
             p
         };
-        self.cfl_dt = self.rules.cfl_step(&self.params, vmax, pressure_mean).0;
-        self.rules
-            .choose_dt(&self.params, vmax, pressure_mean, dt_limit)
+        let (dt, clamped, cfl_dt) =
+            self.rules
+                .choose_dt(&self.params, vmax, pressure_mean, dt_limit);
+        self.cfl_dt = cfl_dt;
+        (dt, clamped)
     }
 
     /// v*, then the pressure (the IISPH solve, or WCSPH's state equation), then the

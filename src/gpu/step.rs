@@ -63,9 +63,11 @@ impl GpuIisph {
     pub(super) fn choose_dt(&mut self, dt_limit: f64) -> (f32, bool) {
         let vmax = self.info.f(INFO_CFL_SPEED);
         let pressure_mean = self.mean_pressure();
-        self.cfl_dt = self.rules.cfl_step(&self.params, vmax, pressure_mean).0;
-        self.rules
-            .choose_dt(&self.params, vmax, pressure_mean, dt_limit)
+        let (dt, clamped, cfl_dt) =
+            self.rules
+                .choose_dt(&self.params, vmax, pressure_mean, dt_limit);
+        self.cfl_dt = cfl_dt;
+        (dt, clamped)
     }
 
     /// The fluid's depth in layers from the last commit's mean pressure and height offsets

@@ -64,13 +64,7 @@ impl Footprint {
             .map(|f| f.aabb().max[1])
             .chain(scene.emitter.iter().map(|e| e.center[1]))
             .fold(scene.domain.min[1], f64::max);
-        let g = scene
-            .physics
-            .gravity
-            .iter()
-            .map(|c| c * c)
-            .sum::<f64>()
-            .sqrt();
+        let g = scene.gravity_norm();
         let speed = (2.0 * g * (top - scene.domain.min[1])).sqrt();
         let t = &scene.time;
         let dt = match t.dt {

@@ -358,13 +358,7 @@ impl Scene {
     /// The speed scale of the scene's flow (m/s): the drop speed of its tallest fluid block,
     /// or of an emitter's stream falling from its nozzle to the floor, whichever is faster.
     pub fn speed_scale(&self) -> f64 {
-        let g = self
-            .physics
-            .gravity
-            .iter()
-            .map(|v| v * v)
-            .sum::<f64>()
-            .sqrt();
+        let g = self.gravity_norm();
         self.emitter
             .iter()
             .map(|e| {
@@ -373,15 +367,19 @@ impl Scene {
             .fold(self.drop_speed(), f64::max)
     }
 
-    /// √(2 |g| H) for the tallest fluid block: the speed scale of a collapsing column (m/s).
-    pub fn drop_speed(&self) -> f64 {
-        let g = self
-            .physics
+    /// |g| (m/s²).
+    pub fn gravity_norm(&self) -> f64 {
+        self.physics
             .gravity
             .iter()
             .map(|v| v * v)
             .sum::<f64>()
-            .sqrt();
+            .sqrt()
+    }
+
+    /// √(2 |g| H) for the tallest fluid block: the speed scale of a collapsing column (m/s).
+    pub fn drop_speed(&self) -> f64 {
+        let g = self.gravity_norm();
         let h = self
             .fluid
             .iter()

@@ -98,8 +98,7 @@ impl Simulation {
     pub fn new(scene: Scene, backend: Backend) -> Result<Simulation> {
         scene.validate(&scene.name)?;
         // Emitters, sinks and open faces run on the CPU path only, so far.
-        let flowing =
-            !scene.emitter.is_empty() || !scene.sink.is_empty() || !scene.domain.open.is_empty();
+        let flowing = !crate::flows::Flows::of(&scene).is_empty();
         if flowing && backend == Backend::Gpu {
             return Err(crate::Error::Scene {
                 origin: scene.name.clone(),
