@@ -60,31 +60,49 @@ impl CpuIisph {
     }
 
     /// Particle shifting (Fickian, Lind et al. 2012) after the step of `dt`: each particle at
-    /// least `shift_min_density` ρ0 dense moves down its concentration gradient by
-    /// δ = −A d |v| Δt ∇C_i, ∇C_i = (G_i + B_i)/ρ0 from this step's source stage, at most
-    /// `SHIFT_CAP` spacings; a shift that would leave the domain or enter an obstacle is not
-    /// made. Velocities are kept. `docs/method.md#particle-shifting`.
+    /// least `shift_min_density` ρ0 dense would move down its concentration gradient by
+    /// δ_i = −A d |v| Δt ∇C_i, ∇C_i = (G_i + B_i)/ρ0 from this step's source stage (`shift_delta`);
+    /// it moves by δ_i less its neighbourhood's Shepard mean of δ (`local_shift`), at most
+    /// `SHIFT_CAP` spacings, unless that leaves the domain or enters an obstacle. Velocities
+    /// are kept. `docs/method.md#particle-shifting`.
     pub(super) fn shift(&mut self, dt: f32) {
         let params = &self.params;
         if params.shifting <= 0.0 {
             return;
         }
-        let (gs, rho, boxes, fields) = (&self.grad_sum, &self.rho, &self.obstacles, &self.fields);
-        self.x_new
-            .par_iter_mut()
-            .zip(self.v_new.par_iter())
-            .enumerate()
-            .for_each(|(i, (x, v))| {
-                if let Some(y) = shifted(params, *x, *v, gs[i], rho[i], dt) {
-                    let in_obstacle = boxes
-                        .iter()
-                        .any(|&(lo, hi)| y.cmpgt(lo).all() && y.cmplt(hi).all())
-                        || fields.iter().any(|f| f.sample(y).0 < 0.0);
-                    if !in_obstacle {
-                        *x = y;
-                    }
-                }
-            });
+        let (gs, rho, v) = (&self.grad_sum, &self.rho, &self.v_new);
+        self.scratch_v3.clear();
+        self.scratch_v3.par_extend(
+            (0..v.len())
+                .into_par_iter()
+                .map(|i| shift_delta(params, v[i], gs[i], rho[i], dt)),
+        );
+        let (delta, x, nbrs, kernel) = (&self.scratch_v3, &self.x, &self.fluid_nbrs, &self.kernel);
+        let (boxes, fields) = (&self.obstacles, &self.fields);
+        let (lo, hi) = (params.domain_min.truncate(), params.domain_max.truncate());
+        let cap = crate::params::SHIFT_CAP * params.spacing();
+        self.x_new.par_iter_mut().enumerate().for_each(|(i, xn)| {
+            let own = local_shift(
+                kernel,
+                x,
+                rho,
+                delta,
+                i,
+                nbrs.of(i).iter().map(|p| p.k),
+                cap,
+            );
+            let y = *xn + own;
+            let free = own != Vec3::ZERO
+                && y.cmpge(lo).all()
+                && y.cmple(hi).all()
+                && !boxes
+                    .iter()
+                    .any(|&(bl, bh)| y.cmpgt(bl).all() && y.cmplt(bh).all())
+                && !fields.iter().any(|f| f.sample(y).0 < 0.0);
+            if free {
+                *xn = y;
+            }
+        });
     }
 
     /// Puts particles that left the domain back ½ spacing inside it, removing the velocity
@@ -118,25 +136,24 @@ impl CpuIisph {
     }
 }
 
-/// The position particle shifting moves `x` to (`CpuIisph::shift`, the twin of `shifted` in
-/// `integrate.wgsl`), or None where it does not move it: below `shift_min_density` ρ0, no
-/// gradient, or out of the domain.
+/// The shift particle shifting asks of a particle with velocity `v` (after the step of `dt`),
+/// concentration gradient ρ0 ∇C = `grad` and density `rho` (the twin of `shift_delta` in
+/// `integrate.wgsl`): zero below `shift_min_density` ρ0, at most `SHIFT_CAP` spacings.
 #[inline]
-pub(super) fn shifted(
+pub(super) fn shift_delta(
     params: &crate::params::Params,
-    x: Vec3,
     v: Vec3,
     grad: Vec3,
     rho: f32,
     dt: f32,
-) -> Option<Vec3> {
+) -> Vec3 {
     // Fading in over the last 5 % below `shift_min_density` ρ0: a cut-off there made the shift
     // of a particle near it, and so the flow, jump with the last bit of its density.
     let weight =
         ((rho / params.rest_density - params.shift_min_density) / crate::params::SHIFT_FADE + 1.0)
             .min(1.0);
     if !(weight > 0.0) {
-        return None;
+        return Vec3::ZERO;
     }
     let d = params.spacing();
     let mut delta = (-weight * params.shifting * d * v.length() * dt / params.rest_density) * grad;
@@ -154,9 +171,39 @@ pub(super) fn shifted(
     if len > cap {
         delta *= cap / len;
     }
-    let y = x + delta;
-    let (lo, hi) = (params.domain_min.truncate(), params.domain_max.truncate());
-    (len > 0.0 && y.cmpge(lo).all() && y.cmple(hi).all()).then_some(y)
+    delta
+}
+
+/// Particle i's own shift: its δ_i less the Shepard mean Σ_j V_j W_ij δ_j / Σ_j V_j W_ij over
+/// itself and its fluid neighbours `nbrs` (V_j = 1/ρ_j; positions `x` of the step's start, as
+/// the lists), at most `cap` long. What a neighbourhood shares is a drift of the fluid as a
+/// whole, which carried the dam break's front ahead and thinned the fluid along walls; what is
+/// left rearranges particles within it (`docs/method.md#particle-shifting`). The twin of
+/// `local_shift` in `integrate.wgsl`, in the same order: itself, then the list.
+#[inline]
+pub(super) fn local_shift(
+    kernel: &crate::kernel::Kernel,
+    x: &[Vec3],
+    rho: &[f32],
+    delta: &[Vec3],
+    i: usize,
+    nbrs: impl Iterator<Item = u32>,
+    cap: f32,
+) -> Vec3 {
+    let w0 = kernel.w_zero() / rho[i];
+    let (mut sum, mut weight) = (w0 * delta[i], w0);
+    for k in nbrs {
+        let k = k as usize;
+        let w = kernel.w((x[i] - x[k]).length()) / rho[k];
+        sum += w * delta[k];
+        weight += w;
+    }
+    let mut own = delta[i] - sum / weight;
+    let len = own.length();
+    if len > cap {
+        own *= cap / len;
+    }
+    own
 }
 
 /// Where a step from `x` (outside the box [lo, hi] or on its surface) to `xn` enters the box's
@@ -239,4 +286,63 @@ pub(super) fn stop_at_walls(
         }
     }
     depth
+}
+
+#[cfg(test)]
+mod tests {
+    use super::local_shift;
+    use crate::kernel::Kernel;
+    use glam::Vec3;
+
+    /// A 7³ lattice of spacing d = 1 (support 2d), equal densities, and the lattice's centre
+    /// with its neighbours within the support.
+    fn lattice() -> (Kernel, Vec<Vec3>, Vec<f32>, usize, Vec<u32>) {
+        let kernel = Kernel::wendland(2.0);
+        let mut x = Vec::new();
+        for i in 0..7 {
+            for j in 0..7 {
+                for k in 0..7 {
+                    x.push(Vec3::new(i as f32, j as f32, k as f32));
+                }
+            }
+        }
+        let centre = 3 * 49 + 3 * 7 + 3;
+        let nbrs = (0..x.len() as u32)
+            .filter(|&k| k as usize != centre && (x[k as usize] - x[centre]).length() < 2.0)
+            .collect();
+        let rho = vec![1000.0; x.len()];
+        (kernel, x, rho, centre, nbrs)
+    }
+
+    #[test]
+    fn a_neighbourhood_moving_together_is_not_shifted() {
+        let (kernel, x, rho, c, nbrs) = lattice();
+        let own =
+            |delta: &[Vec3]| local_shift(&kernel, &x, &rho, delta, c, nbrs.iter().copied(), 1.0);
+        // Uniform: the whole neighbourhood drifts.
+        let uniform = vec![Vec3::new(0.03, -0.02, 0.01); x.len()];
+        assert!(own(&uniform).length() < 1e-7, "{}", own(&uniform));
+        // Linear in x: the symmetric lattice's Shepard mean at the centre is the centre's own δ.
+        let linear: Vec<Vec3> = x
+            .iter()
+            .map(|p| 0.01 * Vec3::new(p.x, 2.0 * p.y, -p.z))
+            .collect();
+        assert!(own(&linear).length() < 1e-6, "{}", own(&linear));
+        // A checkerboard of ±δ along x, the particle-scale disorder shifting is for, is mostly
+        // kept: the centre's neighbours nearest to it are of the other sign.
+        let sign = |p: &Vec3| {
+            if (p.x + p.y + p.z) as i32 % 2 == 0 {
+                1.0
+            } else {
+                -1.0
+            }
+        };
+        let checker: Vec<Vec3> = x.iter().map(|p| Vec3::X * 0.01 * sign(p)).collect();
+        let kept = own(&checker);
+        let ratio = kept.x / checker[c].x;
+        assert!(
+            ratio > 0.8 && ratio < 1.2 && kept.y == 0.0 && kept.z == 0.0,
+            "{kept}"
+        );
+    }
 }

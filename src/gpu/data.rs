@@ -143,7 +143,7 @@ pub(crate) fn wgsl_type(name: &str) -> Option<&'static str> {
         "ppe_rows" => "array<PpeRow>",
         "a_p" => "array<vec4<f32>>",
         // (x_i, p_i/ρ_i²) during a solve, written wherever p is: what a^p reads of a fluid
-        // neighbour in one load.
+        // neighbour in one load. Between solves, particle shifting's δ_i.
         "x_pi" => "array<vec4<f32>>",
         // Per-workgroup (sum, max) of a reduction (two per workgroup for the state's sums).
         "partials" => "array<vec2<f32>>",

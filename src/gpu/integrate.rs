@@ -4,17 +4,31 @@ use super::iisph::GpuIisph;
 use super::shaders::family;
 
 family!(
-    /// Symplectic Euler stopped at the walls, with the host's checks; confinement; particle
-    /// shifting (`integrate.wgsl`).
+    /// Symplectic Euler stopped at the walls, with the host's checks; confinement
+    /// (`integrate.wgsl`).
     INTEGRATE,
     IntegrateKernels,
     "integrate",
     files: ["helpers/solve_flags.wgsl", "helpers/obstacles.wgsl", "helpers/workgroup_fold.wgsl", "integrate.wgsl"],
     uniform: [params, step_u],
-    read: [x, p, id, rho, v_star, a_p, grad_sum, obstacles, sdf],
+    read: [x, p, id, rho, v_star, a_p, obstacles, sdf],
     write: [x_new, v_new, p_tmp, id_tmp, info],
     scan_levels: false,
-    entries: [integrate, confine, shift_particles],
+    entries: [integrate, confine],
+);
+
+family!(
+    /// Particle shifting of the accepted step: each particle's δ_i, then its own share of it
+    /// (`shift.wgsl`).
+    SHIFT,
+    ShiftKernels,
+    "shift",
+    files: ["helpers/spans.wgsl", "helpers/lists.wgsl", "helpers/obstacles.wgsl", "shift.wgsl"],
+    uniform: [params, step_u],
+    read: [x, rho, v_new, grad_sum, scan, list_ff, obstacles, sdf],
+    write: [x_new, x_pi],
+    scan_levels: false,
+    entries: [shift_deltas, shift_particles],
 );
 
 impl GpuIisph {
@@ -33,7 +47,8 @@ impl GpuIisph {
 
     /// Particle shifting of the accepted step (`CpuIisph::shift`).
     pub(super) fn encode_shift(&self, pass: &mut wgpu::ComputePass<'_>) {
-        let (k, g) = (&self.kernels.integrate, &self.groups.integrate);
+        let (k, g) = (&self.kernels.shift, &self.groups.shift);
+        self.particles(pass, g, &k.shift_deltas);
         self.particles(pass, g, &k.shift_particles);
     }
 }

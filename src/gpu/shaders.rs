@@ -258,7 +258,7 @@ use super::{boundary, density, integrate, jacobi, neighbours, predict, probes, r
 
 /// Every family, in the order of a step (the tiled density in place of the density on a
 /// software adapter with fixed-size subgroups).
-pub const FAMILIES: [Family; 12] = [
+pub const FAMILIES: [Family; 13] = [
     neighbours::NEIGHBOURS,
     neighbours::SCAN_LANES,
     density::DENSITY,
@@ -269,6 +269,7 @@ pub const FAMILIES: [Family; 12] = [
     source::SOURCE,
     jacobi::JACOBI,
     integrate::INTEGRATE,
+    integrate::SHIFT,
     reduce::REDUCE,
     probes::PROBES,
 ];
@@ -370,6 +371,7 @@ pub struct Kernels {
     pub source: source::SourceKernels,
     pub jacobi: jacobi::JacobiKernels,
     pub integrate: integrate::IntegrateKernels,
+    pub shift: integrate::ShiftKernels,
     pub reduce: reduce::ReduceKernels,
     pub probes: probes::ProbeKernels,
     levels: wgpu::BindGroupLayout,
@@ -387,6 +389,7 @@ pub struct BindGroups {
     pub source: wgpu::BindGroup,
     pub jacobi: wgpu::BindGroup,
     pub integrate: wgpu::BindGroup,
+    pub shift: wgpu::BindGroup,
     pub reduce: wgpu::BindGroup,
     pub probes: wgpu::BindGroup,
     pub levels: wgpu::BindGroup,
@@ -422,6 +425,7 @@ impl Kernels {
             source: source::SourceKernels::new(device, l, wg),
             jacobi: jacobi::JacobiKernels::new(device, l, wg),
             integrate: integrate::IntegrateKernels::new(device, l, wg),
+            shift: integrate::ShiftKernels::new(device, l, wg),
             reduce: reduce::ReduceKernels::new(device, l, wg),
             probes: probes::ProbeKernels::new(device, l, wg),
             levels,
@@ -444,6 +448,7 @@ impl Kernels {
             source: self.source.bind_group(device, bufs),
             jacobi: self.jacobi.bind_group(device, bufs),
             integrate: self.integrate.bind_group(device, bufs),
+            shift: self.shift.bind_group(device, bufs),
             reduce: self.reduce.bind_group(device, bufs),
             probes: self.probes.bind_group(device, bufs),
             levels: device.create_bind_group(&wgpu::BindGroupDescriptor {

@@ -56,6 +56,9 @@ pub(crate) struct ValidateArgs {
     /// Particle radius (m), overriding the preset's 5 mm (10 mm runs in seconds).
     #[arg(long)]
     pub(crate) particle_radius: Option<f64>,
+    /// A fixed time step (s) instead of the CFL step, for a convergence study in Δt.
+    #[arg(long, value_name = "S")]
+    pub(crate) dt: Option<f64>,
     #[arg(long, value_enum, default_value = "cpu")]
     pub(crate) backend: BackendArg,
 }

@@ -52,6 +52,9 @@ pub(crate) fn validate(args: ValidateArgs) -> wgsph::Result<()> {
     if let Some(r) = args.particle_radius {
         scene.physics.particle_radius = r;
     }
+    if args.dt.is_some() {
+        scene.time.dt = args.dt;
+    }
     scene.validate("lobovsky (with command-line overrides)")?;
     let out = args
         .out
