@@ -3,12 +3,18 @@
 
 // The pair terms of the viscosity rate and of one substep, one function each, so the lists
 // and the cell walk add the very same values.
-fn rate_fluid(kernel: Kernel, xi: vec3<f32>, k: u32) -> f32 {
+// 2m/(ρ_i + ρ_k): the volume a viscous pair term weighs with, the same for both (the twin of
+// `pair_volume`).
+fn pair_volume(rho_i: f32, rho_k: f32) -> f32 {
+    return 2.0 * params.particle_mass / (rho_i + rho_k);
+}
+
+fn rate_fluid(kernel: Kernel, xi: vec3<f32>, rho_i: f32, k: u32) -> f32 {
     let d = xi - x[k].xyz;
     let r2 = dot(d, d);
     let r = sqrt(r2);
     let grad = d * kernel_grad_factor(kernel, r);
-    return params.particle_mass / rho[k] / (r2 + 0.01 * kernel.h * kernel.h) * length(grad) * r;
+    return pair_volume(rho_i, rho[k]) / (r2 + 0.01 * kernel.h * kernel.h) * length(grad) * r;
 }
 
 fn rate_wall(kernel: Kernel, xi: vec3<f32>, b: u32) -> f32 {
@@ -19,13 +25,13 @@ fn rate_wall(kernel: Kernel, xi: vec3<f32>, b: u32) -> f32 {
     return params.boundary_psi / params.rest_density / (r2 + 0.01 * kernel.h * kernel.h) * length(grad) * r;
 }
 
-fn viscous_fluid(kernel: Kernel, xi: vec3<f32>, vi: vec3<f32>, k: u32, from_tmp: bool) -> vec3<f32> {
+fn viscous_fluid(kernel: Kernel, xi: vec3<f32>, rho_i: f32, vi: vec3<f32>, k: u32, from_tmp: bool) -> vec3<f32> {
     let d = xi - x[k].xyz;
     let r2 = dot(d, d);
     let grad = d * kernel_grad_factor(kernel, sqrt(r2));
     var vk = v_star[k].xyz;
     if from_tmp { vk = v_tmp[k].xyz; }
-    return params.particle_mass / rho[k] / (r2 + 0.01 * kernel.h * kernel.h) * dot(vi - vk, d) * grad;
+    return pair_volume(rho_i, rho[k]) / (r2 + 0.01 * kernel.h * kernel.h) * dot(vi - vk, d) * grad;
 }
 
 fn viscous_wall(kernel: Kernel, xi: vec3<f32>, vi: vec3<f32>, b: u32) -> vec3<f32> {
@@ -35,7 +41,7 @@ fn viscous_wall(kernel: Kernel, xi: vec3<f32>, vi: vec3<f32>, b: u32) -> vec3<f3
     return params.boundary_psi / params.rest_density / (r2 + 0.01 * kernel.h * kernel.h) * dot(vi, d) * grad;
 }
 
-// D_i = 10 Σ_j (m/ρ_j) |∇W_ij| r_ij / (r_ij² + 0.01 h²) + the wall term (1/s per unit ν), over
+// D_i = 10 Σ_j (2m/(ρ_i + ρ_j)) |∇W_ij| r_ij / (r_ij² + 0.01 h²) + the wall term (1/s per unit ν), over
 // this step's lists (the cells for a particle whose list overflowed).
 @compute @workgroup_size(WG)
 fn viscosity_rate(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
@@ -51,21 +57,22 @@ fn viscosity_rate_at(i: u32) -> f32 {
     let h2 = kernel.h * kernel.h;
     let n = params.fluid_count;
     let xi = x[i].xyz;
+    let rho_i = rho[i];
     let block = block_near(params, xi);
     var rate = 0.0;
     let fluid_neighbours = list_ff[i];
     if fluid_neighbours != LIST_OVERFLOW {
         for (var t = 1u; t <= fluid_neighbours; t += 2u) {
             let k = fluid_pair(i, t);
-            rate += rate_fluid(kernel, xi, k.x);
-            if t < fluid_neighbours { rate += rate_fluid(kernel, xi, k.y); }
+            rate += rate_fluid(kernel, xi, rho_i, k.x);
+            if t < fluid_neighbours { rate += rate_fluid(kernel, xi, rho_i, k.y); }
         }
     } else {
         for (var row = 0u; row < block_rows(block); row++) {
             let span = fluid_span(block, row);
             for (var k = span.x; k < span.y; k++) {
                 let d = xi - x[k].xyz;
-                if dot(d, d) < h2 && k != i { rate += rate_fluid(kernel, xi, k); }
+                if dot(d, d) < h2 && k != i { rate += rate_fluid(kernel, xi, rho_i, k); }
             }
         }
     }
@@ -81,7 +88,7 @@ fn viscosity_rate_at(i: u32) -> f32 {
             }
         }
     }
-    return LAPLACIAN_FACTOR * rate;
+    return params.laplacian_factor * rate;
 }
 
 // v* = v (the viscosity substeps and then gravity follow).
@@ -94,28 +101,29 @@ fn predict(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: 
     v_star[i] = vec4<f32>(v[i].xyz, 0.0);
 }
 
-// One explicit substep of ν Σ_j 10 (m/ρ_j) (v_ij·x_ij)/(|x_ij|² + 0.01h²) ∇W_ij plus the
+// One explicit substep of ν Σ_j 10 (2m/(ρ_i + ρ_j)) (v_ij·x_ij)/(|x_ij|² + 0.01h²) ∇W_ij plus the
 // no-slip wall term, from `from` to the returned velocity.
 fn viscosity_substep(i: u32, vi: vec3<f32>, from_tmp: bool) -> vec3<f32> {
     let kernel = kernel_of(params);
     let h2 = kernel.h * kernel.h;
     let n = params.fluid_count;
     let xi = x[i].xyz;
+    let rho_i = rho[i];
     let block = block_near(params, xi);
     var acc = vec3<f32>(0.0);
     let fluid_neighbours = list_ff[i];
     if fluid_neighbours != LIST_OVERFLOW {
         for (var t = 1u; t <= fluid_neighbours; t += 2u) {
             let k = fluid_pair(i, t);
-            acc += viscous_fluid(kernel, xi, vi, k.x, from_tmp);
-            if t < fluid_neighbours { acc += viscous_fluid(kernel, xi, vi, k.y, from_tmp); }
+            acc += viscous_fluid(kernel, xi, rho_i, vi, k.x, from_tmp);
+            if t < fluid_neighbours { acc += viscous_fluid(kernel, xi, rho_i, vi, k.y, from_tmp); }
         }
     } else {
         for (var row = 0u; row < block_rows(block); row++) {
             let span = fluid_span(block, row);
             for (var k = span.x; k < span.y; k++) {
                 let d = xi - x[k].xyz;
-                if dot(d, d) < h2 && k != i { acc += viscous_fluid(kernel, xi, vi, k, from_tmp); }
+                if dot(d, d) < h2 && k != i { acc += viscous_fluid(kernel, xi, rho_i, vi, k, from_tmp); }
             }
         }
     }
@@ -131,7 +139,7 @@ fn viscosity_substep(i: u32, vi: vec3<f32>, from_tmp: bool) -> vec3<f32> {
             }
         }
     }
-    return vi + step_u.sub_dt * LAPLACIAN_FACTOR * params.viscosity * acc;
+    return vi + step_u.sub_dt * params.laplacian_factor * params.viscosity * acc;
 }
 
 // Substeps alternate v_star → v_tmp → v_star.

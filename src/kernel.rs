@@ -189,6 +189,30 @@ pub fn lattice_gradient_correction(kernel: &Kernel, spacing: f32) -> f32 {
     (w / xg) as f32
 }
 
+/// The factor F of the viscosity's pair sum F Σ_j V (v_ij·x_ij)/(|x_ij|² + 0.01h²) ∇W_ij that
+/// makes it the exact Laplacian on the particle lattice: for u = y² e_x at a lattice site, with
+/// V = 1/Σ W (the lattice's m/ρ0) and ∇W as `kernel` scales it. The continuum's 2(d + 2) = 10
+/// holds for a continuum of neighbours; on the lattice at h = 2d Wendland C2's sum with 10 is
+/// 0.59 of ∇²u, and the viscosity was that much weaker than ν (`docs/method.md#viscosity`).
+pub fn lattice_laplacian_factor(kernel: &Kernel, spacing: f32) -> f32 {
+    let reach = (kernel.h / spacing).ceil() as i32 + 1;
+    let eps = 0.01 * kernel.h as f64 * kernel.h as f64;
+    let (mut w, mut sum) = (0.0f64, 0.0f64);
+    for z in -reach..=reach {
+        for y in -reach..=reach {
+            for x in -reach..=reach {
+                // Neighbour j at p of the site i at the origin: x_ij = −p, v_ij = −p_y² e_x.
+                let p = Vec3::new(x as f32, y as f32, z as f32) * spacing;
+                w += kernel.w(p.length()) as f64;
+                let (px, py) = (p.x as f64, p.y as f64);
+                let vx = py * py * px;
+                sum += vx / (p.length_squared() as f64 + eps) * kernel.grad_w(-p).x as f64;
+            }
+        }
+    }
+    (2.0 * w / sum) as f32
+}
+
 /// A fluid particle counts as interior for the gradient moment when its density is at least
 /// this fraction of ρ0: free-surface particles, which lack part of their neighbourhood, fall
 /// below it (walls continue the lattice, so wall-adjacent particles are interior).

@@ -72,6 +72,9 @@ pub struct Params {
     /// may expand freely), linear between.
     pub interior_lo: f32,
     pub interior_hi: f32,
+    /// The viscosity's pair-sum factor, 2(d + 2) made exact on the lattice
+    /// (`kernel::lattice_laplacian_factor`).
+    pub laplacian_factor: f32,
 }
 
 /// Particles denser than this fraction of ρ0 are shifted: the ones at a free surface, whose
@@ -167,6 +170,10 @@ impl Params {
             shift_min_density: SHIFT_MIN_DENSITY,
             interior_lo: INTERIOR_BAND[0],
             interior_hi: INTERIOR_BAND[1],
+            laplacian_factor: crate::kernel::lattice_laplacian_factor(
+                &kernel.with_gradient_scale(crate::kernel::lattice_gradient_correction(&kernel, d)),
+                d,
+            ),
         }
         .with_kernel_constants()
     }

@@ -509,3 +509,53 @@ fn bench_rounds_take_turns_and_count_every_step() {
     assert!(!o.status.success());
     assert!(String::from_utf8_lossy(&o.stderr).contains("--rounds"));
 }
+
+/// The CPU path's frames and statistics do not depend on how many threads rayon runs: every
+/// sum is taken in fixed chunks in the sorted order (`cpu/reduce.rs`), so 1, 2 and 4 threads
+/// write the same bytes. 2,618 particles (more than ten chunks) with viscosity, 0.15 s.
+#[test]
+fn cpu_runs_are_byte_identical_at_any_thread_count() {
+    let case = Case::new(
+        "cli-threads",
+        "name = \"threads\"\n[domain]\nmin = [0.0, 0.0, 0.0]\nmax = [0.3, 0.2, 0.05]\n\
+         [[fluid]]\nmin = [0.0, 0.0, 0.0]\nmax = [0.12, 0.16, 0.05]\n[physics]\n\
+         particle_radius = 0.0035\nviscosity = 0.01\n[time]\nend = 0.15\n[output]\nfps = 20\n",
+    );
+    let files = |threads: &str| {
+        let out = format!("out-{threads}");
+        let o = case
+            .command(&out, "cpu", &["--quiet"])
+            .env("RAYON_NUM_THREADS", threads)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let dir = case.at(&out);
+        let mut names: Vec<_> = std::fs::read_dir(dir.join("frames"))
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .collect();
+        names.sort();
+        names.push(dir.join("stats.csv"));
+        let bytes: Vec<(String, Vec<u8>)> = names
+            .iter()
+            .map(|p| {
+                (
+                    p.file_name().unwrap().to_string_lossy().into(),
+                    std::fs::read(p).unwrap(),
+                )
+            })
+            .collect();
+        bytes
+    };
+    let one = files("1");
+    assert_eq!(one.len(), 5, "frames 0–3 and stats.csv");
+    let frame = decode(&one[1].1).unwrap();
+    assert_eq!(frame.rows.len(), 2618);
+    for threads in ["2", "4"] {
+        let other = files(threads);
+        for ((name, a), (_, b)) in one.iter().zip(&other) {
+            assert!(a == b, "{name} differs between 1 and {threads} threads");
+        }
+        assert_eq!(one.len(), other.len());
+    }
+}

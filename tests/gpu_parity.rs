@@ -170,7 +170,13 @@ fn the_tiled_density_walk_matches_the_walk_lane_by_lane_bit_for_bit() {
     let tiled = ctx.subgroup_size.is_some() && ctx.software;
     drop(ctx);
     if !tiled {
-        eprintln!("skipped: the density walks in tiles only on a software adapter with fixed-size subgroups");
+        // A hardware adapter never takes the tiled walk (`KernelOptions::software_subgroup`
+        // is 0 there), so there is nothing of it to test; its own walk is what every other
+        // parity test checks. Said, so that a pass here is not read as the tiles' test.
+        eprintln!(
+            "NOT TESTED on this adapter: the density walks in tiles only on a software adapter \
+             with fixed-size subgroups, and this one takes the plain walk the other parity tests cover"
+        );
         return;
     }
     // 1,740 particles: the last subgroup has lanes past the fluid.
@@ -286,15 +292,9 @@ fn first_guess_gradient_scale_and_pressure_limit_match_the_cpu() {
     }
     eprintln!("tank, 20 steps: max |Δp| = {dp:.3e} Pa (ρ0 g H = 981 Pa)");
     assert!(dp < 1e-3 * 981.0, "pressures differ by {dp} Pa");
-    // A disordered block: a moment away from the lattice's moves the cubic spline's scale;
-    // Wendland C2 keeps the lattice's on both paths.
-    let sc = scene(SMALL);
-    let (sampled, params) = disordered(&sc, 0.2, 0.2);
-    let Some((cpu, gpu)) = both_on(&sc, &sampled, params) else {
-        return;
-    };
-    assert_eq!(cpu.next_gradient_scale(), params.gradient_correction);
-    assert_eq!(gpu.next_gradient_scale(), params.gradient_correction);
+    // A disordered block: a moment away from the lattice's moves the cubic spline's scale,
+    // the same on both paths. (Wendland C2 keeps the lattice's by rule, `Params::
+    // next_gradient_scale`: nothing to compare.)
     let sc = scene(&SMALL.replace("viscosity = 0.01", "viscosity = 0.01\nkernel = \"cubic\""));
     assert_eq!(sc.physics.kernel, wgsph::scene::KernelShape::Cubic);
     let (sampled, params) = disordered(&sc, 0.2, 0.2);

@@ -278,9 +278,8 @@ fn column(layers: usize, across: usize) -> (f64, f64) {
 /// / 40 layers with a hand-tuned η = 0.001 % and Δt ≤ 0.5 ms). The side walls carry none of
 /// the weight: the bottom pressure is ρ0 g (H − d/2) at 4 and at 8 across (before 4–5 % low at
 /// 4 across, 2.8 % at 8, because the viscosity smoothed v + Δt g and the no-slip walls braked
-/// the fluid's Δt g). Measured over [0.8, 1] s: 1.004 / 1.002 / 0.983 at 10 / 20 / 40 layers
-/// and 1.002 at 8 across (the 40-layer column's lattice is relaxing then, the one-time
-/// rearrangement `kernel::next_gradient_scale` describes); asserted within 2 %.
+/// the fluid's Δt g). Asserted within 2 % over [0.8, 1] s; the test prints its figures, and
+/// `docs/validation.md` keeps them.
 #[test]
 fn deep_columns_hold_the_hydrostatic_bottom_pressure_in_a_few_iterations() {
     let (i10, r10) = column(10, 4);

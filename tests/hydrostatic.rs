@@ -124,10 +124,9 @@ fn assert_at_rest(c: &Column, across: usize, layer_bound: f64) {
 /// Still water at the default settings (Wendland C2), with and without viscosity, at the
 /// issue's bar and its 1 % goal: after 2 s the fastest particle below 1 cm/s, every layer's
 /// mean pressure within 1 % (of ρ0 g H) of ρ0 g (H − y), no step at the cap after 0.5 s, the
-/// surface within 0.1 spacing of where it started. Measured (4 and 10 across): ν = 0: 5.3 and
-/// 4.0 mm/s, 0.47 and 0.21 %, +0.024 and +0.009 d; ν = 0.01: below 0.1 mm/s, 0.30 and
-/// 0.20 %; 2.0 iterations per step. Before, the 10 × 10 column with ν = 0.01 ended 47 % off
-/// and at 0.73 m/s, with 60 iterations per step.
+/// surface within 0.1 spacing of where it started (the test prints its figures; the README
+/// and `docs/validation.md` keep them). Before, the 10 × 10 column with ν = 0.01 ended 47 %
+/// off and at 0.73 m/s, with 60 iterations per step.
 #[test]
 fn still_columns_stay_at_rest_at_the_default_settings() {
     for nu in [0.0, 0.01] {
@@ -144,8 +143,8 @@ fn still_columns_stay_at_rest_at_the_default_settings() {
 }
 
 /// The cubic spline (`physics.kernel = "cubic"`) with viscosity, at the issue's 2 % bar.
-/// Measured: 3.6 mm/s, 1.36 %, −0.053 d (4 across). Without viscosity it reaches 0.19 m/s and
-/// 13 % (README, Known problems): its cubic lattice is unstable under pressure.
+/// Without viscosity it does not stay at rest (`docs/known-problems.md`): its cubic lattice is
+/// unstable under pressure.
 #[test]
 fn a_viscous_column_stays_at_rest_with_the_cubic_spline() {
     assert_at_rest(&still_column(4, 0.01, KernelShape::Cubic), 4, 0.02);
@@ -154,7 +153,7 @@ fn a_viscous_column_stays_at_rest_with_the_cubic_spline() {
 /// A deep column (80 layers, 4 × 4 across, ν = 0.01) at the default settings: at the same bar
 /// and the 1 % goal, in a few iterations per step (the issue asks for at most 40). The fewest
 /// iterations grow with depth (`solve_bounds`: 5 here); with 2 per step the same column ended
-/// 3.2 % off ρ0 g (H − y), its lattice collapsed. Measured: below 0.1 mm/s, 0.22 %, +0.010 d.
+/// 3.2 % off ρ0 g (H − y), its lattice collapsed.
 #[test]
 fn a_deep_column_stays_at_rest_in_a_few_iterations() {
     let c = still_column_of(4, 80, 0.01, KernelShape::default());
@@ -352,10 +351,9 @@ fn still_water(gpu: bool) -> Option<StillWater> {
     }
 }
 
-/// Still water: no drift, no leaks, η held, no creep of the mean density. Measured (CPU, 10⁴
-/// steps): the cubic lattice relaxes once, its centre of mass rising 0.0011 d (11 µm) and
-/// staying there; the surface moves 0.024 d; the mean density stays within 1.3e-5 of its
-/// settled value; the kinetic energy stays below 3e-7 E0. The bounds: surface within 0.1 d,
+/// Still water: no drift, no leaks, η held, no creep of the mean density (the test prints
+/// its figures; `docs/validation.md` keeps them). The lattice relaxes once and its centre of
+/// mass rises by a fraction of a spacing. The bounds: surface within 0.1 d,
 /// the one-time rise under 0.005 d, kinetic energy (the sign of any instability) below
 /// 1e-5 E0, the mean density within 1e-4 of where it settled.
 #[test]

@@ -238,7 +238,9 @@ fn a_resumed_run_ends_with_the_bytes_of_an_uninterrupted_one() {
 }
 
 /// Ctrl-C finishes the step, writes a checkpoint, exits 130 saying how to resume, leaves no
-/// half-written file; resuming then ends exactly where an uninterrupted run does.
+/// half-written file; resuming then ends exactly where an uninterrupted run does. The run that
+/// is interrupted is set to 100 s, far more than the signal takes to land, so it cannot
+/// finish first; it resumes to the uninterrupted run's 0.6 s.
 #[cfg(unix)]
 #[test]
 fn ctrl_c_writes_a_checkpoint_and_the_run_resumes_exactly() {
@@ -249,7 +251,7 @@ fn ctrl_c_writes_a_checkpoint_and_the_run_resumes_exactly() {
     let (whole, _) = case.run("whole", &[]);
     let cut = case.at("cut");
     let child = case
-        .command("cut", "cpu", &[])
+        .command("cut", "cpu", &["--end-time", "100"])
         .stderr(std::process::Stdio::piped())
         .stdout(std::process::Stdio::null())
         .spawn()
@@ -267,11 +269,6 @@ fn ctrl_c_writes_a_checkpoint_and_the_run_resumes_exactly() {
     assert!(kill.success());
     let o = child.wait_with_output().unwrap();
     let stderr = String::from_utf8_lossy(&o.stderr);
-    if o.status.success() {
-        // The run finished before the signal landed: nothing to resume (rare on a fast machine).
-        eprintln!("the run ended before Ctrl-C arrived; skipping the resume half");
-        return;
-    }
     assert_eq!(o.status.code(), Some(130), "{stderr}");
     assert!(
         stderr.contains("Resume with: wgsph run --resume"),
@@ -281,7 +278,11 @@ fn ctrl_c_writes_a_checkpoint_and_the_run_resumes_exactly() {
     no_temp_files(&cut);
     let summary = summary(&cut);
     assert!(summary.interrupted && summary.sim_time < 0.6);
-    let (ok, stderr) = outcome(resume_command(&cut, "cpu", &["--quiet"]));
+    let (ok, stderr) = outcome(resume_command(
+        &cut,
+        "cpu",
+        &["--quiet", "--end-time", "0.6"],
+    ));
     assert!(ok, "{stderr}");
     for f in ["frames/frame_00030.ply", "stats.csv"] {
         assert!(

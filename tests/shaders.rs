@@ -198,6 +198,7 @@ fn wgsl_structs_match_their_rust_twins() {
             shift_min_density: 45.0,
             interior_lo: 46.0,
             interior_hi: 47.0,
+            laplacian_factor: 48.0,
         },
         [
             gravity,
@@ -229,6 +230,7 @@ fn wgsl_structs_match_their_rust_twins() {
             shift_min_density,
             interior_lo,
             interior_hi,
+            laplacian_factor,
         ]
     );
     check_uniform!(

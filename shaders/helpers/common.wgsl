@@ -31,6 +31,7 @@ struct Params {
     shift_min_density: f32,   // fraction of ρ0 below which a particle is not shifted
     interior_lo: f32,         // the interior factor's band in c = |G + B| h / ρ0
     interior_hi: f32,
+    laplacian_factor: f32,    // the viscosity's pair-sum factor, exact on the lattice
 }
 
 // What changes from step to step (written by the host before a submission).
@@ -91,9 +92,6 @@ const LIST_OVERFLOW: u32 = 0xffffffffu;
 // bits each, low half first (`KernelOptions::list_halves`: the solver packs them when every
 // fluid index fits, up to 65,536 particles). The count in row 0 stays a whole word.
 override HALVES: bool = true;
-
-// Viscosity's discrete Laplacian factor 2(d + 2) in three dimensions.
-const LAPLACIAN_FACTOR: f32 = 10.0;
 
 struct Kernel {
     h: f32,

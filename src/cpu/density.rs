@@ -19,10 +19,9 @@ impl CpuIisph {
             .map(|i| {
                 let fluid = w_fluid[i];
                 let boundary: f32 = wall_nbrs.of(i).iter().map(|p| p.w).sum();
-                let rho = m * (w0 + fluid) + psi * boundary;
-                (rho, m / rho)
+                m * (w0 + fluid) + psi * boundary
             })
-            .unzip_into_vecs(&mut self.rho, &mut self.m_over_rho);
+            .collect_into_vec(&mut self.rho);
         let (moment, interior) = if self.params.adapts_gradient_scale() {
             self.gradient_moment()
         } else {

@@ -72,8 +72,6 @@ pub struct CpuIisph {
     /// p_i / ρ_i², for the pressure acceleration's neighbour sums.
     pub(super) p_over_rho2: Vec<f32>,
     pub(super) rho: Vec<f32>,
-    /// m / ρ_i (the viscosity's volumes), with the density.
-    pub(super) m_over_rho: Vec<f32>,
     /// Gershgorin bound D_i of the viscosity operator's row, Σ_k c_ik (1/m²; ν D_i is a rate).
     pub(super) visc_rate: Vec<f32>,
     pub(super) v_star: Vec<Vec3>,
@@ -153,7 +151,6 @@ impl CpuIisph {
             w_fluid: Vec::new(),
             p_over_rho2: Vec::new(),
             rho: Vec::new(),
-            m_over_rho: Vec::new(),
             visc_rate: Vec::new(),
             v_star: Vec::new(),
             grad_sum: Vec::new(),

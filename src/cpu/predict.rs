@@ -7,8 +7,14 @@ use rayon::prelude::*;
 
 use super::iisph::CpuIisph;
 
-/// Viscosity's discrete Laplacian factor 2(d + 2) in three dimensions.
-pub(super) const LAPLACIAN_FACTOR: f32 = 10.0;
+/// The volume a viscous pair term weighs with: 2m/(ρ_i + ρ_j), the same for i and j, so the
+/// pair's forces are equal and opposite along x_ij and keep momentum and angular momentum.
+/// With m/ρ_j (Morris' form) a collision of two blocks lost 1.2 % of its angular momentum in
+/// 0.15 s at ν = 0.01 (`tests/conservation.rs`). The twin of `pair_volume` in `predict.wgsl`.
+#[inline]
+pub(super) fn pair_volume(m: f32, rho_i: f32, rho_j: f32) -> f32 {
+    2.0 * m / (rho_i + rho_j)
+}
 
 impl CpuIisph {
     /// Each particle's Gershgorin bound D_i of the viscosity operator (standard SPH
@@ -20,8 +26,9 @@ impl CpuIisph {
         }
         let rho0 = self.params.rest_density;
         let eps = 0.01 * self.kernel.h * self.kernel.h;
-        let (x, m_rho, fluid_nbrs, wall_nbrs) =
-            (&self.x, &self.m_over_rho, &self.fluid_nbrs, &self.wall_nbrs);
+        let (m, factor) = (self.params.particle_mass, self.params.laplacian_factor);
+        let (x, rho, fluid_nbrs, wall_nbrs) =
+            (&self.x, &self.rho, &self.fluid_nbrs, &self.wall_nbrs);
         let xb = &self.active.positions;
         let psi = self.psi;
         self.visc_rate
@@ -29,13 +36,14 @@ impl CpuIisph {
                 let mut rate = 0.0f32;
                 for pair in fluid_nbrs.of(i) {
                     let r2 = (x[i] - x[pair.k as usize]).length_squared();
-                    rate += m_rho[pair.k as usize] / (r2 + eps) * pair.grad.length() * r2.sqrt();
+                    let volume = pair_volume(m, rho[i], rho[pair.k as usize]);
+                    rate += volume / (r2 + eps) * pair.grad.length() * r2.sqrt();
                 }
                 for pair in wall_nbrs.of(i) {
                     let r2 = (x[i] - xb[pair.k as usize]).length_squared();
                     rate += psi / rho0 / (r2 + eps) * pair.grad.length() * r2.sqrt();
                 }
-                LAPLACIAN_FACTOR * rate
+                factor * rate
             }));
     }
 
@@ -54,12 +62,12 @@ impl CpuIisph {
         }
     }
 
-    /// v* = the viscosity ν Σ_j 10 (m/ρ_j) (v_ij·x_ij)/(|x_ij|² + 0.01h²) ∇W_ij (plus the
+    /// v* = the viscosity ν Σ_j 10 (2m/(ρ_i + ρ_j)) (v_ij·x_ij)/(|x_ij|² + 0.01h²) ∇W_ij (plus the
     /// no-slip wall term) applied to v explicitly in as many equal substeps as its stability
     /// limit needs, so the viscosity never limits Δt, then + Δt g and the wall contact.
     pub(super) fn predict_velocity(&mut self, dt: f32) {
         let g = self.params.gravity();
-        let nu = self.params.viscosity;
+        let (nu, factor) = (self.params.viscosity, self.params.laplacian_factor);
         self.v_star.clear();
         if nu == 0.0 {
             // No viscosity: gravity and the wall contact in one pass.
@@ -84,9 +92,10 @@ impl CpuIisph {
         let eps = 0.01 * self.kernel.h * self.kernel.h;
         let psi = self.psi;
         for _ in 0..substeps {
-            let (x, m_rho, fluid_nbrs, wall_nbrs, vs) = (
+            let m = self.params.particle_mass;
+            let (x, rho, fluid_nbrs, wall_nbrs, vs) = (
                 &self.x,
-                &self.m_over_rho,
+                &self.rho,
                 &self.fluid_nbrs,
                 &self.wall_nbrs,
                 &self.v_star,
@@ -99,7 +108,7 @@ impl CpuIisph {
                     for pair in fluid_nbrs.of(i) {
                         let j = pair.k as usize;
                         let xij = x[i] - x[j];
-                        acc += m_rho[j] / (xij.length_squared() + eps)
+                        acc += pair_volume(m, rho[i], rho[j]) / (xij.length_squared() + eps)
                             * (vs[i] - vs[j]).dot(xij)
                             * pair.grad;
                     }
@@ -108,7 +117,7 @@ impl CpuIisph {
                         acc +=
                             psi / rho0 / (xib.length_squared() + eps) * vs[i].dot(xib) * pair.grad;
                     }
-                    vs[i] + h * LAPLACIAN_FACTOR * nu * acc
+                    vs[i] + h * factor * nu * acc
                 }));
             std::mem::swap(&mut self.v_star, &mut self.scratch_v3);
         }
