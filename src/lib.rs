@@ -20,6 +20,7 @@ pub mod gpu;
 pub mod grid;
 pub mod kernel;
 pub mod mesh;
+pub mod motion;
 pub mod params;
 pub mod probes;
 pub mod reduction;

@@ -80,6 +80,13 @@ pub struct Sampled {
     pub probe_points: Vec<crate::probes::ProbePoint>,
     /// The emitters, sinks and open faces.
     pub flows: crate::flows::Flows,
+    /// The boundary samples each obstacle holds (scene order): what its motion moves.
+    pub obstacle_samples: Vec<std::ops::Range<usize>>,
+    /// Each obstacle's prescribed motion (scene order; `None`: it stands still).
+    pub motions: Vec<Option<crate::motion::Motion>>,
+    /// Whether each obstacle (scene order) is a mesh (its contact is a field in `sdfs`) or a
+    /// box (in `obstacles`).
+    pub mesh_obstacle: Vec<bool>,
 }
 
 /// Lattice coordinates along one axis for a block [lo, hi]: lo + (k + ½) d, as many as fit.
@@ -174,10 +181,11 @@ fn wall_axis(lo: f64, hi: f64, d: f64) -> (Vec<f64>, usize) {
 /// Samples the six domain walls (a shell `WALL_LAYERS` deep, every point once) and the
 /// obstacles (solid boxes, their outer `WALL_LAYERS` layers).
 pub fn sample_boundary(scene: &Scene) -> Vec<Vec3> {
-    sample_boundary_in(scene, &mesh_sdfs(scene))
+    sample_boundary_in(scene, &mesh_sdfs(scene)).0
 }
 
-fn sample_boundary_in(scene: &Scene, sdfs: &[SdfGrid]) -> Vec<Vec3> {
+/// The samples, and the range of them each obstacle holds (scene order).
+fn sample_boundary_in(scene: &Scene, sdfs: &[SdfGrid]) -> (Vec<Vec3>, Vec<std::ops::Range<usize>>) {
     let d = scene.spacing();
     let dom = &scene.domain;
     let axes: Vec<(Vec<f64>, usize)> = (0..3)
@@ -206,10 +214,13 @@ fn sample_boundary_in(scene: &Scene, sdfs: &[SdfGrid]) -> Vec<Vec3> {
         }
     }
     let mut fields = sdfs.iter();
+    let mut ranges = Vec::with_capacity(scene.obstacle.len());
     for o in &scene.obstacle {
+        let start = out.len();
         if o.geometry.is_some() {
             let field = fields.next().expect("one field per mesh obstacle");
             mesh_samples(&o.aabb(), field, d, &dom.aabb(), &mut out);
+            ranges.push(start..out.len());
             continue;
         }
         let cs: Vec<Vec<f64>> = (0..3)
@@ -233,8 +244,9 @@ fn sample_boundary_in(scene: &Scene, sdfs: &[SdfGrid]) -> Vec<Vec3> {
                 }
             }
         }
+        ranges.push(start..out.len());
     }
-    out
+    (out, ranges)
 }
 
 /// A mesh obstacle's samples: the sites of a lattice over its bounds (as a box's, `WALL_LAYERS`
@@ -333,11 +345,19 @@ pub fn sample(scene: &Scene) -> Sampled {
         sample_fluid_in(scene, &solid);
     let removed_in_obstacles = removed_per_obstacle.iter().sum();
     let fluid_pressures = resting_pressure_in(scene, &solid, &fluid_positions, &fluid_velocities);
+    let (boundary_positions, obstacle_samples) = sample_boundary_in(scene, &sdfs);
     Sampled {
         fluid_positions,
         fluid_velocities,
         fluid_pressures,
-        boundary_positions: sample_boundary_in(scene, &sdfs),
+        boundary_positions,
+        obstacle_samples,
+        motions: scene.obstacle.iter().map(|o| o.motion.clone()).collect(),
+        mesh_obstacle: scene
+            .obstacle
+            .iter()
+            .map(|o| o.geometry.is_some())
+            .collect(),
         removed_in_obstacles,
         removed_per_obstacle,
         removed_overlaps,

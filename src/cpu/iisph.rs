@@ -103,6 +103,8 @@ pub struct CpuIisph {
     pub(super) psi: f32,
     pub(super) bgrid: Grid,
     pub(super) active: ActiveBoundary,
+    /// The moving obstacles (`None` when nothing moves: the samples stay sorted as built).
+    pub(super) moving: Option<super::motion::MovingBoundary>,
 }
 
 impl CpuIisph {
@@ -170,6 +172,7 @@ impl CpuIisph {
             xb,
             psi: params.boundary_psi,
             bgrid,
+            moving: super::motion::MovingBoundary::of(sampled),
             active: ActiveBoundary::default(),
             timers: StageTimers::default(),
             contacts: (0, 0.0),

@@ -6,6 +6,7 @@ use glam::Vec3;
 use rayon::prelude::*;
 
 use super::iisph::CpuIisph;
+use super::motion::stop_in_frame;
 
 impl CpuIisph {
     /// Symplectic Euler into x_new / v_new, stopped at the wall planes; returns the largest
@@ -16,7 +17,7 @@ impl CpuIisph {
         self.x_new.resize(n, Vec3::ZERO);
         let (lo, hi, inv_dt) = self.contact_planes(dt);
         let (x, vs, ap, boxes) = (&self.x, &self.v_star, &self.a_p, &self.obstacles);
-        let fields = &self.fields;
+        let (fields, moving) = (&self.fields, self.moving.as_ref());
         let (count, depth, vmax) = self
             .x_new
             .par_iter_mut()
@@ -26,11 +27,17 @@ impl CpuIisph {
                 *vn = vs[i] + dt * ap[i];
                 *xn = x[i] + dt * *vn;
                 let mut depth = stop_at_walls(lo, hi, inv_dt, x[i], xn, vn);
-                for &(bl, bh) in boxes {
-                    depth = depth.max(stop_at_obstacle(bl, bh, inv_dt, x[i], xn, vn));
+                for (k, &(bl, bh)) in boxes.iter().enumerate() {
+                    let pose = moving.and_then(|m| m.box_poses[k].as_ref());
+                    let stop = |x, xn: &mut Vec3, vn: &mut Vec3| {
+                        stop_at_obstacle(bl, bh, inv_dt, x, xn, vn)
+                    };
+                    depth = depth.max(stop_in_frame(pose, dt, x[i], xn, vn, stop));
                 }
-                for f in fields {
-                    depth = depth.max(f.stop(inv_dt, x[i], xn, vn));
+                for (k, f) in fields.iter().enumerate() {
+                    let pose = moving.and_then(|m| m.field_poses[k].as_ref());
+                    let stop = |x, xn: &mut Vec3, vn: &mut Vec3| f.stop(inv_dt, x, xn, vn);
+                    depth = depth.max(stop_in_frame(pose, dt, x[i], xn, vn, stop));
                 }
                 ((depth > 0.0) as u32, depth, vn.length())
             })
@@ -78,7 +85,7 @@ impl CpuIisph {
                 .map(|i| shift_delta(params, v[i], gs[i], rho[i], dt)),
         );
         let (delta, x, nbrs, kernel) = (&self.scratch_v3, &self.x, &self.fluid_nbrs, &self.kernel);
-        let (boxes, fields) = (&self.obstacles, &self.fields);
+        let (boxes, fields, moving) = (&self.obstacles, &self.fields, self.moving.as_ref());
         let (lo, hi) = (params.domain_min.truncate(), params.domain_max.truncate());
         let cap = crate::params::SHIFT_CAP * params.spacing();
         self.x_new.par_iter_mut().enumerate().for_each(|(i, xn)| {
@@ -95,10 +102,18 @@ impl CpuIisph {
             let free = own != Vec3::ZERO
                 && y.cmpge(lo).all()
                 && y.cmple(hi).all()
-                && !boxes
-                    .iter()
-                    .any(|&(bl, bh)| y.cmpgt(bl).all() && y.cmplt(bh).all())
-                && !fields.iter().any(|f| f.sample(y).0 < 0.0);
+                && !boxes.iter().enumerate().any(|(k, &(bl, bh))| {
+                    let y = moving
+                        .and_then(|m| m.box_poses[k].as_ref())
+                        .map_or(y, |p| p.to_body(y));
+                    y.cmpgt(bl).all() && y.cmplt(bh).all()
+                })
+                && !fields.iter().enumerate().any(|(k, f)| {
+                    let y = moving
+                        .and_then(|m| m.field_poses[k].as_ref())
+                        .map_or(y, |p| p.to_body(y));
+                    f.sample(y).0 < 0.0
+                });
             if free {
                 *xn = y;
             }

@@ -7,6 +7,7 @@ mod flows;
 pub mod iisph;
 mod integrate;
 mod jacobi;
+mod motion;
 pub mod neighbours;
 mod predict;
 mod reduce;

@@ -6,6 +6,7 @@ use glam::Vec3;
 use rayon::prelude::*;
 
 use super::iisph::CpuIisph;
+use super::motion::in_frame;
 
 /// The volume a viscous pair term weighs with: 2m/(ρ_i + ρ_j), the same for i and j, so the
 /// pair's forces are equal and opposite along x_ij and keep momentum and angular momentum.
@@ -72,12 +73,11 @@ impl CpuIisph {
         if nu == 0.0 {
             // No viscosity: gravity and the wall contact in one pass.
             let (lo, hi, inv_dt) = self.contact_planes(dt);
-            let (boxes, fields) = (&self.obstacles, &self.fields);
+            let (boxes, fields, moving) = (&self.obstacles, &self.fields, self.moving.as_ref());
             self.v_star.par_extend(
-                self.v
-                    .par_iter()
-                    .zip(&self.x)
-                    .map(|(&v, &x)| contact(v + dt * g, x, lo, hi, boxes, fields, dt, inv_dt)),
+                self.v.par_iter().zip(&self.x).map(|(&v, &x)| {
+                    contact(v + dt * g, x, lo, hi, boxes, fields, moving, dt, inv_dt)
+                }),
             );
             return;
         }
@@ -101,6 +101,10 @@ impl CpuIisph {
                 &self.v_star,
             );
             let xb = &self.active.positions;
+            let (active, moving) = (&self.active.sample, self.moving.as_ref());
+            let wall_velocity = |slot: u32| {
+                moving.map_or(Vec3::ZERO, |m| m.velocities[active[slot as usize] as usize])
+            };
             self.scratch_v3.clear();
             self.scratch_v3
                 .par_extend((0..x.len()).into_par_iter().map(|i| {
@@ -114,8 +118,9 @@ impl CpuIisph {
                     }
                     for pair in wall_nbrs.of(i) {
                         let xib = x[i] - xb[pair.k as usize];
+                        let v_ib = vs[i] - wall_velocity(pair.k);
                         acc +=
-                            psi / rho0 / (xib.length_squared() + eps) * vs[i].dot(xib) * pair.grad;
+                            psi / rho0 / (xib.length_squared() + eps) * v_ib.dot(xib) * pair.grad;
                     }
                     vs[i] + h * factor * nu * acc
                 }));
@@ -131,11 +136,13 @@ impl CpuIisph {
     pub(super) fn wall_contact(&mut self, dt: f32) {
         let (lo, hi, inv_dt) = self.contact_planes(dt);
         let g = self.params.gravity();
-        let (boxes, fields) = (&self.obstacles, &self.fields);
+        let (boxes, fields, moving) = (&self.obstacles, &self.fields, self.moving.as_ref());
         self.v_star
             .par_iter_mut()
             .zip(self.x.par_iter())
-            .for_each(|(v, &x)| *v = contact(*v + dt * g, x, lo, hi, boxes, fields, dt, inv_dt));
+            .for_each(|(v, &x)| {
+                *v = contact(*v + dt * g, x, lo, hi, boxes, fields, moving, dt, inv_dt)
+            });
     }
 
     /// The domain's wall planes (lower and upper corner) and 1/Δt.
@@ -149,7 +156,8 @@ impl CpuIisph {
 }
 
 /// The v* contact with the wall planes `lo`, `hi`, then with each box obstacle in order, then
-/// with each mesh obstacle's field in order.
+/// with each mesh obstacle's field in order; a moving obstacle's in its own frame, on the
+/// velocity relative to it (`motion::in_frame`).
 #[inline]
 #[allow(clippy::too_many_arguments)]
 fn contact(
@@ -159,15 +167,20 @@ fn contact(
     hi: Vec3,
     boxes: &[(Vec3, Vec3)],
     fields: &[crate::geometry::SdfGrid],
+    moving: Option<&super::motion::MovingBoundary>,
     dt: f32,
     inv_dt: f32,
 ) -> Vec3 {
     let mut v = contact_velocity(v, x, lo, hi, inv_dt);
-    for &(bl, bh) in boxes {
-        v = obstacle_contact_velocity(v, x, bl, bh, dt, inv_dt);
+    for (k, &(bl, bh)) in boxes.iter().enumerate() {
+        let pose = moving.and_then(|m| m.box_poses[k].as_ref());
+        v = in_frame(pose, x, v, |x, v| {
+            obstacle_contact_velocity(v, x, bl, bh, dt, inv_dt)
+        });
     }
-    for f in fields {
-        v = f.contact_velocity(v, x, dt, inv_dt);
+    for (k, f) in fields.iter().enumerate() {
+        let pose = moving.and_then(|m| m.field_poses[k].as_ref());
+        v = in_frame(pose, x, v, |x, v| f.contact_velocity(v, x, dt, inv_dt));
     }
     v
 }

@@ -11,7 +11,7 @@ use crate::step_rules::DensityRates;
 
 impl CpuIisph {
     /// The source term s_i = density_term(…) − Δt Σ_j m (v*_i − v*_j)·∇W_ij
-    /// − Δt Σ_b Ψ_b v*_i·∇W_ib, G_i + B_i and the diagonal a_ii for a step of `dt`.
+    /// − Δt Σ_b Ψ_b (v*_i − v_b)·∇W_ib (v_b: a moving obstacle's sample), G_i + B_i and the diagonal a_ii for a step of `dt`.
     pub(super) fn source_and_diagonal(&mut self, dt: f32) {
         let n = self.x.len();
         let m = self.params.particle_mass;
@@ -21,6 +21,9 @@ impl CpuIisph {
         let params = &self.params;
         let (fluid_nbrs, wall_nbrs, vs, rho) =
             (&self.fluid_nbrs, &self.wall_nbrs, &self.v_star, &self.rho);
+        let (active, moving) = (&self.active.sample, self.moving.as_ref());
+        let wall_velocity =
+            |slot: u32| moving.map_or(Vec3::ZERO, |m| m.velocities[active[slot as usize] as usize]);
         self.s.resize(n, 0.0);
         self.grad_sum.resize(n, Vec3::ZERO);
         self.s
@@ -36,7 +39,7 @@ impl CpuIisph {
                 }
                 for pair in wall_nbrs.of(i) {
                     grad += psi * pair.grad;
-                    flux += psi * vs[i].dot(pair.grad);
+                    flux += psi * (vs[i] - wall_velocity(pair.k)).dot(pair.grad);
                 }
                 // Expansion is recompressed inside the fluid, away from walls: at a wall it let
                 // thinned fluid onto the wall plane (`docs/method.md#volume-through-a-splash`).

@@ -30,7 +30,13 @@ impl CpuIisph {
     pub(super) fn prepare(&mut self) {
         // The count changes where fluid is emitted or removed, and on a restore.
         self.a_p.resize(self.x.len(), glam::Vec3::ZERO);
-        self.timed(|t| &mut t.sort, Self::sort);
+        self.timed(
+            |t| &mut t.sort,
+            |s| {
+                s.move_bodies();
+                s.sort();
+            },
+        );
         self.timed(|t| &mut t.neighbours, Self::build_lists);
         self.timed(|t| &mut t.density, Self::compute_density);
         self.timed(|t| &mut t.boundary, Self::rebuild_boundary);
@@ -44,7 +50,8 @@ impl CpuIisph {
             .v
             .par_iter()
             .map(|&v| (v + dt_prev * g).length())
-            .reduce(|| 0.0f32, f32::max);
+            .reduce(|| 0.0f32, f32::max)
+            .max(self.moving.as_ref().map_or(0.0, |m| m.max_speed));
         // Only IISPH reads p̄: for the time-step limit and, with the fluid's height, the
         // fewest iterations (the GPU skips the same reductions for WCSPH).
         let pressure_mean = if self.params.is_wcsph() {
@@ -135,6 +142,8 @@ impl Solver for CpuIisph {
         let escaped = self.confine();
         self.timed(|t| &mut t.integrate, |s| s.shift(dt));
         let (emitted, removed) = self.exchange(advance_time(self.time, dt, dt_limit));
+        // The new state's time, which the moving obstacles' poses for the next lists read.
+        self.time = advance_time(self.time, dt, dt_limit);
         self.commit();
         let max_speed = self
             .v
@@ -142,7 +151,6 @@ impl Solver for CpuIisph {
             .map(|v| v.length())
             .reduce(|| 0.0f32, f32::max);
         let (compression_mean, compression_max) = self.compression();
-        self.time = advance_time(self.time, dt, dt_limit);
         self.steps += 1;
         self.dt_prev = dt;
         Ok(StepStats {

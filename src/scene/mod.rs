@@ -208,6 +208,9 @@ pub struct Obstacle {
     /// Mesh: the solid is outside the mesh (a container holding the fluid inside).
     #[serde(default)]
     pub invert: bool,
+    /// Prescribed motion (CPU path); the placement above is its pose at t = 0.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub motion: Option<crate::motion::Motion>,
     /// The loaded, placed and checked mesh.
     #[serde(skip)]
     pub geometry: Option<std::sync::Arc<crate::geometry::TriMesh>>,

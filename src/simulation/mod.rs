@@ -97,19 +97,26 @@ fn choose_gpu(backend: Backend) -> Result<(Option<GpuContext>, Option<String>)> 
 impl Simulation {
     pub fn new(scene: Scene, backend: Backend) -> Result<Simulation> {
         scene.validate(&scene.name)?;
-        // Emitters, sinks and open faces run on the CPU path only, so far.
+        // Emitters, sinks, open faces and moving obstacles run on the CPU path only, so far.
         let flowing = !crate::flows::Flows::of(&scene).is_empty();
-        if flowing && backend == Backend::Gpu {
+        let moving = scene.obstacle.iter().any(|o| o.motion.is_some());
+        let cpu_only = match (flowing, moving) {
+            (true, _) => Some("emitters, sinks and open domain faces"),
+            (false, true) => Some("moving obstacles"),
+            _ => None,
+        };
+        if let (Some(what), Backend::Gpu) = (cpu_only, backend) {
             return Err(crate::Error::Scene {
                 origin: scene.name.clone(),
-                message: "emitters, sinks and open domain faces run on the CPU path only so far: run it with --backend cpu (or auto)".into(),
+                message: format!(
+                    "{what} run on the CPU path only so far: run it with --backend cpu (or auto)"
+                ),
             });
         }
-        let (gpu, backend_note) = if flowing {
+        let (gpu, backend_note) = if let Some(what) = cpu_only {
             (
                 None,
-                (backend == Backend::Auto)
-                    .then(|| "emitters, sinks and open faces run on the CPU path".to_string()),
+                (backend == Backend::Auto).then(|| format!("{what} run on the CPU path")),
             )
         } else {
             choose_gpu(backend)?

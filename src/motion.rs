@@ -1,0 +1,245 @@
+//! Prescribed motion of obstacles (`[obstacle.motion]`): a sine translation and a sine swing
+//! about an axis, each with its own period and phase. The box or mesh the scene gives is where
+//! the obstacle is at t = 0, so a phase shifts the oscillation, not the start:
+//!   offset(t) = A (sin(2πt/T + φ) − sin φ),
+//!   angle(t)  = θ (sin(2πt/T_r + φ_r) − sin φ_r)  about `axis` through `center` (moving with
+//!               the offset).
+//! Path-neutral: the CPU path moves the obstacle's samples with `Pose`, and its contact works in
+//! the body's frame (`docs/method.md#moving-obstacles`).
+
+use glam::{DVec3, Mat3, Vec3};
+use serde::{Deserialize, Serialize};
+
+/// An obstacle's motion; either part may be left out.
+#[derive(Clone, Debug, Default, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct Motion {
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub translate: Option<Oscillation>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rotate: Option<Swing>,
+}
+
+/// A sine translation: `amplitude` (m per axis), `period` (s), `phase` (radians).
+#[derive(Clone, Debug, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct Oscillation {
+    pub amplitude: [f64; 3],
+    pub period: f64,
+    #[serde(default)]
+    pub phase: f64,
+}
+
+/// A sine swing about `axis` through `center` (m, where it is at t = 0): `amplitude` (degrees),
+/// `period` (s), `phase` (radians).
+#[derive(Clone, Debug, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct Swing {
+    pub axis: [f64; 3],
+    pub center: [f64; 3],
+    pub amplitude: f64,
+    pub period: f64,
+    #[serde(default)]
+    pub phase: f64,
+}
+
+/// A rigid body's pose and velocity at one time: x = offset + center + R (x₀ − center) for a
+/// point x₀ of the body as the scene places it, moving at velocity + spin × (x − center −
+/// offset).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Pose {
+    pub rotation: Mat3,
+    pub center: Vec3,
+    pub offset: Vec3,
+    pub velocity: Vec3,
+    pub spin: Vec3,
+}
+
+impl Pose {
+    /// Where the body's point `x0` (scene placement) is.
+    #[inline]
+    pub fn place(&self, x0: Vec3) -> Vec3 {
+        self.offset + self.center + self.rotation * (x0 - self.center)
+    }
+
+    /// The body's velocity at the point `x` (where it is now).
+    #[inline]
+    pub fn velocity_at(&self, x: Vec3) -> Vec3 {
+        self.velocity + self.spin.cross(x - self.center - self.offset)
+    }
+
+    /// The point `x` in the body's frame: where it would be had the body not moved.
+    #[inline]
+    pub fn to_body(&self, x: Vec3) -> Vec3 {
+        self.center + self.rotation.transpose() * (x - self.center - self.offset)
+    }
+
+    /// A direction (a velocity) from the world into the body's frame, and back.
+    #[inline]
+    pub fn dir_to_body(&self, v: Vec3) -> Vec3 {
+        self.rotation.transpose() * v
+    }
+
+    #[inline]
+    pub fn dir_from_body(&self, v: Vec3) -> Vec3 {
+        self.rotation * v
+    }
+
+    /// A velocity `v` at `x` after `f` has acted on it in the body's frame, where the body is
+    /// at rest: f(x in the body's frame, v relative to the body there, in its axes).
+    #[inline]
+    pub fn relative(&self, x: Vec3, v: Vec3, f: impl FnOnce(Vec3, Vec3) -> Vec3) -> Vec3 {
+        let vb = self.velocity_at(x);
+        self.dir_from_body(f(self.to_body(x), self.dir_to_body(v - vb))) + vb
+    }
+}
+
+fn angular(period: f64) -> f64 {
+    2.0 * std::f64::consts::PI / period
+}
+
+impl Motion {
+    /// The pose at time `t` (s).
+    pub fn pose(&self, t: f64) -> Pose {
+        let v = |a: DVec3| a.as_vec3();
+        let (mut offset, mut velocity) = (DVec3::ZERO, DVec3::ZERO);
+        if let Some(o) = &self.translate {
+            let (w, a) = (angular(o.period), DVec3::from_array(o.amplitude));
+            offset = a * ((w * t + o.phase).sin() - o.phase.sin());
+            velocity = a * (w * (w * t + o.phase).cos());
+        }
+        let (mut rotation, mut center, mut spin) = (Mat3::IDENTITY, Vec3::ZERO, Vec3::ZERO);
+        if let Some(s) = &self.rotate {
+            let (w, amp) = (angular(s.period), s.amplitude.to_radians());
+            let axis = DVec3::from_array(s.axis).normalize();
+            let angle = amp * ((w * t + s.phase).sin() - s.phase.sin());
+            let rate = amp * w * (w * t + s.phase).cos();
+            rotation = glam::DMat3::from_axis_angle(axis, angle).as_mat3();
+            center = v(DVec3::from_array(s.center));
+            spin = v(axis * rate);
+        }
+        Pose {
+            rotation,
+            center,
+            offset: v(offset),
+            velocity: v(velocity),
+            spin,
+        }
+    }
+
+    /// What is wrong with the motion, if anything, as the end of a sentence that names it.
+    pub fn problem(&self) -> Option<String> {
+        let finite = |a: &[f64]| a.iter().all(|x| x.is_finite());
+        if let Some(o) = &self.translate {
+            if !(o.period.is_finite() && o.period > 0.0) {
+                return Some(format!(
+                    "translate.period = {} must be a positive time (s)",
+                    o.period
+                ));
+            }
+            if !finite(&o.amplitude) || !o.phase.is_finite() {
+                return Some("translate: amplitude and phase must be finite".into());
+            }
+        }
+        if let Some(s) = &self.rotate {
+            if !(s.period.is_finite() && s.period > 0.0) {
+                return Some(format!(
+                    "rotate.period = {} must be a positive time (s)",
+                    s.period
+                ));
+            }
+            if !finite(&s.axis) || s.axis.iter().all(|&c| c == 0.0) {
+                return Some(format!(
+                    "rotate.axis = {:?} must be a finite, non-zero direction",
+                    s.axis
+                ));
+            }
+            if !finite(&s.center) || !s.amplitude.is_finite() || !s.phase.is_finite() {
+                return Some("rotate: center, amplitude and phase must be finite".into());
+            }
+            if s.amplitude.abs() >= 90.0 {
+                return Some(format!(
+                    "rotate.amplitude = {}° swings a quarter turn or more each way: keep it below 90°",
+                    s.amplitude
+                ));
+            }
+        }
+        if self.translate.is_none() && self.rotate.is_none() {
+            return Some(
+                "has neither translate nor rotate: give one, or remove [obstacle.motion]".into(),
+            );
+        }
+        None
+    }
+
+    /// The farthest the translation takes the body from where it starts, per axis: (below,
+    /// above), both ≥ 0.
+    pub fn reach(&self) -> ([f64; 3], [f64; 3]) {
+        let (mut lo, mut hi) = ([0.0; 3], [0.0; 3]);
+        if let Some(o) = &self.translate {
+            for a in 0..3 {
+                let s = o.phase.sin();
+                let (e1, e2) = (o.amplitude[a] * (1.0 - s), o.amplitude[a] * (-1.0 - s));
+                hi[a] = e1.max(e2).max(0.0);
+                lo[a] = (-e1.min(e2)).max(0.0);
+            }
+        }
+        (lo, hi)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn paddle() -> Motion {
+        Motion {
+            translate: Some(Oscillation {
+                amplitude: [0.05, 0.0, 0.0],
+                period: 2.0,
+                phase: 0.3,
+            }),
+            rotate: Some(Swing {
+                axis: [0.0, 0.0, 2.0],
+                center: [0.1, 0.0, 0.0],
+                amplitude: 10.0,
+                period: 1.0,
+                phase: 0.0,
+            }),
+        }
+    }
+
+    #[test]
+    fn the_scene_placement_is_the_pose_at_zero() {
+        let p = paddle().pose(0.0);
+        let x0 = Vec3::new(0.3, 0.2, 0.1);
+        assert!((p.place(x0) - x0).length() < 1e-7);
+        assert!((p.to_body(p.place(x0)) - x0).length() < 1e-7);
+    }
+
+    /// The velocity is the time derivative of the placement (central differences).
+    #[test]
+    fn velocity_is_the_rate_of_the_placement() {
+        let m = paddle();
+        let x0 = Vec3::new(0.3, 0.2, 0.1);
+        for t in [0.1, 0.37, 0.8] {
+            let h = 1e-4;
+            let rate = (m.pose(t + h).place(x0) - m.pose(t - h).place(x0)) / (2.0 * h as f32);
+            let v = m.pose(t).velocity_at(m.pose(t).place(x0));
+            assert!(
+                (rate - v).length() < 1e-3 * v.length().max(0.01),
+                "{rate} vs {v} at {t}"
+            );
+        }
+    }
+
+    #[test]
+    fn reach_spans_the_stroke() {
+        let (lo, hi) = paddle().reach();
+        let s = 0.3f64.sin();
+        assert!(
+            (hi[0] - 0.05 * (1.0 - s)).abs() < 1e-12 && (lo[0] - 0.05 * (1.0 + s)).abs() < 1e-12
+        );
+        assert_eq!((lo[1], hi[1]), (0.0, 0.0));
+    }
+}
