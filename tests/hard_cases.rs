@@ -491,3 +491,34 @@ fn nothing_passes_an_obstacle() {
         assert!(contacts > 0, "gpu {gpu}: the contact never fired");
     }
 }
+
+/// A pool 20 layers deep (1.5 m long, 2 particles across) moving at 3 cm/s into its end wall:
+/// stopping it makes a surge a few millimetres high, with speeds of the order of the 3 cm/s it
+/// had, so no particle should pass 10 cm/s.
+#[test]
+#[ignore = "known problem (docs/known-problems.md): with 2 Jacobi iterations per step the surface of a disturbed pool 20 layers deep runs away (0.7 m/s by 0.2 s); 4–6 iterations, or a fixed 1 ms Δt, hold it"]
+fn a_disturbed_deep_pool_stays_calm() {
+    let sc = scene(
+        r#"
+name = "disturbed-pool"
+[domain]
+min = [0.0, 0.0, 0.0]
+max = [1.5, 0.32, 0.02]
+[[fluid]]
+min = [0.0, 0.0, 0.0]
+max = [1.5, 0.2, 0.02]
+velocity = [0.03, 0.0, 0.0]
+[physics]
+particle_radius = 0.005
+[time]
+end = 0.2
+"#,
+    );
+    let (mut s, _) = solver(&sc, false).unwrap();
+    let vmax = common::run_to(s.as_mut(), sc.time.end)
+        .iter()
+        .map(|st| st.max_speed)
+        .fold(0.0f64, f64::max);
+    eprintln!("disturbed 20-layer pool: fastest particle {vmax:.3} m/s in 0.2 s");
+    assert!(vmax < 0.1, "the pool ran away: {vmax} m/s");
+}

@@ -101,7 +101,8 @@ pub struct Renderer {
     color_by: ColorBy,
     range: [f32; 2],
     radius: f32,
-    boxes: Vec<Aabb>,
+    /// The domain and the box obstacles, each with its motion (drawn at its pose).
+    boxes: Vec<(Aabb, Option<crate::motion::Motion>)>,
     /// Mesh obstacles, drawn as shaded solids.
     meshes: Vec<std::sync::Arc<crate::geometry::TriMesh>>,
     label: String,
@@ -154,13 +155,13 @@ impl Renderer {
             ColorBy::Density => ([0.99 * rho0, 1.01 * rho0], "density (kg/m³)"),
             ColorBy::Speed => ([0.0, (scene.speed_scale() as f32).max(1e-3)], "speed (m/s)"),
         };
-        let mut boxes = vec![scene.domain.aabb()];
+        let mut boxes = vec![(scene.domain.aabb(), None)];
         boxes.extend(
             scene
                 .obstacle
                 .iter()
                 .filter(|o| o.geometry.is_none())
-                .map(|o| o.aabb()),
+                .map(|o| (o.aabb(), o.motion.clone())),
         );
         let meshes = scene
             .obstacle
@@ -234,7 +235,7 @@ impl Renderer {
                 }
             }
         }
-        self.draw_boxes(&mut rgb, &depth);
+        self.draw_boxes(&mut rgb, &depth, time);
         let mut bytes: Vec<u8> = rgb
             .iter()
             .map(|&c| (c.clamp(0.0, 1.0) * 255.0 + 0.5) as u8)
@@ -291,19 +292,22 @@ impl Renderer {
         }
     }
 
-    /// Box edges, depth-tested, faint grey (behind the fluid fainter still).
-    fn draw_boxes(&self, rgb: &mut [f32], depth: &[f32]) {
+    /// Box edges at `time` (a moving box at its pose), depth-tested, faint grey (behind the
+    /// fluid fainter still).
+    fn draw_boxes(&self, rgb: &mut [f32], depth: &[f32], time: f64) {
         let cam = &self.camera;
         let (w, h) = (cam.width as usize, cam.height as usize);
-        for b in &self.boxes {
+        for (b, motion) in &self.boxes {
             let lo = Vec3::from_array(b.min.map(|v| v as f32));
             let hi = Vec3::from_array(b.max.map(|v| v as f32));
+            let pose = motion.as_ref().map(|m| m.pose(time));
             let corner = |k: usize| {
-                Vec3::new(
+                let c = Vec3::new(
                     if k & 1 == 0 { lo.x } else { hi.x },
                     if k & 2 == 0 { lo.y } else { hi.y },
                     if k & 4 == 0 { lo.z } else { hi.z },
-                )
+                );
+                pose.map_or(c, |p| p.place(c))
             };
             for a in 0..8usize {
                 for bit in [1usize, 2, 4] {

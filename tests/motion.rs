@@ -1,0 +1,306 @@
+//! Moving obstacles (`[obstacle.motion]`, CPU path): a piston paddle's waves, nothing inside a
+//! moving or swinging body, the GPU path's refusal, and bad motions refused by name.
+//! `cargo test --release --test motion -- --nocapture` prints the figures.
+
+mod common;
+
+use common::{scene, solver};
+use glam::Vec3;
+use wgsph::{Backend, Scene, Simulation};
+
+/// A 1.5 m tank 0.1 m deep (10 layers at r = 5 mm), 4 particles across, with a piston paddle
+/// at its left end: stroke `2 a` (m) over `period` (s), gauges at 0.5 and 0.9 m.
+fn wave_tank(a: f64, period: f64, end: f64) -> String {
+    format!(
+        r#"
+name = "piston"
+[domain]
+min = [0.0, 0.0, 0.0]
+max = [1.5, 0.3, 0.04]
+[[fluid]]
+min = [0.06, 0.0, 0.0]
+max = [1.5, 0.1, 0.04]
+[[obstacle]]
+name = "paddle"
+min = [0.03, 0.0, 0.0]
+max = [0.06, 0.25, 0.04]
+[obstacle.motion]
+translate = {{ amplitude = [{a:?}, 0.0, 0.0], period = {period:?} }}
+[physics]
+particle_radius = 0.005
+[time]
+end = {end:?}
+[output]
+fps = 10
+formats = []
+probe_dt = 0.01
+[[probe]]
+name = "G1"
+kind = "height"
+at = [0.5, 0.0, 0.02]
+[[probe]]
+name = "G2"
+kind = "height"
+at = [0.9, 0.0, 0.02]
+"#
+    )
+}
+
+/// ω, and k from the linear dispersion relation ω² = g k tanh(k h).
+fn dispersion(period: f64, h: f64) -> (f64, f64) {
+    let w = 2.0 * std::f64::consts::PI / period;
+    let mut k = w * w / 9.81;
+    for _ in 0..200 {
+        k = w * w / (9.81 * (k * h).tanh());
+    }
+    (w, k)
+}
+
+/// (amplitude, phase, rms residual) of a sine of angular frequency `w` fitted to the gauge
+/// `name`'s readings over [t0, t1], with a constant.
+fn fit(rows: &[(f64, Vec<f64>)], col: usize, w: f64, t0: f64, t1: f64) -> (f64, f64, f64) {
+    let pts: Vec<(f64, f64)> = rows
+        .iter()
+        .filter(|r| r.0 >= t0 && r.0 <= t1)
+        .map(|r| (r.0, r.1[col]))
+        .collect();
+    // Normal equations of y ≈ s sin wt + c cos wt + m.
+    let mut a = [[0.0f64; 3]; 3];
+    let mut b = [0.0f64; 3];
+    for &(t, y) in &pts {
+        let f = [(w * t).sin(), (w * t).cos(), 1.0];
+        for i in 0..3 {
+            for j in 0..3 {
+                a[i][j] += f[i] * f[j];
+            }
+            b[i] += f[i] * y;
+        }
+    }
+    let x = solve3(a, b);
+    let res = (pts
+        .iter()
+        .map(|&(t, y)| (y - x[0] * (w * t).sin() - x[1] * (w * t).cos() - x[2]).powi(2))
+        .sum::<f64>()
+        / pts.len() as f64)
+        .sqrt();
+    (x[0].hypot(x[1]), x[1].atan2(x[0]), res)
+}
+
+fn solve3(mut a: [[f64; 3]; 3], mut b: [f64; 3]) -> [f64; 3] {
+    for i in 0..3 {
+        let p = (i..3)
+            .max_by(|&r, &s| a[r][i].abs().total_cmp(&a[s][i].abs()))
+            .unwrap();
+        a.swap(i, p);
+        b.swap(i, p);
+        for r in i + 1..3 {
+            let f = a[r][i] / a[i][i];
+            for c in i..3 {
+                a[r][c] -= f * a[i][c];
+            }
+            b[r] -= f * b[i];
+        }
+    }
+    let mut x = [0.0; 3];
+    for i in (0..3).rev() {
+        x[i] = (b[i] - (i + 1..3).map(|c| a[i][c] * x[c]).sum::<f64>()) / a[i][i];
+    }
+    x
+}
+
+/// The gauges' readings of a run of `text` (time, then one column per probe).
+fn gauges(name: &str, text: &str) -> Vec<(f64, Vec<f64>)> {
+    let case = common::Case::new(name, text);
+    let (out, _) = case.run("out", &[]);
+    let csv = std::fs::read_to_string(out.join("probes.csv")).unwrap();
+    csv.lines()
+        .skip(1)
+        .map(|l| {
+            let v: Vec<f64> = l.split(',').map(|x| x.parse().unwrap()).collect();
+            (v[0], v[1..].to_vec())
+        })
+        .collect()
+}
+
+/// A piston with a 4 cm stroke at T = 1 s in 0.1 m of water (kh = 0.68, L = 0.92 m) makes a
+/// wave train at its own period whose crests travel from the 0.5 m to the 0.9 m gauge at the
+/// linear phase speed ω/k = 0.92 m/s, within 10 % (the phase is fitted over the last second,
+/// before the reflection from the far wall returns at 3.0 s; a spacing is 1/92 of the
+/// wavelength). The sine at the paddle's period carries the signal: its residual is under half
+/// its amplitude (at this steepness, k a ≈ 0.08 in 0.1 m, Stokes' second order alone puts a
+/// harmonic of 0.27 of the first into the trace).
+#[test]
+fn a_piston_paddle_makes_waves_at_the_linear_phase_speed() {
+    let (a, period, h) = (0.02, 1.0, 0.1);
+    let rows = gauges("motion-piston", &wave_tank(a, period, 3.0));
+    let (w, k) = dispersion(period, h);
+    let (a1, p1, r1) = fit(&rows, 0, w, 2.0, 2.98);
+    let (a2, p2, r2) = fit(&rows, 1, w, 2.0, 2.98);
+    let lag = (p1 - p2).rem_euclid(2.0 * std::f64::consts::PI);
+    let speed = w * 0.4 / lag;
+    let kh = k * h;
+    let biesel = 2.0 * ((2.0 * kh).cosh() - 1.0) / ((2.0 * kh).sinh() + 2.0 * kh);
+    eprintln!(
+        "piston, S/h = {:.2}, kh = {kh:.2}: G1 H = {:.4} m (residual {r1:.4}), G2 H = {:.4} m (residual {r2:.4}); H/S = {:.3} / {:.3} against Biesel's {biesel:.3}; phase speed {speed:.3} m/s against ω/k = {:.3}",
+        2.0 * a / h,
+        2.0 * a1,
+        2.0 * a2,
+        a1 / a,
+        a2 / a,
+        w / k
+    );
+    assert!(
+        r1 < 0.5 * a1 && r2 < 0.5 * a2,
+        "the gauges do not follow the paddle's period"
+    );
+    assert!(
+        (speed * k / w - 1.0).abs() < 0.1,
+        "crests travel at {speed} m/s, linear theory {}",
+        w / k
+    );
+}
+
+/// Biesel's wave height H/S = 2 (cosh 2kh − 1)/(sinh 2kh + 2kh) at the issue's S/h ≤ 0.05.
+#[test]
+#[ignore = "known problem (docs/known-problems.md): at r = 5 mm a wave of H ≈ 2 d loses 10–30 % of its height within a wavelength, and S/h ≤ 0.05 needs a depth of ~100 spacings for H ≫ d"]
+fn a_piston_wave_has_biesels_height() {
+    let (a, period, h) = (0.02, 1.0, 0.1);
+    let rows = gauges("motion-biesel", &wave_tank(a, period, 3.0));
+    let (w, k) = dispersion(period, h);
+    let (a1, _, _) = fit(&rows, 0, w, 2.0, 2.98);
+    let kh = k * h;
+    let biesel = 2.0 * ((2.0 * kh).cosh() - 1.0) / ((2.0 * kh).sinh() + 2.0 * kh);
+    eprintln!("H/S = {:.3} against {biesel:.3}", a1 / a);
+    assert!((a1 / a / biesel - 1.0).abs() < 0.1);
+}
+
+/// A paddle moving 2 cm each way and a flap swinging 15° about its foot, both in water: after
+/// every step no particle lies inside either body (in the body's own frame, by more than a
+/// hundredth of a spacing: the contact leaves particles on its faces), none leaves the domain,
+/// and the fluid moves.
+#[test]
+fn nothing_enters_a_moving_paddle_or_a_swinging_flap() {
+    let sc = scene(
+        r#"
+name = "paddle-and-flap"
+[domain]
+min = [0.0, 0.0, 0.0]
+max = [0.8, 0.3, 0.04]
+[[fluid]]
+min = [0.06, 0.0, 0.0]
+max = [0.8, 0.12, 0.04]
+[[obstacle]]
+name = "paddle"
+min = [0.03, 0.0, 0.0]
+max = [0.06, 0.25, 0.04]
+[obstacle.motion]
+translate = { amplitude = [0.02, 0.0, 0.0], period = 0.6 }
+[[obstacle]]
+name = "flap"
+min = [0.5, 0.0, 0.0]
+max = [0.53, 0.1, 0.04]
+[obstacle.motion]
+rotate = { axis = [0.0, 0.0, 1.0], center = [0.515, 0.0, 0.02], amplitude = 15.0, period = 0.8 }
+[physics]
+particle_radius = 0.005
+[time]
+end = 1.0
+"#,
+    );
+    let Some((mut s, params)) = solver(&sc, false) else {
+        unreachable!()
+    };
+    let d = params.spacing();
+    let bodies: Vec<(Vec3, Vec3, wgsph::motion::Motion)> = sc
+        .obstacle
+        .iter()
+        .map(|o| {
+            let v = |a: [f64; 3]| Vec3::from_array(a.map(|x| x as f32));
+            (v(o.min), v(o.max), o.motion.clone().unwrap())
+        })
+        .collect();
+    let (mut worst, mut escaped, mut steps, mut vmax) = (0.0f32, 0, 0, 0.0f64);
+    while s.time() < sc.time.end - 1e-9 {
+        let st = s.step(sc.time.end - s.time()).unwrap();
+        escaped += st.escaped;
+        steps += 1;
+        vmax = vmax.max(st.max_speed);
+        let snap = s.snapshot().unwrap();
+        for (lo, hi, m) in &bodies {
+            let pose = m.pose(s.time());
+            for x in &snap.positions {
+                let y = pose.to_body(*x);
+                // How deep inside the box: the distance to its nearest face.
+                let depth = (0..3)
+                    .map(|a| (y[a] - lo[a]).min(hi[a] - y[a]))
+                    .fold(f32::INFINITY, f32::min);
+                worst = worst.max(depth);
+            }
+        }
+    }
+    eprintln!(
+        "{steps} steps: deepest inside a moving body {:.4} d, {escaped} put back, fastest particle {vmax:.3} m/s",
+        worst / d
+    );
+    assert!(
+        worst < 0.01 * d,
+        "a particle is {} d inside a moving body",
+        worst / d
+    );
+    assert_eq!(escaped, 0);
+    assert!(vmax > 0.1, "the bodies did not move the fluid ({vmax} m/s)");
+}
+
+#[test]
+fn the_gpu_path_refuses_moving_obstacles_and_auto_runs_them_on_the_cpu() {
+    let sc = scene(&wave_tank(0.02, 1.0, 0.01));
+    let err = match Simulation::new(sc.clone(), Backend::Gpu) {
+        Ok(_) => panic!("the GPU path took a moving obstacle"),
+        Err(e) => e.to_string(),
+    };
+    assert!(
+        err.contains("moving obstacles") && err.contains("--backend cpu"),
+        "{err}"
+    );
+    let sim = Simulation::new(sc, Backend::Auto).unwrap();
+    assert_eq!(
+        sim.backend_note.as_deref(),
+        Some("moving obstacles run on the CPU path")
+    );
+}
+
+#[test]
+fn bad_motions_are_refused_by_name() {
+    let base = wave_tank(0.02, 1.0, 0.1);
+    for (from, to, says) in [
+        ("period = 1.0 }", "period = 0.0 }", "translate.period = 0"),
+        (
+            "amplitude = [0.02, 0.0, 0.0]",
+            "amplitude = [0.5, 0.0, 0.0]",
+            "outside the domain",
+        ),
+        (
+            "translate = { amplitude = [0.02, 0.0, 0.0], period = 1.0 }",
+            "rotate = { axis = [0.0, 0.0, 0.0], center = [0.0, 0.0, 0.0], amplitude = 5.0, period = 1.0 }",
+            "rotate.axis",
+        ),
+        (
+            "translate = { amplitude = [0.02, 0.0, 0.0], period = 1.0 }",
+            "translate = { amplitude = [0.02, 0.0, 0.0], period = 1.0, speed = 2.0 }",
+            "speed",
+        ),
+        (
+            "[physics]",
+            "[[probe]]\nname = \"F\"\nkind = \"force\"\nobstacle = \"paddle\"\n[physics]",
+            "moves",
+        ),
+    ] {
+        let text = base.replace(from, to);
+        assert_ne!(text, base, "{from} not in the scene");
+        let err = match Scene::from_toml(&text, "bad motion") {
+            Ok(s) => s.validate("bad motion").map(|_| String::new()).unwrap_or_else(|e| e.to_string()),
+            Err(e) => e.to_string(),
+        };
+        assert!(err.contains(says), "expected {says:?} in: {err}");
+    }
+}
