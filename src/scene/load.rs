@@ -45,6 +45,11 @@ pub const PRESETS: &[Preset] = &[
         toml: include_str!("../../scenes/fill-and-drain.toml"),
     },
     Preset {
+        name: "wave-tank",
+        description: "a piston wave maker sending waves down a 1.5 m flume past three height gauges (CPU path)",
+        toml: include_str!("../../scenes/wave-tank.toml"),
+    },
+    Preset {
         name: "drop",
         description: "a cube of water falling into a shallow pool",
         toml: include_str!("../../scenes/drop.toml"),
