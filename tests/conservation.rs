@@ -116,47 +116,50 @@ fn momentum_and_angular_momentum_are_conserved_on_the_gpu() {
 /// displacement thickness over those bins, Σ (1 − u/U) d, which grows as √ν, within 10 % of
 /// erf's (a viscosity at half of ν, as before the lattice's Laplacian factor, gives −26 %).
 fn stokes(gpu: bool) {
-    let sc = scene(
+    let Some((worst, off)) = stokes_layer(gpu, 0.005, 0.24) else {
+        return;
+    };
+    assert!(worst < 0.1, "the profile is {worst} U off Stokes' solution");
+    assert!(
+        off.abs() < 0.1,
+        "the displacement thickness is {off:+.3} off Stokes' solution"
+    );
+}
+
+/// Stokes' layer (above) at particle radius `r` in a domain `width` deep in z, read in bins one
+/// spacing deep up to 6 cm over the middle 0.2 m × 4 cm: (the worst bin's |u − U erf| / U, the
+/// relative error of the displacement thickness over the bins), or `None` without an adapter.
+fn stokes_layer(gpu: bool, r: f64, width: f64) -> Option<(f64, f64)> {
+    let sc = scene(&format!(
         r#"
 name = "stokes"
 [domain]
 min = [0.0, 0.0, 0.0]
-max = [1.0, 0.2, 0.24]
+max = [1.0, 0.2, {width:?}]
 [[fluid]]
 min = [0.3, 0.0, 0.0]
-max = [0.7, 0.1, 0.24]
+max = [0.7, 0.1, {width:?}]
 velocity = [0.1, 0.0, 0.0]
 [physics]
-particle_radius = 0.005
+particle_radius = {r:?}
 gravity = [0.0, 0.0, 0.0]
 viscosity = 0.01
 [time]
 end = 0.1
-"#,
-    );
-    let Some((mut s, params)) = solver(&sc, gpu) else {
-        return;
-    };
+"#
+    ));
+    let (mut s, params) = solver(&sc, gpu)?;
     run_to(s.as_mut(), sc.time.end);
     let snap = s.snapshot().unwrap();
     let (u, nu, t, d) = (0.1f64, 0.01f64, sc.time.end, params.spacing() as f64);
-    let bins = 6;
+    let bins = (0.06 / d).round() as usize;
     let mut sum = vec![0.0f64; bins];
     let mut count = vec![0usize; bins];
-    let mid = 0.5
-        * (snap
-            .positions
-            .iter()
-            .map(|x| x.x as f64)
-            .fold(f64::INFINITY, f64::min)
-            + snap
-                .positions
-                .iter()
-                .map(|x| x.x as f64)
-                .fold(0.0, f64::max));
+    let xs = snap.positions.iter().map(|x| x.x as f64);
+    let mid = 0.5 * (xs.clone().fold(f64::INFINITY, f64::min) + xs.fold(0.0, f64::max));
     for (x, v) in snap.positions.iter().zip(&snap.velocities) {
         let k = (x.y as f64 / d) as usize;
-        if (x.x as f64 - mid).abs() < 0.1 && (x.z as f64 - 0.12).abs() < 0.02 && k < bins {
+        if (x.x as f64 - mid).abs() < 0.1 && (x.z as f64 - 0.5 * width).abs() < 0.02 && k < bins {
             sum[k] += v.x as f64;
             count[k] += 1;
         }
@@ -167,24 +170,39 @@ end = 0.1
         let y = (k as f64 + 0.5) * d;
         let measured = sum[k] / count[k] as f64;
         let exact = u * libm_erf(y / (2.0 * (nu * t).sqrt()));
-        eprintln!("  y = {y:.3} m: u = {measured:.4} m/s, erf gives {exact:.4}");
+        eprintln!("  y = {y:.4} m: u = {measured:.4} m/s, erf gives {exact:.4}");
         worst = worst.max((measured - exact).abs() / u);
         displacement += (1.0 - measured / u) * d;
         exact_displacement += (1.0 - exact / u) * d;
     }
+    let off = displacement / exact_displacement - 1.0;
     eprintln!(
-        "{}: worst |u − U erf| = {worst:.3} U over y ≤ {:.2} m",
+        "{}, r = {r} m: worst |u − U erf| = {worst:.3} U over y ≤ {:.3} m; displacement thickness over the bins {displacement:.4} m, erf's {exact_displacement:.4} m ({off:+.3})",
         if gpu { "GPU" } else { "CPU" },
         bins as f64 * d
     );
-    eprintln!(
-        "  displacement thickness over the bins {displacement:.4} m, erf's {exact_displacement:.4} m"
-    );
-    assert!(worst < 0.1, "the profile is {worst} U off Stokes' solution");
-    let off = displacement / exact_displacement - 1.0;
+    Some((worst, off))
+}
+
+/// Resolution convergence: the same layer at r = 10, 6.25 and 5 mm (a spacing of 1/3.2,
+/// 1/5.1 and 1/6.3 of √(νt)), in a domain 0.4 m deep in z that every lattice fills: the
+/// displacement thickness's error shrinks at each refinement, and halving the spacing takes
+/// off at least 40 % of it (first order in the spacing would take off half; measured 19.6 /
+/// 11.1 / 8.1 %).
+#[test]
+fn stokes_layer_converges_with_resolution() {
+    let errors: Vec<f64> = [0.01, 0.00625, 0.005]
+        .iter()
+        .map(|&r| stokes_layer(false, r, 0.4).unwrap().1.abs())
+        .collect();
+    eprintln!("displacement thickness errors at r = 10 / 6.25 / 5 mm: {errors:.3?}");
     assert!(
-        off.abs() < 0.1,
-        "the displacement thickness is {off:+.3} off Stokes' solution"
+        errors[0] > errors[1] && errors[1] > errors[2],
+        "the error does not shrink with resolution: {errors:?}"
+    );
+    assert!(
+        errors[2] < 0.6 * errors[0],
+        "halving the spacing left {errors:?}"
     );
 }
 
