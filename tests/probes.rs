@@ -35,10 +35,11 @@ fn run(text: &str, name: &str, backend: &str) -> (Case, std::path::PathBuf) {
     (case, out)
 }
 
-/// VALIDATION: a floor sensor under a column at rest reads ρ0 g H within 2 %, a height gauge
-/// reads H within d/2, the fluid's velocity is nil; a force probe on a box under 0.15 m of
-/// water reads the weight of the water above its top within 3 % (the sides cancel, the bottom
-/// is flush with the floor and dry).
+/// VALIDATION: a floor sensor under a column at rest reads ρ0 g H within 0.5 % (what still
+/// water holds every layer to, README), a height gauge reads H within d/8 (the step its line
+/// is sampled at), the fluid's velocity is nil; a force probe on a box under 0.15 m of water
+/// reads the weight of the water above its top within 1 % (the layers' 0.5 % and the face
+/// grid's quadrature; the sides cancel, the bottom is flush with the floor and dry).
 #[test]
 fn probes_read_water_at_rest() {
     let (_column, out) = run(COLUMN, "probes-column", "cpu");
@@ -56,8 +57,8 @@ fn probes_read_water_at_rest() {
     eprintln!(
         "column at rest, 0.3 s: floor {p:.1} Pa (ρ0 g H = {rho_g_h:.1}), gauge {gauge:.5} m (H = 0.2), mid velocity {v:?}"
     );
-    assert!((p / rho_g_h - 1.0).abs() < 0.02, "floor sensor {p} Pa");
-    assert!((gauge - 0.2).abs() < 0.005, "gauge {gauge} m");
+    assert!((p / rho_g_h - 1.0).abs() < 0.005, "floor sensor {p} Pa");
+    assert!((gauge - 0.2).abs() < 0.01 / 8.0, "gauge {gauge} m");
     assert!(v.iter().all(|c| c.abs() < 0.01), "velocity {v:?}");
     let png = std::fs::read(out.join("probes.png")).unwrap();
     assert_eq!(&png[1..4], b"PNG", "probes.png is a PNG");
@@ -69,8 +70,8 @@ fn probes_read_water_at_rest() {
     let weight = 1000.0 * 9.81 * 0.15 * (0.1 * 0.04);
     let f = [1, 2, 3].map(|k| last[k]);
     eprintln!("box under 0.15 m of water: force {f:?} N (weight above its top {weight:.3} N)");
-    assert!((-f[1] / weight - 1.0).abs() < 0.03, "F_y = {} N", f[1]);
-    assert!(f[0].abs() < 0.03 * weight && f[2].abs() < 0.03 * weight);
+    assert!((-f[1] / weight - 1.0).abs() < 0.01, "F_y = {} N", f[1]);
+    assert!(f[0].abs() < 0.01 * weight && f[2].abs() < 0.01 * weight);
 }
 
 /// A force probe on a mesh obstacle (the built-in unit cube scaled to the box of
