@@ -189,12 +189,14 @@ end = 0.1
 /// displacement thickness's error shrinks at each refinement, and halving the spacing takes
 /// off at least 40 % of it (first order in the spacing would take off half; measured 19.6 /
 /// 11.1 / 8.1 %).
-#[test]
-fn stokes_layer_converges_with_resolution() {
-    let errors: Vec<f64> = [0.01, 0.00625, 0.005]
+fn converges(gpu: bool) {
+    let Some(errors) = [0.01, 0.00625, 0.005]
         .iter()
-        .map(|&r| stokes_layer(false, r, 0.4).unwrap().1.abs())
-        .collect();
+        .map(|&r| stokes_layer(gpu, r, 0.4).map(|e| e.1.abs()))
+        .collect::<Option<Vec<f64>>>()
+    else {
+        return;
+    };
     eprintln!("displacement thickness errors at r = 10 / 6.25 / 5 mm: {errors:.3?}");
     assert!(
         errors[0] > errors[1] && errors[1] > errors[2],
@@ -204,6 +206,16 @@ fn stokes_layer_converges_with_resolution() {
         errors[2] < 0.6 * errors[0],
         "halving the spacing left {errors:?}"
     );
+}
+
+#[test]
+fn stokes_layer_converges_with_resolution_on_the_cpu() {
+    converges(false);
+}
+
+#[test]
+fn stokes_layer_converges_with_resolution_on_the_gpu() {
+    converges(true);
 }
 
 /// erf by Abramowitz and Stegun 7.1.26 (|error| < 1.5·10⁻⁷).

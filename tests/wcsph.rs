@@ -105,10 +105,9 @@ fn a_wcsph_column_at_rest_is_compressed_as_its_state_equation_says_on_the_gpu() 
 /// through it as a wave at c: the time the layers at 5 and 20 cm first reach 0.05 ρ0 g H
 /// differs by (0.15 m)/c = 7.5 ms, within 15 % (each arrival is found to one step, 0.2 ms,
 /// and the front spreads over a few spacings).
-#[test]
-fn pressure_travels_up_a_wcsph_column_at_its_speed_of_sound() {
+fn sound(gpu: bool) {
     let sc = column(0.0, 0.03);
-    let Some((mut s, _)) = solver(&sc, false) else {
+    let Some((mut s, _)) = solver(&sc, gpu) else {
         return;
     };
     let threshold = 0.05 * 1000.0 * 9.81 * 0.3;
@@ -129,9 +128,22 @@ fn pressure_travels_up_a_wcsph_column_at_its_speed_of_sound() {
         high.expect("no pressure at 20 cm"),
     );
     let speed = 0.15 / (high - low);
-    eprintln!("arrivals at 5 cm {low:.4} s, at 20 cm {high:.4} s: {speed:.1} m/s against c = 20");
+    eprintln!(
+        "{}: arrivals at 5 cm {low:.4} s, at 20 cm {high:.4} s: {speed:.1} m/s against c = 20",
+        if gpu { "GPU" } else { "CPU" }
+    );
     assert!(
         (speed / 20.0 - 1.0).abs() < 0.15,
         "the pressure travels at {speed} m/s"
     );
+}
+
+#[test]
+fn pressure_travels_up_a_wcsph_column_at_its_speed_of_sound_on_the_cpu() {
+    sound(false);
+}
+
+#[test]
+fn pressure_travels_up_a_wcsph_column_at_its_speed_of_sound_on_the_gpu() {
+    sound(true);
 }
