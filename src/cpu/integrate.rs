@@ -1,6 +1,6 @@
 //! The integrate stage: symplectic Euler stopped at the wall planes, the non-finite check and
 //! the guard rail that puts an escaped particle back. The GPU twin is `gpu/integrate.rs` with
-//! `shaders/integrate.wgsl`.
+//! `shaders/integrate.wgsl`, and particle shifting's `shaders/shift.wgsl`.
 
 use glam::Vec3;
 use rayon::prelude::*;
@@ -153,7 +153,7 @@ impl CpuIisph {
 
 /// The shift particle shifting asks of a particle with velocity `v` (after the step of `dt`),
 /// concentration gradient ρ0 ∇C = `grad` and density `rho` (the twin of `shift_delta` in
-/// `integrate.wgsl`): zero below `shift_min_density` ρ0, at most `SHIFT_CAP` spacings.
+/// `shift.wgsl`): zero below `shift_min_density` ρ0, at most `SHIFT_CAP` spacings.
 #[inline]
 pub(super) fn shift_delta(
     params: &crate::params::Params,
@@ -194,7 +194,7 @@ pub(super) fn shift_delta(
 /// the lists), at most `cap` long. What a neighbourhood shares is a drift of the fluid as a
 /// whole, which carried the dam break's front ahead and thinned the fluid along walls; what is
 /// left rearranges particles within it (`docs/method.md#particle-shifting`). The twin of
-/// `local_shift` in `integrate.wgsl`, in the same order: itself, then the list.
+/// `local_shift` in `shift.wgsl`, in the same order: itself, then the list.
 #[inline]
 pub(super) fn local_shift(
     kernel: &crate::kernel::Kernel,
