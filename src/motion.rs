@@ -4,8 +4,10 @@
 //!   offset(t) = A (sin(2πt/T + φ) − sin φ),
 //!   angle(t)  = θ (sin(2πt/T_r + φ_r) − sin φ_r)  about `axis` through `center` (moving with
 //!               the offset).
-//! Path-neutral: the CPU path moves the obstacle's samples with `Pose`, and its contact works in
-//! the body's frame (`docs/method.md#moving-obstacles`).
+//! With `cycles` a motion stops after that many periods of each part and holds its pose (a
+//! pulse, then rest). The domain may translate too (`[domain.motion]`: a tank that sloshes).
+//! Path-neutral: the CPU path moves the samples with `Pose`, and its contact works in the
+//! body's frame (`docs/method.md#moving-obstacles`).
 
 use glam::{DVec3, Mat3, Vec3};
 use serde::{Deserialize, Serialize};
@@ -18,6 +20,9 @@ pub struct Motion {
     pub translate: Option<Oscillation>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub rotate: Option<Swing>,
+    /// Periods of each part after which it stops and holds its pose (default: it never stops).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cycles: Option<f64>,
 }
 
 /// A sine translation: `amplitude` (m per axis), `period` (s), `phase` (radians).
@@ -102,18 +107,25 @@ impl Motion {
     /// The pose at time `t` (s).
     pub fn pose(&self, t: f64) -> Pose {
         let v = |a: DVec3| a.as_vec3();
+        // The time a part has run for, and whether it still runs.
+        let run = |period: f64| match self.cycles {
+            Some(n) if t >= n * period => (n * period, 0.0),
+            _ => (t, 1.0),
+        };
         let (mut offset, mut velocity) = (DVec3::ZERO, DVec3::ZERO);
         if let Some(o) = &self.translate {
             let (w, a) = (angular(o.period), DVec3::from_array(o.amplitude));
+            let (t, moving) = run(o.period);
             offset = a * ((w * t + o.phase).sin() - o.phase.sin());
-            velocity = a * (w * (w * t + o.phase).cos());
+            velocity = a * (moving * w * (w * t + o.phase).cos());
         }
         let (mut rotation, mut center, mut spin) = (Mat3::IDENTITY, Vec3::ZERO, Vec3::ZERO);
         if let Some(s) = &self.rotate {
             let (w, amp) = (angular(s.period), s.amplitude.to_radians());
             let axis = DVec3::from_array(s.axis).normalize();
+            let (t, moving) = run(s.period);
             let angle = amp * ((w * t + s.phase).sin() - s.phase.sin());
-            let rate = amp * w * (w * t + s.phase).cos();
+            let rate = moving * amp * w * (w * t + s.phase).cos();
             rotation = glam::DMat3::from_axis_angle(axis, angle).as_mat3();
             center = v(DVec3::from_array(s.center));
             spin = v(axis * rate);
@@ -164,6 +176,11 @@ impl Motion {
                 ));
             }
         }
+        if let Some(n) = self.cycles {
+            if !(n.is_finite() && n > 0.0) {
+                return Some(format!("cycles = {n} must be a positive number of periods"));
+            }
+        }
         if self.translate.is_none() && self.rotate.is_none() {
             return Some(
                 "has neither translate nor rotate: give one, or remove [obstacle.motion]".into(),
@@ -186,6 +203,12 @@ impl Motion {
         }
         (lo, hi)
     }
+
+    /// The farthest the translation takes the body from where it starts along any axis (m).
+    pub fn reach_length(&self) -> f64 {
+        let (lo, hi) = self.reach();
+        (0..3).map(|a| lo[a].max(hi[a])).fold(0.0, f64::max)
+    }
 }
 
 #[cfg(test)]
@@ -206,6 +229,7 @@ mod tests {
                 period: 1.0,
                 phase: 0.0,
             }),
+            cycles: None,
         }
     }
 
@@ -231,6 +255,21 @@ mod tests {
                 "{rate} vs {v} at {t}"
             );
         }
+    }
+
+    /// With `cycles` the motion stops after that many periods and holds its pose at rest.
+    #[test]
+    fn cycles_end_the_motion_and_hold_the_pose() {
+        let m = Motion {
+            cycles: Some(1.5),
+            ..paddle()
+        };
+        let x0 = Vec3::new(0.3, 0.2, 0.1);
+        // Translation period 2 s (stops at 3 s), swing period 1 s (stops at 1.5 s).
+        let (a, b) = (m.pose(3.0), m.pose(7.0));
+        assert_eq!(a.place(x0), b.place(x0));
+        assert_eq!((b.velocity, b.spin), (Vec3::ZERO, Vec3::ZERO));
+        assert!(m.pose(2.0).velocity != Vec3::ZERO && m.pose(2.0).spin == Vec3::ZERO);
     }
 
     #[test]

@@ -109,8 +109,14 @@ impl Params {
         let h = 4.0 * r;
         let kernel = Kernel::of_shape(scene.physics.kernel, h);
         let rho0 = scene.physics.rest_density as f32;
-        // The grid covers the domain plus the wall layers plus one cell of slack.
-        let pad = crate::scene::WALL_LAYERS as f64 * d as f64 + h as f64;
+        // The grid covers the domain plus the wall layers plus one cell of slack, and as far
+        // again as a moving domain travels.
+        let travel = scene
+            .domain
+            .motion
+            .as_ref()
+            .map_or(0.0, |m| m.reach_length());
+        let pad = crate::scene::WALL_LAYERS as f64 * d as f64 + h as f64 + travel;
         let mut origin = [0.0f32; 4];
         let mut dims = [0u32; 4];
         for a in 0..3 {

@@ -84,6 +84,8 @@ pub struct Sampled {
     pub obstacle_samples: Vec<std::ops::Range<usize>>,
     /// Each obstacle's prescribed motion (scene order; `None`: it stands still).
     pub motions: Vec<Option<crate::motion::Motion>>,
+    /// The domain's translation: its wall samples are the ones before the obstacles'.
+    pub domain_motion: Option<crate::motion::Motion>,
     /// Whether each obstacle (scene order) is a mesh (its contact is a field in `sdfs`) or a
     /// box (in `obstacles`).
     pub mesh_obstacle: Vec<bool>,
@@ -353,6 +355,7 @@ pub fn sample(scene: &Scene) -> Sampled {
         boundary_positions,
         obstacle_samples,
         motions: scene.obstacle.iter().map(|o| o.motion.clone()).collect(),
+        domain_motion: scene.domain.motion.clone(),
         mesh_obstacle: scene
             .obstacle
             .iter()

@@ -297,10 +297,147 @@ fn bad_motions_are_refused_by_name() {
     ] {
         let text = base.replace(from, to);
         assert_ne!(text, base, "{from} not in the scene");
-        let err = match Scene::from_toml(&text, "bad motion") {
-            Ok(s) => s.validate("bad motion").map(|_| String::new()).unwrap_or_else(|e| e.to_string()),
-            Err(e) => e.to_string(),
-        };
-        assert!(err.contains(says), "expected {says:?} in: {err}");
+        check(&text, says);
     }
+    // A moving domain: translation only, and no moving obstacles, open faces or flows with it.
+    let tank = base.replace(
+        "[[fluid]]",
+        "[domain.motion]\ntranslate = { amplitude = [0.01, 0.0, 0.0], period = 0.4 }\n[[fluid]]",
+    );
+    check(&tank, "with moving obstacles");
+    let still = tank.replace(
+        "[obstacle.motion]\ntranslate = { amplitude = [0.02, 0.0, 0.0], period = 1.0 }\n",
+        "",
+    );
+    assert_ne!(still, tank);
+    assert!(Scene::from_toml(&still, "tank").is_ok_and(|s| s.validate("tank").is_ok()));
+    check(
+        &still.replace("period = 0.4 }", "period = 0.4 }\nrotate = { axis = [0.0, 0.0, 1.0], center = [0.0, 0.0, 0.0], amplitude = 5.0, period = 1.0 }"),
+        "can only translate",
+    );
+    check(
+        &still.replace("[domain.motion]", "open = [\"+x\"]\n[domain.motion]"),
+        "open faces",
+    );
+    check(
+        &still
+            .replace("cycles", "x")
+            .replace("period = 0.4 }", "period = 0.4 }\ncycles = -1.0"),
+        "cycles = -1",
+    );
+}
+
+/// The scene `text` is refused with a message containing `says`.
+fn check(text: &str, says: &str) {
+    let err = match Scene::from_toml(text, "bad motion") {
+        Ok(s) => s
+            .validate("bad motion")
+            .map(|_| String::new())
+            .unwrap_or_else(|e| e.to_string()),
+        Err(e) => e.to_string(),
+    };
+    assert!(err.contains(says), "expected {says:?} in: {err}");
+}
+
+/// Sloshing: a tank 0.4 m long holding 0.1 m of water is moved one sine cycle sideways (1 cm,
+/// 0.4 s) and then held still; it rings at its first mode, ω² = g k tanh(k h) with k = π/L
+/// (T₁ = 0.884 s). The period of a damped sine fitted to the difference of the end walls'
+/// gauges over [0.5, 4] s is within 3 % of T₁, and nothing leaves the moving tank.
+#[test]
+fn a_tank_rings_at_its_first_sloshing_mode() {
+    let text = r#"
+name = "slosh"
+[domain]
+min = [0.0, 0.0, 0.0]
+max = [0.4, 0.25, 0.04]
+[domain.motion]
+translate = { amplitude = [0.01, 0.0, 0.0], period = 0.4 }
+cycles = 1.0
+[[fluid]]
+min = [0.0, 0.0, 0.0]
+max = [0.4, 0.1, 0.04]
+[physics]
+particle_radius = 0.005
+[time]
+end = 4.0
+[output]
+fps = 10
+formats = []
+probe_dt = 0.01
+[[probe]]
+name = "left"
+kind = "height"
+at = [0.02, 0.0, 0.02]
+[[probe]]
+name = "right"
+kind = "height"
+at = [0.38, 0.0, 0.02]
+"#;
+    let case = common::Case::new("motion-slosh", text);
+    let (out, _) = case.run("out", &[]);
+    let summary = common::summary(&out);
+    let csv = std::fs::read_to_string(out.join("probes.csv")).unwrap();
+    let pts: Vec<(f64, f64)> = csv
+        .lines()
+        .skip(1)
+        .map(|l| {
+            let v: Vec<f64> = l.split(',').map(|x| x.parse().unwrap()).collect();
+            (v[0], v[1] - v[2])
+        })
+        .filter(|p| p.0 >= 0.5)
+        .collect();
+    // Least squares of y ≈ e^{−a t} (s sin ωt + c cos ωt) + m over a grid of (T, a).
+    let mut best = (f64::INFINITY, 0.0, 0.0);
+    for i in 0..=400 {
+        let period = 0.7 + 0.001 * i as f64;
+        let w = 2.0 * std::f64::consts::PI / period;
+        for j in 0..=30 {
+            let decay = 0.05 * j as f64;
+            let basis = |t: f64| {
+                let e = (-decay * t).exp();
+                [e * (w * t).sin(), e * (w * t).cos(), 1.0]
+            };
+            let mut a = [[0.0f64; 3]; 3];
+            let mut b = [0.0f64; 3];
+            for &(t, y) in &pts {
+                let f = basis(t);
+                for r in 0..3 {
+                    for c in 0..3 {
+                        a[r][c] += f[r] * f[c];
+                    }
+                    b[r] += f[r] * y;
+                }
+            }
+            let x = solve3(a, b);
+            let res: f64 = pts
+                .iter()
+                .map(|&(t, y)| {
+                    let f = basis(t);
+                    (y - x[0] * f[0] - x[1] * f[1] - x[2] * f[2]).powi(2)
+                })
+                .sum();
+            if res < best.0 {
+                best = (res, period, decay);
+            }
+        }
+    }
+    let (l, h) = (0.4f64, 0.1f64);
+    let k = std::f64::consts::PI / l;
+    let t1 = 2.0 * std::f64::consts::PI / (9.81 * k * (k * h).tanh()).sqrt();
+    eprintln!(
+        "slosh: period {:.4} s against T₁ = {t1:.4} s ({:+.3}), decay {:.2} /s; {} put back",
+        best.1,
+        best.1 / t1 - 1.0,
+        best.2,
+        summary.escaped_particles
+    );
+    assert!(
+        (best.1 / t1 - 1.0).abs() < 0.03,
+        "rings at {} s, T₁ = {t1}",
+        best.1
+    );
+    assert_eq!(
+        summary.escaped_particles, 0,
+        "particles left the moving tank"
+    );
 }

@@ -18,6 +18,7 @@ impl CpuIisph {
         let (lo, hi, inv_dt) = self.contact_planes(dt);
         let (x, vs, ap, boxes) = (&self.x, &self.v_star, &self.a_p, &self.obstacles);
         let (fields, moving) = (&self.fields, self.moving.as_ref());
+        let domain = moving.and_then(|m| m.domain_pose.as_ref());
         let (count, depth, vmax) = self
             .x_new
             .par_iter_mut()
@@ -26,7 +27,9 @@ impl CpuIisph {
             .map(|(i, (xn, vn))| {
                 *vn = vs[i] + dt * ap[i];
                 *xn = x[i] + dt * *vn;
-                let mut depth = stop_at_walls(lo, hi, inv_dt, x[i], xn, vn);
+                let walls =
+                    |x, xn: &mut Vec3, vn: &mut Vec3| stop_at_walls(lo, hi, inv_dt, x, xn, vn);
+                let mut depth = stop_in_frame(domain, dt, x[i], xn, vn, walls);
                 for (k, &(bl, bh)) in boxes.iter().enumerate() {
                     let pose = moving.and_then(|m| m.box_poses[k].as_ref());
                     let stop = |x, xn: &mut Vec3, vn: &mut Vec3| {
@@ -86,7 +89,11 @@ impl CpuIisph {
         );
         let (delta, x, nbrs, kernel) = (&self.scratch_v3, &self.x, &self.fluid_nbrs, &self.kernel);
         let (boxes, fields, moving) = (&self.obstacles, &self.fields, self.moving.as_ref());
-        let (lo, hi) = (params.domain_min.truncate(), params.domain_max.truncate());
+        let shift = self.domain_shift(dt).0;
+        let (lo, hi) = (
+            params.domain_min.truncate() + shift,
+            params.domain_max.truncate() + shift,
+        );
         let cap = crate::params::SHIFT_CAP * params.spacing();
         self.x_new.par_iter_mut().enumerate().for_each(|(i, xn)| {
             let own = local_shift(
@@ -120,15 +127,29 @@ impl CpuIisph {
         });
     }
 
-    /// Puts particles that left the domain back ½ spacing inside it, removing the velocity
-    /// component that carried them out. Returns how many.
-    pub(super) fn confine(&mut self) -> u32 {
+    /// Puts particles that left the domain (where a moving one is at the end of the step of
+    /// `dt`) back ½ spacing inside it, removing the velocity component, relative to its walls,
+    /// that carried them out. Returns how many.
+    pub(super) fn confine(&mut self, dt: f32) -> u32 {
         // Not through an open face: what leaves there is outflow (`flows`).
         let (lo, hi) = self.flows.planes(
             self.params.domain_min.truncate(),
             self.params.domain_max.truncate(),
         );
-        let inset = self.params.particle_radius;
+        let (shift, wall_v) = self.domain_shift(dt);
+        // A moving domain's contact puts particles on its planes in its own frame, and the
+        // way back rounds: a particle on a plane is not out. (0 for a still domain.)
+        let domain_moves = self
+            .moving
+            .as_ref()
+            .is_some_and(|m| m.domain_pose.is_some());
+        let tol = if domain_moves {
+            1e-4 * self.params.spacing()
+        } else {
+            0.0
+        };
+        let (lo, hi) = (lo + shift - Vec3::splat(tol), hi + shift + Vec3::splat(tol));
+        let inset = self.params.particle_radius + tol;
         self.x_new
             .par_iter_mut()
             .zip(self.v_new.par_iter_mut())
@@ -137,11 +158,11 @@ impl CpuIisph {
                 for a in 0..3 {
                     if x[a] < lo[a] {
                         x[a] = lo[a] + inset;
-                        v[a] = v[a].max(0.0);
+                        v[a] = v[a].max(wall_v[a]);
                         out = true;
                     } else if x[a] > hi[a] {
                         x[a] = hi[a] - inset;
-                        v[a] = v[a].min(0.0);
+                        v[a] = v[a].min(wall_v[a]);
                         out = true;
                     }
                 }

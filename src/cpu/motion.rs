@@ -20,6 +20,7 @@ use crate::sampling::Sampled;
 enum Slot {
     Box(usize),
     Field(usize),
+    Domain,
 }
 
 #[derive(Clone, Debug)]
@@ -45,6 +46,8 @@ pub struct MovingBoundary {
     /// still), for the wall contact.
     pub box_poses: Vec<Option<Pose>>,
     pub field_poses: Vec<Option<Pose>>,
+    /// The domain's pose (a translation), for its wall planes.
+    pub domain_pose: Option<Pose>,
     /// The fastest sample (m/s), for the time step.
     pub max_speed: f32,
 }
@@ -52,7 +55,7 @@ pub struct MovingBoundary {
 impl MovingBoundary {
     /// The scene's moving obstacles, or `None` when nothing moves.
     pub fn of(sampled: &Sampled) -> Option<MovingBoundary> {
-        if sampled.motions.iter().all(Option::is_none) {
+        if sampled.motions.iter().all(Option::is_none) && sampled.domain_motion.is_none() {
             return None;
         }
         let (mut boxes, mut fields) = (0, 0);
@@ -74,6 +77,14 @@ impl MovingBoundary {
             }
         }
         let n = sampled.boundary_positions.len();
+        if let Some(motion) = &sampled.domain_motion {
+            let walls = sampled.obstacle_samples.first().map_or(n, |r| r.start);
+            bodies.push(Body {
+                samples: 0..walls,
+                motion: motion.clone(),
+                slot: Slot::Domain,
+            });
+        }
         Some(MovingBoundary {
             bodies,
             reference: sampled.boundary_positions.clone(),
@@ -83,6 +94,7 @@ impl MovingBoundary {
             velocities: vec![Vec3::ZERO; n],
             box_poses: vec![None; boxes],
             field_poses: vec![None; fields],
+            domain_pose: None,
             max_speed: 0.0,
         })
     }
@@ -102,6 +114,7 @@ impl CpuIisph {
             match body.slot {
                 Slot::Box(k) => m.box_poses[k] = Some(pose),
                 Slot::Field(k) => m.field_poses[k] = Some(pose),
+                Slot::Domain => m.domain_pose = Some(pose),
             }
             let r = body.samples.clone();
             let (placed, velocity) = (&mut m.placed[r.clone()], &mut m.placed_velocity[r.clone()]);
@@ -119,6 +132,7 @@ impl CpuIisph {
             m.max_speed = m.max_speed.max(speed);
         }
         self.bgrid.build(&m.placed, &m.ids);
+        // (The grid's origin and size leave room for a moving domain's travel, `Params::new`.)
         permute(&self.bgrid.order, &m.placed, &mut self.xb);
         permute(&self.bgrid.order, &m.placed_velocity, &mut m.velocities);
         self.bgrid
@@ -126,6 +140,17 @@ impl CpuIisph {
             .iter_mut()
             .enumerate()
             .for_each(|(k, o)| *o = k as u32);
+    }
+}
+
+impl CpuIisph {
+    /// How far a moving domain is from where it started at the end of a step of `dt`, and its
+    /// velocity (zero for a still one).
+    pub(super) fn domain_shift(&self, dt: f32) -> (Vec3, Vec3) {
+        match self.moving.as_ref().and_then(|m| m.domain_pose.as_ref()) {
+            Some(p) => (p.offset + dt * p.velocity, p.velocity),
+            None => (Vec3::ZERO, Vec3::ZERO),
+        }
     }
 }
 

@@ -171,7 +171,8 @@ fn contact(
     dt: f32,
     inv_dt: f32,
 ) -> Vec3 {
-    let mut v = contact_velocity(v, x, lo, hi, inv_dt);
+    let domain = moving.and_then(|m| m.domain_pose.as_ref());
+    let mut v = in_frame(domain, x, v, |x, v| contact_velocity(v, x, lo, hi, inv_dt));
     for (k, &(bl, bh)) in boxes.iter().enumerate() {
         let pose = moving.and_then(|m| m.box_poses[k].as_ref());
         v = in_frame(pose, x, v, |x, v| {

@@ -139,7 +139,7 @@ impl Solver for CpuIisph {
                 ),
             });
         }
-        let escaped = self.confine();
+        let escaped = self.confine(dt);
         self.timed(|t| &mut t.integrate, |s| s.shift(dt));
         let (emitted, removed) = self.exchange(advance_time(self.time, dt, dt_limit));
         // The new state's time, which the moving obstacles' poses for the next lists read.

@@ -155,7 +155,7 @@ impl Renderer {
             ColorBy::Density => ([0.99 * rho0, 1.01 * rho0], "density (kg/m³)"),
             ColorBy::Speed => ([0.0, (scene.speed_scale() as f32).max(1e-3)], "speed (m/s)"),
         };
-        let mut boxes = vec![(scene.domain.aabb(), None)];
+        let mut boxes = vec![(scene.domain.aabb(), scene.domain.motion.clone())];
         boxes.extend(
             scene
                 .obstacle

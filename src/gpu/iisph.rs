@@ -119,9 +119,9 @@ impl GpuIisph {
         sampled: &Sampled,
         mut options: shaders::KernelOptions,
     ) -> Result<GpuIisph> {
-        if sampled.motions.iter().any(Option::is_some) {
+        if sampled.motions.iter().any(Option::is_some) || sampled.domain_motion.is_some() {
             return Err(crate::Error::Unsupported(
-                "moving obstacles run on the CPU path only so far: run with --backend cpu (or auto)".into(),
+                "moving obstacles and domains run on the CPU path only so far: run with --backend cpu (or auto)".into(),
             ));
         }
         let n = sampled.fluid_positions.len() as u32;

@@ -50,6 +50,11 @@ pub const PRESETS: &[Preset] = &[
         toml: include_str!("../../scenes/wave-tank.toml"),
     },
     Preset {
+        name: "slosh",
+        description: "a tank moved one sine cycle sideways, then held: it rings at its first sloshing mode (CPU path)",
+        toml: include_str!("../../scenes/slosh.toml"),
+    },
+    Preset {
         name: "drop",
         description: "a cube of water falling into a shallow pool",
         toml: include_str!("../../scenes/drop.toml"),

@@ -9,6 +9,7 @@ use serde::{Deserialize, Serialize};
 
 pub mod footprint;
 mod load;
+mod moving;
 mod settings;
 mod validate;
 
@@ -48,6 +49,10 @@ pub struct Domain {
     pub max: [f64; 3],
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub open: Vec<String>,
+    /// A translation of the whole tank, its walls and what they hold (CPU path); `min` and
+    /// `max` are where it stands at t = 0.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub motion: Option<crate::motion::Motion>,
 }
 
 /// The face names `domain.open` takes, in the order of `Domain::open_faces`.

@@ -104,28 +104,9 @@ impl Scene {
                     ));
                 }
             }
-            if let Some(motion) = &self.obstacle[k].motion {
-                if let Some(problem) = motion.problem() {
-                    return fail(format!("obstacle[{k}].motion: {problem}"));
-                }
-                if self.obstacle[k].invert {
-                    return fail(format!(
-                        "obstacle[{k}]: an inverted mesh (a container) cannot move yet; move the fluid's obstacles instead"
-                    ));
-                }
-                let (below, above) = motion.reach();
-                for a in 0..3 {
-                    if o.min[a] - below[a] < dom.min[a] - eps
-                        || o.max[a] + above[a] > dom.max[a] + eps
-                    {
-                        let axis = "xyz".as_bytes()[a] as char;
-                        return fail(format!(
-                            "obstacle[{k}].motion: its translation takes it to {axis} = [{:.4}, {:.4}], outside the domain's [{}, {}]: shorten the stroke or move the obstacle in",
-                            o.min[a] - below[a], o.max[a] + above[a], dom.min[a], dom.max[a]
-                        ));
-                    }
-                }
-            }
+        }
+        if let Some(problem) = self.motion_problem() {
+            return fail(problem);
         }
         let valid_name = |n: &str| {
             !n.is_empty()

@@ -100,10 +100,14 @@ impl Simulation {
         // Emitters, sinks, open faces and moving obstacles run on the CPU path only, so far.
         let flowing = !crate::flows::Flows::of(&scene).is_empty();
         let moving = scene.obstacle.iter().any(|o| o.motion.is_some());
-        let cpu_only = match (flowing, moving) {
-            (true, _) => Some("emitters, sinks and open domain faces"),
-            (false, true) => Some("moving obstacles"),
-            _ => None,
+        let cpu_only = if flowing {
+            Some("emitters, sinks and open domain faces")
+        } else if moving {
+            Some("moving obstacles")
+        } else if scene.domain.motion.is_some() {
+            Some("a moving domain's walls")
+        } else {
+            None
         };
         if let (Some(what), Backend::Gpu) = (cpu_only, backend) {
             return Err(crate::Error::Scene {
