@@ -23,6 +23,18 @@ pub struct Motion {
     /// Periods of each part after which it stops and holds its pose (default: it never stops).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub cycles: Option<f64>,
+    /// Keyframes instead of sines: a CSV of rows `t, x, y, z, rx, ry, rz` (s, m, degrees about
+    /// x, then y, then z, about the body's centre), linear in between, held before the first and
+    /// after the last; the offset and angles are taken relative to the path's pose at t = 0.
+    /// Relative to the scene file; made absolute when the scene loads.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub path: Option<String>,
+    /// The path's rows, read when the scene loads.
+    #[serde(skip)]
+    pub keyframes: Vec<[f64; 7]>,
+    /// The centre the path's angles turn about (the body's, set when the scene loads).
+    #[serde(skip)]
+    pub pivot: [f64; 3],
 }
 
 /// A sine translation: `amplitude` (m per axis), `period` (s), `phase` (radians).
@@ -106,6 +118,9 @@ fn angular(period: f64) -> f64 {
 impl Motion {
     /// The pose at time `t` (s).
     pub fn pose(&self, t: f64) -> Pose {
+        if !self.keyframes.is_empty() {
+            return self.path_pose(t);
+        }
         let v = |a: DVec3| a.as_vec3();
         // The time a part has run for, and whether it still runs.
         let run = |period: f64| match self.cycles {
@@ -139,8 +154,124 @@ impl Motion {
         }
     }
 
+    /// The path's (offset, rotation) at `t` relative to its pose at t = 0, in f64.
+    fn path_place(&self, t: f64) -> (DVec3, glam::DMat3) {
+        let at = |t: f64| -> [f64; 6] {
+            let k = &self.keyframes;
+            let i = k.partition_point(|r| r[0] <= t);
+            if i == 0 {
+                return std::array::from_fn(|c| k[0][c + 1]);
+            }
+            if i == k.len() {
+                return std::array::from_fn(|c| k[i - 1][c + 1]);
+            }
+            let (a, b) = (&k[i - 1], &k[i]);
+            let f = (t - a[0]) / (b[0] - a[0]);
+            std::array::from_fn(|c| a[c + 1] + f * (b[c + 1] - a[c + 1]))
+        };
+        let rot = |r: [f64; 6]| {
+            glam::DMat3::from_rotation_z(r[5].to_radians())
+                * glam::DMat3::from_rotation_y(r[4].to_radians())
+                * glam::DMat3::from_rotation_x(r[3].to_radians())
+        };
+        let (p0, p) = (at(0.0), at(t));
+        let offset = DVec3::new(p[0] - p0[0], p[1] - p0[1], p[2] - p0[2]);
+        (offset, rot(p) * rot(p0).transpose())
+    }
+
+    /// The pose on the path, its velocities the path's rates (central differences of 1 ms
+    /// within a segment, so a pose between keyframes moves at the segment's speed).
+    fn path_pose(&self, t: f64) -> Pose {
+        let h = 5e-4;
+        let (offset, rotation) = self.path_place(t);
+        let ((o1, r1), (o0, r0)) = (self.path_place(t + h), self.path_place(t - h));
+        let velocity = (o1 - o0) / (2.0 * h);
+        // ω from Ṙ Rᵀ, whose skew part is [ω]×.
+        let w = (r1 - r0) * rotation.transpose() / (2.0 * h);
+        let spin = DVec3::new(
+            w.y_axis.z - w.z_axis.y,
+            w.z_axis.x - w.x_axis.z,
+            w.x_axis.y - w.y_axis.x,
+        ) * 0.5;
+        Pose {
+            rotation: rotation.as_mat3(),
+            center: DVec3::from_array(self.pivot).as_vec3(),
+            offset: offset.as_vec3(),
+            velocity: velocity.as_vec3(),
+            spin: spin.as_vec3(),
+        }
+    }
+
+    /// Reads the path's CSV (`path`, resolved against `base`) into `keyframes`, with `pivot`
+    /// the body's centre; the path becomes absolute. An error names the file and the row.
+    pub fn load_path(
+        &mut self,
+        base: Option<&std::path::Path>,
+        pivot: [f64; 3],
+    ) -> Result<(), String> {
+        let Some(path) = &self.path else {
+            return Ok(());
+        };
+        let full = match base {
+            Some(b) if std::path::Path::new(path).is_relative() => b.join(path),
+            _ => std::path::PathBuf::from(path),
+        };
+        let text = std::fs::read_to_string(&full)
+            .map_err(|e| format!("motion.path {path:?}: cannot read {} ({e})", full.display()))?;
+        let mut rows = Vec::new();
+        for (n, line) in text.lines().enumerate() {
+            let line = line.trim();
+            if line.is_empty()
+                || line.starts_with('#')
+                || line.starts_with(|c: char| c.is_alphabetic())
+            {
+                continue;
+            }
+            let v: Vec<f64> = line
+                .split(',')
+                .map(|x| x.trim().parse::<f64>())
+                .collect::<Result<_, _>>()
+                .map_err(|_| {
+                    format!(
+                        "motion.path {path:?}, line {}: not seven numbers: {line:?}",
+                        n + 1
+                    )
+                })?;
+            if v.len() != 7 || v.iter().any(|x| !x.is_finite()) {
+                return Err(format!(
+                    "motion.path {path:?}, line {}: a row is t, x, y, z, rx, ry, rz (seven finite numbers): {line:?}",
+                    n + 1
+                ));
+            }
+            if rows.last().is_some_and(|r: &[f64; 7]| v[0] <= r[0]) {
+                return Err(format!(
+                    "motion.path {path:?}, line {}: times must increase",
+                    n + 1
+                ));
+            }
+            rows.push(std::array::from_fn(|c| v[c]));
+        }
+        if rows.len() < 2 {
+            return Err(format!(
+                "motion.path {path:?}: needs at least two keyframes"
+            ));
+        }
+        self.path = Some(full.canonicalize().unwrap_or(full).display().to_string());
+        self.keyframes = rows;
+        self.pivot = pivot;
+        Ok(())
+    }
+
     /// What is wrong with the motion, if anything, as the end of a sentence that names it.
     pub fn problem(&self) -> Option<String> {
+        if self.path.is_some() {
+            if self.translate.is_some() || self.rotate.is_some() || self.cycles.is_some() {
+                return Some(
+                    "a path replaces translate, rotate and cycles: give one or the other".into(),
+                );
+            }
+            return None;
+        }
         let finite = |a: &[f64]| a.iter().all(|x| x.is_finite());
         if let Some(o) = &self.translate {
             if !(o.period.is_finite() && o.period > 0.0) {
@@ -193,6 +324,15 @@ impl Motion {
     /// above), both ≥ 0.
     pub fn reach(&self) -> ([f64; 3], [f64; 3]) {
         let (mut lo, mut hi) = ([0.0; 3], [0.0; 3]);
+        if !self.keyframes.is_empty() {
+            for t in self.keyframes.iter().map(|r| r[0]).chain([0.0]) {
+                let o = self.path_place(t).0;
+                for a in 0..3 {
+                    hi[a] = f64::max(hi[a], o[a]);
+                    lo[a] = f64::max(lo[a], -o[a]);
+                }
+            }
+        }
         if let Some(o) = &self.translate {
             for a in 0..3 {
                 let s = o.phase.sin();
@@ -229,7 +369,7 @@ mod tests {
                 period: 1.0,
                 phase: 0.0,
             }),
-            cycles: None,
+            ..Motion::default()
         }
     }
 
@@ -270,6 +410,37 @@ mod tests {
         assert_eq!(a.place(x0), b.place(x0));
         assert_eq!((b.velocity, b.spin), (Vec3::ZERO, Vec3::ZERO));
         assert!(m.pose(2.0).velocity != Vec3::ZERO && m.pose(2.0).spin == Vec3::ZERO);
+    }
+
+    /// A keyframed path: linear between rows, its velocities the segment's rates, held after
+    /// the last row.
+    #[test]
+    fn a_path_moves_linearly_between_keyframes() {
+        let m = Motion {
+            keyframes: vec![
+                [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+                [1.0, 0.1, 0.0, 0.0, 0.0, 0.0, 90.0],
+            ],
+            path: Some("in memory".into()),
+            pivot: [0.0, 0.0, 0.0],
+            ..Motion::default()
+        };
+        let p = m.pose(0.5);
+        assert!((p.offset - Vec3::new(0.05, 0.0, 0.0)).length() < 1e-6);
+        let x = p.rotation * Vec3::X;
+        assert!(
+            (x - Vec3::new(0.5f32.sqrt(), 0.5f32.sqrt(), 0.0)).length() < 1e-6,
+            "{x}"
+        );
+        assert!((p.velocity - Vec3::new(0.1, 0.0, 0.0)).length() < 1e-5);
+        assert!(
+            (p.spin - Vec3::new(0.0, 0.0, std::f32::consts::FRAC_PI_2)).length() < 1e-4,
+            "{}",
+            p.spin
+        );
+        let end = m.pose(3.0);
+        assert_eq!((end.velocity, end.spin), (Vec3::ZERO, Vec3::ZERO));
+        assert!((end.offset - Vec3::new(0.1, 0.0, 0.0)).length() < 1e-6);
     }
 
     #[test]

@@ -441,3 +441,55 @@ at = [0.38, 0.0, 0.02]
         "particles left the moving tank"
     );
 }
+
+/// A keyframed paddle (`path = "stroke.csv"`, a triangle stroke of 2 cm each way in 1 s, read
+/// relative to the scene file): nothing enters it after any step, none is put back, and the
+/// water moves; a path whose times do not increase is refused naming its line.
+#[test]
+fn a_keyframed_paddle_holds_its_fluid() {
+    let text = wave_tank(0.02, 1.0, 1.0).replace(
+        "translate = { amplitude = [0.02, 0.0, 0.0], period = 1.0 }",
+        "path = \"stroke.csv\"",
+    );
+    let case = common::Case::new("motion-path", &text);
+    std::fs::write(
+        case.at("stroke.csv"),
+        "t,x,y,z,rx,ry,rz\n0,0,0,0,0,0,0\n0.25,0.02,0,0,0,0,0\n0.75,-0.02,0,0,0,0,0\n1.0,0,0,0,0,0,0\n",
+    )
+    .unwrap();
+    let sc = Scene::from_file(&case.scene).unwrap();
+    let m = sc.obstacle[0].motion.clone().unwrap();
+    assert_eq!(m.keyframes.len(), 4);
+    let (mut s, params) = solver(&sc, false).unwrap();
+    let (lo, hi) = (
+        Vec3::from_array(sc.obstacle[0].min.map(|x| x as f32)),
+        Vec3::from_array(sc.obstacle[0].max.map(|x| x as f32)),
+    );
+    let (mut worst, mut escaped, mut vmax) = (0.0f32, 0, 0.0f64);
+    while s.time() < sc.time.end - 1e-9 {
+        let st = s.step(sc.time.end - s.time()).unwrap();
+        escaped += st.escaped;
+        vmax = vmax.max(st.max_speed);
+        let pose = m.pose(s.time());
+        for x in &s.snapshot().unwrap().positions {
+            let y = pose.to_body(*x);
+            let depth = (0..3)
+                .map(|a| (y[a] - lo[a]).min(hi[a] - y[a]))
+                .fold(f32::INFINITY, f32::min);
+            worst = worst.max(depth);
+        }
+    }
+    let d = params.spacing();
+    eprintln!(
+        "keyframed paddle: deepest inside {:.4} d, {escaped} put back, fastest {vmax:.3} m/s",
+        worst / d
+    );
+    assert!(worst < 0.01 * d && escaped == 0 && vmax > 0.05);
+    std::fs::write(
+        case.at("stroke.csv"),
+        "0,0,0,0,0,0,0\n0.5,0.01,0,0,0,0,0\n0.5,0,0,0,0,0,0\n",
+    )
+    .unwrap();
+    let err = Scene::from_file(&case.scene).unwrap_err().to_string();
+    assert!(err.contains("line 3: times must increase"), "{err}");
+}

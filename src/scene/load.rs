@@ -75,6 +75,7 @@ impl Scene {
             message: describe_toml_error(text, &e),
         })?;
         scene.load_meshes(origin, base)?;
+        scene.load_paths(origin, base)?;
         scene.validate(origin)?;
         Ok(scene)
     }
@@ -111,6 +112,29 @@ impl Scene {
                 names.join(", ")
             ),
         })
+    }
+
+    /// Reads every motion's keyframed path (`Motion::load_path`), an obstacle's turning about
+    /// its box's centre, the domain's about its own.
+    fn load_paths(&mut self, origin: &str, base: Option<&Path>) -> Result<()> {
+        let fail = |message: String| Error::Scene {
+            origin: origin.to_string(),
+            message,
+        };
+        let centre = |b: super::Aabb| std::array::from_fn(|a| 0.5 * (b.min[a] + b.max[a]));
+        for (k, o) in self.obstacle.iter_mut().enumerate() {
+            let pivot = centre(o.aabb());
+            if let Some(m) = o.motion.as_mut() {
+                m.load_path(base, pivot)
+                    .map_err(|e| fail(format!("obstacle[{k}].{e}")))?;
+            }
+        }
+        let pivot = centre(self.domain.aabb());
+        if let Some(m) = self.domain.motion.as_mut() {
+            m.load_path(base, pivot)
+                .map_err(|e| fail(format!("domain.{e}")))?;
+        }
+        Ok(())
     }
 
     /// Reads, places and checks every mesh obstacle's and fluid block's mesh; its path becomes

@@ -35,7 +35,11 @@ impl Scene {
         if let Some(problem) = motion.problem() {
             return Some(format!("domain.motion: {problem}"));
         }
-        if motion.rotate.is_some() {
+        let turns = motion
+            .keyframes
+            .first()
+            .is_some_and(|f| motion.keyframes.iter().any(|r| r[4..] != f[4..]));
+        if motion.rotate.is_some() || turns {
             return Some(
                 "domain.motion: the domain can only translate so far; remove rotate (a swinging tank is not supported yet)".into(),
             );
