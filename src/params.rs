@@ -109,6 +109,7 @@ impl Params {
         let h = 4.0 * r;
         let kernel = Kernel::of_shape(scene.physics.kernel, h);
         let rho0 = scene.physics.rest_density as f32;
+        let gradient_correction = crate::kernel::lattice_gradient_correction(&kernel, d);
         // The grid covers the domain plus the wall layers plus one cell of slack, and as far
         // again as a moving domain travels.
         let travel = scene
@@ -152,7 +153,7 @@ impl Params {
             viscosity: scene.physics.viscosity as f32,
             omega: s.omega as f32,
             warm_start: s.warm_start as f32,
-            gradient_correction: crate::kernel::lattice_gradient_correction(&kernel, d),
+            gradient_correction,
             error_measure: s.error_measure as u32,
             fluid_count: fluid_count as u32,
             boundary_count: boundary_count as u32,
@@ -177,7 +178,7 @@ impl Params {
             interior_lo: INTERIOR_BAND[0],
             interior_hi: INTERIOR_BAND[1],
             laplacian_factor: crate::kernel::lattice_laplacian_factor(
-                &kernel.with_gradient_scale(crate::kernel::lattice_gradient_correction(&kernel, d)),
+                &kernel.with_gradient_scale(gradient_correction),
                 d,
             ),
         }

@@ -64,11 +64,17 @@ fn fit(rows: &[(f64, Vec<f64>)], col: usize, w: f64, t0: f64, t1: f64) -> (f64, 
         .filter(|r| r.0 >= t0 && r.0 <= t1)
         .map(|r| (r.0, r.1[col]))
         .collect();
-    // Normal equations of y ≈ s sin wt + c cos wt + m.
+    let (x, res) = least_squares(&pts, |t| [(w * t).sin(), (w * t).cos(), 1.0]);
+    (x[0].hypot(x[1]), x[1].atan2(x[0]), res)
+}
+
+/// The coefficients of y ≈ Σ x_i f_i(t) over `pts` for three functions `basis`, by the normal
+/// equations, and the rms residual.
+fn least_squares(pts: &[(f64, f64)], basis: impl Fn(f64) -> [f64; 3]) -> ([f64; 3], f64) {
     let mut a = [[0.0f64; 3]; 3];
     let mut b = [0.0f64; 3];
-    for &(t, y) in &pts {
-        let f = [(w * t).sin(), (w * t).cos(), 1.0];
+    for &(t, y) in pts {
+        let f = basis(t);
         for i in 0..3 {
             for j in 0..3 {
                 a[i][j] += f[i] * f[j];
@@ -77,13 +83,14 @@ fn fit(rows: &[(f64, Vec<f64>)], col: usize, w: f64, t0: f64, t1: f64) -> (f64, 
         }
     }
     let x = solve3(a, b);
-    let res = (pts
+    let sq: f64 = pts
         .iter()
-        .map(|&(t, y)| (y - x[0] * (w * t).sin() - x[1] * (w * t).cos() - x[2]).powi(2))
-        .sum::<f64>()
-        / pts.len() as f64)
-        .sqrt();
-    (x[0].hypot(x[1]), x[1].atan2(x[0]), res)
+        .map(|&(t, y)| {
+            let f = basis(t);
+            (y - x[0] * f[0] - x[1] * f[1] - x[2] * f[2]).powi(2)
+        })
+        .sum();
+    (x, (sq / pts.len() as f64).sqrt())
 }
 
 fn solve3(mut a: [[f64; 3]; 3], mut b: [f64; 3]) -> [f64; 3] {
@@ -207,9 +214,7 @@ particle_radius = 0.005
 end = 1.0
 "#,
     );
-    let Some((mut s, params)) = solver(&sc, false) else {
-        unreachable!()
-    };
+    let (mut s, params) = solver(&sc, false).unwrap();
     let d = params.spacing();
     let bodies: Vec<(Vec3, Vec3, wgsph::motion::Motion)> = sc
         .obstacle
@@ -393,29 +398,10 @@ at = [0.38, 0.0, 0.02]
         let w = 2.0 * std::f64::consts::PI / period;
         for j in 0..=30 {
             let decay = 0.05 * j as f64;
-            let basis = |t: f64| {
+            let (_, res) = least_squares(&pts, |t| {
                 let e = (-decay * t).exp();
                 [e * (w * t).sin(), e * (w * t).cos(), 1.0]
-            };
-            let mut a = [[0.0f64; 3]; 3];
-            let mut b = [0.0f64; 3];
-            for &(t, y) in &pts {
-                let f = basis(t);
-                for r in 0..3 {
-                    for c in 0..3 {
-                        a[r][c] += f[r] * f[c];
-                    }
-                    b[r] += f[r] * y;
-                }
-            }
-            let x = solve3(a, b);
-            let res: f64 = pts
-                .iter()
-                .map(|&(t, y)| {
-                    let f = basis(t);
-                    (y - x[0] * f[0] - x[1] * f[1] - x[2] * f[2]).powi(2)
-                })
-                .sum();
+            });
             if res < best.0 {
                 best = (res, period, decay);
             }
@@ -492,4 +478,46 @@ fn a_keyframed_paddle_holds_its_fluid() {
     .unwrap();
     let err = Scene::from_file(&case.scene).unwrap_err().to_string();
     assert!(err.contains("line 3: times must increase"), "{err}");
+}
+
+/// A run split while a keyframed paddle moves, and one split while the tank itself moves,
+/// each resumed, end with the bytes of runs made in one go: the poses are functions of time,
+/// and the checkpoint's scene finds the path again.
+#[test]
+fn moving_runs_resume_exactly() {
+    let paddle = wave_tank(0.02, 1.0, 0.6)
+        .replace(
+            "translate = { amplitude = [0.02, 0.0, 0.0], period = 1.0 }",
+            "path = \"stroke.csv\"",
+        )
+        .replace("formats = []", "formats = [\"ply\"]");
+    let tank = "name = \"tank\"\n[domain]\nmin = [0.0, 0.0, 0.0]\nmax = [0.3, 0.2, 0.04]\n\
+        [domain.motion]\ntranslate = { amplitude = [0.01, 0.0, 0.0], period = 0.4 }\n\
+        [[fluid]]\nmin = [0.0, 0.0, 0.0]\nmax = [0.3, 0.08, 0.04]\n[physics]\n\
+        particle_radius = 0.005\n[time]\nend = 0.6\n[output]\nfps = 10\n";
+    for (name, text) in [
+        ("motion-resume-path", paddle.as_str()),
+        ("motion-resume-tank", tank),
+    ] {
+        let case = common::Case::new(name, text);
+        std::fs::write(
+            case.at("stroke.csv"),
+            "0,0,0,0,0,0,0\n0.2,0.02,0,0,0,0,0\n0.6,-0.02,0,0,0,0,0\n",
+        )
+        .unwrap();
+        let (whole, _) = case.run("whole", &[]);
+        let (part, _) = case.run("part", &["--end-time", "0.25"]);
+        let (ok, stderr) = common::outcome(common::resume_command(
+            &part,
+            "cpu",
+            &["--quiet", "--end-time", "0.6"],
+        ));
+        assert!(ok, "{name}: {stderr}");
+        for f in ["frames/frame_00006.ply", "stats.csv"] {
+            assert!(
+                std::fs::read(whole.join(f)).unwrap() == std::fs::read(part.join(f)).unwrap(),
+                "{name}: {f} differs after the resume"
+            );
+        }
+    }
 }
