@@ -28,8 +28,8 @@ fn integrate_at(i: u32) -> f32 {
     var xn = xi + dt * vn;
     // No penetration (the twin of the CPU's `stop_at_walls`): a step that would end beyond a
     // wall plane stops on it, with the normal velocity that took it there.
-    let lo = params.domain_min.xyz;
-    let hi = params.domain_max.xyz;
+    let lo = params.wall_min.xyz;
+    let hi = params.wall_max.xyz;
     var depth = 0.0;
     for (var a = 0u; a < 3u; a++) {
         if xn[a] < lo[a] {
@@ -65,6 +65,14 @@ fn integrate_at(i: u32) -> f32 {
         atomicAdd(&info[INFO_CONTACTS], 1u);
         atomicMax(&info[INFO_OVERSHOOT], bitcast<u32>(depth));
     }
+    let speed = length(vn);
+    // Fluid in a nozzle's inflow region moves with it, whatever the solve gave it, so the
+    // emitted layers stay a spacing apart (`CpuIisph::drive_inflow`).
+    let nozzle = inflow(xi);
+    if nozzle != NO_NOZZLE {
+        vn = nozzle_velocity(nozzle);
+        xn = xi + dt * vn;
+    }
     v_new[i] = vec4<f32>(vn, 0.0);
     x_new[i] = vec4<f32>(xn, 0.0);
     p_tmp[i] = p[i];
@@ -75,7 +83,7 @@ fn integrate_at(i: u32) -> f32 {
     else if non_finite(p[i]) { quantity = 2u; }
     else if non_finite(rho[i]) { quantity = 3u; }
     if quantity < 4u { atomicMin(&info[INFO_BAD], (id[i] << 2u) | quantity); }
-    return length(vn);
+    return speed;
 }
 
 // Puts particles that left the domain back ½ spacing inside it, removing the velocity
@@ -87,8 +95,8 @@ fn confine(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: 
     if i >= params.fluid_count { return; }
     var xn = x_new[i].xyz;
     var vn = v_new[i].xyz;
-    let lo = params.domain_min.xyz;
-    let hi = params.domain_max.xyz;
+    let lo = params.wall_min.xyz;
+    let hi = params.wall_max.xyz;
     let inset = params.particle_radius;
     var out = false;
     for (var a = 0u; a < 3u; a++) {

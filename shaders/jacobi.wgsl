@@ -173,7 +173,8 @@ fn reduce_error(@builtin(local_invocation_id) lid: vec3<u32>) {
     if t == 0u {
         let iterations = atomicLoad(&info[INFO_ITERATIONS]) + 1u;
         atomicStore(&info[INFO_ITERATIONS], iterations);
-        let mean = total.x / f32(params.fluid_count);
+        // No fluid has no error (`combine_errors` on the CPU).
+        let mean = total.x / f32(max(params.fluid_count, 1u));
         atomicStore(&info[INFO_ERR_MEAN], bitcast<u32>(mean));
         atomicStore(&info[INFO_ERR_MAX], bitcast<u32>(total.y));
         if iterations >= step_u.min_iterations && mean <= step_u.eta {

@@ -8,11 +8,18 @@
 // workgroup's total into the next level's region; `scan_add` then adds the scanned totals
 // back, top level down. Integer sums: the result is exact and deterministic.
 
+// Whether the sort drops particle i: at the end of a step (`StepUniform::exchange`), what
+// entered a sink or left through an open face (`CpuIisph::exchange`). Dropped particles take
+// no slot, so the sorted state ends at cell_start[cells], the live count.
+fn leaves(i: u32) -> bool {
+    return step_u.exchange != 0u && removed(x_new[i].xyz);
+}
+
 @compute @workgroup_size(WG)
 fn count_cells(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
                @builtin(local_invocation_id) lid: vec3<u32>) {
     let i = invocation(wid, nwg, lid, WG);
-    if i >= params.fluid_count { return; }
+    if i >= params.fluid_count || leaves(i) { return; }
     let c = cell_linear(params, cell_coords(params, x_new[i].xyz));
     atomicAdd(&cell_count[c], 1u);
 }
@@ -95,7 +102,7 @@ fn scan_add(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg:
 fn scatter(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
            @builtin(local_invocation_id) lid: vec3<u32>) {
     let i = invocation(wid, nwg, lid, WG);
-    if i >= params.fluid_count { return; }
+    if i >= params.fluid_count || leaves(i) { return; }
     let c = cell_linear(params, cell_coords(params, x_new[i].xyz));
     let slot = scan[c] + atomicAdd(&cell_count[c], 1u);
     order[slot] = i;

@@ -168,8 +168,8 @@ fn wall_contact(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) 
     let i = invocation(wid, nwg, lid, WG);
     if i >= params.fluid_count { return; }
     let xi = x[i].xyz;
-    let vmin = (params.domain_min.xyz - xi) * step_u.inv_dt;
-    let vmax = (params.domain_max.xyz - xi) * step_u.inv_dt;
+    let vmin = (params.wall_min.xyz - xi) * step_u.inv_dt;
+    let vmax = (params.wall_max.xyz - xi) * step_u.inv_dt;
     let vs = v_star[i].xyz + step_u.dt * params.gravity.xyz;
     // Selects rather than min/max, which may turn a NaN into a bound and hide it from the
     // non-finite guard (`contact_velocity` on the CPU).

@@ -24,7 +24,8 @@ fn state_sums(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nw
 fn reduce_state(@builtin(local_invocation_id) lid: vec3<u32>) {
     let total = fold_partials4(lid.x);
     if lid.x == 0u {
-        let n = f32(params.fluid_count);
+        // No fluid (a scene that has not poured yet) has no compression, as on the CPU.
+        let n = f32(max(params.fluid_count, 1u));
         atomicStore(&info[INFO_COMPRESSION_MEAN], bitcast<u32>(total.x / n));
         atomicStore(&info[INFO_COMPRESSION_MAX], bitcast<u32>(total.y));
         atomicStore(&info[INFO_MOMENT_SUM], bitcast<u32>(total.z));

@@ -15,6 +15,11 @@ use glam::Vec3;
 
 use crate::scene::Scene;
 
+/// How far out an open face's wall plane stands (m): beyond any particle's reach, so the wall
+/// contact and the put-back never stop fluid there, and finite, so that the contact's
+/// (plane − x) / Δt stays a number on a GPU (WGSL may assume no infinities).
+pub const FAR: f32 = 1.0e30;
+
 /// How deep the inflow region is, in spacings along the normal.
 pub const INFLOW_LAYERS: f32 = 2.0;
 
@@ -138,9 +143,10 @@ impl Flows {
         }
         // Layer j leaves at start + j d / u; those leaving before `end` are laid.
         let per_layer = self.d64 / z.speed64;
-        let by_t = ((t - z.start) / per_layer + 1e-9).floor() as u64 + 1;
-        let in_all = ((z.end - z.start) / per_layer - 1e-9).ceil().max(0.0) as u64;
-        by_t.min(in_all)
+        let by_t = ((t - z.start) / per_layer + 1e-9).floor() + 1.0;
+        let in_all = ((z.end - z.start) / per_layer - 1e-9).ceil().max(0.0);
+        // In f64 first, so that t = ∞ (the whole run) gives all of them.
+        by_t.min(in_all) as u64
     }
 
     /// Where layer `layer` of nozzle `k` is at time `t`: its sites moved u (t − t_layer)
@@ -150,6 +156,21 @@ impl Flows {
         let t_layer = z.start + layer as f64 * self.d64 / z.speed64;
         let along = (z.speed64 * (t - t_layer)).max(0.0) as f32;
         z.sites.iter().map(move |&s| s + along * z.normal)
+    }
+
+    /// The layers due by time `t` that `laid` (each nozzle's count so far, advanced here) has
+    /// not laid yet, nozzle by nozzle in layer order: each new particle's position and velocity.
+    pub fn new_layers(&self, laid: &mut [u64], t: f64) -> Vec<(Vec3, Vec3)> {
+        let mut out = Vec::new();
+        for (k, z) in self.nozzles.iter().enumerate() {
+            let due = self.layers_due(k, t);
+            let velocity = z.speed * z.normal;
+            for layer in laid[k]..due {
+                out.extend(self.layer_at(k, layer, t).map(|x| (x, velocity)));
+            }
+            laid[k] = laid[k].max(due);
+        }
+        out
     }
 
     /// The nozzle whose inflow region holds `x`, if any: within its face (half a spacing to
@@ -183,19 +204,30 @@ impl Flows {
                 .any(|(lo, hi)| x.cmpge(*lo).all() && x.cmple(*hi).all())
     }
 
-    /// The wall planes with the open ones moved to infinity (the wall contact and the guard
-    /// rail leave fluid free to go through an open face).
-    pub fn planes(&self, lo: Vec3, hi: Vec3) -> (Vec3, Vec3) {
-        let (mut lo, mut hi) = (lo, hi);
-        for a in 0..3 {
-            if self.open[2 * a] {
-                lo[a] = f32::NEG_INFINITY;
-            }
-            if self.open[2 * a + 1] {
-                hi[a] = f32::INFINITY;
-            }
+    /// The flows as the GPU reads them (`shaders/helpers/flows.wgsl`), vec4 rows: the header
+    /// (sinks, nozzles, the open faces' bits, d as f32 bits), each sink's corners, then four
+    /// rows a nozzle: (centre, u), (normal, 1 for a disc), (axis u, half), (axis w, half).
+    pub fn device_rows(&self) -> Vec<[f32; 4]> {
+        let open = (0..6).fold(0u32, |m, k| m | ((self.open[k] as u32) << k));
+        let word = f32::from_bits;
+        let mut rows = vec![[
+            word(self.sinks.len() as u32),
+            word(self.nozzles.len() as u32),
+            word(open),
+            self.d,
+        ]];
+        let row = |v: Vec3, w: f32| [v.x, v.y, v.z, w];
+        for &(lo, hi) in &self.sinks {
+            rows.push(row(lo, 0.0));
+            rows.push(row(hi, 0.0));
         }
-        (lo, hi)
+        for z in &self.nozzles {
+            rows.push(row(z.center, z.speed));
+            rows.push(row(z.normal, z.round as u32 as f32));
+            rows.push(row(z.axes[0], z.half[0]));
+            rows.push(row(z.axes[1], z.half[1]));
+        }
+        rows
     }
 
     /// The particles the emitters lay over the whole run: sites × layers (for capacities and

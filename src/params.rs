@@ -20,6 +20,10 @@ pub struct Params {
     /// w unused.
     pub domain_min: Vec4,
     pub domain_max: Vec4,
+    /// The wall planes the contact and the put-back stop fluid at: the domain's, with each
+    /// open face moved `crate::flows::FAR` out (what leaves there is outflow); w unused.
+    pub wall_min: Vec4,
+    pub wall_max: Vec4,
     /// Particle radius r (m).
     pub particle_radius: f32,
     /// Support radius h = 4r (m).
@@ -130,6 +134,19 @@ impl Params {
         dims[3] = dims[0] * dims[1] * dims[2];
         let g = scene.physics.gravity;
         let s = &scene.solver;
+        let open = scene.domain.open_faces();
+        let wall = |a: usize, upper: bool| {
+            let (face, plane) = if upper {
+                (open[2 * a + 1], scene.domain.max[a] as f32)
+            } else {
+                (open[2 * a], scene.domain.min[a] as f32)
+            };
+            match (face, upper) {
+                (false, _) => plane,
+                (true, false) => -crate::flows::FAR,
+                (true, true) => crate::flows::FAR,
+            }
+        };
         Params {
             gravity: Vec4::new(g[0] as f32, g[1] as f32, g[2] as f32, 0.0),
             grid_origin: Vec4::from_array(origin),
@@ -146,6 +163,8 @@ impl Params {
                 scene.domain.max[2] as f32,
                 0.0,
             ),
+            wall_min: Vec4::new(wall(0, false), wall(1, false), wall(2, false), 0.0),
+            wall_max: Vec4::new(wall(0, true), wall(1, true), wall(2, true), 0.0),
             particle_radius: r,
             support_radius: h,
             particle_mass: lattice_mass(&kernel, d, rho0),

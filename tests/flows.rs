@@ -1,6 +1,7 @@
-//! Water that comes in and goes out (`[[emitter]]`, `[[sink]]`, `domain.open`; the CPU path):
+//! Water that comes in and goes out (`[[emitter]]`, `[[sink]]`, `domain.open`):
 //! the emitted volume against u A t, a sink that swallows a block, a stream through an open
-//! face, Torricelli's law through an orifice, and exact resumes while an emitter runs.
+//! face, Torricelli's law through an orifice, and exact resumes while an emitter runs; the GPU
+//! path held to the CPU's counts and positions, and to itself.
 //! `cargo test --release --test flows -- --nocapture` prints the figures.
 
 mod common;
@@ -45,7 +46,15 @@ formats = ["ply"]
 #[test]
 fn an_emitter_pours_u_a_t() {
     let sc = scene(&filling(""));
-    let (mut s, params) = common::solver(&sc, false).unwrap();
+    for on_gpu in [false, true] {
+        let Some((s, params)) = common::solver(&sc, on_gpu) else {
+            continue;
+        };
+        pours_u_a_t(&sc, s, params);
+    }
+}
+
+fn pours_u_a_t(sc: &wgsph::Scene, mut s: Box<dyn Solver>, params: wgsph::Params) {
     let d = params.spacing();
     let (mut compression, mut steps, mut emitted, mut near_max) = (0.0, 0u32, 0u64, 0.0f32);
     let nozzle = Vec3::new(0.1, 0.25, 0.05);
@@ -68,7 +77,8 @@ fn an_emitter_pours_u_a_t() {
     let expected = 1.0 * 0.04 * 0.04 * 0.45;
     let mean = compression / steps as f64;
     eprintln!(
-        "emitted {emitted} particles: N d³ = {volume:.3e} m³ against u A t = {expected:.3e} ({:+.2} %), mean compression {:.4} %, largest ρ/ρ0 − 1 within 3 d of the nozzle {:.3} %",
+        "{}: emitted {emitted} particles: N d³ = {volume:.3e} m³ against u A t = {expected:.3e} ({:+.2} %), mean compression {:.4} %, largest ρ/ρ0 − 1 within 3 d of the nozzle {:.3} %",
+        s.backend(),
         100.0 * (volume / expected - 1.0),
         100.0 * mean,
         100.0 * near_max
@@ -112,48 +122,42 @@ particle_radius = 0.005
 end = 0.6
 "#,
     );
-    let (mut s, _) = common::solver(&sc, false).unwrap();
-    let n0 = s.fluid_count();
-    assert_eq!(n0, 125);
-    let mut removed = 0u64;
-    while s.time() < 0.6 - 1e-9 {
-        removed += s.step(0.6 - s.time()).unwrap().removed as u64;
+    for on_gpu in [false, true] {
+        let Some((mut s, _)) = common::solver(&sc, on_gpu) else {
+            continue;
+        };
+        let n0 = s.fluid_count();
+        assert_eq!(n0, 125);
+        let mut removed = 0u64;
+        while s.time() < 0.6 - 1e-9 {
+            removed += s.step(0.6 - s.time()).unwrap().removed as u64;
+        }
+        eprintln!("{}: sink: {removed} of {n0} removed", s.backend());
+        assert_eq!(removed, n0 as u64);
+        assert_eq!(s.fluid_count(), 0);
+        assert!(s.snapshot().unwrap().positions.is_empty());
     }
-    eprintln!("sink: {removed} of {n0} removed");
-    assert_eq!(removed, n0 as u64);
-    assert_eq!(s.fluid_count(), 0);
 }
 
 /// A stream aimed at an open face flows out through it: no particle is ever beyond the face,
 /// none is put back, and the outflow is counted as removed.
 #[test]
 fn a_stream_leaves_through_an_open_face() {
-    let case = Case::new(
-        "flows-open",
-        r#"
-name = "open"
-[domain]
-min = [0.0, 0.0, 0.0]
-max = [0.3, 0.2, 0.06]
-open = ["+x"]
-[[emitter]]
-center = [0.05, 0.05, 0.03]
-normal = [1.0, 0.0, 0.0]
-size = [0.04, 0.04]
-speed = 1.5
-[physics]
-particle_radius = 0.005
-[time]
-end = 0.6
-[output]
-fps = 10
-formats = ["ply"]
-"#,
-    );
-    let (out, _) = case.run("out", &[]);
+    let case = Case::new("flows-open", OPEN_FACE);
+    for backend in ["cpu", "gpu"] {
+        if backend == "gpu" && common::gpu().is_none() {
+            continue;
+        }
+        leaves_through_the_face(&case, backend);
+    }
+}
+
+fn leaves_through_the_face(case: &Case, backend: &str) {
+    let (out, _) = case.run_on(backend, backend, &[]);
     let summary = common::summary(&out);
+    assert_eq!(summary.backend, backend);
     eprintln!(
-        "open face: {} emitted, {} removed, {} left, {} escaped",
+        "{backend}: open face: {} emitted, {} removed, {} left, {} escaped",
         summary.emitted_particles,
         summary.removed_particles,
         summary.fluid_particles,
@@ -212,57 +216,101 @@ fn a_pour_resumes_exactly() {
     assert!(a.removed_particles > 0 && a.emitted_particles > 0);
 }
 
-/// Emitters, sinks and open faces are CPU-path features for now: the GPU path refuses them by
-/// name, and auto runs them on the CPU.
+/// Both paths lay the same layers, drop the same particles and move the rest alike: a tank
+/// filled from the tap while a sink in its floor corner drains it, stepped side by side for
+/// 0.5 s. Every step emits and removes the same counts and takes the same Δt; the ids are the
+/// same set, and the positions agree to 10⁻³ d (the paths add in the same order, so they are
+/// bit-identical where the driver rounds like the CPU).
 #[test]
-fn the_gpu_path_refuses_flows_and_auto_runs_them_on_the_cpu() {
-    let case = Case::new("flows-gpu", &filling(""));
-    let (ok, stderr) = outcome(case.command("gpu", "gpu", &["--quiet"]));
-    assert!(
-        !ok && stderr.contains("CPU path only") && stderr.contains("--backend cpu"),
-        "{stderr}"
-    );
-    let (out, _) = case.run_on("auto", "auto", &["--end-time", "0.1"]);
-    assert_eq!(common::summary(&out).backend, "cpu");
+fn cpu_and_gpu_agree_while_fluid_comes_and_goes() {
+    let tap = filling("[[sink]]\nmin = [0.0, 0.0, 0.0]\nmax = [0.2, 0.03, 0.1]");
+    let open = OPEN_FACE.to_string();
+    for (text, end, least) in [
+        (tap, 0.5, 50),
+        (open, 0.3, 50),
+        (TORRICELLI.into(), 0.25, 100),
+    ] {
+        let sc = scene(&text);
+        let (sampled, params) = common::sampled_params(&sc);
+        let Some((mut cpu, mut gpu)) = common::both_on(&sc, &sampled, params) else {
+            return;
+        };
+        let d = params.spacing();
+        let (mut emitted, mut removed, mut apart) = (0u64, 0u64, 0.0f32);
+        while cpu.time() < end - 1e-9 {
+            let (a, b) = (
+                cpu.step(end - cpu.time()).unwrap(),
+                gpu.step(end - gpu.time()).unwrap(),
+            );
+            let step = cpu.steps();
+            assert_eq!(
+                (a.dt, a.emitted, a.removed, a.escaped),
+                (b.dt, b.emitted, b.removed, b.escaped),
+                "{}, step {step}",
+                sc.name
+            );
+            emitted += a.emitted as u64;
+            removed += a.removed as u64;
+            let (c, g) = (cpu.snapshot().unwrap(), gpu.snapshot().unwrap());
+            assert_eq!(c.ids, g.ids, "{}, step {step}", sc.name);
+            apart = apart.max(common::max_difference(&c.positions, &g.positions) / d);
+        }
+        eprintln!(
+            "{}: CPU and GPU side by side to {end} s: {emitted} emitted, {removed} removed, at most {apart:.2e} d apart",
+            sc.name
+        );
+        assert!(removed >= least, "{}: {removed} removed", sc.name);
+        assert!(apart <= 1e-3, "{}: CPU and GPU {apart} d apart", sc.name);
+    }
 }
 
-/// Torricelli: a tank 0.24 × 0.24 m holding 0.2 m of water drains through a square orifice
+/// The GPU path's pour: u A t on the device as on the CPU, two GPU runs are bit-identical, and
+/// a GPU run split while the emitter runs and resumed ends with the bytes of the whole run.
+#[test]
+fn the_gpu_path_pours_deterministically_and_resumes_exactly() {
+    if common::gpu().is_none() {
+        return;
+    }
+    let text = filling("[[sink]]\nmin = [0.15, 0.0, 0.0]\nmax = [0.2, 0.02, 0.1]");
+    let case = Case::new("flows-gpu", &text);
+    let (whole, _) = case.run_on("gpu", "whole", &[]);
+    let (again, _) = case.run_on("gpu", "again", &[]);
+    let (part, _) = case.run_on("gpu", "part", &["--end-time", "0.3"]);
+    let (ok, stderr) = outcome(resume_command(
+        &part,
+        "gpu",
+        &["--quiet", "--end-time", "0.8"],
+    ));
+    assert!(ok, "{stderr}");
+    for k in [3, 8] {
+        let frame = |dir: &std::path::Path| {
+            std::fs::read(dir.join(format!("frames/frame_{k:05}.ply"))).unwrap()
+        };
+        assert!(
+            frame(&whole) == frame(&again),
+            "frame {k}: two GPU runs differ"
+        );
+        assert!(
+            frame(&whole) == frame(&part),
+            "frame {k}: the resumed GPU run differs"
+        );
+    }
+    let (a, b) = (common::summary(&whole), common::summary(&part));
+    assert_eq!(a.backend, "gpu");
+    assert_eq!(
+        (a.emitted_particles, a.removed_particles),
+        (b.emitted_particles, b.removed_particles)
+    );
+    assert!(a.removed_particles > 0 && a.emitted_particles > 0);
+}
+
+/// Torricelli (`TORRICELLI`): a tank 0.24 × 0.24 m holding 0.2 m of water drains through a square orifice
 /// 8 d wide in its floor (a 2 cm slab of four boxes) into a sink. Its level follows
 /// dh/dt = −C_d (A_o/A_t) √(2 g h) with one C_d, fitted over the run, in [0.55, 0.75], and the
 /// fit stays within 5 % of h(t) until h is 5 d.
 #[test]
 fn a_tank_drains_through_an_orifice_by_torricelli() {
-    let sc = scene(
-        r#"
-name = "torricelli"
-[domain]
-min = [0.0, 0.0, 0.0]
-max = [0.24, 0.34, 0.24]
-[[fluid]]
-min = [0.0, 0.1, 0.0]
-max = [0.24, 0.3, 0.24]
-[[obstacle]]
-min = [0.0, 0.08, 0.0]
-max = [0.08, 0.1, 0.24]
-[[obstacle]]
-min = [0.16, 0.08, 0.0]
-max = [0.24, 0.1, 0.24]
-[[obstacle]]
-min = [0.08, 0.08, 0.0]
-max = [0.16, 0.1, 0.08]
-[[obstacle]]
-min = [0.08, 0.08, 0.16]
-max = [0.16, 0.1, 0.24]
-[[sink]]
-min = [0.0, 0.0, 0.0]
-max = [0.24, 0.05, 0.24]
-[physics]
-particle_radius = 0.005
-viscosity = 0.001
-[time]
-end = 1.6
-"#,
-    );
+    let sc = scene(TORRICELLI);
     let (mut s, params) = common::solver(&sc, false).unwrap();
     let d = params.spacing() as f64;
     let (a_t, a_o, g) = (0.24 * 0.24, 0.08 * 0.08, 9.81);
@@ -309,3 +357,56 @@ end = 1.6
     assert!((0.55..=0.75).contains(&cd), "C_d = {cd}");
     assert!(worst < 0.05, "the fit is {worst} off h(t)");
 }
+
+/// A tank 0.24 × 0.24 m holding 0.2 m of water over a 2 cm floor slab of four boxes that leave
+/// a square orifice 8 d wide, with a sink under it.
+const TORRICELLI: &str = r#"
+name = "torricelli"
+[domain]
+min = [0.0, 0.0, 0.0]
+max = [0.24, 0.34, 0.24]
+[[fluid]]
+min = [0.0, 0.1, 0.0]
+max = [0.24, 0.3, 0.24]
+[[obstacle]]
+min = [0.0, 0.08, 0.0]
+max = [0.08, 0.1, 0.24]
+[[obstacle]]
+min = [0.16, 0.08, 0.0]
+max = [0.24, 0.1, 0.24]
+[[obstacle]]
+min = [0.08, 0.08, 0.0]
+max = [0.16, 0.1, 0.08]
+[[obstacle]]
+min = [0.08, 0.08, 0.16]
+max = [0.16, 0.1, 0.24]
+[[sink]]
+min = [0.0, 0.0, 0.0]
+max = [0.24, 0.05, 0.24]
+[physics]
+particle_radius = 0.005
+viscosity = 0.001
+[time]
+end = 1.6
+"#;
+
+/// A 4 × 4 cm stream at 1.5 m/s along x towards the open face +x of a 0.3 m channel.
+const OPEN_FACE: &str = r#"
+name = "open"
+[domain]
+min = [0.0, 0.0, 0.0]
+max = [0.3, 0.2, 0.06]
+open = ["+x"]
+[[emitter]]
+center = [0.05, 0.05, 0.03]
+normal = [1.0, 0.0, 0.0]
+size = [0.04, 0.04]
+speed = 1.5
+[physics]
+particle_radius = 0.005
+[time]
+end = 0.6
+[output]
+fps = 10
+formats = ["ply"]
+"#;

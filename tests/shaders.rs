@@ -174,6 +174,8 @@ fn wgsl_structs_match_their_rust_twins() {
             grid_dims: UVec4::new(9, 10, 11, 12),
             domain_min: Vec4::new(13.0, 14.0, 15.0, 16.0),
             domain_max: Vec4::new(17.0, 18.0, 19.0, 20.0),
+            wall_min: Vec4::new(49.0, 50.0, 51.0, 52.0),
+            wall_max: Vec4::new(53.0, 54.0, 55.0, 56.0),
             particle_radius: 21.0,
             support_radius: 22.0,
             particle_mass: 23.0,
@@ -206,6 +208,8 @@ fn wgsl_structs_match_their_rust_twins() {
             grid_dims,
             domain_min,
             domain_max,
+            wall_min,
+            wall_max,
             particle_radius,
             support_radius,
             particle_mass,
@@ -246,6 +250,7 @@ fn wgsl_structs_match_their_rust_twins() {
             min_iterations: 7,
             compression_rate: 8.0,
             expansion_rate: 9.0,
+            exchange: 10,
         },
         [
             dt,
@@ -256,7 +261,8 @@ fn wgsl_structs_match_their_rust_twins() {
             eta,
             min_iterations,
             compression_rate,
-            expansion_rate
+            expansion_rate,
+            exchange
         ]
     );
     check_uniform!(

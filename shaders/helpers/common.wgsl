@@ -7,6 +7,8 @@ struct Params {
     grid_dims: vec4<u32>,     // w = total cells
     domain_min: vec4<f32>,
     domain_max: vec4<f32>,
+    wall_min: vec4<f32>,      // the wall planes: the domain's, open faces moved far out
+    wall_max: vec4<f32>,
     particle_radius: f32,
     support_radius: f32,
     particle_mass: f32,
@@ -54,6 +56,9 @@ struct StepUniform {
     // (`StepRules::density_rates`).
     compression_rate: f32,
     expansion_rate: f32,
+    // 1 in the commit of a step: the sort drops what entered a sink or left through an open
+    // face (`flows.wgsl`).
+    exchange: u32,
 }
 
 // One particle's row of the pressure equation A p = s: its source s_i and diagonal a_ii.

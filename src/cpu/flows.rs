@@ -1,8 +1,7 @@
 //! Emitters, sinks and open faces on the CPU path (`crate::flows`): the inflow regions'
 //! prescribed motion after the solve, and at the end of a step the removal of what left and
-//! the new layers. No GPU twin yet: the GPU path refuses such scenes.
+//! the new layers. The GPU's twin: `gpu/step.rs` (`append_layers`, and the sort's drop).
 
-use glam::Vec3;
 use rayon::prelude::*;
 
 use super::iisph::CpuIisph;
@@ -52,23 +51,15 @@ impl CpuIisph {
         self.v_new.truncate(keep);
         self.id.truncate(keep);
         self.p.truncate(keep);
-        let mut emitted = 0u32;
-        for k in 0..self.flows.nozzles.len() {
-            let due = self.flows.layers_due(k, t);
-            let velocity = self.flows.nozzles[k].speed * self.flows.nozzles[k].normal;
-            for layer in self.layers[k]..due {
-                let sites: Vec<Vec3> = self.flows.layer_at(k, layer, t).collect();
-                for x in sites {
-                    self.x_new.push(x);
-                    self.v_new.push(velocity);
-                    self.id.push(self.next_id);
-                    self.p.push(0.0);
-                    self.next_id += 1;
-                    emitted += 1;
-                }
-            }
-            self.layers[k] = self.layers[k].max(due);
+        let new = self.flows.new_layers(&mut self.layers, t);
+        for &(x, v) in &new {
+            self.x_new.push(x);
+            self.v_new.push(v);
+            self.id.push(self.next_id);
+            self.p.push(0.0);
+            self.next_id += 1;
         }
+        let emitted = new.len() as u32;
         (emitted, removed)
     }
 }

@@ -132,9 +132,9 @@ impl CpuIisph {
     /// that carried them out. Returns how many.
     pub(super) fn confine(&mut self, dt: f32) -> u32 {
         // Not through an open face: what leaves there is outflow (`flows`).
-        let (lo, hi) = self.flows.planes(
-            self.params.domain_min.truncate(),
-            self.params.domain_max.truncate(),
+        let (lo, hi) = (
+            self.params.wall_min.truncate(),
+            self.params.wall_max.truncate(),
         );
         let (shift, wall_v) = self.domain_shift(dt);
         // A moving domain's contact puts particles on its planes in its own frame, and the

@@ -147,9 +147,9 @@ impl CpuIisph {
 
     /// The domain's wall planes (lower and upper corner) and 1/Δt.
     pub(super) fn contact_planes(&self, dt: f32) -> (Vec3, Vec3, f32) {
-        let (lo, hi) = self.flows.planes(
-            self.params.domain_min.truncate(),
-            self.params.domain_max.truncate(),
+        let (lo, hi) = (
+            self.params.wall_min.truncate(),
+            self.params.wall_max.truncate(),
         );
         (lo, hi, 1.0 / dt)
     }

@@ -30,6 +30,22 @@ pub struct StepUniform {
     /// pressure to remove (`StepRules::density_rates`).
     pub compression_rate: f32,
     pub expansion_rate: f32,
+    /// 1 in a step's commit: its sort drops the fluid that entered a sink or left through an
+    /// open face (`shaders/helpers/flows.wgsl`).
+    pub exchange: u32,
+}
+
+/// The byte offset of `fluid_count` in the params uniform, found from the bytes `encase` lays
+/// out (so it follows the struct).
+pub(super) fn fluid_count_offset(params: &Params) -> u64 {
+    let (mut a, mut b) = (*params, *params);
+    a.fluid_count = 0;
+    b.fluid_count = u32::MAX;
+    let (a, b) = (uniform_bytes(&a), uniform_bytes(&b));
+    let at = (0..a.len())
+        .find(|&k| a[k] != b[k])
+        .expect("fluid_count is in the uniform");
+    (at - at % 4) as u64
 }
 
 /// One level of the multi-level scan (twin of `ScanLevel` in `common.wgsl`, laid out by
@@ -117,6 +133,8 @@ buffers!(
     probe_points,
     point_sums,
     probe_readback,
+    flows,
+    counts,
 );
 
 /// The WGSL type of each bound buffer, by its name in `Buffers` and in the shaders.
@@ -175,6 +193,10 @@ pub(crate) fn wgsl_type(name: &str) -> Option<&'static str> {
         // The probe points as (at, normal) vec4 pairs (one dummy point when there are none),
         // and the sums at each (`probes.wgsl`).
         "probe_points" | "point_sums" => "array<vec4<f32>>",
+        // The emitters, sinks and open faces (`Flows::device_rows`, `flows.wgsl`).
+        "flows" => "array<vec4<f32>>",
+        // The count the sort of a step's commit starts from (copied into `params`).
+        "counts" => "array<u32>",
         _ => return None,
     })
 }
@@ -248,7 +270,8 @@ pub(super) struct GpuData {
 }
 
 impl GpuData {
-    /// Uploads a sampled scene (the caller has checked that it fits).
+    /// Uploads a sampled scene (the caller has checked that it fits), with room for
+    /// `capacity` fluid particles (at least the scene's; more where emitters add).
     /// `list_capacity`: the entries of the fluid → fluid, fluid → wall and wall → fluid lists;
     /// `halves`: whether the lists of fluid indices (fluid → fluid, wall → fluid) hold two
     /// entries a word (`HALVES`). Each list has a row for its count and rows for its entries.
@@ -256,6 +279,7 @@ impl GpuData {
         ctx: &GpuContext,
         params: &Params,
         sampled: &Sampled,
+        capacity: u32,
         list_capacity: [u32; 3],
         halves: bool,
     ) -> GpuData {
@@ -264,6 +288,7 @@ impl GpuData {
         let [cap_ff, cap_fw, cap_wf] =
             [ff.div_ceil(per_row), fw, wf.div_ceil(per_row)].map(|rows| (1 + rows) as u64);
         let n = sampled.fluid_positions.len() as u32;
+        debug_assert!(capacity >= n);
         let nb = sampled.boundary_positions.len() as u32;
         let cells = params.grid_dims[3];
         let params = *params;
@@ -328,7 +353,13 @@ impl GpuData {
                 usage: storage,
             })
         };
-        let n64 = n as u64;
+        // The fluid's first values, in buffers with room for the capacity.
+        let init_fluid = |label: &str, contents: &[u8], each: u64| {
+            let mut bytes = contents.to_vec();
+            bytes.resize((each * capacity as u64).max(16) as usize, 0);
+            init(label, &bytes)
+        };
+        let n64 = capacity as u64;
         let ids: Vec<u32> = (0..n).collect();
         let viscous = params.viscosity > 0.0;
         let bufs = Buffers {
@@ -345,23 +376,26 @@ impl GpuData {
             }),
             x: empty("wgsph.x", VEC4 * n64),
             v: empty("wgsph.v", VEC4 * n64),
-            x_new: init(
+            x_new: init_fluid(
                 "wgsph.x_new",
                 bytemuck::cast_slice(&vec4s(&sampled.fluid_positions)),
+                VEC4,
             ),
-            v_new: init(
+            v_new: init_fluid(
                 "wgsph.v_new",
                 bytemuck::cast_slice(&vec4s(&sampled.fluid_velocities)),
+                VEC4,
             ),
             p: empty("wgsph.p", WORD * n64),
             // The sort gathers the first pressures from here: the hydrostatic guess.
-            p_tmp: init(
+            p_tmp: init_fluid(
                 "wgsph.p_tmp",
                 bytemuck::cast_slice(&sampled.fluid_pressures),
+                WORD,
             ),
             p_start: empty("wgsph.p_start", WORD * n64),
             id: empty("wgsph.id", WORD * n64),
-            id_tmp: init("wgsph.id_tmp", bytemuck::cast_slice(&ids)),
+            id_tmp: init_fluid("wgsph.id_tmp", bytemuck::cast_slice(&ids), WORD),
             rho: empty("wgsph.rho", WORD * n64),
             grad_moment: empty("wgsph.grad_moment", WORD * n64),
             v_star: empty("wgsph.v_star", VEC4 * n64),
@@ -371,7 +405,10 @@ impl GpuData {
             a_p: empty("wgsph.a_p", VEC4 * n64),
             x_pi: empty("wgsph.x_pi", VEC4 * n64),
             // Two per workgroup (the four-channel state sums).
-            partials: empty("wgsph.partials", 2 * VEC2 * n.div_ceil(RED_WG) as u64),
+            partials: empty(
+                "wgsph.partials",
+                2 * VEC2 * capacity.div_ceil(RED_WG) as u64,
+            ),
             cell_count: empty("wgsph.cell_count", WORD * cells as u64),
             scan: empty("wgsph.scan", WORD * scan_len),
             order: empty("wgsph.order", WORD * n64),
@@ -422,6 +459,11 @@ impl GpuData {
                 usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
                 mapped_at_creation: false,
             }),
+            flows: init(
+                "wgsph.flows",
+                bytemuck::cast_slice(&sampled.flows.device_rows()),
+            ),
+            counts: empty("wgsph.counts", WORD),
         };
 
         GpuData {

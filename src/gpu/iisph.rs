@@ -7,7 +7,7 @@
 //! - **solve batches**: the first carries v*, the source and a_ii; each carries a batch of
 //!   Jacobi iterations and, at its end, the final wall pressures, a^p and the integration,
 //!   which run only in the batch where the solve ends (converged, or the last one allowed).
-//!   The host reads the 80-byte `info` block after each batch: iteration count, convergence,
+//!   The host reads the `info` block after each batch: iteration count, convergence,
 //!   errors, the largest new speed and the first non-finite value. Inside a batch there is no
 //!   host synchronisation.
 //! - **commit**: confinement, then the sort (count, scan, scatter, per-cell sort by id,
@@ -52,7 +52,22 @@ pub struct GpuIisph {
     /// params uniform), and the one the next commit takes, from that commit's moment.
     pub(super) gradient_scale: f32,
     pub(super) next_gradient_scale: f32,
+    /// The live fluid count: the last commit's (`INFO_LIVE` where fluid comes and goes).
     pub(super) n: u32,
+    /// The fluid slots the buffers hold: the scene's particles and all its emitters lay
+    /// (`Flows::emitted_over_run`), so a run never outgrows them.
+    pub(super) capacity: u32,
+    /// How many slots the particle passes of the submission being recorded cover: n, or in a
+    /// commit n plus the layers it appends, which its sort may drop (every pass skips the slots
+    /// at and beyond `params.fluid_count`, which the device sets from its sort).
+    pub(super) span: u32,
+    /// The emitters, sinks and open faces, the id the next emitted particle gets and the
+    /// layers each emitter has laid (as on the CPU path).
+    pub(super) flows: crate::flows::Flows,
+    pub(super) next_id: u32,
+    pub(super) layers: Vec<u64>,
+    /// Where `fluid_count` lies in the params uniform (the sort copies its live count there).
+    pub(super) count_offset: u64,
     pub(super) nb: u32,
     pub(super) cells: u32,
     pub(super) workgroup: u32,
@@ -128,15 +143,17 @@ impl GpuIisph {
         let nb = sampled.boundary_positions.len() as u32;
         let cells = params.grid_dims[3];
         let max = ctx.max_binding();
+        let capacity64 = n as u64 + sampled.flows.emitted_over_run();
         check_fits(
             max,
             &ctx.info.to_string(),
-            n as u64,
+            capacity64,
             nb as u64,
             cells as u64,
         )?;
+        let capacity = capacity64 as u32;
         let most = shaders::KernelOptions::default().list_capacity;
-        let items = [n, n, nb];
+        let items = [capacity, capacity, nb];
         for k in 0..3 {
             options.list_capacity[k] =
                 list_capacity_within(max, items[k]).min(options.list_capacity[k].min(most[k]));
@@ -145,7 +162,7 @@ impl GpuIisph {
         // Two list entries a word where every fluid index fits in 16 bits: a pass over a list
         // then loads half the words for its indices, and the lists take half the memory (on
         // lavapipe a^p and the wall pressure took 5–12 % less time, `BENCHMARKS.md`).
-        options.list_halves &= n <= HALF_ENTRIES;
+        options.list_halves &= capacity <= HALF_ENTRIES;
         // The tiled density and the subgroup scan where they were measured faster: a software
         // adapter with fixed-size subgroups (on lavapipe they take about a fifth off the
         // density pass and half off the sort's share, `BENCHMARKS.md`). Hardware GPUs keep the
@@ -169,6 +186,7 @@ impl GpuIisph {
             &ctx,
             &params,
             sampled,
+            capacity,
             options.list_capacity,
             options.list_halves,
         );
@@ -189,6 +207,12 @@ impl GpuIisph {
             gradient_scale: params.gradient_correction,
             next_gradient_scale: params.gradient_correction,
             n,
+            capacity,
+            span: n,
+            flows: sampled.flows.clone(),
+            next_id: n,
+            layers: vec![0; sampled.flows.nozzles.len()],
+            count_offset: super::data::fluid_count_offset(&params),
             nb,
             cells,
             workgroup,
@@ -305,7 +329,7 @@ impl GpuIisph {
         group: &wgpu::BindGroup,
         pipeline: &wgpu::ComputePipeline,
     ) {
-        self.dispatch(pass, group, pipeline, self.n, self.workgroup);
+        self.dispatch(pass, group, pipeline, self.span, self.workgroup);
     }
 
     /// The first half of a reduction over the fluid: one partial per `RED_WG` particles.
@@ -315,7 +339,7 @@ impl GpuIisph {
         group: &wgpu::BindGroup,
         pipeline: &wgpu::ComputePipeline,
     ) {
-        self.dispatch(pass, group, pipeline, self.n, RED_WG);
+        self.dispatch(pass, group, pipeline, self.span, RED_WG);
     }
 
     /// The second half: one workgroup folds the partials in a fixed order.

@@ -61,6 +61,8 @@ info_slots! {
     INFO_HEIGHT_BOTTOM,
     /// particles and wall samples whose list overflowed
     INFO_LIST_OVERFLOWS,
+    /// the fluid particles a commit's sort kept (with emitters, sinks or open faces)
+    INFO_LIVE,
 }
 
 /// Words in the `info` block.

@@ -10,9 +10,9 @@ family!(
     NEIGHBOURS,
     NeighbourKernels,
     "neighbours",
-    files: ["helpers/workgroup_fold.wgsl", "neighbours.wgsl"],
+    files: ["helpers/workgroup_fold.wgsl", "helpers/flows.wgsl", "neighbours.wgsl"],
     uniform: [params, step_u],
-    read: [x_new, v_new, p_tmp, id_tmp],
+    read: [x_new, v_new, p_tmp, id_tmp, flows],
     write: [x, v, p, id, cell_count, scan, order, info],
     scan_levels: true,
     entries: [count_cells, scan_counts, scan_level, scan_add, scatter, sort_cells, reorder],
@@ -54,6 +54,19 @@ impl GpuIisph {
         let mut pass = self.begin_pass(enc, "wgsph.neighbours.sort", "sort");
         pass.set_bind_group(1, &self.groups.levels, &[0]);
         self.particles(&mut pass, g, &k.scatter);
+        if !self.flows.is_empty() {
+            // The sort kept cell_start[cells] particles (it drops what left): that is the
+            // live count of every later pass, set on the device, and the host's after its
+            // read-back, so a step waits for no count of its own.
+            drop(pass);
+            let kept = super::data::WORD * self.cells as u64;
+            let b = &self.bufs;
+            enc.copy_buffer_to_buffer(&b.scan, kept, &b.params, self.count_offset, 4);
+            let live = (super::info::INFO_LIVE * 4) as u64;
+            enc.copy_buffer_to_buffer(&b.scan, kept, &b.info, live, 4);
+            pass = self.begin_pass(enc, "wgsph.neighbours.sort_kept", "sort");
+            pass.set_bind_group(1, &self.groups.levels, &[0]);
+        }
         self.dispatch(&mut pass, g, &k.sort_cells, self.cells, self.workgroup);
         self.particles(&mut pass, g, &k.reorder);
     }

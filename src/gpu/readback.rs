@@ -214,7 +214,10 @@ impl GpuIisph {
         buffer: &wgpu::Buffer,
         bytes: u64,
     ) -> Result<Vec<T>> {
-        let bytes = bytes.max(4);
+        // No fluid yet (a scene that only pours) reads nothing.
+        if bytes == 0 {
+            return Ok(Vec::new());
+        }
         let staging = self.ctx.device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("wgsph.readback"),
             size: bytes,

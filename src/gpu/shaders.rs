@@ -479,9 +479,11 @@ pub fn common() -> String {
     let [lo, hi] = crate::params::SHIFT_SURFACE_BAND;
     format!(
         "{COMMON}\n{}// Particle shifting's cap (spacings) and surface band (generated, `params`).\n\
-         const SHIFT_CAP: f32 = {:?};\nconst SHIFT_FADE: f32 = {:?};\nconst SHIFT_SURFACE_LO: f32 = {lo:?};\nconst SHIFT_SURFACE_HI: f32 = {hi:?};\n",
+         const SHIFT_CAP: f32 = {:?};\nconst SHIFT_FADE: f32 = {:?};\nconst SHIFT_SURFACE_LO: f32 = {lo:?};\nconst SHIFT_SURFACE_HI: f32 = {hi:?};\n\
+         // The emitters' inflow depth (spacings, generated, `flows`).\nconst INFLOW_LAYERS: f32 = {:?};\n",
         super::info::wgsl_constants(),
         crate::params::SHIFT_CAP,
-        crate::params::SHIFT_FADE
+        crate::params::SHIFT_FADE,
+        crate::flows::INFLOW_LAYERS
     )
 }

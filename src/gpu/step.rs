@@ -125,6 +125,7 @@ impl GpuIisph {
             min_iterations: bounds.min,
             compression_rate: rates.compression,
             expansion_rate: rates.expansion,
+            exchange: 0,
         };
         let max_it = bounds.cap.max(1);
         let first = self.last_iterations.max(bounds.min).clamp(1, max_it);
@@ -231,16 +232,47 @@ impl GpuIisph {
         })
     }
 
-    /// The integrated state becomes the current one: confined, sorted and prepared for the
-    /// next step (density, bounds), with the gradient scale the last commit's moment chose.
-    /// Returns the commit's `info`.
-    fn commit(&mut self, dt: f32, probes: bool) -> Result<Info> {
+    /// Appends the layers the emitters lay by `time` after the live fluid in the sort's input
+    /// (x_new, v_new, id_tmp, p_tmp from slot n on, which no pass of the step wrote), with new
+    /// ids and no pressure, as the CPU's `exchange` does. Returns how many.
+    fn append_layers(&mut self, time: f64) -> Result<u32> {
+        let new = self.flows.new_layers(&mut self.layers, time);
+        if new.is_empty() {
+            return Ok(0);
+        }
+        let count = new.len() as u32;
+        if self.n as u64 + count as u64 > self.capacity as u64 {
+            return Err(Error::Unsupported(format!(
+                "the emitters need {} fluid slots at t = {time:.4} s, more than the {} this run holds (the scene's fluid and all its emitters lay over its time.end)",
+                self.n as u64 + count as u64,
+                self.capacity
+            )));
+        }
+        let (x, v): (Vec<_>, Vec<_>) = new.into_iter().unzip();
+        let ids: Vec<u32> = (self.next_id..self.next_id + count).collect();
+        self.next_id += count;
+        let (q, b, n) = (&self.ctx.queue, &self.bufs, self.n as u64);
+        q.write_buffer(&b.x_new, VEC4 * n, bytemuck::cast_slice(&vec4s(&x)));
+        q.write_buffer(&b.v_new, VEC4 * n, bytemuck::cast_slice(&vec4s(&v)));
+        q.write_buffer(&b.id_tmp, WORD * n, bytemuck::cast_slice(&ids));
+        q.write_buffer(&b.p_tmp, WORD * n, &vec![0u8; 4 * count as usize]);
+        Ok(count)
+    }
+
+    /// The integrated state becomes the current one: confined, with what left dropped and the
+    /// emitters' new layers added (where the scene has flows), sorted and prepared for the next
+    /// step (density, bounds), with the gradient scale the last commit's moment chose. Returns
+    /// the commit's `info` and (emitted, removed).
+    fn commit(&mut self, dt: f32, probes: bool, time: f64) -> Result<(Info, u32, u32)> {
+        let flowing = !self.flows.is_empty();
         self.write_step(StepUniform {
             dt,
+            exchange: flowing as u32,
             ..Default::default()
         });
         self.reset_info();
         self.set_gradient_scale(self.next_gradient_scale);
+        let emitted = self.append_layers(time)?;
         let mut enc = self.encoder("wgsph.commit");
         {
             let mut pass = self.begin_pass(&mut enc, "wgsph.integrate.confine", "confine");
@@ -248,6 +280,22 @@ impl GpuIisph {
             if self.params.shifting > 0.0 {
                 self.encode_shift(&mut pass);
             }
+        }
+        let before = self.n;
+        if flowing {
+            // The sort starts from the live fluid and the new layers; it sets the live count
+            // it keeps itself (`encode_sort`).
+            self.span = self.n + emitted;
+            self.ctx
+                .queue
+                .write_buffer(&self.bufs.counts, 0, bytemuck::bytes_of(&self.span));
+            enc.copy_buffer_to_buffer(
+                &self.bufs.counts,
+                0,
+                &self.bufs.params,
+                self.count_offset,
+                4,
+            );
         }
         self.encode_prepare(&mut enc);
         let extra = if probes {
@@ -259,9 +307,20 @@ impl GpuIisph {
         };
         let (info, sums) = self.submit_and_read_info_with(enc, extra)?;
         self.info = info;
+        if flowing {
+            self.set_live(info.words[INFO_LIVE]);
+        }
         self.probe_sums = sums.map(|w| (self.steps + 1, super::probes::point_sums_from(&w)));
         self.next_gradient_scale = self.scale_after_commit();
-        Ok(self.info)
+        Ok((self.info, emitted, before + emitted - self.n))
+    }
+
+    /// Makes `n` the live count of the host's dispatches and of its copy of the params (which
+    /// the device already holds).
+    fn set_live(&mut self, n: u32) {
+        self.n = n;
+        self.span = n;
+        self.params.fluid_count = n;
     }
 }
 
@@ -273,7 +332,7 @@ impl Solver for GpuIisph {
         self.check_finite(&info, dt)?;
         let time = advance_time(self.time, dt, dt_limit);
         let probes = self.probe_count > 0 && self.probes_due.is_some_and(|due| time >= due);
-        let after = self.commit(dt, probes)?;
+        let (after, emitted, removed) = self.commit(dt, probes, time)?;
         let iterations = info.words[INFO_ITERATIONS];
         self.last_iterations = iterations;
         self.time = time;
@@ -294,8 +353,8 @@ impl Solver for GpuIisph {
             compression_max: after.f(INFO_COMPRESSION_MAX) as f64,
             wall_contacts: info.words[INFO_CONTACTS],
             wall_overshoot: info.f(INFO_OVERSHOOT) as f64,
-            emitted: 0,
-            removed: 0,
+            emitted,
+            removed,
         })
     }
 
@@ -337,18 +396,27 @@ impl Solver for GpuIisph {
     }
 
     fn state(&self) -> Result<SolverState> {
-        Ok(SolverState::from_snapshot(
+        let mut state = SolverState::from_snapshot(
             self.snapshot()?,
             self.time,
             self.steps,
             self.dt_prev,
             self.gradient_scale,
-        ))
+        );
+        state.next_id = self.next_id;
+        state.layers.clone_from(&self.layers);
+        Ok(state)
     }
 
     fn restore(&mut self, state: &SolverState) -> Result<()> {
-        let n = self.n as usize;
-        state.check_count(n, false)?;
+        state.check_count(self.n as usize, !self.flows.is_empty())?;
+        let n = state.positions.len();
+        if n > self.capacity as usize {
+            return Err(Error::Unsupported(format!(
+                "the saved state has {n} particles, more than the {} this run holds",
+                self.capacity
+            )));
+        }
         let q = &self.ctx.queue;
         q.write_buffer(
             &self.bufs.x_new,
@@ -361,8 +429,12 @@ impl Solver for GpuIisph {
             bytemuck::cast_slice(&vec4s(&state.velocities)),
         );
         q.write_buffer(&self.bufs.p_tmp, 0, bytemuck::cast_slice(&state.pressures));
-        let ids: Vec<u32> = (0..n as u32).collect();
-        q.write_buffer(&self.bufs.id_tmp, 0, bytemuck::cast_slice(&ids));
+        q.write_buffer(&self.bufs.id_tmp, 0, bytemuck::cast_slice(&state.ids));
+        self.set_live(n as u32);
+        self.next_id = state.next_id;
+        if state.layers.len() == self.layers.len() {
+            self.layers.clone_from(&state.layers);
+        }
         self.time = state.time;
         self.steps = state.steps;
         self.probe_sums = None;

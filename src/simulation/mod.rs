@@ -97,12 +97,9 @@ fn choose_gpu(backend: Backend) -> Result<(Option<GpuContext>, Option<String>)> 
 impl Simulation {
     pub fn new(scene: Scene, backend: Backend) -> Result<Simulation> {
         scene.validate(&scene.name)?;
-        // Emitters, sinks, open faces and moving obstacles run on the CPU path only, so far.
-        let flowing = !crate::flows::Flows::of(&scene).is_empty();
+        // Moving obstacles and domains run on the CPU path only, so far.
         let moving = scene.obstacle.iter().any(|o| o.motion.is_some());
-        let cpu_only = if flowing {
-            Some("emitters, sinks and open domain faces")
-        } else if moving {
+        let cpu_only = if moving {
             Some("moving obstacles")
         } else if scene.domain.motion.is_some() {
             Some("a moving domain's walls")
