@@ -233,8 +233,64 @@ impl Flows {
     /// The particles the emitters lay over the whole run: sites × layers (for capacities and
     /// the footprint).
     pub fn emitted_over_run(&self) -> u64 {
+        self.emitted_by(f64::INFINITY)
+    }
+
+    /// The particles the emitters have laid by time `t`.
+    pub fn emitted_by(&self, t: f64) -> u64 {
+        self.due_after(&vec![0; self.nozzles.len()], t)
+    }
+
+    /// The particles the layers due by `t` add to those `laid` (each nozzle's layers so far).
+    pub fn due_after(&self, laid: &[u64], t: f64) -> u64 {
         (0..self.nozzles.len())
-            .map(|k| self.nozzles[k].sites.len() as u64 * self.layers_due(k, f64::INFINITY))
+            .map(|k| {
+                let due = self.layers_due(k, t).saturating_sub(laid[k]);
+                self.nozzles[k].sites.len() as u64 * due
+            })
             .sum()
+    }
+
+    /// Whether fluid can leave (a sink or an open face): then the live count may stay far
+    /// below all that the emitters lay.
+    pub fn has_outflow(&self) -> bool {
+        !self.sinks.is_empty() || self.open.contains(&true)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Flows;
+
+    /// A 4 × 4 cm nozzle at d = 1 cm is 16 sites; at 1 m/s it lays a layer each 10 ms from its
+    /// start, the one at its end not included: 45 layers over [0, 0.45) s, 16 by 0.15 s.
+    #[test]
+    fn layers_are_counted_to_the_end_and_not_past_it() {
+        let scene: crate::scene::Scene = toml::from_str(
+            r#"
+name = "tap"
+[domain]
+min = [0.0, 0.0, 0.0]
+max = [0.2, 0.3, 0.1]
+[[emitter]]
+center = [0.1, 0.25, 0.05]
+normal = [0.0, -1.0, 0.0]
+size = [0.04, 0.04]
+speed = 1.0
+end = 0.45
+[physics]
+particle_radius = 0.005
+[time]
+end = 0.8
+"#,
+        )
+        .unwrap();
+        let flows = Flows::of(&scene);
+        assert_eq!(flows.nozzles[0].sites.len(), 16);
+        assert_eq!(flows.layers_due(0, f64::INFINITY), 45);
+        assert_eq!(flows.emitted_over_run(), 720);
+        assert_eq!(flows.emitted_by(0.15), 16 * 16);
+        assert_eq!(flows.due_after(&[16], 0.155), 0);
+        assert_eq!(flows.due_after(&[16], 0.16), 16);
     }
 }

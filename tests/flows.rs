@@ -220,7 +220,8 @@ fn a_pour_resumes_exactly() {
 /// filled from the tap while a sink in its floor corner drains it, stepped side by side for
 /// 0.5 s. Every step emits and removes the same counts and takes the same Δt; the ids are the
 /// same set, and the positions agree to 10⁻³ d (the paths add in the same order, so they are
-/// bit-identical where the driver rounds like the CPU).
+/// bit-identical where the driver rounds like the CPU). The tap outgrows the GPU's first
+/// buffers on the way.
 #[test]
 fn cpu_and_gpu_agree_while_fluid_comes_and_goes() {
     let tap = filling("[[sink]]\nmin = [0.0, 0.0, 0.0]\nmax = [0.2, 0.03, 0.1]");
@@ -237,6 +238,7 @@ fn cpu_and_gpu_agree_while_fluid_comes_and_goes() {
         };
         let d = params.spacing();
         let (mut emitted, mut removed, mut apart) = (0u64, 0u64, 0.0f32);
+        let room = gpu.capacity();
         while cpu.time() < end - 1e-9 {
             let (a, b) = (
                 cpu.step(end - cpu.time()).unwrap(),
@@ -256,9 +258,15 @@ fn cpu_and_gpu_agree_while_fluid_comes_and_goes() {
             apart = apart.max(common::max_difference(&c.positions, &g.positions) / d);
         }
         eprintln!(
-            "{}: CPU and GPU side by side to {end} s: {emitted} emitted, {removed} removed, at most {apart:.2e} d apart",
-            sc.name
+            "{}: CPU and GPU side by side to {end} s: {emitted} emitted, {removed} removed, at most {apart:.2e} d apart; GPU room for {room}, then {}",
+            sc.name,
+            gpu.capacity()
         );
+        // The tap's early room (a quarter of its run's emission) is outgrown, and the run
+        // goes on unchanged through the new buffers.
+        if sc.name == "fill" {
+            assert!(gpu.capacity() > room, "the GPU buffers did not grow");
+        }
         assert!(removed >= least, "{}: {removed} removed", sc.name);
         assert!(apart <= 1e-3, "{}: CPU and GPU {apart} d apart", sc.name);
     }

@@ -54,9 +54,13 @@ pub struct GpuIisph {
     pub(super) next_gradient_scale: f32,
     /// The live fluid count: the last commit's (`INFO_LIVE` where fluid comes and goes).
     pub(super) n: u32,
-    /// The fluid slots the buffers hold: the scene's particles and all its emitters lay
-    /// (`Flows::emitted_over_run`), so a run never outgrows them.
+    /// The fluid slots the buffers hold (`initial_capacity`), and the most they may grow to:
+    /// the scene's particles and all its emitters lay (`Flows::emitted_over_run`).
     pub(super) capacity: u32,
+    pub(super) most_capacity: u32,
+    /// The scene without its fluid: what new buffers are made from when the run outgrows them
+    /// (`grow`).
+    pub(super) statics: Sampled,
     /// How many slots the particle passes of the submission being recorded cover: n, or in a
     /// commit n plus the layers it appends, which its sort may drop (every pass skips the slots
     /// at and beyond `params.fluid_count`, which the device sets from its sort).
@@ -151,9 +155,12 @@ impl GpuIisph {
             nb as u64,
             cells as u64,
         )?;
-        let capacity = capacity64 as u32;
+        let most_capacity = capacity64 as u32;
+        let capacity = initial_capacity(sampled, rules.time.end, most_capacity);
         let most = shaders::KernelOptions::default().list_capacity;
-        let items = [capacity, capacity, nb];
+        // The lists and their halves are chosen for the most the run may hold, so that growing
+        // needs new buffers only, not new kernels.
+        let items = [most_capacity, most_capacity, nb];
         for k in 0..3 {
             options.list_capacity[k] =
                 list_capacity_within(max, items[k]).min(options.list_capacity[k].min(most[k]));
@@ -162,7 +169,7 @@ impl GpuIisph {
         // Two list entries a word where every fluid index fits in 16 bits: a pass over a list
         // then loads half the words for its indices, and the lists take half the memory (on
         // lavapipe a^p and the wall pressure took 5–12 % less time, `BENCHMARKS.md`).
-        options.list_halves &= capacity <= HALF_ENTRIES;
+        options.list_halves &= most_capacity <= HALF_ENTRIES;
         // The tiled density and the subgroup scan where they were measured faster: a software
         // adapter with fixed-size subgroups (on lavapipe they take about a fifth off the
         // density pass and half off the sort's share, `BENCHMARKS.md`). Hardware GPUs keep the
@@ -208,6 +215,13 @@ impl GpuIisph {
             next_gradient_scale: params.gradient_correction,
             n,
             capacity,
+            most_capacity,
+            statics: Sampled {
+                fluid_positions: Vec::new(),
+                fluid_velocities: Vec::new(),
+                fluid_pressures: Vec::new(),
+                ..sampled.clone()
+            },
             span: n,
             flows: sampled.flows.clone(),
             next_id: n,
@@ -248,6 +262,11 @@ impl GpuIisph {
     /// binding allows).
     pub fn list_capacity(&self) -> [u32; 3] {
         self.list_capacity
+    }
+
+    /// The fluid slots the buffers hold now (they grow where emitters need more).
+    pub fn capacity(&self) -> u32 {
+        self.capacity
     }
 
     /// Whether the lists of fluid indices hold two 16-bit entries a word.
@@ -351,6 +370,18 @@ impl GpuIisph {
     ) {
         self.dispatch(pass, group, pipeline, 1, RED_WG);
     }
+}
+
+/// The fluid slots a run starts with: all it may hold (`most`) where nothing leaves, as then the
+/// count only rises; with a sink or an open face, the scene's fluid and what its emitters lay in
+/// the first quarter of the run, grown when the live count needs more (`GpuIisph::grow`).
+fn initial_capacity(sampled: &Sampled, end: f64, most: u32) -> u32 {
+    let flows = &sampled.flows;
+    if !flows.has_outflow() {
+        return most;
+    }
+    let early = sampled.fluid_positions.len() as u64 + flows.emitted_by(0.25 * end);
+    early.min(most as u64) as u32
 }
 
 /// The most entries a list of `items` rows (count row included) may hold within `max` bytes.

@@ -232,6 +232,49 @@ impl GpuIisph {
         })
     }
 
+    /// Makes room, before a step bounded by `dt_limit`, for every layer the emitters may lay
+    /// in it: where the live fluid and those layers exceed the buffers, they are remade with
+    /// twice the room (at most what the run may hold) and the state is restored into them, as
+    /// a resume restores it, so the run goes on bit for bit.
+    fn reserve(&mut self, dt_limit: f64) -> Result<()> {
+        let due = self.flows.due_after(&self.layers, self.time + dt_limit);
+        let needed = self.n as u64 + due;
+        if needed <= self.capacity as u64 {
+            return Ok(());
+        }
+        let capacity = needed
+            .max(2 * self.capacity as u64)
+            .min(self.most_capacity as u64) as u32;
+        self.grow(capacity)
+    }
+
+    /// Remakes the device buffers with room for `capacity` fluid particles and restores the
+    /// current state into them.
+    fn grow(&mut self, capacity: u32) -> Result<()> {
+        let state = self.state()?;
+        self.remake_buffers(capacity);
+        let (iterations, probes_due) = (self.last_iterations, self.probes_due);
+        self.restore(&state)?;
+        (self.last_iterations, self.probes_due) = (iterations, probes_due);
+        Ok(())
+    }
+
+    /// New, empty device buffers with room for `capacity` fluid particles, and the bind
+    /// groups over them.
+    fn remake_buffers(&mut self, capacity: u32) {
+        let data = super::data::GpuData::new(
+            &self.ctx,
+            &self.params,
+            &self.statics,
+            capacity,
+            self.list_capacity,
+            self.list_halves,
+        );
+        self.groups = self.kernels.bind_groups(&self.ctx.device, &data.bufs);
+        self.bufs = data.bufs;
+        self.capacity = capacity;
+    }
+
     /// Appends the layers the emitters lay by `time` after the live fluid in the sort's input
     /// (x_new, v_new, id_tmp, p_tmp from slot n on, which no pass of the step wrote), with new
     /// ids and no pressure, as the CPU's `exchange` does. Returns how many.
@@ -243,7 +286,7 @@ impl GpuIisph {
         let count = new.len() as u32;
         if self.n as u64 + count as u64 > self.capacity as u64 {
             return Err(Error::Unsupported(format!(
-                "the emitters need {} fluid slots at t = {time:.4} s, more than the {} this run holds (the scene's fluid and all its emitters lay over its time.end)",
+                "the emitters need {} fluid slots at t = {time:.4} s, more than the {} this run holds (the scene's fluid and all its emitters lay over its time.end: a run resumed past it?)",
                 self.n as u64 + count as u64,
                 self.capacity
             )));
@@ -327,6 +370,7 @@ impl GpuIisph {
 impl Solver for GpuIisph {
     fn step(&mut self, dt_limit: f64) -> Result<StepStats> {
         check_dt_limit(dt_limit)?;
+        self.reserve(dt_limit)?;
         let (dt, clamped) = self.choose_dt(dt_limit);
         let (dt, retries, trips, info) = self.step_with_retries(dt)?;
         self.check_finite(&info, dt)?;
@@ -411,11 +455,14 @@ impl Solver for GpuIisph {
     fn restore(&mut self, state: &SolverState) -> Result<()> {
         state.check_count(self.n as usize, !self.flows.is_empty())?;
         let n = state.positions.len();
-        if n > self.capacity as usize {
+        if n > self.most_capacity as usize {
             return Err(Error::Unsupported(format!(
-                "the saved state has {n} particles, more than the {} this run holds",
-                self.capacity
+                "the saved state has {n} particles, more than the {} this scene can hold (its fluid and all its emitters lay)",
+                self.most_capacity
             )));
+        }
+        if n > self.capacity as usize {
+            self.remake_buffers(n as u32);
         }
         let q = &self.ctx.queue;
         q.write_buffer(
