@@ -6,6 +6,7 @@ mod data;
 pub mod iisph;
 pub mod info;
 mod readback;
+mod rows;
 pub mod shaders;
 mod step;
 
