@@ -107,6 +107,8 @@ impl<P: Neighbour> Csr<P> {
         self.start.resize(n + 1, 0);
         // Collects chunk c's pairs (in query order, each query's pairs in span order), its
         // counts and, where `sums` is not empty, its W sums.
+        // The candidates' coordinates apart, for the distance test in SIMD lanes.
+        let soa = Soa::of(others);
         let fill = |c: usize, pairs: &mut Vec<P>, counts: &mut [u32], sums: &mut [f32]| {
             pairs.clear();
             for (k, count) in counts.iter_mut().enumerate() {
@@ -114,17 +116,15 @@ impl<P: Neighbour> Csr<P> {
                 let xi = queries[i];
                 let before = pairs.len();
                 let mut w_sum = 0.0f32;
-                grid.for_each_span(xi, |span| {
-                    for k in span {
+                let mut hit = |k: usize| {
+                    if !(exclude_self && k == i) {
                         let x = xi - others[k];
-                        let r2 = x.length_squared();
-                        if r2 < h2 && !(exclude_self && k == i) {
-                            let (w, g) = kernel.w_and_grad_factor(r2.sqrt());
-                            w_sum += w;
-                            pairs.push(P::new(k as u32, w, x * g));
-                        }
+                        let (w, g) = kernel.w_and_grad_factor(x.length_squared().sqrt());
+                        w_sum += w;
+                        pairs.push(P::new(k as u32, w, x * g));
                     }
-                });
+                };
+                grid.for_each_span(xi, |span| soa.within(xi, h2, span, &mut hit));
                 if let Some(s) = sums.get_mut(k) {
                     *s = w_sum;
                 }
@@ -162,6 +162,55 @@ impl<P: Neighbour> Csr<P> {
                 // other chunk touches and which lies inside `pairs` (its length is the total).
                 unsafe { out.copy_from(at, src) };
             });
+    }
+}
+
+/// Points as three coordinate arrays.
+struct Soa {
+    x: Vec<f32>,
+    y: Vec<f32>,
+    z: Vec<f32>,
+}
+
+impl Soa {
+    fn of(points: &[Vec3]) -> Soa {
+        Soa {
+            x: points.iter().map(|p| p.x).collect(),
+            y: points.iter().map(|p| p.y).collect(),
+            z: points.iter().map(|p| p.z).collect(),
+        }
+    }
+
+    /// Calls `hit` with each point of `span` closer to `p` than √h2, in span order. The test
+    /// runs four lanes at a time in the arithmetic of `Vec3::length_squared` ((dx² + dy²) +
+    /// dz², no fused multiply-add), so it keeps exactly the points a scalar test keeps.
+    #[inline]
+    fn within(&self, p: Vec3, h2: f32, span: std::ops::Range<usize>, mut hit: impl FnMut(usize)) {
+        use wide::{f32x4, CmpLt};
+        let (px, py, pz, lim) = (
+            f32x4::splat(p.x),
+            f32x4::splat(p.y),
+            f32x4::splat(p.z),
+            f32x4::splat(h2),
+        );
+        let mut k = span.start;
+        while k + 4 <= span.end {
+            let lane = |a: &[f32]| f32x4::from(<[f32; 4]>::try_from(&a[k..k + 4]).unwrap());
+            let (dx, dy, dz) = (px - lane(&self.x), py - lane(&self.y), pz - lane(&self.z));
+            let r2 = dx * dx + dy * dy + dz * dz;
+            let mut bits = r2.cmp_lt(lim).move_mask();
+            while bits != 0 {
+                hit(k + bits.trailing_zeros() as usize);
+                bits &= bits - 1;
+            }
+            k += 4;
+        }
+        for k in k..span.end {
+            let d = p - Vec3::new(self.x[k], self.y[k], self.z[k]);
+            if d.length_squared() < h2 {
+                hit(k);
+            }
+        }
     }
 }
 
