@@ -10,6 +10,7 @@
 //! ```
 
 pub mod bench;
+pub mod bodies;
 pub mod cpu;
 pub mod error;
 pub mod export;

@@ -84,6 +84,8 @@ pub struct Sampled {
     pub obstacle_samples: Vec<std::ops::Range<usize>>,
     /// Each obstacle's prescribed motion (scene order; `None`: it stands still).
     pub motions: Vec<Option<crate::motion::Motion>>,
+    /// Each obstacle's rigid body where it floats (the scene's bodies, after its obstacles).
+    pub floating: Vec<Option<crate::bodies::RigidBody>>,
     /// The domain's translation: its wall samples are the ones before the obstacles'.
     pub domain_motion: Option<crate::motion::Motion>,
     /// Whether each obstacle (scene order) is a mesh (its contact is a field in `sdfs`) or a
@@ -341,6 +343,22 @@ pub fn probe_problem(scene: &Scene, sdfs: &[SdfGrid]) -> Option<String> {
 
 /// Samples a whole scene.
 pub fn sample(scene: &Scene) -> Sampled {
+    // Floating bodies are sampled as box obstacles after the scene's own.
+    let with_bodies;
+    let scene = if scene.body.is_empty() {
+        scene
+    } else {
+        let mut s = scene.clone();
+        s.obstacle
+            .extend(scene.body.iter().map(crate::scene::Body::as_obstacle));
+        with_bodies = s;
+        &with_bodies
+    };
+    let fixed = scene.obstacle.len() - scene.body.len();
+    let floating = (0..fixed)
+        .map(|_| None)
+        .chain(crate::bodies::RigidBody::of(scene).into_iter().map(Some))
+        .collect();
     let sdfs = mesh_sdfs(scene);
     let solid = solids(scene, &sdfs);
     let (fluid_positions, fluid_velocities, removed_per_obstacle, removed_overlaps) =
@@ -355,6 +373,7 @@ pub fn sample(scene: &Scene) -> Sampled {
         boundary_positions,
         obstacle_samples,
         motions: scene.obstacle.iter().map(|o| o.motion.clone()).collect(),
+        floating,
         domain_motion: scene.domain.motion.clone(),
         mesh_obstacle: scene
             .obstacle

@@ -97,6 +97,10 @@ pub trait Solver: Send {
     fn dispatches(&self) -> Option<u64> {
         None
     }
+    /// The floating bodies, in scene order (none on a path without them).
+    fn bodies(&self) -> Vec<crate::bodies::RigidBody> {
+        Vec::new()
+    }
 }
 
 /// Which adapter a GPU run used, as `summary.json` reports it.

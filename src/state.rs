@@ -91,6 +91,8 @@ pub struct SolverState {
     pub next_id: u32,
     /// The layers each emitter has laid (`flows::Flows::layers_due`).
     pub layers: Vec<u64>,
+    /// The floating bodies' states, in scene order.
+    pub bodies: Vec<crate::bodies::RigidState>,
 }
 
 impl SolverState {
@@ -127,6 +129,7 @@ impl SolverState {
             ids: snapshot.ids,
             next_id,
             layers: Vec::new(),
+            bodies: Vec::new(),
         }
     }
 }

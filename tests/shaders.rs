@@ -317,9 +317,9 @@ fn shared_constants_match_their_rust_twins() {
         );
     }
     assert_eq!(
-        wgsph::gpu::info::INFO_LIST_OVERFLOWS,
+        wgsph::gpu::info::INFO_LIVE,
         wgsph::gpu::iisph::INFO_SLOTS.len() - 1,
-        "INFO_LIST_OVERFLOWS is the last slot"
+        "INFO_LIVE is the last slot"
     );
     assert_eq!(
         constant(&module, "RED_WG"),

@@ -6,10 +6,11 @@
 
 use std::ops::Range;
 
-use glam::Vec3;
+use glam::{DVec3, Vec3};
 use rayon::prelude::*;
 
 use super::iisph::CpuIisph;
+use crate::bodies::RigidBody;
 use crate::grid::permute;
 use crate::motion::{Motion, Pose};
 use crate::sampling::Sampled;
@@ -23,10 +24,17 @@ enum Slot {
     Domain,
 }
 
+/// What moves a body: its prescribed motion, or the fluid and gravity.
+#[derive(Clone, Debug)]
+enum Driver {
+    Prescribed(Motion),
+    Floating(RigidBody),
+}
+
 #[derive(Clone, Debug)]
 struct Body {
     samples: Range<usize>,
-    motion: Motion,
+    driver: Driver,
     slot: Slot,
 }
 
@@ -50,16 +58,29 @@ pub struct MovingBoundary {
     pub domain_pose: Option<Pose>,
     /// The fastest sample (m/s), for the time step.
     pub max_speed: f32,
+    /// Per sample in sampling order and in the grid's, the floating body it belongs to
+    /// (`NOT_FLOATING` otherwise), by its index among the floating bodies; and the fixed boxes
+    /// the bodies collide with.
+    sample_body: Vec<u32>,
+    owner_sorted: Vec<u32>,
+    fixed_boxes: Vec<(Vec3, Vec3)>,
 }
+
+/// The body index of a sample that belongs to no floating body.
+const NOT_FLOATING: u32 = u32::MAX;
 
 impl MovingBoundary {
     /// The scene's moving obstacles, or `None` when nothing moves.
     pub fn of(sampled: &Sampled) -> Option<MovingBoundary> {
-        if sampled.motions.iter().all(Option::is_none) && sampled.domain_motion.is_none() {
+        if sampled.motions.iter().all(Option::is_none)
+            && sampled.floating.iter().all(Option::is_none)
+            && sampled.domain_motion.is_none()
+        {
             return None;
         }
         let (mut boxes, mut fields) = (0, 0);
         let mut bodies = Vec::new();
+        let mut fixed_boxes = Vec::new();
         for (k, motion) in sampled.motions.iter().enumerate() {
             let slot = if sampled.mesh_obstacle[k] {
                 fields += 1;
@@ -68,12 +89,22 @@ impl MovingBoundary {
                 boxes += 1;
                 Slot::Box(boxes - 1)
             };
-            if let Some(motion) = motion {
-                bodies.push(Body {
+            let driver = match (motion, &sampled.floating[k]) {
+                (Some(motion), _) => Some(Driver::Prescribed(motion.clone())),
+                (None, Some(body)) => Some(Driver::Floating(body.clone())),
+                (None, None) => None,
+            };
+            match driver {
+                Some(driver) => bodies.push(Body {
                     samples: sampled.obstacle_samples[k].clone(),
-                    motion: motion.clone(),
+                    driver,
                     slot,
-                });
+                }),
+                None => {
+                    if let Slot::Box(b) = slot {
+                        fixed_boxes.push(sampled.obstacles[b]);
+                    }
+                }
             }
         }
         let n = sampled.boundary_positions.len();
@@ -81,9 +112,17 @@ impl MovingBoundary {
             let walls = sampled.obstacle_samples.first().map_or(n, |r| r.start);
             bodies.push(Body {
                 samples: 0..walls,
-                motion: motion.clone(),
+                driver: Driver::Prescribed(motion.clone()),
                 slot: Slot::Domain,
             });
+        }
+        let mut floating = 0;
+        let mut owner = vec![NOT_FLOATING; n];
+        for b in &bodies {
+            if let Driver::Floating(_) = b.driver {
+                owner[b.samples.clone()].fill(floating);
+                floating += 1;
+            }
         }
         Some(MovingBoundary {
             bodies,
@@ -96,7 +135,37 @@ impl MovingBoundary {
             field_poses: vec![None; fields],
             domain_pose: None,
             max_speed: 0.0,
+            sample_body: owner,
+            owner_sorted: Vec::new(),
+            fixed_boxes,
         })
+    }
+
+    /// The floating bodies, in scene order.
+    pub fn floating(&self) -> impl Iterator<Item = &RigidBody> {
+        self.bodies.iter().filter_map(|b| match &b.driver {
+            Driver::Floating(r) => Some(r),
+            Driver::Prescribed(_) => None,
+        })
+    }
+
+    fn floating_mut(&mut self) -> impl Iterator<Item = &mut RigidBody> {
+        self.bodies.iter_mut().filter_map(|b| match &mut b.driver {
+            Driver::Floating(r) => Some(r),
+            Driver::Prescribed(_) => None,
+        })
+    }
+
+    /// The floating bodies' states (for the checkpoint).
+    pub fn floating_states(&self) -> Vec<crate::bodies::RigidState> {
+        self.floating().map(|b| b.state.clone()).collect()
+    }
+
+    /// Puts the floating bodies in `states` (a checkpoint's), in scene order.
+    pub fn set_floating_states(&mut self, states: &[crate::bodies::RigidState]) {
+        for (b, s) in self.floating_mut().zip(states) {
+            b.state = s.clone();
+        }
     }
 }
 
@@ -110,7 +179,10 @@ impl CpuIisph {
         let t = self.time;
         m.max_speed = 0.0;
         for body in &m.bodies {
-            let pose = body.motion.pose(t);
+            let pose = match &body.driver {
+                Driver::Prescribed(motion) => motion.pose(t),
+                Driver::Floating(rigid) => rigid.pose(),
+            };
             match body.slot {
                 Slot::Box(k) => m.box_poses[k] = Some(pose),
                 Slot::Field(k) => m.field_poses[k] = Some(pose),
@@ -135,11 +207,62 @@ impl CpuIisph {
         // (The grid's origin and size leave room for a moving domain's travel, `Params::new`.)
         permute(&self.bgrid.order, &m.placed, &mut self.xb);
         permute(&self.bgrid.order, &m.placed_velocity, &mut m.velocities);
+        if m.floating().next().is_some() {
+            permute(&self.bgrid.order, &m.sample_body, &mut m.owner_sorted);
+        }
         self.bgrid
             .order
             .iter_mut()
             .enumerate()
             .for_each(|(k, o)| *o = k as u32);
+    }
+}
+
+impl CpuIisph {
+    /// Moves the floating bodies through the step of `dt` just solved: each takes the reaction
+    /// to the pressure force its samples put on the fluid (Σ m Ψ (p_i/ρ_i² + p_b/ρ0²) ∇W_ib,
+    /// and its torque about the centre of mass) and gravity, then meets the walls and the fixed
+    /// boxes. Summed in list order on one thread, so a run is the same at any thread count.
+    pub(super) fn float_bodies(&mut self, dt: f32) {
+        let Some(m) = self.moving.as_mut() else {
+            return;
+        };
+        let count = m.floating().count();
+        if count == 0 {
+            return;
+        }
+        let centres: Vec<DVec3> = m
+            .floating()
+            .map(|b| DVec3::from_array(b.state.position))
+            .collect();
+        let (mut force, mut torque) = (vec![DVec3::ZERO; count], vec![DVec3::ZERO; count]);
+        let (mass, psi) = (self.params.particle_mass, self.psi);
+        let inv_rho0_2 = 1.0 / (self.params.rest_density * self.params.rest_density);
+        let (q, active) = (&self.p_over_rho2, &self.active);
+        for i in 0..self.x.len() {
+            // The fluid → wall lists name active slots (`ActiveBoundary::rebuild`).
+            for pair in self.wall_nbrs.of(i) {
+                let k = pair.k as usize;
+                let b = m.owner_sorted[active.sample[k] as usize];
+                if b == NOT_FLOATING {
+                    continue;
+                }
+                let pb = active.pressure[k];
+                let f = (mass * psi * (q[i] + pb * inv_rho0_2)) as f64 * pair.grad.as_dvec3();
+                force[b as usize] += f;
+                let r = active.positions[k].as_dvec3() - centres[b as usize];
+                torque[b as usize] += r.cross(f);
+            }
+        }
+        let g = self.params.gravity().as_dvec3();
+        let (lo, hi) = (
+            self.params.wall_min.truncate().as_dvec3(),
+            self.params.wall_max.truncate().as_dvec3(),
+        );
+        let fixed = m.fixed_boxes.clone();
+        for (k, body) in m.floating_mut().enumerate() {
+            body.advance(dt as f64, force[k], torque[k], g, lo, hi, &fixed);
+        }
     }
 }
 

@@ -129,6 +129,7 @@ impl Solver for CpuIisph {
         self.timed(|t| &mut t.viscosity, Self::viscosity_rate);
         let (dt, clamped) = self.choose_dt(dt_limit);
         let (dt, retries, (iterations, mean, max, capped)) = self.step_with_retries(dt);
+        self.float_bodies(dt);
         self.drive_inflow(dt);
         if let Some((id, quantity)) = self.find_non_finite() {
             return Err(Error::Numerical {
@@ -198,7 +199,16 @@ impl Solver for CpuIisph {
         );
         state.next_id = self.next_id;
         state.layers.clone_from(&self.layers);
+        if let Some(m) = &self.moving {
+            state.bodies = m.floating_states();
+        }
         Ok(state)
+    }
+
+    fn bodies(&self) -> Vec<crate::bodies::RigidBody> {
+        self.moving
+            .as_ref()
+            .map_or_else(Vec::new, |m| m.floating().cloned().collect())
     }
 
     fn restore(&mut self, state: &SolverState) -> Result<()> {
@@ -211,6 +221,11 @@ impl Solver for CpuIisph {
         self.next_id = state.next_id;
         if state.layers.len() == self.layers.len() {
             self.layers.clone_from(&state.layers);
+        }
+        if let Some(m) = self.moving.as_mut() {
+            if state.bodies.len() == m.floating().count() {
+                m.set_floating_states(&state.bodies);
+            }
         }
         self.time = state.time;
         self.steps = state.steps;

@@ -58,6 +58,9 @@ struct Header {
     gradient_scale: f32,
     next_id: u32,
     layers: Vec<u64>,
+    /// The floating bodies' states (JSON numbers round-trip f64 exactly).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    bodies: Vec<crate::bodies::RigidState>,
     run: RunState,
 }
 
@@ -98,6 +101,7 @@ pub fn encode(c: &Checkpoint) -> Vec<u8> {
         gradient_scale: s.gradient_scale,
         next_id: s.next_id,
         layers: s.layers.clone(),
+        bodies: s.bodies.clone(),
         run: c.run.clone(),
     })
     .expect("checkpoint header serialises");
@@ -196,6 +200,7 @@ pub fn decode(bytes: &[u8]) -> std::result::Result<Checkpoint, String> {
                 .collect(),
             next_id: h.next_id,
             layers: h.layers,
+            bodies: h.bodies,
         },
         run: h.run,
     })
@@ -220,6 +225,14 @@ mod tests {
                 ids: vec![3, 17],
                 next_id: 20,
                 layers: vec![5],
+                bodies: vec![crate::bodies::RigidState {
+                    position: [0.1, 1.0 / 3.0, -2.5e-7],
+                    velocity: [0.0, -0.7071067811865476, 1e-300],
+                    orientation: [0.9999999999999999, 1.2e-17, 0.0, -0.0],
+                    angular_momentum: [3.0e-9, 0.0, 7.0],
+                    force: [0.0; 3],
+                    torque: [1.0, 2.0, 3.0],
+                }],
             },
             run: RunState {
                 next_frame: 3,

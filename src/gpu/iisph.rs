@@ -138,9 +138,12 @@ impl GpuIisph {
         sampled: &Sampled,
         mut options: shaders::KernelOptions,
     ) -> Result<GpuIisph> {
-        if sampled.motions.iter().any(Option::is_some) || sampled.domain_motion.is_some() {
+        if sampled.motions.iter().any(Option::is_some)
+            || sampled.floating.iter().any(Option::is_some)
+            || sampled.domain_motion.is_some()
+        {
             return Err(crate::Error::Unsupported(
-                "moving obstacles and domains run on the CPU path only so far: run with --backend cpu (or auto)".into(),
+                "moving obstacles, floating bodies and moving domains run on the CPU path only so far: run with --backend cpu (or auto)".into(),
             ));
         }
         let n = sampled.fluid_positions.len() as u32;

@@ -3,6 +3,7 @@
 
 pub mod context;
 mod data;
+mod flows;
 pub mod iisph;
 pub mod info;
 mod readback;

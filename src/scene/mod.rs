@@ -221,6 +221,46 @@ pub struct Obstacle {
     pub geometry: Option<std::sync::Arc<crate::geometry::TriMesh>>,
 }
 
+/// A floating rigid body: a solid box of uniform `density` (kg/m³), starting at `velocity`
+/// (m/s), moved by the fluid's pressure and by gravity, and stopped by the walls and the fixed
+/// boxes (`crate::bodies`).
+#[derive(Clone, Debug, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct Body {
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub name: Option<String>,
+    pub min: [f64; 3],
+    pub max: [f64; 3],
+    pub density: f64,
+    #[serde(default)]
+    pub velocity: [f64; 3],
+}
+
+impl Body {
+    /// The body as a box obstacle where the scene places it (how it is sampled).
+    pub fn as_obstacle(&self) -> Obstacle {
+        Obstacle {
+            name: self.name.clone(),
+            min: self.min,
+            max: self.max,
+            mesh: None,
+            translate: [0.0; 3],
+            rotate: [0.0; 3],
+            scale: Scale::default(),
+            invert: false,
+            motion: None,
+            geometry: None,
+        }
+    }
+
+    /// Its name in messages and outputs: its `name`, else `body K` (from 1).
+    pub fn label(&self, k: usize) -> String {
+        self.name
+            .clone()
+            .unwrap_or_else(|| format!("body{}", k + 1))
+    }
+}
+
 /// A mesh's scale: one factor or one per axis.
 #[derive(Clone, Copy, Debug, PartialEq, Deserialize, Serialize)]
 #[serde(untagged)]
@@ -333,6 +373,9 @@ pub struct Scene {
     /// Static boxes inside the domain, sampled like the walls.
     #[serde(default)]
     pub obstacle: Vec<Obstacle>,
+    /// Floating rigid boxes, moved by the fluid and gravity (CPU path).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub body: Vec<Body>,
     /// Sensors sampled during the run into `probes.csv`.
     #[serde(default)]
     pub probe: Vec<Probe>,

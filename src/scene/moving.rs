@@ -1,4 +1,5 @@
-//! The checks of moving obstacles and a moving domain (`motion.rs` has the motions).
+//! The checks of moving obstacles, floating bodies and a moving domain (`motion.rs` has the
+//! motions, `bodies.rs` the bodies).
 
 use super::Scene;
 
@@ -29,6 +30,9 @@ impl Scene {
                 }
             }
         }
+        if let Some(problem) = self.body_problem() {
+            return Some(problem);
+        }
         let Some(motion) = &dom.motion else {
             return None;
         };
@@ -49,10 +53,54 @@ impl Scene {
                 "domain.motion: a moving domain cannot have open faces, emitters or sinks yet; remove them or the motion".into(),
             );
         }
-        if self.obstacle.iter().any(|o| o.motion.is_some()) {
+        if self.obstacle.iter().any(|o| o.motion.is_some()) || !self.body.is_empty() {
             return Some(
-                "domain.motion: a moving domain with moving obstacles is not supported yet; move one or the other".into(),
+                "domain.motion: a moving domain with moving obstacles or floating bodies is not supported yet; move one or the other".into(),
             );
+        }
+        None
+    }
+
+    /// The first problem with the floating bodies: a box that is empty or leaves the domain,
+    /// a density or velocity that is not a positive or finite number.
+    fn body_problem(&self) -> Option<String> {
+        let dom = &self.domain;
+        for (k, b) in self.body.iter().enumerate() {
+            let at = format!("body[{k}] ({})", b.label(k));
+            if !(b.density.is_finite() && b.density > 0.0) {
+                return Some(format!(
+                    "{at}: density = {} must be a positive number of kg/m³ (water is 1000)",
+                    b.density
+                ));
+            }
+            if b.velocity.iter().any(|v| !v.is_finite()) {
+                return Some(format!("{at}: velocity {:?} must be finite", b.velocity));
+            }
+            for a in 0..3 {
+                let axis = "xyz".as_bytes()[a] as char;
+                if !(b.min[a] < b.max[a]) {
+                    return Some(format!(
+                        "{at}: min.{axis} = {} must be below max.{axis} = {}",
+                        b.min[a], b.max[a]
+                    ));
+                }
+                if b.min[a] < dom.min[a] || b.max[a] > dom.max[a] {
+                    return Some(format!(
+                        "{at}: its box [{}, {}] along {axis} leaves the domain's [{}, {}]: move it inside",
+                        b.min[a], b.max[a], dom.min[a], dom.max[a]
+                    ));
+                }
+            }
+            let d = 2.0 * self.physics.particle_radius;
+            let thinnest = (0..3)
+                .map(|a| b.max[a] - b.min[a])
+                .fold(f64::INFINITY, f64::min);
+            if thinnest < 2.0 * d {
+                return Some(format!(
+                    "{at}: it is {thinnest} m thin, less than two particle spacings ({}): make it thicker or the particles smaller",
+                    2.0 * d
+                ));
+            }
         }
         None
     }

@@ -101,6 +101,8 @@ impl Simulation {
         let moving = scene.obstacle.iter().any(|o| o.motion.is_some());
         let cpu_only = if moving {
             Some("moving obstacles")
+        } else if !scene.body.is_empty() {
+            Some("floating bodies")
         } else if scene.domain.motion.is_some() {
             Some("a moving domain's walls")
         } else {
@@ -146,10 +148,15 @@ impl Simulation {
             });
         }
         let mut warnings = Vec::new();
-        if sampled.removed_in_obstacles > 0 {
+        // Fluid where a floating body starts is the volume it displaces: no warning for it.
+        let in_fixed: usize = sampled.removed_per_obstacle[..scene.obstacle.len()]
+            .iter()
+            .sum();
+        if in_fixed > 0 {
             let each: Vec<String> = sampled
                 .removed_per_obstacle
                 .iter()
+                .take(scene.obstacle.len())
                 .enumerate()
                 .filter(|(_, &n)| n > 0)
                 .map(|(k, n)| match &scene.obstacle[k].name {
@@ -159,7 +166,7 @@ impl Simulation {
                 .collect();
             warnings.push(format!(
                 "removed {} fluid particles seeded inside obstacles ({})",
-                sampled.removed_in_obstacles,
+                in_fixed,
                 each.join(", ")
             ));
         }

@@ -21,7 +21,15 @@ pub(super) struct Outputs {
     renderer: Option<png::Renderer>,
     /// The scene's probes and `probes.csv`.
     pub(super) probes: Option<(crate::probes::ProbeSet, crate::export::probes::ProbeWriter)>,
+    /// `bodies.csv`, where the scene floats bodies.
+    bodies: Option<crate::export::probes::ProbeWriter>,
 }
+
+/// The columns of `bodies.csv` per body, after its name and `_`.
+pub const BODY_COLUMNS: [&str; 19] = [
+    "x", "y", "z", "qw", "qx", "qy", "qz", "vx", "vy", "vz", "wx", "wy", "wz", "fx", "fy", "fz",
+    "tx", "ty", "tz",
+];
 
 impl Outputs {
     /// `time`: where the run (re)starts; a resumed run's `probes.csv` keeps its rows up to it.
@@ -45,6 +53,22 @@ impl Outputs {
                 Some((set, w))
             }
             None => None,
+        };
+        let bodies = if scene.body.is_empty() {
+            None
+        } else {
+            let path = folder.root.join("bodies.csv");
+            let mut header = String::from("time");
+            for (k, b) in scene.body.iter().enumerate() {
+                for c in BODY_COLUMNS {
+                    header += &format!(",{}_{c}", b.label(k));
+                }
+            }
+            Some(if resumed {
+                crate::export::probes::ProbeWriter::resume(&path, &header, time)?
+            } else {
+                crate::export::probes::ProbeWriter::create(&path, &header)?
+            })
         };
         let stats_path = folder.root.join("stats.csv");
         let (stats, rows) = if resumed {
@@ -71,6 +95,7 @@ impl Outputs {
                 .has_format(Format::Png)
                 .then(|| png::Renderer::new(scene)),
             probes,
+            bodies,
         })
     }
 
@@ -206,6 +231,23 @@ impl Simulation {
         };
         out.stats.write(&row)?;
         out.rows.push(row);
+        if let Some(w) = &mut out.bodies {
+            let mut values = Vec::new();
+            for body in self.solver.bodies() {
+                let (b, spin) = (&body.state, body.spin().to_array());
+                for part in [
+                    &b.position[..],
+                    &b.orientation,
+                    &b.velocity,
+                    &spin,
+                    &b.force,
+                    &b.torque,
+                ] {
+                    values.extend_from_slice(part);
+                }
+            }
+            w.row(time, &values)?;
+        }
         Ok(())
     }
 }

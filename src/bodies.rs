@@ -1,0 +1,300 @@
+//! Floating rigid bodies (`[[body]]`), path-neutral: a solid box of given density whose pose
+//! the fluid's pressure and gravity drive. Its boundary samples are an obstacle's, moved each
+//! step to its pose as a prescribed obstacle's are; the force on it is the reaction to what its
+//! samples did to the fluid, so fluid and body together keep their momentum
+//! (`docs/method.md#floating-bodies`).
+//!
+//! The state is in f64: position and velocity of the centre of mass, the orientation as a
+//! unit quaternion and the angular momentum (so a free body's spin is exact in the world
+//! frame). A step is semi-implicit Euler: momenta first, from the step's force and torque and
+//! gravity, then the pose from them, then contact with the domain's walls and the fixed boxes.
+
+use glam::{DMat3, DQuat, DVec3, Mat3, Vec3};
+use serde::{Deserialize, Serialize};
+
+use crate::motion::Pose;
+
+/// One body's state, as the checkpoint carries it.
+#[derive(Clone, Debug, PartialEq, Deserialize, Serialize)]
+pub struct RigidState {
+    /// Centre of mass (m) and its velocity (m/s).
+    pub position: [f64; 3],
+    pub velocity: [f64; 3],
+    /// Orientation (w, x, y, z) from the scene's placement.
+    pub orientation: [f64; 4],
+    /// Angular momentum about the centre of mass (kg m²/s), world frame.
+    pub angular_momentum: [f64; 3],
+    /// The last step's force and torque from the fluid (N, N m), for `bodies.csv`.
+    pub force: [f64; 3],
+    pub torque: [f64; 3],
+}
+
+/// A floating box: its constants and state.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RigidBody {
+    pub name: String,
+    pub mass: f64,
+    /// Principal moments of inertia about the centre of mass (the box's axes).
+    pub inertia: DVec3,
+    /// The centre of mass as the scene places the box, and the box's half extents.
+    pub origin: DVec3,
+    pub half: DVec3,
+    pub state: RigidState,
+}
+
+fn d3(a: [f64; 3]) -> DVec3 {
+    DVec3::from_array(a)
+}
+
+impl RigidBody {
+    /// A box from `min` to `max` of `density` (kg/m³), moving at `velocity`.
+    pub fn solid_box(
+        name: &str,
+        min: [f64; 3],
+        max: [f64; 3],
+        density: f64,
+        velocity: [f64; 3],
+    ) -> RigidBody {
+        let (lo, hi) = (d3(min), d3(max));
+        let size = hi - lo;
+        let mass = density * size.x * size.y * size.z;
+        let sq = size * size;
+        let inertia = mass / 12.0 * DVec3::new(sq.y + sq.z, sq.x + sq.z, sq.x + sq.y);
+        let origin = 0.5 * (lo + hi);
+        RigidBody {
+            name: name.to_string(),
+            mass,
+            inertia,
+            origin,
+            half: 0.5 * size,
+            state: RigidState {
+                position: origin.to_array(),
+                velocity,
+                orientation: [1.0, 0.0, 0.0, 0.0],
+                angular_momentum: [0.0; 3],
+                force: [0.0; 3],
+                torque: [0.0; 3],
+            },
+        }
+    }
+
+    /// The scene's bodies, in its order.
+    pub fn of(scene: &crate::scene::Scene) -> Vec<RigidBody> {
+        let each = |(k, b): (usize, &crate::scene::Body)| {
+            RigidBody::solid_box(&b.label(k), b.min, b.max, b.density, b.velocity)
+        };
+        scene.body.iter().enumerate().map(each).collect()
+    }
+
+    pub fn orientation(&self) -> DQuat {
+        let [w, x, y, z] = self.state.orientation;
+        DQuat::from_xyzw(x, y, z, w)
+    }
+
+    fn rotation(&self) -> DMat3 {
+        DMat3::from_quat(self.orientation())
+    }
+
+    /// The world-frame inverse inertia R I⁻¹ Rᵀ.
+    fn inverse_inertia(&self) -> DMat3 {
+        let r = self.rotation();
+        r * DMat3::from_diagonal(self.inertia.recip()) * r.transpose()
+    }
+
+    /// ω = I_w⁻¹ L.
+    pub fn spin(&self) -> DVec3 {
+        self.inverse_inertia() * d3(self.state.angular_momentum)
+    }
+
+    /// The pose the samples take: x = c + R (x₀ − c₀), moving at v + ω × (x − c).
+    pub fn pose(&self) -> Pose {
+        let c = d3(self.state.position);
+        Pose {
+            rotation: Mat3::from_quat(self.orientation().as_quat()),
+            center: self.origin.as_vec3(),
+            offset: (c - self.origin).as_vec3(),
+            velocity: d3(self.state.velocity).as_vec3(),
+            spin: self.spin().as_vec3(),
+        }
+    }
+
+    /// The box's corners where they are now.
+    fn corners(&self) -> [DVec3; 8] {
+        let (c, r) = (d3(self.state.position), self.rotation());
+        std::array::from_fn(|k| {
+            let s = DVec3::new(
+                if k & 1 == 0 { -1.0 } else { 1.0 },
+                if k & 2 == 0 { -1.0 } else { 1.0 },
+                if k & 4 == 0 { -1.0 } else { 1.0 },
+            );
+            c + r * (s * self.half)
+        })
+    }
+
+    /// One step of `dt` under the fluid's `force` and `torque` (about the centre of mass) and
+    /// `gravity`, then contact with the walls `lo`, `hi` and the fixed `boxes`.
+    pub fn advance(
+        &mut self,
+        dt: f64,
+        force: DVec3,
+        torque: DVec3,
+        gravity: DVec3,
+        lo: DVec3,
+        hi: DVec3,
+        boxes: &[(Vec3, Vec3)],
+    ) {
+        let s = &mut self.state;
+        s.force = force.to_array();
+        s.torque = torque.to_array();
+        let v = d3(s.velocity) + dt * (force / self.mass + gravity);
+        let l = d3(s.angular_momentum) + dt * torque;
+        s.velocity = v.to_array();
+        s.angular_momentum = l.to_array();
+        s.position = (d3(s.position) + dt * v).to_array();
+        let w = self.spin();
+        let q = self.orientation();
+        let dq = DQuat::from_xyzw(w.x, w.y, w.z, 0.0) * q * (0.5 * dt);
+        let q = (q + dq).normalize();
+        self.state.orientation = [q.w, q.x, q.y, q.z];
+        self.collide(lo, hi, boxes);
+    }
+
+    /// Keeps every corner inside the walls and out of the fixed boxes: the deepest corner past
+    /// a plane moves the body back onto it, and an inelastic impulse there takes away the
+    /// velocity into the plane. A few sweeps, so a box resting on a floor settles on its
+    /// corners together.
+    fn collide(&mut self, lo: DVec3, hi: DVec3, boxes: &[(Vec3, Vec3)]) {
+        for _ in 0..4 {
+            let mut touched = false;
+            for a in 0..3 {
+                for (plane, n) in [(lo[a], 1.0), (hi[a], -1.0)] {
+                    touched |= self.push_out(a, plane, n);
+                }
+            }
+            for &(bl, bh) in boxes {
+                touched |= self.leave_box(bl.as_dvec3(), bh.as_dvec3());
+            }
+            if !touched {
+                break;
+            }
+        }
+    }
+
+    /// The contact with the plane x_a = `plane` whose normal into the free side is n e_a: the
+    /// body moves out by its deepest corner's depth, and one impulse at the centre of the
+    /// corners on the plane (within 10⁻⁴ of the box's size) stops their approach, so a box
+    /// landing flat stays flat and one landing on an edge or a corner turns about it.
+    fn push_out(&mut self, a: usize, plane: f64, n: f64) -> bool {
+        let depth = self
+            .corners()
+            .iter()
+            .map(|c| n * (plane - c[a]))
+            .fold(0.0, f64::max);
+        if depth <= 0.0 {
+            return false;
+        }
+        let mut normal = DVec3::ZERO;
+        normal[a] = n;
+        self.state.position = (d3(self.state.position) + depth * normal).to_array();
+        let touching = 1e-4 * self.half.max_element();
+        let on: Vec<DVec3> = self
+            .corners()
+            .into_iter()
+            .filter(|c| n * (plane - c[a]) >= -touching)
+            .collect();
+        let centre = on.iter().sum::<DVec3>() / on.len() as f64;
+        self.impulse(centre, normal);
+        true
+    }
+
+    /// The contact with a fixed box: each corner inside it would leave through its nearest
+    /// face, and the one deepest in does, the face's plane then holding the body as a wall's.
+    fn leave_box(&mut self, bl: DVec3, bh: DVec3) -> bool {
+        let mut best: Option<(f64, DVec3, DVec3)> = None;
+        for c in self.corners() {
+            if !(c.cmpgt(bl).all() && c.cmplt(bh).all()) {
+                continue;
+            }
+            let mut nearest = (f64::INFINITY, DVec3::ZERO);
+            for a in 0..3 {
+                for (depth, n) in [(c[a] - bl[a], -1.0), (bh[a] - c[a], 1.0)] {
+                    if depth < nearest.0 {
+                        let mut normal = DVec3::ZERO;
+                        normal[a] = n;
+                        nearest = (depth, normal);
+                    }
+                }
+            }
+            if best.is_none_or(|b| nearest.0 > b.0) {
+                best = Some((nearest.0, nearest.1, c));
+            }
+        }
+        let Some((depth, normal, at)) = best else {
+            return false;
+        };
+        // Out through that face's plane, as out of a wall (the face taken as unbounded).
+        let a = (0..3).find(|&a| normal[a] != 0.0).expect("an axis normal");
+        self.push_out(a, at[a] + depth * normal[a], normal[a])
+    }
+
+    /// The impulse at `at` along `normal` that stops the point's approach (inelastic, no
+    /// friction); whether there was one.
+    fn impulse(&mut self, at: DVec3, normal: DVec3) -> bool {
+        let r = at - d3(self.state.position);
+        let v = d3(self.state.velocity) + self.spin().cross(r);
+        let approach = v.dot(normal);
+        if approach >= -1e-12 {
+            return false;
+        }
+        let inv = self.inverse_inertia();
+        let k = 1.0 / self.mass + normal.dot((inv * r.cross(normal)).cross(r));
+        let j = -approach / k;
+        let s = &mut self.state;
+        s.velocity = (d3(s.velocity) + j / self.mass * normal).to_array();
+        s.angular_momentum = (d3(s.angular_momentum) + r.cross(j * normal)).to_array();
+        true
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A free box keeps its momentum and angular momentum and its quaternion stays unit; under
+    /// gravity alone it falls g t²/2 (to the step's first order) and comes to rest on the floor.
+    #[test]
+    fn a_box_spins_freely_falls_and_rests_on_the_floor() {
+        let mut b = RigidBody::solid_box("b", [0.4, 0.5, 0.4], [0.6, 0.55, 0.5], 500.0, [0.0; 3]);
+        assert!((b.mass - 500.0 * 0.2 * 0.05 * 0.1).abs() < 1e-12);
+        b.state.angular_momentum = [0.01, 0.02, -0.005];
+        let (lo, hi) = (DVec3::ZERO, DVec3::ONE);
+        for _ in 0..1000 {
+            b.advance(1e-3, DVec3::ZERO, DVec3::ZERO, DVec3::ZERO, lo, hi, &[]);
+        }
+        assert_eq!(b.state.angular_momentum, [0.01, 0.02, -0.005]);
+        assert_eq!(b.state.velocity, [0.0; 3]);
+        assert!((b.orientation().length() - 1.0).abs() < 1e-12);
+        let mut b = RigidBody::solid_box("b", [0.4, 0.5, 0.4], [0.6, 0.55, 0.5], 500.0, [0.0; 3]);
+        let g = DVec3::new(0.0, -9.81, 0.0);
+        for _ in 0..100 {
+            b.advance(1e-3, DVec3::ZERO, DVec3::ZERO, g, lo, hi, &[]);
+        }
+        let fall = 0.525 - b.state.position[1];
+        assert!(
+            (fall - 0.5 * 9.81 * 0.1 * 0.1).abs() < 0.01 * fall,
+            "{fall}"
+        );
+        for _ in 0..2000 {
+            b.advance(1e-3, DVec3::ZERO, DVec3::ZERO, g, lo, hi, &[]);
+        }
+        assert!((b.state.position[1] - 0.025).abs() < 1e-9, "{:?}", b.state);
+        assert!(d3(b.state.velocity).length() < 1e-9);
+        // A fixed box under it holds it the same way.
+        let mut b = RigidBody::solid_box("b", [0.4, 0.5, 0.4], [0.6, 0.55, 0.5], 500.0, [0.0; 3]);
+        let shelf = [(Vec3::new(0.0, 0.0, 0.0), Vec3::new(1.0, 0.3, 1.0))];
+        for _ in 0..2000 {
+            b.advance(1e-3, DVec3::ZERO, DVec3::ZERO, g, lo, hi, &shelf);
+        }
+        assert!((b.state.position[1] - 0.325).abs() < 1e-6, "{:?}", b.state);
+    }
+}
