@@ -101,8 +101,10 @@ pub struct Renderer {
     color_by: ColorBy,
     range: [f32; 2],
     radius: f32,
-    /// The domain and the box obstacles, each with its motion (drawn at its pose).
+    /// The domain and the box obstacles, each with its motion (drawn at its pose), then the
+    /// floating bodies (drawn at the poses `render` is given).
     boxes: Vec<(Aabb, Option<crate::motion::Motion>)>,
+    bodies: Vec<Aabb>,
     /// Mesh obstacles, drawn as shaded solids.
     meshes: Vec<std::sync::Arc<crate::geometry::TriMesh>>,
     label: String,
@@ -168,12 +170,14 @@ impl Renderer {
             .iter()
             .filter_map(|o| o.geometry.clone())
             .collect();
+        let bodies = scene.body.iter().map(|b| b.as_obstacle().aabb()).collect();
         Renderer {
             camera: Camera::look_at(eye, target, fov, r.width, r.height),
             color_by: r.color_by,
             range: r.range.map_or(default, |[a, b]| [a as f32, b as f32]),
             radius: scene.physics.particle_radius as f32,
             boxes,
+            bodies,
             meshes,
             label: label.into(),
         }
@@ -189,6 +193,11 @@ impl Renderer {
 
     /// Renders a snapshot into an RGB8 buffer.
     pub fn render(&self, s: &Snapshot, time: f64) -> Vec<u8> {
+        self.render_with(s, time, &[])
+    }
+
+    /// `render` with the floating bodies at `poses` (scene order; none drawn without).
+    pub fn render_with(&self, s: &Snapshot, time: f64, poses: &[crate::motion::Pose]) -> Vec<u8> {
         let cam = &self.camera;
         let (w, h) = (cam.width as usize, cam.height as usize);
         let mut rgb = vec![0f32; w * h * 3];
@@ -235,7 +244,7 @@ impl Renderer {
                 }
             }
         }
-        self.draw_boxes(&mut rgb, &depth, time);
+        self.draw_boxes(&mut rgb, &depth, time, poses);
         let mut bytes: Vec<u8> = rgb
             .iter()
             .map(|&c| (c.clamp(0.0, 1.0) * 255.0 + 0.5) as u8)
@@ -294,13 +303,17 @@ impl Renderer {
 
     /// Box edges at `time` (a moving box at its pose), depth-tested, faint grey (behind the
     /// fluid fainter still).
-    fn draw_boxes(&self, rgb: &mut [f32], depth: &[f32], time: f64) {
+    fn draw_boxes(&self, rgb: &mut [f32], depth: &[f32], time: f64, poses: &[crate::motion::Pose]) {
         let cam = &self.camera;
         let (w, h) = (cam.width as usize, cam.height as usize);
-        for (b, motion) in &self.boxes {
+        let moved = self
+            .boxes
+            .iter()
+            .map(|(b, m)| (b, m.as_ref().map(|m| m.pose(time))));
+        let floating = self.bodies.iter().zip(poses).map(|(b, p)| (b, Some(*p)));
+        for (b, pose) in moved.chain(floating) {
             let lo = Vec3::from_array(b.min.map(|v| v as f32));
             let hi = Vec3::from_array(b.max.map(|v| v as f32));
-            let pose = motion.as_ref().map(|m| m.pose(time));
             let corner = |k: usize| {
                 let c = Vec3::new(
                     if k & 1 == 0 { lo.x } else { hi.x },

@@ -55,6 +55,11 @@ pub const PRESETS: &[Preset] = &[
         toml: include_str!("../../scenes/slosh.toml"),
     },
     Preset {
+        name: "floating-crate",
+        description: "a crate of half the water's density dropped into a pool: it bobs and floats level (CPU path)",
+        toml: include_str!("../../scenes/floating-crate.toml"),
+    },
+    Preset {
         name: "drop",
         description: "a cube of water falling into a shallow pool",
         toml: include_str!("../../scenes/drop.toml"),

@@ -199,7 +199,8 @@ impl Simulation {
                 .push(&out.folder.root.join("frames").join(SERIES), &name, time)?;
         }
         if let Some(r) = &out.renderer {
-            let rgb = r.render(snap, time);
+            let poses: Vec<_> = self.solver.bodies().iter().map(|b| b.pose()).collect();
+            let rgb = r.render_with(snap, time, &poses);
             png::write(
                 &out.folder.frame_path(frame, "png"),
                 &rgb,
