@@ -319,7 +319,15 @@ fn the_gpu_path_pours_deterministically_and_resumes_exactly() {
 #[test]
 fn a_tank_drains_through_an_orifice_by_torricelli() {
     let sc = scene(TORRICELLI);
-    let (mut s, params) = common::solver(&sc, false).unwrap();
+    for on_gpu in [false, true] {
+        let Some((s, params)) = common::solver(&sc, on_gpu) else {
+            continue;
+        };
+        drains_by_torricelli(s, params);
+    }
+}
+
+fn drains_by_torricelli(mut s: Box<dyn Solver>, params: wgsph::Params) {
     let d = params.spacing() as f64;
     let (a_t, a_o, g) = (0.24 * 0.24, 0.08 * 0.08, 9.81);
     let level = |s: &dyn Solver| {
@@ -357,7 +365,8 @@ fn a_tank_drains_through_an_orifice_by_torricelli() {
         eprintln!("t {t:.2} s: h {h:.4} m, fit {:.4}", fit(t));
     }
     eprintln!(
-        "Torricelli: C_d = {cd:.3} over {} samples down to h = 5 d; the fit within {:.1} % of h(t)",
+        "{}: Torricelli: C_d = {cd:.3} over {} samples down to h = 5 d; the fit within {:.1} % of h(t)",
+        s.backend(),
         used.len(),
         100.0 * worst
     );
