@@ -153,6 +153,9 @@ pub struct Summary {
     /// (fraction; the same measure for IISPH and WCSPH).
     #[serde(default)]
     pub compression_mean: f64,
+    /// Max over steps of the largest particle's actual compression after the step (fraction).
+    #[serde(default)]
+    pub compression_max: f64,
     pub frames: usize,
     /// Times a particle was found outside the domain and put back (a guard rail; 0 unless
     /// something went wrong, since the wall contact stops particles on the walls first).

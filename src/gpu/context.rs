@@ -1,7 +1,12 @@
-//! A headless wgpu device. The adapter comes from `WGPU_BACKEND` (default: the primary native
-//! APIs, Vulkan/Metal/DX12; GL is left out because it lacks what the solver needs) and
-//! `WGPU_ADAPTER_NAME` (a case-insensitive part of the adapter's name); otherwise the
-//! high-performance adapter. Mesa's lavapipe appears as a `Cpu` adapter named `llvmpipe`.
+//! A headless wgpu device. The API comes from `WGPU_BACKEND` (default: the primary native
+//! APIs, Vulkan/Metal/DX12; GL is left out because it lacks what the solver needs), the
+//! adapter from the first of these that is set (`choose`): `WGSPH_ADAPTER` (what `--adapter`
+//! sets: an index in wgsph's list or a part of a name), `WGPU_ADAPTER_NAME` (a part of a
+//! name), a scheduler's GPU variables (`CUDA_VISIBLE_DEVICES`, `SLURM_STEP_GPUS`,
+//! `SLURM_JOB_GPUS`, `ROCR_VISIBLE_DEVICES`, `GPU_DEVICE_ORDINAL`: their first entry as an
+//! index among the hardware adapters, so array tasks sharing a node use different GPUs);
+//! otherwise the high-performance adapter. Mesa's lavapipe appears as a `Cpu` adapter named
+//! `llvmpipe`.
 
 use crate::error::{Error, Result};
 pub use crate::solver::AdapterInfo;
@@ -22,6 +27,102 @@ pub struct GpuContext {
     /// Whether the adapter is a software rasterizer on the CPU (lavapipe, SwiftShader, WARP),
     /// which runs a subgroup as one SIMD vector and loads lane by lane.
     pub software: bool,
+    /// What chose the adapter ("--adapter 1", "CUDA_VISIBLE_DEVICES=2"), when not the default.
+    pub chosen_by: Option<String>,
+}
+
+/// The variables a scheduler names a task's GPUs by, in the order they are asked.
+pub const SCHEDULER_VARIABLES: [&str; 5] = [
+    "CUDA_VISIBLE_DEVICES",
+    "SLURM_STEP_GPUS",
+    "SLURM_JOB_GPUS",
+    "ROCR_VISIBLE_DEVICES",
+    "GPU_DEVICE_ORDINAL",
+];
+
+/// The adapters wgsph sees, one per line as errors list them: index, name, API, type.
+fn listing(adapters: &[wgpu::Adapter]) -> String {
+    if adapters.is_empty() {
+        return "none".into();
+    }
+    adapters
+        .iter()
+        .enumerate()
+        .map(|(k, a)| {
+            let i = a.get_info();
+            format!("{k}: {} ({:?}, {:?})", i.name, i.backend, i.device_type)
+        })
+        .collect::<Vec<_>>()
+        .join("; ")
+}
+
+/// The adapter the environment asks for, and what asked (see the module's doc), or `None`
+/// for the default pick. A scheduler's entry that is no index (a GPU UUID) is passed over.
+fn choose(adapters: Vec<wgpu::Adapter>) -> Result<Option<(wgpu::Adapter, String)>> {
+    let var = |name: &str| std::env::var(name).ok().filter(|v| !v.trim().is_empty());
+    if let Some(wanted) = var("WGSPH_ADAPTER") {
+        let wanted = wanted.trim().to_string();
+        let list = listing(&adapters);
+        if let Ok(k) = wanted.parse::<usize>() {
+            let n = adapters.len();
+            return match adapters.into_iter().nth(k) {
+                Some(a) => Ok(Some((a, format!("--adapter {k}")))),
+                None => Err(Error::Unsupported(format!(
+                    "--adapter {k}: there are {n} adapters, numbered from 0 ({list}); pass one of those indices or a part of a name"
+                ))),
+            };
+        }
+        let lower = wanted.to_lowercase();
+        return match adapters
+            .into_iter()
+            .find(|a| a.get_info().name.to_lowercase().contains(&lower))
+        {
+            Some(a) => Ok(Some((a, format!("--adapter {wanted}")))),
+            None => Err(Error::Unsupported(format!(
+                "--adapter {wanted} matches no adapter's name; the adapters are: {list}"
+            ))),
+        };
+    }
+    if let Some(wanted) = var("WGPU_ADAPTER_NAME") {
+        let lower = wanted.to_lowercase();
+        let list = listing(&adapters);
+        return match adapters
+            .into_iter()
+            .find(|a| a.get_info().name.to_lowercase().contains(&lower))
+        {
+            Some(a) => Ok(Some((a, format!("WGPU_ADAPTER_NAME={wanted}")))),
+            None => Err(Error::Unsupported(format!(
+                "WGPU_ADAPTER_NAME={wanted} matches no adapter; the adapters are: {list}"
+            ))),
+        };
+    }
+    for name in SCHEDULER_VARIABLES {
+        let Some(value) = var(name) else { continue };
+        let first = value.split(',').next().unwrap_or("").trim();
+        let Ok(k) = first.parse::<usize>() else {
+            continue;
+        };
+        // Indices count the hardware adapters when there are any (a software one such as
+        // lavapipe may be listed among them), else every adapter.
+        let hardware = adapters
+            .iter()
+            .any(|a| a.get_info().device_type != wgpu::DeviceType::Cpu);
+        let list = listing(&adapters);
+        let mut pool: Vec<wgpu::Adapter> = adapters
+            .into_iter()
+            .filter(|a| !hardware || a.get_info().device_type != wgpu::DeviceType::Cpu)
+            .collect();
+        let n = pool.len();
+        if k >= n {
+            return Err(Error::Unsupported(format!(
+                "{name}={value} names GPU {k}, but wgsph sees {n} {} adapter{} ({list}); pass --adapter N|NAME to choose one",
+                if hardware { "hardware" } else { "" },
+                if n == 1 { "" } else { "s" }
+            )));
+        }
+        return Ok(Some((pool.swap_remove(k), format!("{name}={value}"))));
+    }
+    Ok(None)
 }
 
 /// Without a session's runtime folder there is no display to reach, and Mesa's implicit
@@ -52,37 +153,20 @@ impl GpuContext {
             backends,
             ..wgpu::InstanceDescriptor::new_without_display_handle()
         });
-        let adapter = match std::env::var("WGPU_ADAPTER_NAME") {
-            Ok(wanted) if !wanted.is_empty() => {
-                let wanted_lower = wanted.to_lowercase();
-                let adapters = pollster::block_on(instance.enumerate_adapters(backends));
-                let names: Vec<String> = adapters.iter().map(|a| a.get_info().name).collect();
-                match adapters
-                    .into_iter()
-                    .find(|a| a.get_info().name.to_lowercase().contains(&wanted_lower))
-                {
-                    Some(a) => a,
-                    None => {
-                        return Err(Error::Unsupported(format!(
-                            "WGPU_ADAPTER_NAME={wanted} matches no adapter; found: {}",
-                            if names.is_empty() {
-                                "none".to_string()
-                            } else {
-                                names.join(", ")
-                            }
-                        )))
-                    }
+        let adapters = pollster::block_on(instance.enumerate_adapters(backends));
+        let (adapter, chosen_by) = match choose(adapters)? {
+            Some((a, by)) => (a, Some(by)),
+            None => {
+                match pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions {
+                    power_preference: wgpu::PowerPreference::HighPerformance,
+                    force_fallback_adapter: false,
+                    compatible_surface: None,
+                    ..Default::default()
+                })) {
+                    Ok(a) => (a, None),
+                    Err(_) => return Ok(None),
                 }
             }
-            _ => match pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions {
-                power_preference: wgpu::PowerPreference::HighPerformance,
-                force_fallback_adapter: false,
-                compatible_surface: None,
-                ..Default::default()
-            })) {
-                Ok(a) => a,
-                Err(_) => return Ok(None),
-            },
         };
         let raw = adapter.get_info();
         let info = AdapterInfo {
@@ -133,6 +217,7 @@ impl GpuContext {
             timestamps,
             subgroup_size,
             software: raw.device_type == wgpu::DeviceType::Cpu,
+            chosen_by,
         }))
     }
 

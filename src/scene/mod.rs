@@ -10,10 +10,12 @@ use serde::{Deserialize, Serialize};
 pub mod footprint;
 mod load;
 mod moving;
+mod overrides;
 mod settings;
 mod validate;
 
 pub use load::{Preset, PRESETS};
+pub use overrides::Overrides;
 pub use settings::*;
 pub use validate::MAX_PARTICLES;
 

@@ -31,7 +31,7 @@ pub enum ErrorMeasure {
 }
 
 /// The pressure model.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Deserialize, Serialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Deserialize, Serialize, clap::ValueEnum)]
 #[serde(rename_all = "lowercase")]
 pub enum Method {
     /// Global pressure: the PPE by relaxed Jacobi (the default).

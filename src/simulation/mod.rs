@@ -16,6 +16,7 @@ use crate::scene::Scene;
 use crate::solver::AdapterInfo;
 use crate::solver::{Snapshot, Solver};
 
+pub mod again;
 mod outputs;
 pub use outputs::SERIES;
 use outputs::{Accumulator, Outputs};
@@ -71,7 +72,10 @@ fn choose_gpu(backend: Backend) -> Result<(Option<GpuContext>, Option<String>)> 
     match backend {
         Backend::Cpu => Ok((None, None)),
         Backend::Gpu => match GpuContext::new()? {
-            Some(ctx) => Ok((Some(ctx), None)),
+            Some(ctx) => {
+                let note = chosen_note(&ctx);
+                Ok((Some(ctx), note))
+            }
             None => Err(crate::Error::Unsupported(
                 "--backend gpu: no GPU adapter was found (wgpu saw no Vulkan, Metal or DX12 device). \
                  Install a GPU driver, or Mesa's software Vulkan driver (Debian: mesa-vulkan-drivers), \
@@ -80,7 +84,10 @@ fn choose_gpu(backend: Backend) -> Result<(Option<GpuContext>, Option<String>)> 
             )),
         },
         Backend::Auto => match GpuContext::new() {
-            Ok(Some(ctx)) if ctx.info.device_type != "Cpu" => Ok((Some(ctx), None)),
+            Ok(Some(ctx)) if ctx.info.device_type != "Cpu" => {
+                let note = chosen_note(&ctx);
+                Ok((Some(ctx), note))
+            }
             Ok(Some(ctx)) => Ok((
                 None,
                 Some(format!(
@@ -92,6 +99,13 @@ fn choose_gpu(backend: Backend) -> Result<(Option<GpuContext>, Option<String>)> 
             Err(e) => Ok((None, Some(format!("the GPU could not be used ({e}); running on the CPU path")))),
         },
     }
+}
+
+/// Says which adapter was chosen and by what, when it was not the default pick.
+fn chosen_note(ctx: &GpuContext) -> Option<String> {
+    ctx.chosen_by
+        .as_ref()
+        .map(|by| format!("adapter {} chosen by {by}", ctx.info))
 }
 
 impl Simulation {
@@ -241,34 +255,6 @@ impl Simulation {
         )
     }
 
-    /// Reopens a run folder's checkpoint: the scene it ran (with `end_time` if given), the
-    /// solver state restored on `backend`, and the run-loop state to pass to `run_with`.
-    pub fn resume(
-        folder: &std::path::Path,
-        backend: Backend,
-        end_time: Option<f64>,
-    ) -> Result<(Simulation, RunState)> {
-        let ck = checkpoint::read(folder)?;
-        let origin = format!("the checkpoint in {}", folder.display());
-        let mut scene = Scene::from_toml(&ck.scene_toml, &origin)?;
-        if let Some(t) = end_time {
-            scene.time.end = t;
-        }
-        scene.validate(&origin)?;
-        let reached = ck.run.reached.max(ck.solver.time);
-        if scene.time.end <= reached + TIME_TOLERANCE {
-            return Err(crate::Error::Scene {
-                origin,
-                message: format!(
-                    "the run already reached t = {reached:.6} s; pass --end-time with a later time"
-                ),
-            });
-        }
-        let mut sim = Simulation::new(scene, backend)?;
-        sim.solver.restore(&ck.solver)?;
-        Ok((sim, ck.run))
-    }
-
     /// The run loop with every option: checkpoints, an interrupt flag, a resumed start.
     pub fn run_with(
         &mut self,
@@ -400,6 +386,7 @@ impl Simulation {
             density_error_mean: acc.error_mean(),
             density_error_max: acc.error_max,
             compression_mean: acc.compression_sum / acc.n(),
+            compression_max: acc.compression_max,
             frames: frame,
             escaped_particles: escaped,
             wall_contacts: acc.wall_contacts,

@@ -268,6 +268,8 @@ pub(super) struct Accumulator {
     #[serde(default)]
     pub(super) compression_sum: f64,
     #[serde(default)]
+    pub(super) compression_max: f64,
+    #[serde(default)]
     pub(super) wall_contacts: u64,
     #[serde(default)]
     pub(super) wall_overshoot_max: f64,
@@ -285,6 +287,7 @@ impl Accumulator {
         self.iterations_max = self.iterations_max.max(s.iterations);
         self.error_sum += s.density_error_mean;
         self.compression_sum += s.compression_mean;
+        self.compression_max = self.compression_max.max(s.compression_max);
         self.error_max = self.error_max.max(s.density_error_max);
         self.cap_hits += s.hit_iteration_cap as u64;
         self.dt_min_clamps += s.clamped_at_dt_min as u64;

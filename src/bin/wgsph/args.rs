@@ -80,11 +80,34 @@ pub(crate) struct SweepArgs {
     #[arg(long, value_enum, default_value = "cpu")]
     pub(crate) backend: BackendArg,
     /// Output folder (default: out/sweep-<scene>).
-    #[arg(long)]
+    #[arg(long, conflicts_with = "plan")]
     pub(crate) out: Option<PathBuf>,
-    /// Replace an earlier sweep in a non-empty output folder.
+    /// Replace an earlier sweep (or plan) in a non-empty folder.
     #[arg(long)]
     pub(crate) overwrite: bool,
+    /// Run nothing: write the grid into DIR as a plan (jobs.tsv, a Slurm array job
+    /// sweep.sbatch, task.sh, README.txt) whose runs go into DIR/runs/<id>/.
+    #[arg(long, value_name = "DIR")]
+    pub(crate) plan: Option<PathBuf>,
+    /// Read every finished run of the plan in DIR into its report (sweep.csv, sweep.md,
+    /// speed_vs_error.png), naming the runs that are missing or failed, and why.
+    #[arg(long, value_name = "DIR", conflicts_with_all = ["plan", "out", "quick", "end_time", "particle_radius", "overwrite"])]
+    pub(crate) collect: Option<PathBuf>,
+    /// The plan's Slurm partition (default: the cluster's default).
+    #[arg(long, requires = "plan")]
+    pub(crate) partition: Option<String>,
+    /// The plan's time limit per task (Slurm's forms, e.g. 2:00:00); a task cut by it
+    /// resumes from its checkpoint when the plan is submitted again.
+    #[arg(long, requires = "plan", default_value = "01:00:00")]
+    pub(crate) time: String,
+    /// The plan's generic resources per task, e.g. gpu:1 (default: gpu:1 with --backend gpu).
+    #[arg(long, requires = "plan")]
+    pub(crate) gres: Option<String>,
+    /// The plan's CPUs per task (the CPU path's threads).
+    #[arg(long, requires = "plan", default_value_t = 4, value_parser = clap::value_parser!(u32).range(1..))]
+    pub(crate) cpus_per_task: u32,
+    #[command(flatten)]
+    pub(crate) adapter: AdapterArg,
 }
 
 #[derive(clap::Args)]
@@ -123,6 +146,8 @@ pub(crate) struct BenchArgs {
     /// Print JSON rows instead of the table.
     #[arg(long)]
     pub(crate) json: bool,
+    #[command(flatten)]
+    pub(crate) adapter: AdapterArg,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -154,9 +179,15 @@ pub(crate) struct RunArgs {
     /// Particle radius (m), overriding physics.particle_radius.
     #[arg(long)]
     pub(crate) particle_radius: Option<f64>,
+    /// The pressure model, overriding solver.method.
+    #[arg(long, value_enum)]
+    pub(crate) method: Option<wgsph::scene::Method>,
     /// η, the target mean compression as a fraction (e.g. 0.001), overriding solver.max_density_error.
     #[arg(long)]
     pub(crate) eta: Option<f64>,
+    /// WCSPH's speed of sound (m/s), overriding solver.speed_of_sound (and clearing solver.stiffness).
+    #[arg(long, value_name = "M/S")]
+    pub(crate) speed_of_sound: Option<f64>,
     /// CFL number, overriding time.cfl.
     #[arg(long)]
     pub(crate) cfl: Option<f64>,
@@ -164,8 +195,11 @@ pub(crate) struct RunArgs {
     #[arg(long)]
     pub(crate) fps: Option<f64>,
     /// Frame formats, comma-separated: ply, vtk, bgeo, png (overrides output.formats).
-    #[arg(long, value_delimiter = ',', value_enum)]
+    #[arg(long, value_delimiter = ',', value_enum, conflicts_with = "no_frames")]
     pub(crate) format: Vec<wgsph::scene::Format>,
+    /// Write no frame files (stats.csv, summary.json and the checkpoint only).
+    #[arg(long)]
+    pub(crate) no_frames: bool,
     /// Point attributes of PLY/VTK frames, comma-separated: velocity, density, pressure, id
     /// (overrides output.attributes).
     #[arg(long, value_delimiter = ',')]
@@ -174,8 +208,13 @@ pub(crate) struct RunArgs {
     #[arg(long, value_name = "S")]
     pub(crate) checkpoint_every: Option<f64>,
     /// Continue the run in DIR from its checkpoint (to --end-time, or the scene's end).
-    #[arg(long, value_name = "DIR", conflicts_with_all = ["scene", "out", "overwrite", "particle_radius", "eta", "cfl", "fps", "format", "attributes"])]
+    #[arg(long, value_name = "DIR", conflicts_with_all = ["scene", "out", "overwrite", "particle_radius", "method", "eta", "speed_of_sound", "cfl", "fps", "format", "no_frames", "attributes", "continue_run"])]
     pub(crate) resume: Option<PathBuf>,
+    /// When the output folder already holds this run: do nothing if it finished, resume it
+    /// from its checkpoint if it was cut, start it afresh if it was cut before one (a job
+    /// array's task can be resubmitted as it is). A folder holding another run is refused.
+    #[arg(long = "continue", id = "continue_run", conflicts_with = "overwrite")]
+    pub(crate) continue_run: bool,
     /// No progress output and no summary paragraph.
     #[arg(long)]
     pub(crate) quiet: bool,
@@ -183,4 +222,37 @@ pub(crate) struct RunArgs {
     /// refused, with the estimate).
     #[arg(long)]
     pub(crate) yes: bool,
+    #[command(flatten)]
+    pub(crate) adapter: AdapterArg,
+}
+
+impl RunArgs {
+    /// The scene settings the flags override.
+    pub(crate) fn overrides(&self) -> wgsph::scene::Overrides {
+        wgsph::scene::Overrides {
+            end_time: self.end_time,
+            particle_radius: self.particle_radius,
+            method: self.method,
+            eta: self.eta,
+            speed_of_sound: self.speed_of_sound,
+            cfl: self.cfl,
+            fps: self.fps,
+            formats: if self.no_frames {
+                Some(Vec::new())
+            } else {
+                (!self.format.is_empty()).then(|| self.format.clone())
+            },
+            attributes: (!self.attributes.is_empty()).then(|| self.attributes.clone()),
+        }
+    }
+}
+
+/// `--adapter`, shared by the commands that can run on the GPU.
+#[derive(clap::Args, Clone, Default)]
+pub(crate) struct AdapterArg {
+    /// The GPU adapter: its index in wgsph's list or a part of its name (default: the one the
+    /// scheduler's CUDA_VISIBLE_DEVICES or Slurm's GPU variables name, else the
+    /// high-performance one; see docs/method.md#choosing-the-adapter).
+    #[arg(long, value_name = "N|NAME")]
+    pub(crate) adapter: Option<String>,
 }

@@ -36,6 +36,7 @@ macro_rules! tell {
 
 mod args;
 mod run;
+mod sweep;
 mod tools;
 
 use args::*;
@@ -78,6 +79,17 @@ fn main() -> ExitCode {
             .command
             .expect("`run` parses")
     });
+    // `--adapter` reaches the GPU context through the variable it reads first.
+    let adapter = match &command {
+        Command::Run(a) => a.adapter.adapter.clone(),
+        Command::Bench(a) => a.adapter.adapter.clone(),
+        Command::Sweep(a) => a.adapter.adapter.clone(),
+        _ => None,
+    };
+    if let Some(a) = adapter {
+        // Before any thread starts: nothing else reads the environment yet.
+        std::env::set_var("WGSPH_ADAPTER", a);
+    }
     let result = match command {
         Command::Run(args) => match run::run(args) {
             Ok(true) => return ExitCode::from(130),
@@ -86,7 +98,7 @@ fn main() -> ExitCode {
         },
         Command::Bench(args) => tools::bench(args),
         Command::Preview(args) => tools::preview(args),
-        Command::Sweep(args) => tools::sweep(args),
+        Command::Sweep(args) => sweep::sweep(args),
         Command::Validate(args) => tools::validate(args),
         Command::Mesh(args) => tools::mesh(args),
         Command::Scenes => {

@@ -5,6 +5,7 @@ use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use wgsph::export::RunFolder;
+use wgsph::simulation::again::{self, Found};
 use wgsph::simulation::RunOptions;
 use wgsph::{Scene, Simulation};
 
@@ -31,44 +32,48 @@ pub(crate) fn run(args: RunArgs) -> wgsph::Result<bool> {
         (sim, RunFolder::open_existing(dir)?, Some(state))
     } else {
         let mut scene = Scene::load(args.scene.as_deref().unwrap_or("dam-break"))?;
-        if let Some(t) = args.end_time {
-            scene.time.end = t;
-        }
-        if let Some(r) = args.particle_radius {
-            scene.physics.particle_radius = r;
-        }
-        if let Some(eta) = args.eta {
-            scene.solver.max_density_error = eta;
-        }
-        if let Some(c) = args.cfl {
-            scene.time.cfl = c;
-        }
-        if let Some(f) = args.fps {
-            scene.output.fps = f;
-        }
-        if !args.format.is_empty() {
-            scene.output.formats = args.format.clone();
-        }
-        if !args.attributes.is_empty() {
-            scene.output.attributes = args.attributes.clone();
-        }
+        args.overrides().apply(&mut scene);
         let origin = format!("{} (with command-line overrides)", scene.name);
         scene.validate(&origin)?;
-        let estimate = footprint(
-            &scene,
-            matches!(args.backend, crate::args::BackendArg::Gpu),
-            quiet,
-        );
-        let sim = Simulation::new(scene, backend)?;
-        if sim.adapter.is_none() {
-            refuse_long(&estimate, &origin, args.yes)?;
-        }
         let out = args
             .out
             .clone()
-            .unwrap_or_else(|| PathBuf::from("out").join(&sim.scene.name));
-        let folder = RunFolder::create(&out, args.overwrite)?;
-        (sim, folder, None)
+            .unwrap_or_else(|| PathBuf::from("out").join(&scene.name));
+        let found = if args.continue_run {
+            again::find(&out, &scene)?
+        } else {
+            Found::Start
+        };
+        match found {
+            Found::Finished(s) => {
+                if !quiet {
+                    say!(
+                        "wgsph: {} holds this run, finished at t = {:.6} s after {} steps: nothing to do",
+                        out.display(),
+                        s.sim_time,
+                        s.steps
+                    );
+                }
+                return Ok(false);
+            }
+            Found::Resume => {
+                let (sim, state) = Simulation::resume(&out, backend, Some(scene.time.end))?;
+                (sim, RunFolder::open_existing(&out)?, Some(state))
+            }
+            Found::Start => {
+                let estimate = footprint(
+                    &scene,
+                    matches!(args.backend, crate::args::BackendArg::Gpu),
+                    quiet,
+                );
+                let sim = Simulation::new(scene, backend)?;
+                if sim.adapter.is_none() {
+                    refuse_long(&estimate, &origin, args.yes)?;
+                }
+                let folder = RunFolder::create(&out, args.overwrite || args.continue_run)?;
+                (sim, folder, None)
+            }
+        }
     };
     let out = folder.root.clone();
     for w in &sim.warnings {

@@ -4,9 +4,9 @@ use std::io::IsTerminal;
 use std::path::PathBuf;
 
 use wgsph::export::RunFolder;
-use wgsph::{Backend, Scene, Simulation};
+use wgsph::{Scene, Simulation};
 
-use crate::args::{BenchArgs, Case, MeshArgs, PreviewArgs, SweepArgs, ValidateArgs};
+use crate::args::{BenchArgs, Case, MeshArgs, PreviewArgs, ValidateArgs};
 use crate::backend_of;
 
 pub(crate) fn mesh(args: MeshArgs) -> wgsph::Result<()> {
@@ -115,57 +115,6 @@ pub(crate) fn validate(args: ValidateArgs) -> wgsph::Result<()> {
             failed.join("; ")
         )))
     }
-}
-
-pub(crate) fn sweep(args: SweepArgs) -> wgsph::Result<()> {
-    let mut scene = Scene::load(&args.scene)?;
-    if let Some(t) = args.end_time {
-        scene.time.end = t;
-    } else if args.quick {
-        scene.time.end = scene.time.end.min(0.3);
-    }
-    if let Some(r) = args.particle_radius {
-        scene.physics.particle_radius = r;
-    }
-    scene.validate(&format!("{} (with command-line overrides)", scene.name))?;
-    let out = args
-        .out
-        .unwrap_or_else(|| PathBuf::from("out").join(format!("sweep-{}", scene.name)));
-    wgsph::sweep::check_dir(&out, args.overwrite)?;
-    let backend = backend_of(args.backend);
-    let rows = wgsph::sweep::sweep(&scene, backend, args.quick, &mut |k, n, r| {
-        tell!(
-            "[{k}/{n}] {} {} cfl {}: {:.2} s per simulated s, max compression {:.3} %, {:.2} iterations/step",
-            r.solver,
-            r.setting,
-            r.cfl,
-            r.wall_per_sim_second,
-            100.0 * r.density_error_max,
-            r.iterations_mean
-        );
-    })?;
-    let machine = format!(
-        "Measured with `wgsph sweep {}{}` on {} ({} CPU threads{}).",
-        args.scene,
-        if args.quick { " --quick" } else { "" },
-        std::env::consts::ARCH,
-        rayon::current_num_threads(),
-        if backend == Backend::Cpu {
-            ", CPU path"
-        } else {
-            ""
-        }
-    );
-    wgsph::sweep::write(&out, &rows, &scene, &machine)?;
-    say_raw!(
-        "{}",
-        wgsph::sweep::markdown(&rows, 2.0 * scene.physics.particle_radius)
-    );
-    tell!(
-        "sweep.csv, sweep.md and speed_vs_error.png are in {}",
-        out.display()
-    );
-    Ok(())
 }
 
 pub(crate) fn bench(args: BenchArgs) -> wgsph::Result<()> {
