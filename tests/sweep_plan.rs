@@ -341,3 +341,51 @@ fn a_slurm_array_runs_the_plan_and_a_resubmission_finishes_it() {
     assert_eq!(log.matches("== wgsph task 0").count(), 2, "{log}");
     assert!(log.contains("nothing to do"), "{log}");
 }
+
+/// `wgsph run --continue` finishes only its own run: the same settings do nothing, a later end
+/// time resumes, other settings or a folder of other files are refused by name.
+#[test]
+fn run_continue_takes_up_only_its_own_run() {
+    let case = common::Case::new("continue", &tank(0.04));
+    let go = |args: &[&str]| {
+        let mut c = case.command("out", "cpu", &["--continue", "--no-frames"]);
+        c.args(args);
+        common::outcome(c)
+    };
+    let (ok, err) = go(&["--eta", "0.01"]);
+    assert!(ok && err.contains("running scene"), "{err}");
+    let mut c = case.command(
+        "out",
+        "cpu",
+        &["--continue", "--no-frames", "--eta", "0.01"],
+    );
+    let o = c.output().unwrap();
+    let said = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        o.status.success() && said.contains("nothing to do"),
+        "{said}"
+    );
+    let (ok, err) = go(&["--eta", "0.001"]);
+    assert!(
+        !ok && err.contains("holds a run of other settings"),
+        "{err}"
+    );
+    let (ok, err) = go(&["--eta", "0.01", "--end-time", "0.06"]);
+    assert!(ok && err.contains("resuming scene"), "{err}");
+    assert!((common::summary(&case.at("out")).sim_time - 0.06).abs() < 1e-9);
+    std::fs::create_dir_all(case.at("other")).unwrap();
+    std::fs::write(case.at("other").join("notes.txt"), "mine").unwrap();
+    let mut c = case.command("other", "cpu", &["--continue"]);
+    let (ok, err) = {
+        c.arg("--no-frames");
+        common::outcome(c)
+    };
+    assert!(
+        !ok && err.contains("holds no run that --continue can finish"),
+        "{err}"
+    );
+    assert_eq!(
+        std::fs::read_to_string(case.at("other").join("notes.txt")).unwrap(),
+        "mine"
+    );
+}

@@ -68,7 +68,8 @@ fn choose(adapters: Vec<wgpu::Adapter>) -> Result<Option<(wgpu::Adapter, String)
             return match adapters.into_iter().nth(k) {
                 Some(a) => Ok(Some((a, format!("--adapter {k}")))),
                 None => Err(Error::Unsupported(format!(
-                    "--adapter {k}: there are {n} adapters, numbered from 0 ({list}); pass one of those indices or a part of a name"
+                    "--adapter {k}: wgsph sees {n} adapter{}, numbered from 0 ({list}); pass one of those indices or a part of a name",
+                    if n == 1 { "" } else { "s" }
                 ))),
             };
         }
@@ -115,8 +116,8 @@ fn choose(adapters: Vec<wgpu::Adapter>) -> Result<Option<(wgpu::Adapter, String)
         let n = pool.len();
         if k >= n {
             return Err(Error::Unsupported(format!(
-                "{name}={value} names GPU {k}, but wgsph sees {n} {} adapter{} ({list}); pass --adapter N|NAME to choose one",
-                if hardware { "hardware" } else { "" },
+                "{name}={value} names GPU {k}, but wgsph sees {n} {}adapter{} ({list}); pass --adapter N|NAME to choose one",
+                if hardware { "hardware " } else { "" },
                 if n == 1 { "" } else { "s" }
             )));
         }

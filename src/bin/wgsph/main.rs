@@ -80,12 +80,25 @@ fn main() -> ExitCode {
             .expect("`run` parses")
     });
     // `--adapter` reaches the GPU context through the variable it reads first.
-    let adapter = match &command {
-        Command::Run(a) => a.adapter.adapter.clone(),
-        Command::Bench(a) => a.adapter.adapter.clone(),
-        Command::Sweep(a) => a.adapter.adapter.clone(),
-        _ => None,
+    let (adapter, cpu_only) = match &command {
+        Command::Run(a) => (
+            a.adapter.adapter.clone(),
+            matches!(a.backend, BackendArg::Cpu),
+        ),
+        Command::Bench(a) => (
+            a.adapter.adapter.clone(),
+            a.backend.iter().all(|b| matches!(b, BackendArg::Cpu)),
+        ),
+        Command::Sweep(a) => (
+            a.adapter.adapter.clone(),
+            matches!(a.backend, BackendArg::Cpu),
+        ),
+        _ => (None, false),
     };
+    if let (Some(a), true) = (&adapter, cpu_only) {
+        tell!("error: --adapter {a} picks a GPU adapter, but --backend cpu runs no GPU: pass --backend gpu (or auto), or leave --adapter out");
+        return ExitCode::FAILURE;
+    }
     if let Some(a) = adapter {
         // Before any thread starts: nothing else reads the environment yet.
         std::env::set_var("WGSPH_ADAPTER", a);
