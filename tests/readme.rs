@@ -141,6 +141,15 @@ fn every_command_in_the_readme_parses() {
                     "README command `{command}`"
                 );
             }
+            // Submitting a plan: the file must be the one `wgsph sweep --plan` writes.
+            Some(&"sbatch") => {
+                assert!(
+                    words.len() == 2 && words[1].ends_with("/sweep.sbatch"),
+                    "README command `{command}` submits no plan's sweep.sbatch"
+                );
+                let plan = std::fs::read_to_string(root().join("src/sweep/plan.rs")).unwrap();
+                assert!(plan.contains("\"sweep.sbatch\""), "the plan writes no sweep.sbatch");
+            }
             _ => panic!("README shell line is no command: {line}"),
         }
     }
