@@ -148,7 +148,10 @@ fn every_command_in_the_readme_parses() {
                     "README command `{command}` submits no plan's sweep.sbatch"
                 );
                 let plan = std::fs::read_to_string(root().join("src/sweep/plan.rs")).unwrap();
-                assert!(plan.contains("\"sweep.sbatch\""), "the plan writes no sweep.sbatch");
+                assert!(
+                    plan.contains("\"sweep.sbatch\""),
+                    "the plan writes no sweep.sbatch"
+                );
             }
             _ => panic!("README shell line is no command: {line}"),
         }
