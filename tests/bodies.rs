@@ -99,7 +99,7 @@ fn a_box_of_half_the_density_floats_level_at_its_draft() {
 /// Measured at r = 5 mm (12 × 4 spacings): +26 %, +4 % and −6 %; the draft moves 0.79 as far as
 /// the weight asks (`docs/known-problems.md`).
 #[test]
-#[ignore = "known problem: drafts off by +26 / +4 / −6 % at 4 spacings of height"]
+#[ignore = "known problem: drafts off by +26 / +4 / −6 % on the lattice start (docs/known-problems.md)"]
 fn floats_at_archimedes_draft() {
     for density in [250.0, 500.0, 750.0] {
         let sc = scene(&pool(density, 2.0));
@@ -190,7 +190,7 @@ end = 0.3
 /// floor it hovers with its bottom at 3.7 cm, the fluid carrying its weight
 /// (`docs/known-problems.md`).
 #[test]
-#[ignore = "known problem: a submerged box 1.2 times as dense as water hovers"]
+#[ignore = "known problem: a submerged box 1.2 times as dense as water hovers on the lattice start (docs/known-problems.md)"]
 fn a_box_denser_than_water_sinks_and_rests_on_the_floor() {
     let sc = scene(
         &pool(1200.0, 1.5)
