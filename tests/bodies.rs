@@ -124,11 +124,12 @@ fn floats_at_archimedes_draft() {
 }
 
 /// A block of water and a box thrown into it fall together through a tall empty tank for
-/// 0.3 s without touching a wall: the momentum of fluid and body changes by (M_f + M_b) g t
-/// within 1 %, while the box hands the water most of the momentum it was thrown with.
-#[test]
-fn fluid_and_body_change_momentum_by_gravity_alone() {
-    let sc = scene(
+/// A box thrown into a free-falling blob of water (ν = `viscosity`) for 0.3 s without touching
+/// a wall: the change of the momentum of fluid and body, less gravity's impulse (M_f + M_b) g t,
+/// over that impulse; the x momentum's drift (gravity has none) over the 0.16 N s the box was
+/// thrown with; and what the box handed the water, over the same.
+fn thrown_box(viscosity: f64) -> (f64, f64, f64) {
+    let sc = scene(&format!(
         r#"
 name = "throw"
 [domain]
@@ -144,10 +145,11 @@ density = 600.0
 velocity = [1.5, 0.0, 0.0]
 [physics]
 particle_radius = 0.005
+viscosity = {viscosity:?}
 [time]
 end = 0.3
-"#,
-    );
+"#
+    ));
     let (mut s, params) = common::solver(&sc, false).unwrap();
     let m = params.particle_mass as f64;
     let momentum = |s: &dyn Solver| {
@@ -172,16 +174,38 @@ end = 0.3
     let miss = (change - impulse).length() / impulse.length();
     let body_mass = s.bodies()[0].mass;
     let exchanged = (b1 - b0 - body_mass * 0.3 * DVec3::new(0.0, -9.81, 0.0)).length();
+    let thrown = b0.length();
     eprintln!(
-        "momentum change {change:?} against gravity's impulse {impulse:?}: off by {:.3} %; the fluid gave the body {exchanged:.4} N s (largest push {push:.3} N)",
-        100.0 * miss
+        "ν = {viscosity}: momentum change {change:?} against gravity's impulse {impulse:?}: off by {:.3} %, x drift {:.3} % of the throw; the fluid gave the body {exchanged:.4} N s (largest push {push:.3} N)",
+        100.0 * miss,
+        100.0 * change.x.abs() / thrown
     );
+    (miss, change.x.abs() / thrown, exchanged / thrown)
+}
+
+/// Inviscid, the box's momentum goes into the water through its samples' pressure alone: the
+/// total changes by gravity's impulse within 1 %.
+#[test]
+fn fluid_and_body_change_momentum_by_gravity_alone() {
+    let (miss, _, exchanged) = thrown_box(0.0);
     assert!(miss < 0.01, "off by {miss}");
     // The box came in with 0.16 N s across; most of it must have gone into the water.
-    let thrown = b0.length();
     assert!(
-        exchanged > 0.5 * thrown,
-        "the body and the water barely met: {exchanged} of {thrown}"
+        exchanged > 0.5,
+        "the body and the water barely met: {exchanged} of the throw"
+    );
+}
+
+/// Viscous, the no-slip drag of the water on the box's samples is handed to the box too: the x
+/// momentum, which gravity does not change, keeps to 1 % of the throw.
+#[test]
+fn a_viscous_fluid_drags_the_body_and_keeps_the_momentum() {
+    let (miss, drift, exchanged) = thrown_box(0.01);
+    assert!(miss < 0.01, "off by {miss}");
+    assert!(drift < 0.01, "x momentum drifted by {drift} of the throw");
+    assert!(
+        exchanged > 0.5,
+        "the body and the water barely met: {exchanged} of the throw"
     );
 }
 

@@ -64,6 +64,10 @@ pub struct MovingBoundary {
     sample_body: Vec<u32>,
     owner_sorted: Vec<u32>,
     fixed_boxes: Vec<(Vec3, Vec3)>,
+    /// Per floating body, the no-slip viscous impulse the fluid handed it in this step's
+    /// predict (N s) and its moment about the body's centre (N m s): the reaction to the
+    /// walls' term of the viscosity (`CpuIisph::viscous_drag`).
+    drag: Vec<(DVec3, DVec3)>,
 }
 
 /// The body index of a sample that belongs to no floating body.
@@ -138,6 +142,7 @@ impl MovingBoundary {
             sample_body: owner,
             owner_sorted: Vec::new(),
             fixed_boxes,
+            drag: vec![(DVec3::ZERO, DVec3::ZERO); floating as usize],
         })
     }
 
@@ -223,6 +228,54 @@ impl CpuIisph {
     /// to the pressure force its samples put on the fluid (Σ m Ψ (p_i/ρ_i² + p_b/ρ0²) ∇W_ib,
     /// and its torque about the centre of mass) and gravity, then meets the walls and the fixed
     /// boxes. Summed in list order on one thread, so a run is the same at any thread count.
+    /// Starts a step's account of the viscous impulse on the floating bodies (a retried step
+    /// starts it again).
+    pub(super) fn clear_drag(&mut self) {
+        if let Some(m) = self.moving.as_mut() {
+            m.drag.fill((DVec3::ZERO, DVec3::ZERO));
+        }
+    }
+
+    /// Adds to each floating body the reaction to one viscosity substep of `h` against its
+    /// samples, with `vs` the velocities the substep started from and `rate` = factor · ν:
+    /// the fluid particle i gains m h rate Ψ/ρ0 (v_ib·x_ib)/(|x_ib|² + 0.01 h²) ∇W_ib from
+    /// sample b (`predict_velocity`), so b's body loses as much. Without it a box thrown through
+    /// water at ν = 0.01 lost two thirds of the throw's momentum to nowhere in 0.3 s.
+    pub(super) fn viscous_drag(&mut self, vs: &[Vec3], h: f32, rate: f32) {
+        let Some(m) = self.moving.as_mut() else {
+            return;
+        };
+        if m.drag.is_empty() {
+            return;
+        }
+        let centres: Vec<DVec3> = m
+            .floating()
+            .map(|b| DVec3::from_array(b.state.position))
+            .collect();
+        let c = (self.params.particle_mass * h * rate * self.psi / self.params.rest_density) as f64;
+        let eps = 0.01 * self.kernel.h * self.kernel.h;
+        let active = &self.active;
+        for (i, &vi) in vs.iter().enumerate() {
+            for pair in self.wall_nbrs.of(i) {
+                let k = pair.k as usize;
+                let s = active.sample[k] as usize;
+                let b = m.owner_sorted[s];
+                if b == NOT_FLOATING {
+                    continue;
+                }
+                let xib = self.x[i] - active.positions[k];
+                let v_ib = vi - m.velocities[s];
+                let push = (v_ib.dot(xib) / (xib.length_squared() + eps)) as f64
+                    * pair.grad.as_dvec3()
+                    * c;
+                let r = active.positions[k].as_dvec3() - centres[b as usize];
+                let drag = &mut m.drag[b as usize];
+                drag.0 -= push;
+                drag.1 -= r.cross(push);
+            }
+        }
+    }
+
     pub(super) fn float_bodies(&mut self, dt: f32) {
         let Some(m) = self.moving.as_mut() else {
             return;
@@ -253,6 +306,10 @@ impl CpuIisph {
                 let r = active.positions[k].as_dvec3() - centres[b as usize];
                 torque[b as usize] += r.cross(f);
             }
+        }
+        for (k, (impulse, moment)) in m.drag.iter().enumerate() {
+            force[k] += *impulse / dt as f64;
+            torque[k] += *moment / dt as f64;
         }
         let g = self.params.gravity().as_dvec3();
         let (lo, hi) = (

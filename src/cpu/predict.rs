@@ -70,6 +70,7 @@ impl CpuIisph {
         let g = self.params.gravity();
         let (nu, factor) = (self.params.viscosity, self.params.laplacian_factor);
         self.v_star.clear();
+        self.clear_drag();
         if nu == 0.0 {
             // No viscosity: gravity and the wall contact in one pass.
             let (lo, hi, inv_dt) = self.contact_planes(dt);
@@ -124,6 +125,9 @@ impl CpuIisph {
                     }
                     vs[i] + h * factor * nu * acc
                 }));
+            let vs = std::mem::take(&mut self.v_star);
+            self.viscous_drag(&vs, h, factor * nu);
+            self.v_star = vs;
             std::mem::swap(&mut self.v_star, &mut self.scratch_v3);
         }
         self.wall_contact(dt);
