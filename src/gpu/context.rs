@@ -56,6 +56,26 @@ fn listing(adapters: &[wgpu::Adapter]) -> String {
         .join("; ")
 }
 
+/// The first adapter whose name holds `wanted` (any case), and `by`, the choice as the run
+/// names it; or an error that lists the adapters.
+fn by_name(
+    adapters: Vec<wgpu::Adapter>,
+    wanted: &str,
+    by: String,
+) -> Result<(wgpu::Adapter, String)> {
+    let lower = wanted.to_lowercase();
+    let list = listing(&adapters);
+    match adapters
+        .into_iter()
+        .find(|a| a.get_info().name.to_lowercase().contains(&lower))
+    {
+        Some(a) => Ok((a, by)),
+        None => Err(Error::Unsupported(format!(
+            "{by} matches no adapter's name; the adapters are: {list}"
+        ))),
+    }
+}
+
 /// The adapter the environment asks for, and what asked (see the module's doc), or `None`
 /// for the default pick. A scheduler's entry that is no index (a GPU UUID) is passed over.
 fn choose(adapters: Vec<wgpu::Adapter>) -> Result<Option<(wgpu::Adapter, String)>> {
@@ -73,29 +93,10 @@ fn choose(adapters: Vec<wgpu::Adapter>) -> Result<Option<(wgpu::Adapter, String)
                 ))),
             };
         }
-        let lower = wanted.to_lowercase();
-        return match adapters
-            .into_iter()
-            .find(|a| a.get_info().name.to_lowercase().contains(&lower))
-        {
-            Some(a) => Ok(Some((a, format!("--adapter {wanted}")))),
-            None => Err(Error::Unsupported(format!(
-                "--adapter {wanted} matches no adapter's name; the adapters are: {list}"
-            ))),
-        };
+        return by_name(adapters, &wanted, format!("--adapter {wanted}")).map(Some);
     }
     if let Some(wanted) = var("WGPU_ADAPTER_NAME") {
-        let lower = wanted.to_lowercase();
-        let list = listing(&adapters);
-        return match adapters
-            .into_iter()
-            .find(|a| a.get_info().name.to_lowercase().contains(&lower))
-        {
-            Some(a) => Ok(Some((a, format!("WGPU_ADAPTER_NAME={wanted}")))),
-            None => Err(Error::Unsupported(format!(
-                "WGPU_ADAPTER_NAME={wanted} matches no adapter; the adapters are: {list}"
-            ))),
-        };
+        return by_name(adapters, &wanted, format!("WGPU_ADAPTER_NAME={wanted}")).map(Some);
     }
     for name in SCHEDULER_VARIABLES {
         let Some(value) = var(name) else { continue };
