@@ -33,6 +33,9 @@ pub struct BenchRow {
     pub round_trip_ms: Option<f64>,
     /// Device bytes of the scene per fluid particle (None on the CPU).
     pub device_bytes_per_particle: Option<f64>,
+    /// Host bytes of the CPU path's particle data, lists, grids and scratch per fluid
+    /// particle (None on the GPU path).
+    pub host_bytes_per_particle: Option<f64>,
     /// Compute dispatches recorded per step (None on the CPU): 4 per Jacobi iteration issued
     /// (wall pressure, a^p, the update with its partial sums, their fold), the rest per step.
     pub dispatches_per_step: Option<f64>,
@@ -190,6 +193,7 @@ impl Timed {
                 .solver
                 .device_bytes()
                 .map(|b| b as f64 / n.max(1) as f64),
+            host_bytes_per_particle: sim.solver.host_bytes().map(|b| b as f64 / n.max(1) as f64),
             dispatches_per_step: dispatches,
             stages,
             round_ms: self.rounds,
@@ -261,7 +265,7 @@ pub fn stage_table(rows: &[BenchRow]) -> String {
 /// A Markdown table of rows.
 pub fn table(rows: &[BenchRow]) -> String {
     let mut s = String::from(
-        "| backend | device | fluid | boundary | ms/step | iterations/step | ms/iteration | particle-steps/s | mean Δt (ms) | round trips/step | ms/round trip | dispatches/step | device bytes/particle |\n|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
+        "| backend | device | fluid | boundary | ms/step | iterations/step | ms/iteration | particle-steps/s | mean Δt (ms) | round trips/step | ms/round trip | dispatches/step | bytes/particle (device; CPU: host) |\n|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
     );
     for r in rows {
         s += &format!(
@@ -284,6 +288,7 @@ pub fn table(rows: &[BenchRow]) -> String {
             r.dispatches_per_step
                 .map_or("–".into(), |d| format!("{d:.1}")),
             r.device_bytes_per_particle
+                .or(r.host_bytes_per_particle)
                 .map_or("–".into(), |b| format!("{b:.0}"))
         );
     }
@@ -311,6 +316,7 @@ mod tests {
             round_trips_per_step: 0.0,
             round_trip_ms: None,
             device_bytes_per_particle: None,
+            host_bytes_per_particle: None,
             dispatches_per_step: None,
             stages: Vec::new(),
             round_ms: round_ms.to_vec(),

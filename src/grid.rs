@@ -29,6 +29,20 @@ pub struct Grid {
 }
 
 impl Grid {
+    /// Bytes its arrays hold (their capacity).
+    pub fn heap_bytes(&self) -> u64 {
+        4 * [
+            &self.cell_start,
+            &self.order,
+            &self.cell_of,
+            &self.index_of_id,
+            &self.cursor,
+        ]
+        .iter()
+        .map(|v| v.capacity() as u64)
+        .sum::<u64>()
+    }
+
     pub fn new(params: &Params) -> Grid {
         let d = params.grid_dims;
         Grid {

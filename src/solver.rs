@@ -85,6 +85,11 @@ pub trait Solver: Send {
     fn device_bytes(&self) -> Option<u64> {
         None
     }
+    /// Bytes the CPU path's particle data, lists and scratch hold on the host (None on the
+    /// GPU path).
+    fn host_bytes(&self) -> Option<u64> {
+        None
+    }
     /// Asks for the probe points' sums (`Sampled::probe_points`) after the first step that
     /// ends at or after `time`: the GPU path then sums them on the device in that step's last
     /// submission and reads them back with its `info`. Without it, `probe_sums` costs the GPU

@@ -432,6 +432,11 @@ fn bench_prints_rows_with_costs_and_stages() {
     assert_eq!(row["fluid_particles"], 90);
     assert_eq!(row["steps"], 3);
     assert!(row["ms_per_step"].as_f64().unwrap() > 0.0);
+    // The host bytes per particle hold at least the per-particle arrays every step keeps:
+    // x, v, v*, a^p and the integrated x, v (12 B each), p, ρ, s_i, a_ii and the error (4 B).
+    let host = row["host_bytes_per_particle"].as_f64().unwrap();
+    assert!(host >= 6.0 * 12.0 + 5.0 * 4.0, "{host} B per particle");
+    assert!(row["device_bytes_per_particle"].is_null());
     // Every stage of the CPU step, each a share of the step's wall time, and the rest as
     // "other": disjoint, so they sum to 1.
     let stages = row["stages"].as_array().unwrap();

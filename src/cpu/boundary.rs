@@ -40,6 +40,22 @@ pub struct ActiveBoundary {
 }
 
 impl ActiveBoundary {
+    /// Bytes its arrays hold (their capacity).
+    pub fn heap_bytes(&self) -> u64 {
+        let words = [&self.sample, &self.rank, &self.cursor]
+            .iter()
+            .map(|v| v.capacity() as u64)
+            .sum::<u64>()
+            + [&self.weight, &self.hydrostatic, &self.pressure]
+                .iter()
+                .map(|v| v.capacity() as u64)
+                .sum::<u64>();
+        4 * words
+            + 8 * self.seen.capacity() as u64
+            + 12 * self.positions.capacity() as u64
+            + self.fluid.heap_bytes()
+    }
+
     /// Finds the samples the fluid sees, rewrites `fluid_to_boundary` to refer to active slots,
     /// and builds the boundary→fluid lists (by transposing them) and the constant sums.
     pub fn rebuild(

@@ -108,6 +108,49 @@ pub struct CpuIisph {
 }
 
 impl CpuIisph {
+    /// Bytes the particle data, the lists, the grids and the scratch hold (their capacity;
+    /// the scene's obstacles, fields and probes aside), for `wgsph bench`'s bytes per particle.
+    pub fn heap_bytes(&self) -> u64 {
+        fn bytes<T>(v: &Vec<T>) -> u64 {
+            (v.capacity() * std::mem::size_of::<T>()) as u64
+        }
+        macro_rules! sum {
+            ($($f:ident),*) => { 0 $(+ bytes(&self.$f))* };
+        }
+        sum!(
+            x,
+            v,
+            id,
+            p,
+            w_fluid,
+            p_over_rho2,
+            rho,
+            visc_rate,
+            v_star,
+            grad_sum,
+            s,
+            aii,
+            a_p,
+            err,
+            x_new,
+            v_new,
+            scratch_v3,
+            scratch_v3b,
+            scratch_f,
+            scratch_u,
+            p_start,
+            partial,
+            moment_partial,
+            xb
+        ) + self.grid.heap_bytes()
+            + self.bgrid.heap_bytes()
+            + self.fluid_nbrs.heap_bytes()
+            + self.wall_nbrs.heap_bytes()
+            + self.active.heap_bytes()
+    }
+}
+
+impl CpuIisph {
     pub fn new(params: Params, rules: StepRules, sampled: &Sampled) -> CpuIisph {
         let kernel = params.kernel();
         let n = sampled.fluid_positions.len();

@@ -78,6 +78,18 @@ impl<P: Neighbour> Csr<P> {
         self.start.len().saturating_sub(1)
     }
 
+    /// Bytes the lists and the build's scratch hold (their capacity).
+    pub fn heap_bytes(&self) -> u64 {
+        let pair = std::mem::size_of::<P>() as u64;
+        4 * self.start.capacity() as u64
+            + pair * self.pairs.capacity() as u64
+            + self
+                .chunk_pairs
+                .iter()
+                .map(|c| pair * c.capacity() as u64)
+                .sum::<u64>()
+    }
+
     pub fn is_empty(&self) -> bool {
         self.len() == 0
     }

@@ -261,6 +261,10 @@ impl Solver for CpuIisph {
     fn boundary_count(&self) -> usize {
         self.xb.len()
     }
+    fn host_bytes(&self) -> Option<u64> {
+        Some(self.heap_bytes())
+    }
+
     fn backend(&self) -> &'static str {
         "cpu"
     }
