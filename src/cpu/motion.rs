@@ -154,6 +154,13 @@ impl MovingBoundary {
         })
     }
 
+    /// The floating bodies' centres of mass, in scene order.
+    fn centres(&self) -> Vec<DVec3> {
+        self.floating()
+            .map(|b| DVec3::from_array(b.state.position))
+            .collect()
+    }
+
     fn floating_mut(&mut self) -> impl Iterator<Item = &mut RigidBody> {
         self.bodies.iter_mut().filter_map(|b| match &mut b.driver {
             Driver::Floating(r) => Some(r),
@@ -224,10 +231,6 @@ impl CpuIisph {
 }
 
 impl CpuIisph {
-    /// Moves the floating bodies through the step of `dt` just solved: each takes the reaction
-    /// to the pressure force its samples put on the fluid (Σ m Ψ (p_i/ρ_i² + p_b/ρ0²) ∇W_ib,
-    /// and its torque about the centre of mass) and gravity, then meets the walls and the fixed
-    /// boxes. Summed in list order on one thread, so a run is the same at any thread count.
     /// Starts a step's account of the viscous impulse on the floating bodies (a retried step
     /// starts it again).
     pub(super) fn clear_drag(&mut self) {
@@ -237,25 +240,22 @@ impl CpuIisph {
     }
 
     /// Adds to each floating body the reaction to one viscosity substep of `h` against its
-    /// samples, with `vs` the velocities the substep started from and `rate` = factor · ν:
+    /// samples, with `v_star` the velocities the substep started from and `rate` = factor · ν:
     /// the fluid particle i gains m h rate Ψ/ρ0 (v_ib·x_ib)/(|x_ib|² + 0.01 h²) ∇W_ib from
     /// sample b (`predict_velocity`), so b's body loses as much. Without it a box thrown through
     /// water at ν = 0.01 lost two thirds of the throw's momentum to nowhere in 0.3 s.
-    pub(super) fn viscous_drag(&mut self, vs: &[Vec3], h: f32, rate: f32) {
+    pub(super) fn viscous_drag(&mut self, h: f32, rate: f32) {
         let Some(m) = self.moving.as_mut() else {
             return;
         };
         if m.drag.is_empty() {
             return;
         }
-        let centres: Vec<DVec3> = m
-            .floating()
-            .map(|b| DVec3::from_array(b.state.position))
-            .collect();
+        let centres = m.centres();
         let c = (self.params.particle_mass * h * rate * self.psi / self.params.rest_density) as f64;
         let eps = 0.01 * self.kernel.h * self.kernel.h;
         let active = &self.active;
-        for (i, &vi) in vs.iter().enumerate() {
+        for (i, &vi) in self.v_star.iter().enumerate() {
             for pair in self.wall_nbrs.of(i) {
                 let k = pair.k as usize;
                 let s = active.sample[k] as usize;
@@ -276,6 +276,11 @@ impl CpuIisph {
         }
     }
 
+    /// Moves the floating bodies through the step of `dt` just solved: each takes the reaction
+    /// to the pressure force its samples put on the fluid (Σ m Ψ (p_i/ρ_i² + p_b/ρ0²) ∇W_ib,
+    /// and its torque about the centre of mass), the step's viscous drag and gravity, then
+    /// meets the walls and the fixed boxes. Summed in list order on one thread, so a run is
+    /// the same at any thread count.
     pub(super) fn float_bodies(&mut self, dt: f32) {
         let Some(m) = self.moving.as_mut() else {
             return;
@@ -284,10 +289,7 @@ impl CpuIisph {
         if count == 0 {
             return;
         }
-        let centres: Vec<DVec3> = m
-            .floating()
-            .map(|b| DVec3::from_array(b.state.position))
-            .collect();
+        let centres = m.centres();
         let (mut force, mut torque) = (vec![DVec3::ZERO; count], vec![DVec3::ZERO; count]);
         let (mass, psi) = (self.params.particle_mass, self.psi);
         let inv_rho0_2 = 1.0 / (self.params.rest_density * self.params.rest_density);

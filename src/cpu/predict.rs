@@ -125,9 +125,7 @@ impl CpuIisph {
                     }
                     vs[i] + h * factor * nu * acc
                 }));
-            let vs = std::mem::take(&mut self.v_star);
-            self.viscous_drag(&vs, h, factor * nu);
-            self.v_star = vs;
+            self.viscous_drag(h, factor * nu);
             std::mem::swap(&mut self.v_star, &mut self.scratch_v3);
         }
         self.wall_contact(dt);

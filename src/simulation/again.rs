@@ -18,8 +18,9 @@ use crate::export::checkpoint::RunState;
 pub enum Found {
     /// Nothing of this run that can be continued: start it (replacing what a cut run left).
     Start,
-    /// This run, cut after a checkpoint: resume it to its end.
-    Resume,
+    /// This run, cut after a checkpoint (read here, for `Simulation::resume_from`): resume it
+    /// to its end.
+    Resume(Box<checkpoint::Checkpoint>),
     /// This run, finished.
     Finished(Box<Summary>),
 }
@@ -75,7 +76,7 @@ pub fn find(folder: &Path, scene: &Scene) -> Result<Found> {
         }
         // Killed between its last checkpoint and its summary: nothing left to resume to.
         _ if reached >= scene.time.end - TIME_TOLERANCE => Ok(Found::Start),
-        _ => Ok(Found::Resume),
+        _ => Ok(Found::Resume(Box::new(ck))),
     }
 }
 
@@ -87,7 +88,16 @@ impl Simulation {
         backend: Backend,
         end_time: Option<f64>,
     ) -> Result<(Simulation, RunState)> {
-        let ck = checkpoint::read(folder)?;
+        Simulation::resume_from(folder, checkpoint::read(folder)?, backend, end_time)
+    }
+
+    /// `resume` from the checkpoint `ck` already read from `folder`.
+    pub fn resume_from(
+        folder: &std::path::Path,
+        ck: checkpoint::Checkpoint,
+        backend: Backend,
+        end_time: Option<f64>,
+    ) -> Result<(Simulation, RunState)> {
         let origin = format!("the checkpoint in {}", folder.display());
         let mut scene = Scene::from_toml(&ck.scene_toml, &origin)?;
         if let Some(t) = end_time {

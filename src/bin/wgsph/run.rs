@@ -56,8 +56,9 @@ pub(crate) fn run(args: RunArgs) -> wgsph::Result<bool> {
                 }
                 return Ok(false);
             }
-            Found::Resume => {
-                let (sim, state) = Simulation::resume(&out, backend, Some(scene.time.end))?;
+            Found::Resume(ck) => {
+                let (sim, state) =
+                    Simulation::resume_from(&out, *ck, backend, Some(scene.time.end))?;
                 (sim, RunFolder::open_existing(&out)?, Some(state))
             }
             Found::Start => {
