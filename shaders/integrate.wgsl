@@ -26,41 +26,22 @@ fn integrate_at(i: u32) -> f32 {
     let xi = x[i].xyz;
     var vn = v_star[i].xyz + dt * a_p[i].xyz;
     var xn = xi + dt * vn;
-    // No penetration (the twin of the CPU's `stop_at_walls`): a step that would end beyond a
-    // wall plane stops on it, with the normal velocity that took it there.
-    let lo = params.wall_min.xyz;
-    let hi = params.wall_max.xyz;
-    var depth = 0.0;
-    for (var a = 0u; a < 3u; a++) {
-        if xn[a] < lo[a] {
-            depth = max(depth, lo[a] - xn[a]);
-            xn[a] = lo[a];
-            vn[a] = (lo[a] - xi[a]) * step_u.inv_dt;
-        } else if xn[a] > hi[a] {
-            depth = max(depth, xn[a] - hi[a]);
-            xn[a] = hi[a];
-            vn[a] = (hi[a] - xi[a]) * step_u.inv_dt;
-        }
-    }
-    // The obstacles' faces likewise (the CPU's `stop_at_obstacle`).
+    // No penetration (the twin of the CPU's `stop_at_walls`, `stop_at_obstacle` and
+    // `SdfGrid::stop`): a step that would end beyond a wall plane, in an obstacle's box or in a
+    // mesh's solid ends on its surface, with the velocity that took it there; a moving one's
+    // in its own frame (`motion::stop_in_frame`).
+    var s = stop_in_frame(0u, 0u, 0u, xi, xn, vn);
+    var depth = s.depth;
     for (var k = 0u; k < obstacle_count(); k++) {
-        let e = box_entry(k, xi, xn);
-        let a = u32(e.x);
-        if a < 3u {
-            depth = max(depth, abs(xn[a] - e.y));
-            xn[a] = e.y;
-            vn[a] = (e.y - xi[a]) * step_u.inv_dt;
-        }
+        s = stop_in_frame(box_slot(k), 1u, k, xi, s.xn, s.vn);
+        depth = max(depth, s.depth);
     }
-    // The mesh obstacles' surfaces (the CPU's `SdfGrid::stop`).
     for (var k = 0u; k < sdf_count(); k++) {
-        let s = sdf_stop(k, xn);
-        if s.w > 0.0 {
-            depth = max(depth, s.w);
-            xn = s.xyz;
-            vn = (xn - xi) * step_u.inv_dt;
-        }
+        s = stop_in_frame(field_slot(k), 2u, k, xi, s.xn, s.vn);
+        depth = max(depth, s.depth);
     }
+    xn = s.xn;
+    vn = s.vn;
     if depth > 0.0 {
         atomicAdd(&info[INFO_CONTACTS], 1u);
         atomicMax(&info[INFO_OVERSHOOT], bitcast<u32>(depth));
@@ -86,8 +67,69 @@ fn integrate_at(i: u32) -> f32 {
     return speed;
 }
 
+// Where a step from x to xn with velocity vn ends, and how deep it went (0: not stopped).
+struct Stop {
+    xn: vec3<f32>,
+    vn: vec3<f32>,
+    depth: f32,
+}
+
+// The stop of `kind` (0 the domain's planes, 1 box k, 2 mesh field k).
+fn stop_of(kind: u32, k: u32, x: vec3<f32>, xn_in: vec3<f32>, vn_in: vec3<f32>) -> Stop {
+    var xn = xn_in;
+    var vn = vn_in;
+    var depth = 0.0;
+    if kind == 0u {
+        let lo = params.wall_min.xyz;
+        let hi = params.wall_max.xyz;
+        for (var a = 0u; a < 3u; a++) {
+            if xn[a] < lo[a] {
+                depth = max(depth, lo[a] - xn[a]);
+                xn[a] = lo[a];
+                vn[a] = (lo[a] - x[a]) * step_u.inv_dt;
+            } else if xn[a] > hi[a] {
+                depth = max(depth, xn[a] - hi[a]);
+                xn[a] = hi[a];
+                vn[a] = (hi[a] - x[a]) * step_u.inv_dt;
+            }
+        }
+    } else if kind == 1u {
+        let e = box_entry(k, x, xn);
+        let a = u32(e.x);
+        if a < 3u {
+            depth = abs(xn[a] - e.y);
+            xn[a] = e.y;
+            vn[a] = (e.y - x[a]) * step_u.inv_dt;
+        }
+    } else {
+        let s = sdf_stop(k, xn);
+        if s.w > 0.0 {
+            depth = s.w;
+            xn = s.xyz;
+            vn = (xn - x) * step_u.inv_dt;
+        }
+    }
+    return Stop(xn, vn, depth);
+}
+
+// `stop_of` in the frame of the pose in `slot` where it moves: the step relative to the body,
+// and where it was stopped, the velocity back in the world and the step redone with it.
+fn stop_in_frame(slot: u32, kind: u32, k: u32, x: vec3<f32>, xn: vec3<f32>, vn: vec3<f32>) -> Stop {
+    if !pose_moves(slot) { return stop_of(kind, k, x, xn, vn); }
+    let p = pose_of(slot);
+    let vb = pose_velocity_at(p, x);
+    let xl = pose_to_body(p, x);
+    let vl = rotate_back(p, vn - vb);
+    let s = stop_of(kind, k, xl, xl + step_u.dt * vl, vl);
+    if s.depth > 0.0 {
+        let v = rotate(p, s.vn) + vb;
+        return Stop(x + step_u.dt * v, v, s.depth);
+    }
+    return Stop(xn, vn, 0.0);
+}
+
 // Puts particles that left the domain back ½ spacing inside it, removing the velocity
-// component that carried them out (the twin of `CpuIisph::confine`).
+// component, relative to its walls, that carried them out (the twin of `CpuIisph::confine`).
 @compute @workgroup_size(WG)
 fn confine(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
            @builtin(local_invocation_id) lid: vec3<u32>) {
@@ -95,18 +137,29 @@ fn confine(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: 
     if i >= params.fluid_count { return; }
     var xn = x_new[i].xyz;
     var vn = v_new[i].xyz;
-    let lo = params.wall_min.xyz;
-    let hi = params.wall_max.xyz;
-    let inset = params.particle_radius;
+    // A moving domain where it is at the step's end, the velocity relative to its walls, and a
+    // tolerance for the rounding of its frame's way back (`CpuIisph::confine`).
+    var shift = vec3<f32>(0.0);
+    var wall_v = vec3<f32>(0.0);
+    var tol = 0.0;
+    if pose_moves(0u) {
+        let domain = pose_of(0u);
+        shift = domain.offset + step_u.dt * domain.velocity;
+        wall_v = domain.velocity;
+        tol = 1e-4 * 2.0 * params.particle_radius;
+    }
+    let lo = params.wall_min.xyz + shift - vec3<f32>(tol);
+    let hi = params.wall_max.xyz + shift + vec3<f32>(tol);
+    let inset = params.particle_radius + tol;
     var out = false;
     for (var a = 0u; a < 3u; a++) {
         if xn[a] < lo[a] {
             xn[a] = lo[a] + inset;
-            vn[a] = max(vn[a], 0.0);
+            vn[a] = max(vn[a], wall_v[a]);
             out = true;
         } else if xn[a] > hi[a] {
             xn[a] = hi[a] - inset;
-            vn[a] = min(vn[a], 0.0);
+            vn[a] = min(vn[a], wall_v[a]);
             out = true;
         }
     }

@@ -38,7 +38,7 @@ fn viscous_wall(kernel: Kernel, xi: vec3<f32>, vi: vec3<f32>, b: u32) -> vec3<f3
     let d = xi - b_x[b].xyz;
     let r2 = dot(d, d);
     let grad = d * kernel_grad_factor(kernel, sqrt(r2));
-    return params.boundary_psi / params.rest_density / (r2 + 0.01 * kernel.h * kernel.h) * dot(vi, d) * grad;
+    return params.boundary_psi / params.rest_density / (r2 + 0.01 * kernel.h * kernel.h) * dot(vi - wall_velocity(b), d) * grad;
 }
 
 // D_i = 10 Σ_j (2m/(ρ_i + ρ_j)) |∇W_ij| r_ij / (r_ij² + 0.01 h²) + the wall term (1/s per unit ν), over
@@ -168,22 +168,40 @@ fn wall_contact(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) 
     let i = invocation(wid, nwg, lid, WG);
     if i >= params.fluid_count { return; }
     let xi = x[i].xyz;
-    let vmin = (params.wall_min.xyz - xi) * step_u.inv_dt;
-    let vmax = (params.wall_max.xyz - xi) * step_u.inv_dt;
-    let vs = v_star[i].xyz + step_u.dt * params.gravity.xyz;
-    // Selects rather than min/max, which may turn a NaN into a bound and hide it from the
-    // non-finite guard (`contact_velocity` on the CPU).
-    var vc = select(select(vs, vmax, vs > vmax), vmin, vs < vmin);
-    // The obstacles (`CpuIisph::wall_contact`): a v* whose step would end inside a box keeps,
-    // along the axis of the face it enters through, the speed that reaches the face.
-    for (var k = 0u; k < obstacle_count(); k++) {
-        let e = box_entry(k, xi, xi + step_u.dt * vc);
-        let a = u32(e.x);
-        if a < 3u { vc[a] = (e.y - xi[a]) * step_u.inv_dt; }
-    }
-    // The mesh obstacles' fields likewise.
-    for (var k = 0u; k < sdf_count(); k++) {
-        vc = sdf_contact_velocity(k, vc, xi, step_u.dt, step_u.inv_dt);
-    }
+    var vc = v_star[i].xyz + step_u.dt * params.gravity.xyz;
+    // The domain's planes, then the obstacles in order (`CpuIisph::wall_contact`), a moving
+    // one's in its own frame on the velocity relative to it (`motion::in_frame`).
+    vc = contact_in_frame(0u, 0u, 0u, xi, vc);
+    for (var k = 0u; k < obstacle_count(); k++) { vc = contact_in_frame(box_slot(k), 1u, k, xi, vc); }
+    for (var k = 0u; k < sdf_count(); k++) { vc = contact_in_frame(field_slot(k), 2u, k, xi, vc); }
     v_star[i] = vec4<f32>(vc, 0.0);
+}
+
+// The contact of `kind` (0 the domain's planes, 1 box k, 2 mesh field k) for v at x.
+fn contact_of(kind: u32, k: u32, x: vec3<f32>, v: vec3<f32>) -> vec3<f32> {
+    if kind == 0u {
+        let vmin = (params.wall_min.xyz - x) * step_u.inv_dt;
+        let vmax = (params.wall_max.xyz - x) * step_u.inv_dt;
+        // Selects rather than min/max, which may turn a NaN into a bound and hide it from the
+        // non-finite guard (`contact_velocity` on the CPU).
+        return select(select(v, vmax, v > vmax), vmin, v < vmin);
+    }
+    if kind == 1u {
+        // A v* whose step would end inside the box keeps, along the axis of the face it
+        // enters through, the speed that reaches the face.
+        var vc = v;
+        let e = box_entry(k, x, x + step_u.dt * vc);
+        let a = u32(e.x);
+        if a < 3u { vc[a] = (e.y - x[a]) * step_u.inv_dt; }
+        return vc;
+    }
+    return sdf_contact_velocity(k, v, x, step_u.dt, step_u.inv_dt);
+}
+
+// `contact_of` in the frame of the pose in `slot` where it moves (`Pose::relative`).
+fn contact_in_frame(slot: u32, kind: u32, k: u32, x: vec3<f32>, v: vec3<f32>) -> vec3<f32> {
+    if !pose_moves(slot) { return contact_of(kind, k, x, v); }
+    let p = pose_of(slot);
+    let vb = pose_velocity_at(p, x);
+    return rotate(p, contact_of(kind, k, pose_to_body(p, x), rotate_back(p, v - vb))) + vb;
 }

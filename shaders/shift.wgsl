@@ -83,14 +83,25 @@ fn shift_particles(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroup
     if i >= params.fluid_count { return; }
     let own = local_shift(i);
     let y = x_new[i].xyz + own;
-    let lo = params.domain_min.xyz;
-    let hi = params.domain_max.xyz;
+    // A moving domain where it is at the step's end, a moving obstacle in its own frame (as
+    // `CpuIisph::shift`).
+    var shift = vec3<f32>(0.0);
+    if pose_moves(0u) {
+        let domain = pose_of(0u);
+        shift = domain.offset + step_u.dt * domain.velocity;
+    }
+    let lo = params.domain_min.xyz + shift;
+    let hi = params.domain_max.xyz + shift;
     if all(own == vec3<f32>(0.0)) || any(y < lo) || any(y > hi) { return; }
     for (var k = 0u; k < obstacle_count(); k++) {
-        if inside_box(k, y) { return; }
+        var yb = y;
+        if pose_moves(box_slot(k)) { yb = pose_to_body(pose_of(box_slot(k)), y); }
+        if inside_box(k, yb) { return; }
     }
     for (var k = 0u; k < sdf_count(); k++) {
-        if sdf_sample(k, y).x < 0.0 { return; }
+        var yb = y;
+        if pose_moves(field_slot(k)) { yb = pose_to_body(pose_of(field_slot(k)), y); }
+        if sdf_sample(k, yb).x < 0.0 { return; }
     }
     x_new[i] = vec4<f32>(y, 0.0);
 }

@@ -14,7 +14,7 @@ fn expansion_share(grad: vec3<f32>, walled: bool) -> f32 {
     return select(interior_factor(params, grad), 0.0, walled);
 }
 
-// s_i = density_term(ρ0, ρ_i, interior) − Δt Σ_j m (v*_i − v*_j)·∇W_ij − Δt Σ_b Ψ v*_i·∇W_ib, G_i + B_i, and
+// s_i = density_term(ρ0, ρ_i, interior) − Δt Σ_j m (v*_i − v*_j)·∇W_ij − Δt Σ_b Ψ (v*_i − v_b)·∇W_ib, G_i + B_i, and
 // the exact diagonal a_ii (see `CpuIisph::compute_diagonal` for the derivation):
 //   a_ii = Δt² [(G_i + B_i)·∂a_i/∂p_i − Σ_j m ∇W_ij·∂a_j/∂p_i],
 // over this step's lists and summed in the CPU's order: the wall samples' part of ∂a_j/∂p_i
@@ -98,7 +98,7 @@ fn source_at(i: u32, walks: bool) {
                     let r = sqrt(r2);
                     let gw = d * kernel_grad_factor(kernel, r);
                     grad += psi * gw;
-                    flux += psi * dot(vi, gw);
+                    flux += psi * dot(vi - wall_velocity(k), gw);
                     let weight = b_sums[k].x;
                     if weight > 0.0 {
                         da_wall += psi * inv_rho0_2 * (kernel_w(kernel, r) / weight) * gw;
@@ -165,7 +165,7 @@ fn source_at(i: u32, walks: bool) {
         let d = xi - b_x[b].xyz;
         let gw = d * kernel_grad_factor(kernel, sqrt(dot(d, d)));
         grad += psi * gw;
-        flux += psi * dot(vi, gw);
+        flux += psi * dot(vi - wall_velocity(b), gw);
     }
     let s = density_term(rho0, rho_i, expansion_share(grad, wall_neighbours > 0u)) - dt * flux;
     grad_sum[i] = vec4<f32>(grad, 0.0);

@@ -6,8 +6,8 @@
 //!               the offset).
 //! With `cycles` a motion stops after that many periods of each part and holds its pose (a
 //! pulse, then rest). The domain may translate too (`[domain.motion]`: a tank that sloshes).
-//! Path-neutral: the CPU path moves the samples with `Pose`, and its contact works in the
-//! body's frame (`docs/method.md#moving-obstacles`).
+//! Path-neutral: both paths move the samples with `Pose` (`place_samples`), and their contact
+//! works in the body's frame (`docs/method.md#moving-obstacles`).
 
 use glam::{DVec3, Mat3, Vec3};
 use serde::{Deserialize, Serialize};
@@ -109,6 +109,28 @@ impl Pose {
         let vb = self.velocity_at(x);
         self.dir_from_body(f(self.to_body(x), self.dir_to_body(v - vb))) + vb
     }
+}
+
+/// Places a body's samples `reference` (where the scene put them) at `pose` into `placed`,
+/// with their velocities; returns the fastest one's speed. Both paths place their moving
+/// samples with it.
+pub fn place_samples(
+    pose: &Pose,
+    reference: &[Vec3],
+    placed: &mut [Vec3],
+    velocity: &mut [Vec3],
+) -> f32 {
+    use rayon::prelude::*;
+    placed
+        .par_iter_mut()
+        .zip(velocity.par_iter_mut())
+        .zip(reference.par_iter())
+        .map(|((x, v), &x0)| {
+            *x = pose.place(x0);
+            *v = pose.velocity_at(*x);
+            v.length()
+        })
+        .reduce(|| 0.0f32, f32::max)
 }
 
 fn angular(period: f64) -> f64 {

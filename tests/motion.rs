@@ -1,12 +1,13 @@
 //! Moving obstacles (`[obstacle.motion]`, CPU path): a piston paddle's waves, nothing inside a
-//! moving or swinging body, the GPU path's refusal, and bad motions refused by name.
+//! moving or swinging body, and bad motions refused by name (the GPU path's twin runs are in
+//! `tests/motion_gpu.rs`).
 //! `cargo test --release --test motion -- --nocapture` prints the figures.
 
 mod common;
 
 use common::{scene, solver};
 use glam::Vec3;
-use wgsph::{Backend, Scene, Simulation};
+use wgsph::Scene;
 
 /// A 1.5 m tank 0.1 m deep (10 layers at r = 5 mm), 4 particles across, with a piston paddle
 /// at its left end: stroke `2 a` (m) over `period` (s), gauges at 0.5 and 0.9 m.
@@ -254,24 +255,6 @@ end = 1.0
     );
     assert_eq!(escaped, 0);
     assert!(vmax > 0.1, "the bodies did not move the fluid ({vmax} m/s)");
-}
-
-#[test]
-fn the_gpu_path_refuses_moving_obstacles_and_auto_runs_them_on_the_cpu() {
-    let sc = scene(&wave_tank(0.02, 1.0, 0.01));
-    let err = match Simulation::new(sc.clone(), Backend::Gpu) {
-        Ok(_) => panic!("the GPU path took a moving obstacle"),
-        Err(e) => e.to_string(),
-    };
-    assert!(
-        err.contains("moving obstacles") && err.contains("--backend cpu"),
-        "{err}"
-    );
-    let sim = Simulation::new(sc, Backend::Auto).unwrap();
-    assert_eq!(
-        sim.backend_note.as_deref(),
-        Some("moving obstacles run on the CPU path")
-    );
 }
 
 #[test]

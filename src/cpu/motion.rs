@@ -7,12 +7,11 @@
 use std::ops::Range;
 
 use glam::{DVec3, Vec3};
-use rayon::prelude::*;
 
 use super::iisph::CpuIisph;
 use crate::bodies::RigidBody;
 use crate::grid::permute;
-use crate::motion::{Motion, Pose};
+use crate::motion::{place_samples, Motion, Pose};
 use crate::sampling::Sampled;
 
 /// Which contact list a moving obstacle is in: the boxes (`Sampled::obstacles`) or the mesh
@@ -201,18 +200,12 @@ impl CpuIisph {
                 Slot::Domain => m.domain_pose = Some(pose),
             }
             let r = body.samples.clone();
-            let (placed, velocity) = (&mut m.placed[r.clone()], &mut m.placed_velocity[r.clone()]);
-            let reference = &m.reference[r];
-            let speed = placed
-                .par_iter_mut()
-                .zip(velocity.par_iter_mut())
-                .zip(reference.par_iter())
-                .map(|((x, v), &x0)| {
-                    *x = pose.place(x0);
-                    *v = pose.velocity_at(*x);
-                    v.length()
-                })
-                .reduce(|| 0.0f32, f32::max);
+            let speed = place_samples(
+                &pose,
+                &m.reference[r.clone()],
+                &mut m.placed[r.clone()],
+                &mut m.placed_velocity[r],
+            );
             m.max_speed = m.max_speed.max(speed);
         }
         self.bgrid.build(&m.placed, &m.ids);

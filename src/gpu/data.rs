@@ -117,6 +117,8 @@ buffers!(
     order,
     b_x,
     b_start,
+    b_v,
+    poses,
     obstacles,
     sdf,
     b_sums,
@@ -175,6 +177,10 @@ pub(crate) fn wgsl_type(name: &str) -> Option<&'static str> {
         // (Σ_f W_bf, Σ_f ρ_f g·(x_b − x_f) W_bf), constant within a step, and (x_b, p_b): what
         // a^p reads of a wall neighbour in one load.
         "b_x" => "array<vec4<f32>>",
+        // The samples' velocities in b_x's order where something moves (one zero row where
+        // nothing does), and the pose of the domain, each box and each mesh field
+        // (`gpu/motion.rs`, `poses.wgsl`).
+        "b_v" | "poses" => "array<vec4<f32>>",
         "obstacles" => "array<vec4<f32>>",
         // The mesh obstacles' distance fields, a header and the values (`obstacles.wgsl`).
         "sdf" => "array<u32>",
@@ -245,6 +251,8 @@ impl GpuData {
         let cells = params.grid_dims[3];
         let params = *params;
         let device = &ctx.device;
+        let moving = sampled.motions.iter().any(Option::is_some) || sampled.domain_motion.is_some();
+        let slots = super::motion::pose_slots(sampled);
 
         // The boundary is static: sort it once, on the CPU, exactly as the CPU path does.
         let mut bgrid = Grid::new(&params);
@@ -366,6 +374,19 @@ impl GpuData {
             order: empty("wgsph.order", WORD * n64),
             b_x: init("wgsph.b_x", bytemuck::cast_slice(&vec4s(&xb))),
             b_start: init("wgsph.b_start", bytemuck::cast_slice(&bgrid.cell_start)),
+            // Two rows at least where something moves: one row means still walls.
+            b_v: empty(
+                "wgsph.b_v",
+                if moving {
+                    VEC4 * nb.max(2) as u64
+                } else {
+                    VEC4
+                },
+            ),
+            poses: init(
+                "wgsph.poses",
+                bytemuck::cast_slice(&super::motion::pose_rows(&vec![None; slots])),
+            ),
             obstacles: init(
                 "wgsph.obstacles",
                 bytemuck::cast_slice(&obstacle_boxes(sampled)),

@@ -99,6 +99,8 @@ pub struct GpuIisph {
     pub(super) probe_count: u32,
     pub(super) probes_due: Option<f64>,
     pub(super) probe_sums: Option<(u64, Vec<crate::probes::PointSums>)>,
+    /// The moving obstacles and domain (`None`: the samples stay as uploaded).
+    pub(super) moving: Option<super::motion::GpuMotion>,
 }
 
 impl GpuIisph {
@@ -138,12 +140,10 @@ impl GpuIisph {
         sampled: &Sampled,
         mut options: shaders::KernelOptions,
     ) -> Result<GpuIisph> {
-        if sampled.motions.iter().any(Option::is_some)
-            || sampled.floating.iter().any(Option::is_some)
-            || sampled.domain_motion.is_some()
-        {
+        if sampled.floating.iter().any(Option::is_some) {
             return Err(crate::Error::Unsupported(
-                "moving obstacles, floating bodies and moving domains run on the CPU path only so far: run with --backend cpu (or auto)".into(),
+                "floating bodies run on the CPU path only so far: run with --backend cpu (or auto)"
+                    .into(),
             ));
         }
         let n = sampled.fluid_positions.len() as u32;
@@ -248,12 +248,15 @@ impl GpuIisph {
             probe_count: sampled.probe_points.len() as u32,
             probes_due: None,
             probe_sums: None,
+            moving: super::motion::GpuMotion::of(sampled, &params),
         };
         solver.write_step(StepUniform {
             dt: dt_prev,
             ..Default::default()
         });
         solver.reset_info();
+        solver.place_samples(0.0);
+        solver.write_poses();
         let mut enc = solver.encoder("wgsph.prepare");
         solver.encode_prepare(&mut enc);
         solver.info = solver.submit_and_read_info(enc)?;

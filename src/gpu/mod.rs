@@ -6,6 +6,7 @@ mod data;
 mod flows;
 pub mod iisph;
 pub mod info;
+mod motion;
 mod readback;
 mod rows;
 pub mod shaders;

@@ -61,7 +61,7 @@ impl GpuIisph {
 
     /// Δt from the GPU's reduction of max|v + Δt_prev g| after the last sort.
     pub(super) fn choose_dt(&mut self, dt_limit: f64) -> (f32, bool) {
-        let vmax = self.info.f(INFO_CFL_SPEED);
+        let vmax = self.info.f(INFO_CFL_SPEED).max(self.wall_speed());
         let pressure_mean = self.mean_pressure();
         let (dt, clamped, cfl_dt) =
             self.rules
@@ -270,6 +270,9 @@ impl GpuIisph {
                 4,
             );
         }
+        // The samples for the new time, which the sort's density reads; the confinement and
+        // shifting before it keep the step's poses, which follow the submission.
+        self.place_samples(time);
         self.encode_prepare(&mut enc);
         let extra = if probes {
             self.encode_probe_sums(&mut enc);
@@ -279,6 +282,7 @@ impl GpuIisph {
             None
         };
         let (info, sums) = self.submit_and_read_info_with(enc, extra)?;
+        self.write_poses();
         self.info = info;
         if flowing {
             self.set_live(info.words[INFO_LIVE]);
@@ -414,6 +418,8 @@ impl Solver for GpuIisph {
         });
         self.reset_info();
         self.set_gradient_scale(state.gradient_scale);
+        self.place_samples(state.time);
+        self.write_poses();
         let mut enc = self.encoder("wgsph.restore");
         self.encode_prepare(&mut enc);
         self.info = self.submit_and_read_info(enc)?;

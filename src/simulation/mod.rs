@@ -111,17 +111,8 @@ fn chosen_note(ctx: &GpuContext) -> Option<String> {
 impl Simulation {
     pub fn new(scene: Scene, backend: Backend) -> Result<Simulation> {
         scene.validate(&scene.name)?;
-        // Moving obstacles and domains run on the CPU path only, so far.
-        let moving = scene.obstacle.iter().any(|o| o.motion.is_some());
-        let cpu_only = if moving {
-            Some("moving obstacles")
-        } else if !scene.body.is_empty() {
-            Some("floating bodies")
-        } else if scene.domain.motion.is_some() {
-            Some("a moving domain's walls")
-        } else {
-            None
-        };
+        // Floating bodies run on the CPU path only, so far.
+        let cpu_only = (!scene.body.is_empty()).then_some("floating bodies");
         if let (Some(what), Backend::Gpu) = (cpu_only, backend) {
             return Err(crate::Error::Scene {
                 origin: scene.name.clone(),
