@@ -1,8 +1,8 @@
 //! Moving obstacles and a moving domain on the GPU path: side by side with the CPU path step
 //! for step (the same Δt every step, positions within 10⁻³ d: bit-identical for boxes and the
-//! domain where the driver rounds like the CPU), two GPU runs bit-identical, nothing inside a moving box or sphere
-//! after any GPU step and nothing put back. `cargo test --release --test motion_gpu --
-//! --nocapture` prints the figures.
+//! domain where the driver rounds like the CPU), two GPU runs and a restored one
+//! bit-identical, nothing inside a moving box or sphere after any GPU step and nothing put
+//! back. `cargo test --release --test motion_gpu -- --nocapture` prints the figures.
 
 mod common;
 
@@ -194,4 +194,35 @@ fn deepest_inside(sc: &Scene, time: f64, positions: &[Vec3]) -> f32 {
         }
     }
     worst
+}
+
+/// A GPU run of each moving scene saved halfway and restored into a new solver goes on with
+/// the same steps and ends with the bytes of the run that was not stopped.
+#[test]
+fn a_restored_gpu_run_with_moving_walls_continues_bit_for_bit() {
+    if common::gpu().is_none() {
+        return;
+    }
+    for (sc, end) in cases() {
+        let (mut first, _) = common::solver(&sc, true).unwrap();
+        while first.time() < 0.5 * end - 1e-9 {
+            first.step(0.5 * end - first.time()).unwrap();
+        }
+        let saved = first.state().unwrap();
+        let (mut second, _) = common::solver(&sc, true).unwrap();
+        second.restore(&saved).unwrap();
+        while first.time() < end - 1e-9 {
+            let (a, b) = (
+                first.step(end - first.time()).unwrap(),
+                second.step(end - second.time()).unwrap(),
+            );
+            assert_eq!((a.dt, a.iterations), (b.dt, b.iterations), "{}", sc.name);
+        }
+        let bytes = |s: &wgsph::Snapshot| wgsph::export::ply::encode(s);
+        assert!(
+            bytes(&first.snapshot().unwrap()) == bytes(&second.snapshot().unwrap()),
+            "{}: the restored run differs",
+            sc.name
+        );
+    }
 }
