@@ -1,14 +1,14 @@
-//! Floating rigid bodies (`[[body]]`, CPU path): a box floats at rest and level with its weight
-//! carried by the fluid, the momentum of fluid and body together changes by gravity's impulse
-//! alone, a box denser than water sinks and rests on the floor, resume is exact, and the GPU
-//! path and bad bodies are refused by name. `cargo test --release --test bodies --
+//! Floating rigid bodies (`[[body]]`): a box floats at rest and level with its weight carried
+//! by the fluid, the momentum of fluid and body together changes by gravity's impulse alone (on
+//! both paths), a box denser than water sinks and rests on the floor, resume is exact (on both
+//! paths), the GPU path floats a box as the CPU does, and bad bodies are refused by name. `cargo test --release --test bodies --
 //! --nocapture` prints the figures.
 
 mod common;
 
 use common::{outcome, resume_command, scene, Case};
 use glam::{DQuat, DVec3};
-use wgsph::{Backend, Simulation, Solver};
+use wgsph::Solver;
 
 /// A 0.3 × 0.3 m pool 0.1 m deep (r = 5 mm) with a 12 × 4 × 12 cm box of `density` half
 /// under its surface, its middle at the pool's level, and height gauges at two corners.
@@ -128,7 +128,7 @@ fn floats_at_archimedes_draft() {
 /// a wall: the change of the momentum of fluid and body, less gravity's impulse (M_f + M_b) g t,
 /// over that impulse; the x momentum's drift (gravity has none) over the 0.16 N s the box was
 /// thrown with; and what the box handed the water, over the same.
-fn thrown_box(viscosity: f64) -> (f64, f64, f64) {
+fn thrown_box(viscosity: f64, on_gpu: bool) -> Option<(f64, f64, f64)> {
     let sc = scene(&format!(
         r#"
 name = "throw"
@@ -150,7 +150,7 @@ viscosity = {viscosity:?}
 end = 0.3
 "#
     ));
-    let (mut s, params) = common::solver(&sc, false).unwrap();
+    let (mut s, params) = common::solver(&sc, on_gpu)?;
     let m = params.particle_mass as f64;
     let momentum = |s: &dyn Solver| {
         let snap = s.snapshot().unwrap();
@@ -176,37 +176,46 @@ end = 0.3
     let exchanged = (b1 - b0 - body_mass * 0.3 * DVec3::new(0.0, -9.81, 0.0)).length();
     let thrown = b0.length();
     eprintln!(
-        "ν = {viscosity}: momentum change {change:?} against gravity's impulse {impulse:?}: off by {:.3} %, x drift {:.3} % of the throw; the fluid gave the body {exchanged:.4} N s (largest push {push:.3} N)",
+        "{} path, ν = {viscosity}: momentum change {change:?} against gravity's impulse {impulse:?}: off by {:.3} %, x drift {:.3} % of the throw; the fluid gave the body {exchanged:.4} N s (largest push {push:.3} N)",
+        s.backend(),
         100.0 * miss,
         100.0 * change.x.abs() / thrown
     );
-    (miss, change.x.abs() / thrown, exchanged / thrown)
+    Some((miss, change.x.abs() / thrown, exchanged / thrown))
 }
 
 /// Inviscid, the box's momentum goes into the water through its samples' pressure alone: the
-/// total changes by gravity's impulse within 1 %.
+/// total changes by gravity's impulse within 1 %, on both paths.
 #[test]
 fn fluid_and_body_change_momentum_by_gravity_alone() {
-    let (miss, _, exchanged) = thrown_box(0.0);
-    assert!(miss < 0.01, "off by {miss}");
-    // The box came in with 0.16 N s across; most of it must have gone into the water.
-    assert!(
-        exchanged > 0.5,
-        "the body and the water barely met: {exchanged} of the throw"
-    );
+    for on_gpu in [false, true] {
+        let Some((miss, _, exchanged)) = thrown_box(0.0, on_gpu) else {
+            continue;
+        };
+        assert!(miss < 0.01, "off by {miss}");
+        // The box came in with 0.16 N s across; most of it must have gone into the water.
+        assert!(
+            exchanged > 0.5,
+            "the body and the water barely met: {exchanged} of the throw"
+        );
+    }
 }
 
 /// Viscous, the no-slip drag of the water on the box's samples is handed to the box too: the x
 /// momentum, which gravity does not change, keeps to 1 % of the throw.
 #[test]
 fn a_viscous_fluid_drags_the_body_and_keeps_the_momentum() {
-    let (miss, drift, exchanged) = thrown_box(0.01);
-    assert!(miss < 0.01, "off by {miss}");
-    assert!(drift < 0.01, "x momentum drifted by {drift} of the throw");
-    assert!(
-        exchanged > 0.5,
-        "the body and the water barely met: {exchanged} of the throw"
-    );
+    for on_gpu in [false, true] {
+        let Some((miss, drift, exchanged)) = thrown_box(0.01, on_gpu) else {
+            continue;
+        };
+        assert!(miss < 0.01, "off by {miss}");
+        assert!(drift < 0.01, "x momentum drifted by {drift} of the throw");
+        assert!(
+            exchanged > 0.5,
+            "the body and the water barely met: {exchanged} of the throw"
+        );
+    }
 }
 
 /// A box of 1,200 kg/m³ sinks through the pool and rests on its floor: its bottom within a
@@ -257,25 +266,62 @@ fn a_floating_body_resumes_exactly() {
     let csv = read(&whole, "bodies.csv");
     assert!(csv == read(&part, "bodies.csv"), "bodies.csv differs");
     assert_eq!(String::from_utf8(csv).unwrap().lines().count(), 1 + 9);
+    // On the GPU path too, and two GPU runs are byte-identical.
+    if common::gpu().is_none() {
+        return;
+    }
+    let (g1, _) = case.run_on("gpu", "gpu-whole", &[]);
+    let (g2, _) = case.run_on("gpu", "gpu-again", &[]);
+    let (gp, _) = case.run_on("gpu", "gpu-part", &["--end-time", "0.2"]);
+    let (ok, stderr) = outcome(resume_command(
+        &gp,
+        "gpu",
+        &["--quiet", "--end-time", "0.4"],
+    ));
+    assert!(ok, "{stderr}");
+    for other in [&g2, &gp] {
+        assert!(read(&g1, "frames/frame_00008.ply") == read(other, "frames/frame_00008.ply"));
+        assert!(
+            read(&g1, "bodies.csv") == read(other, "bodies.csv"),
+            "GPU bodies.csv differs"
+        );
+    }
 }
 
-/// Floating bodies are a CPU-path feature for now: the GPU path refuses them by name, and auto
-/// runs them on the CPU.
+/// The GPU path floats the same box: side by side with the CPU for 0.5 s of the pool at a fixed
+/// Δt of 2 ms, the body's centre and the fluid within 10⁻³ d of the CPU's. (The device adds up
+/// the pull per particle in f32 and the host sums those in f64, not the CPU's order, so the
+/// adaptive steps of the two would part in the last bit of Δt.)
 #[test]
-fn the_gpu_path_refuses_floating_bodies() {
-    let sc = scene(&pool(500.0, 0.01));
-    let err = match Simulation::new(sc.clone(), Backend::Gpu) {
-        Ok(_) => panic!("the GPU path took a floating body"),
-        Err(e) => e.to_string(),
+fn cpu_and_gpu_float_the_same_box() {
+    let mut sc = scene(&pool(500.0, 0.5));
+    sc.time.dt = Some(0.002);
+    let (sampled, params) = common::sampled_params(&sc);
+    let Some((mut cpu, mut gpu)) = common::both_on(&sc, &sampled, params) else {
+        return;
     };
-    assert!(
-        err.contains("floating bodies") && err.contains("--backend cpu"),
-        "{err}"
+    let d = params.spacing() as f64;
+    let (mut body_apart, mut fluid_apart, mut steps) = (0.0f64, 0.0f32, 0);
+    while cpu.time() < 0.5 - 1e-9 {
+        let (a, b) = (
+            cpu.step(0.5 - cpu.time()).unwrap(),
+            gpu.step(0.5 - gpu.time()).unwrap(),
+        );
+        steps += 1;
+        assert_eq!(a.dt, b.dt, "step {steps}");
+        let (bc, bg) = (&cpu.bodies()[0].state, &gpu.bodies()[0].state);
+        body_apart = body_apart
+            .max((DVec3::from_array(bc.position) - DVec3::from_array(bg.position)).length() / d);
+        let (c, g) = (cpu.snapshot().unwrap(), gpu.snapshot().unwrap());
+        fluid_apart = fluid_apart.max(common::max_difference(&c.positions, &g.positions));
+    }
+    let fluid_apart = fluid_apart as f64 / d;
+    eprintln!(
+        "floating box, CPU and GPU side by side for {steps} steps: the body at most {body_apart:.2e} d apart, the fluid {fluid_apart:.2e} d"
     );
-    let sim = Simulation::new(sc, Backend::Auto).unwrap();
-    assert_eq!(
-        sim.backend_note.as_deref(),
-        Some("floating bodies run on the CPU path")
+    assert!(
+        body_apart <= 1e-3 && fluid_apart <= 1e-3,
+        "{body_apart} d, {fluid_apart} d apart"
     );
 }
 

@@ -119,6 +119,10 @@ buffers!(
     b_start,
     b_v,
     poses,
+    b_owner,
+    body_centres,
+    body_parts,
+    body_drag,
     obstacles,
     sdf,
     b_sums,
@@ -181,6 +185,11 @@ pub(crate) fn wgsl_type(name: &str) -> Option<&'static str> {
         // nothing does), and the pose of the domain, each box and each mesh field
         // (`gpu/motion.rs`, `poses.wgsl`).
         "b_v" | "poses" => "array<vec4<f32>>",
+        // Per sample its floating body (in b_x's order), per body its centre of mass, and per
+        // fluid particle and body two rows of the pull on it (`bodies.wgsl`); one row each
+        // where nothing floats.
+        "b_owner" => "array<u32>",
+        "body_centres" | "body_parts" | "body_drag" => "array<vec4<f32>>",
         "obstacles" => "array<vec4<f32>>",
         // The mesh obstacles' distance fields, a header and the values (`obstacles.wgsl`).
         "sdf" => "array<u32>",
@@ -251,7 +260,10 @@ impl GpuData {
         let cells = params.grid_dims[3];
         let params = *params;
         let device = &ctx.device;
-        let moving = sampled.motions.iter().any(Option::is_some) || sampled.domain_motion.is_some();
+        let floats = sampled.floating.iter().filter(|b| b.is_some()).count() as u64;
+        let moving = floats > 0
+            || sampled.motions.iter().any(Option::is_some)
+            || sampled.domain_motion.is_some();
         let slots = super::motion::pose_slots(sampled);
 
         // The boundary is static: sort it once, on the CPU, exactly as the CPU path does.
@@ -383,6 +395,13 @@ impl GpuData {
                     VEC4
                 },
             ),
+            b_owner: empty(
+                "wgsph.b_owner",
+                if floats > 0 { WORD * nb as u64 } else { WORD },
+            ),
+            body_centres: empty("wgsph.body_centres", VEC4 * floats.max(1) as u64),
+            body_parts: empty("wgsph.body_parts", 2 * VEC4 * (floats * n64).max(1)),
+            body_drag: empty("wgsph.body_drag", 2 * VEC4 * (floats * n64).max(1)),
             poses: init(
                 "wgsph.poses",
                 bytemuck::cast_slice(&super::motion::pose_rows(&vec![None; slots])),

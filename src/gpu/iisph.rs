@@ -140,12 +140,6 @@ impl GpuIisph {
         sampled: &Sampled,
         mut options: shaders::KernelOptions,
     ) -> Result<GpuIisph> {
-        if sampled.floating.iter().any(Option::is_some) {
-            return Err(crate::Error::Unsupported(
-                "floating bodies run on the CPU path only so far: run with --backend cpu (or auto)"
-                    .into(),
-            ));
-        }
         let n = sampled.fluid_positions.len() as u32;
         let nb = sampled.boundary_positions.len() as u32;
         let cells = params.grid_dims[3];

@@ -13,6 +13,7 @@ pub mod shaders;
 mod step;
 
 // The stages, each with its WGSL family (`shaders/<stage>.wgsl`), in the order of a step.
+pub mod bodies;
 pub mod boundary;
 pub mod density;
 pub mod integrate;

@@ -12,6 +12,7 @@ use glam::Vec3;
 
 use super::data::vec4s;
 use super::iisph::GpuIisph;
+use crate::bodies::RigidBody;
 use crate::grid::{permute, Grid};
 use crate::motion::{place_samples, Motion, Pose};
 use crate::params::Params;
@@ -21,12 +22,20 @@ use crate::sampling::Sampled;
 /// spin, then the rotation's columns.
 pub const POSE_ROWS: usize = 7;
 
-/// One prescribed body: its samples (sampling order), its motion and its pose slot (0 the
+/// What moves a body: its prescribed motion, or the fluid and gravity (an index into
+/// `GpuMotion::bodies`).
+#[derive(Clone, Debug)]
+enum Driver {
+    Prescribed(Motion),
+    Floating(usize),
+}
+
+/// One moving body: its samples (sampling order), its driver and its pose slot (0 the
 /// domain, then the boxes, then the mesh fields, as `poses.wgsl` numbers them).
 #[derive(Clone, Debug)]
 struct Mover {
     samples: Range<usize>,
-    motion: Motion,
+    driver: Driver,
     slot: usize,
 }
 
@@ -43,7 +52,15 @@ pub(super) struct GpuMotion {
     poses: Vec<Option<Pose>>,
     /// The fastest sample of the last placement (m/s), for the time step.
     pub(super) max_speed: f32,
+    /// The floating bodies in scene order, each sample's body in sampling order and in the
+    /// grid's (`NOT_FLOATING` for the others), and the fixed boxes the bodies meet.
+    pub(super) bodies: Vec<RigidBody>,
+    owner: Vec<u32>,
+    pub(super) fixed_boxes: Vec<(Vec3, Vec3)>,
 }
+
+/// The body of a sample that belongs to no floating body (`NOT_FLOATING` in `bodies.wgsl`).
+pub const NOT_FLOATING: u32 = u32::MAX;
 
 /// The boxes `obstacles` holds: the scene's, or the one empty box that stands in for none
 /// (`rows::obstacle_boxes`), which `poses.wgsl` counts as the shaders do.
@@ -83,7 +100,7 @@ impl GpuMotion {
     /// The scene's prescribed motions, or `None` when nothing moves.
     pub(super) fn of(sampled: &Sampled, params: &Params) -> Option<GpuMotion> {
         let (mut boxes, mut fields) = (0, 0);
-        let mut movers = Vec::new();
+        let (mut movers, mut bodies, mut fixed_boxes) = (Vec::new(), Vec::new(), Vec::new());
         for (k, motion) in sampled.motions.iter().enumerate() {
             let slot = if sampled.mesh_obstacle[k] {
                 fields += 1;
@@ -92,25 +109,42 @@ impl GpuMotion {
                 boxes += 1;
                 boxes
             };
-            if let Some(motion) = motion {
-                movers.push(Mover {
-                    samples: sampled.obstacle_samples[k].clone(),
-                    motion: motion.clone(),
-                    slot,
-                });
-            }
+            let driver = match (motion, &sampled.floating[k]) {
+                (Some(motion), _) => Driver::Prescribed(motion.clone()),
+                (None, Some(body)) => {
+                    bodies.push(body.clone());
+                    Driver::Floating(bodies.len() - 1)
+                }
+                (None, None) => {
+                    if !sampled.mesh_obstacle[k] {
+                        fixed_boxes.push(sampled.obstacles[boxes - 1]);
+                    }
+                    continue;
+                }
+            };
+            movers.push(Mover {
+                samples: sampled.obstacle_samples[k].clone(),
+                driver,
+                slot,
+            });
         }
         let n = sampled.boundary_positions.len();
         if let Some(motion) = &sampled.domain_motion {
             let walls = sampled.obstacle_samples.first().map_or(n, |r| r.start);
             movers.push(Mover {
                 samples: 0..walls,
-                motion: motion.clone(),
+                driver: Driver::Prescribed(motion.clone()),
                 slot: 0,
             });
         }
         if movers.is_empty() {
             return None;
+        }
+        let mut owner = vec![NOT_FLOATING; n];
+        for m in &movers {
+            if let Driver::Floating(b) = m.driver {
+                owner[m.samples.clone()].fill(b as u32);
+            }
         }
         Some(GpuMotion {
             movers,
@@ -121,16 +155,22 @@ impl GpuMotion {
             grid: Grid::new(params),
             poses: vec![None; pose_slots(sampled)],
             max_speed: 0.0,
+            bodies,
+            owner,
+            fixed_boxes,
         })
     }
 
-    /// Places the moving samples at their pose for `time` and sorts all samples into the
-    /// grid: (positions, cell starts, velocities) in the grid's order, as the CPU's
-    /// `move_bodies` leaves them.
-    fn place(&mut self, time: f64) -> (Vec<Vec3>, &[u32], Vec<Vec3>) {
+    /// Places the moving samples at their pose for `time` (a floating body's where it is) and
+    /// sorts all samples into the grid: (positions, cell starts, velocities, owners) in the
+    /// grid's order, as the CPU's `move_bodies` leaves them.
+    fn place(&mut self, time: f64) -> (Vec<Vec3>, &[u32], Vec<Vec3>, Vec<u32>) {
         self.max_speed = 0.0;
         for m in &self.movers {
-            let pose = m.motion.pose(time);
+            let pose = match &m.driver {
+                Driver::Prescribed(motion) => motion.pose(time),
+                Driver::Floating(b) => self.bodies[*b].pose(),
+            };
             self.poses[m.slot] = Some(pose);
             let r = m.samples.clone();
             let speed = place_samples(
@@ -142,10 +182,24 @@ impl GpuMotion {
             self.max_speed = self.max_speed.max(speed);
         }
         self.grid.build(&self.placed, &self.ids);
-        let (mut x, mut v) = (Vec::new(), Vec::new());
+        let (mut x, mut v, mut owner) = (Vec::new(), Vec::new(), Vec::new());
         permute(&self.grid.order, &self.placed, &mut x);
         permute(&self.grid.order, &self.velocity, &mut v);
-        (x, &self.grid.cell_start, v)
+        if !self.bodies.is_empty() {
+            permute(&self.grid.order, &self.owner, &mut owner);
+        }
+        (x, &self.grid.cell_start, v, owner)
+    }
+
+    /// The floating bodies' centres of mass, as the device's rows.
+    fn centres(&self) -> Vec<[f32; 4]> {
+        self.bodies
+            .iter()
+            .map(|b| {
+                let c = b.state.position;
+                [c[0] as f32, c[1] as f32, c[2] as f32, 0.0]
+            })
+            .collect()
     }
 }
 
@@ -156,11 +210,19 @@ impl GpuIisph {
         let Some(m) = self.moving.as_mut() else {
             return;
         };
-        let (x, start, v) = m.place(time);
+        let (x, start, v, owner) = m.place(time);
         let q = &self.ctx.queue;
         q.write_buffer(&self.bufs.b_x, 0, bytemuck::cast_slice(&vec4s(&x)));
         q.write_buffer(&self.bufs.b_start, 0, bytemuck::cast_slice(start));
         q.write_buffer(&self.bufs.b_v, 0, bytemuck::cast_slice(&vec4s(&v)));
+        if !owner.is_empty() {
+            q.write_buffer(&self.bufs.b_owner, 0, bytemuck::cast_slice(&owner));
+            q.write_buffer(
+                &self.bufs.body_centres,
+                0,
+                bytemuck::cast_slice(&m.centres()),
+            );
+        }
     }
 
     /// Uploads the last placement's poses for the contact of the steps that follow (after

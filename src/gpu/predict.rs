@@ -30,16 +30,19 @@ impl GpuIisph {
     /// `CpuIisph::predict_velocity`).
     pub(super) fn encode_predict_velocity(&self, enc: &mut wgpu::CommandEncoder, substeps: u32) {
         let (k, g) = (&self.kernels.predict, &self.groups.predict);
+        self.clear_drag(enc);
         {
             let mut pass = self.begin_pass(enc, "wgsph.predict.viscosity", "v* and viscosity");
             self.particles(&mut pass, g, &k.predict);
-            // The substeps alternate v_star → v_tmp → v_star.
+            // The substeps alternate v_star → v_tmp → v_star; a floating body's drag is taken
+            // from the velocities each starts from.
             for s in 0..substeps {
                 let entry = if s % 2 == 0 {
                     &k.viscosity_to_tmp
                 } else {
                     &k.viscosity_to_star
                 };
+                self.encode_drag(&mut pass, s % 2 == 1);
                 self.particles(&mut pass, g, entry);
             }
         }

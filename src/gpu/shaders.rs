@@ -254,11 +254,13 @@ macro_rules! family {
 }
 pub(crate) use family;
 
-use super::{boundary, density, integrate, jacobi, neighbours, predict, probes, reduce, source};
+use super::{
+    bodies, boundary, density, integrate, jacobi, neighbours, predict, probes, reduce, source,
+};
 
 /// Every family, in the order of a step (the tiled density in place of the density on a
 /// software adapter with fixed-size subgroups).
-pub const FAMILIES: [Family; 13] = [
+pub const FAMILIES: [Family; 14] = [
     neighbours::NEIGHBOURS,
     neighbours::SCAN_LANES,
     density::DENSITY,
@@ -272,6 +274,7 @@ pub const FAMILIES: [Family; 13] = [
     integrate::SHIFT,
     reduce::REDUCE,
     probes::PROBES,
+    bodies::BODIES,
 ];
 
 /// The most storage buffers one family binds: what the adapter must allow per shader stage.
@@ -374,6 +377,7 @@ pub struct Kernels {
     pub shift: integrate::ShiftKernels,
     pub reduce: reduce::ReduceKernels,
     pub probes: probes::ProbeKernels,
+    pub bodies: bodies::BodyKernels,
     levels: wgpu::BindGroupLayout,
 }
 
@@ -392,6 +396,7 @@ pub struct BindGroups {
     pub shift: wgpu::BindGroup,
     pub reduce: wgpu::BindGroup,
     pub probes: wgpu::BindGroup,
+    pub bodies: wgpu::BindGroup,
     pub levels: wgpu::BindGroup,
 }
 
@@ -428,6 +433,7 @@ impl Kernels {
             shift: integrate::ShiftKernels::new(device, l, wg),
             reduce: reduce::ReduceKernels::new(device, l, wg),
             probes: probes::ProbeKernels::new(device, l, wg),
+            bodies: bodies::BodyKernels::new(device, l, wg),
             levels,
         }
     }
@@ -451,6 +457,7 @@ impl Kernels {
             shift: self.shift.bind_group(device, bufs),
             reduce: self.reduce.bind_group(device, bufs),
             probes: self.probes.bind_group(device, bufs),
+            bodies: self.bodies.bind_group(device, bufs),
             levels: device.create_bind_group(&wgpu::BindGroupDescriptor {
                 label: Some("wgsph.group.scan_level"),
                 layout: &self.levels,

@@ -300,6 +300,7 @@ impl Solver for GpuIisph {
         let (dt, clamped) = self.choose_dt(dt_limit);
         let (dt, retries, trips, info) = self.step_with_retries(dt)?;
         self.check_finite(&info, dt)?;
+        self.float_bodies(dt)?;
         let time = advance_time(self.time, dt, dt_limit);
         let probes = self.probe_count > 0 && self.probes_due.is_some_and(|due| time >= due);
         let (after, emitted, removed) = self.commit(dt, probes, time)?;
@@ -375,7 +376,16 @@ impl Solver for GpuIisph {
         );
         state.next_id = self.next_id;
         state.layers.clone_from(&self.layers);
+        if let Some(m) = &self.moving {
+            state.bodies = m.bodies.iter().map(|b| b.state.clone()).collect();
+        }
         Ok(state)
+    }
+
+    fn bodies(&self) -> Vec<crate::bodies::RigidBody> {
+        self.moving
+            .as_ref()
+            .map_or_else(Vec::new, |m| m.bodies.clone())
     }
 
     fn restore(&mut self, state: &SolverState) -> Result<()> {
@@ -418,6 +428,13 @@ impl Solver for GpuIisph {
         });
         self.reset_info();
         self.set_gradient_scale(state.gradient_scale);
+        if let Some(m) = self.moving.as_mut() {
+            if state.bodies.len() == m.bodies.len() {
+                for (b, s) in m.bodies.iter_mut().zip(&state.bodies) {
+                    b.state = s.clone();
+                }
+            }
+        }
         self.place_samples(state.time);
         self.write_poses();
         let mut enc = self.encoder("wgsph.restore");

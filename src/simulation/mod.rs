@@ -111,24 +111,7 @@ fn chosen_note(ctx: &GpuContext) -> Option<String> {
 impl Simulation {
     pub fn new(scene: Scene, backend: Backend) -> Result<Simulation> {
         scene.validate(&scene.name)?;
-        // Floating bodies run on the CPU path only, so far.
-        let cpu_only = (!scene.body.is_empty()).then_some("floating bodies");
-        if let (Some(what), Backend::Gpu) = (cpu_only, backend) {
-            return Err(crate::Error::Scene {
-                origin: scene.name.clone(),
-                message: format!(
-                    "{what} run on the CPU path only so far: run it with --backend cpu (or auto)"
-                ),
-            });
-        }
-        let (gpu, backend_note) = if let Some(what) = cpu_only {
-            (
-                None,
-                (backend == Backend::Auto).then(|| format!("{what} run on the CPU path")),
-            )
-        } else {
-            choose_gpu(backend)?
-        };
+        let (gpu, backend_note) = choose_gpu(backend)?;
         if let (Some(ctx), Some(available)) = (&gpu, crate::footprint::available_memory()) {
             // A software adapter's device memory is this machine's: both sides must fit.
             let f = crate::footprint::Footprint::of(&scene, 1);

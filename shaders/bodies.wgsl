@@ -1,0 +1,134 @@
+// The fluid's pull on the floating bodies (the twin of `CpuIisph::float_bodies` and
+// `CpuIisph::viscous_drag`): per fluid particle and per body, the reaction to what the body's
+// samples did to it, which the host sums in f64 (`gpu/bodies.rs`). `b_owner` names each
+// sample's body (NOT_FLOATING for the others), `body_centres` each body's centre of mass;
+// `body_parts` and `body_drag` hold two rows per particle and body, at (k · capacity + i) · 2.
+
+const NOT_FLOATING: u32 = 0xffffffffu;
+
+fn body_count() -> u32 {
+    return arrayLength(&body_centres);
+}
+
+fn body_slot(k: u32, i: u32) -> u32 {
+    let capacity = arrayLength(&body_parts) / (2u * body_count());
+    return 2u * (k * capacity + i);
+}
+
+// The sample at position t ≥ 1 of i's wall list. (Where the list overflowed, the passes walk
+// the cells instead.)
+fn wall_neighbour(i: u32, t: u32) -> u32 {
+    return list_fw[t * params.fluid_count + i];
+}
+
+// Σ_b∈k m Ψ (p_i/ρ_i² + p_b/ρ0²) ∇W_ib and Σ (x_b − c_k) × it, for each body k.
+@compute @workgroup_size(WG)
+fn body_forces(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
+               @builtin(local_invocation_id) lid: vec3<u32>) {
+    let i = invocation(wid, nwg, lid, WG);
+    if i >= params.fluid_count { return; }
+    let kernel = kernel_of(params);
+    let h2 = kernel.h * kernel.h;
+    let xi = x[i].xyz;
+    let rho_i = rho[i];
+    let qi = p[i] / (rho_i * rho_i);
+    let inv_rho0_2 = 1.0 / (params.rest_density * params.rest_density);
+    let c = params.particle_mass * params.boundary_psi;
+    let walls = list_fw[i];
+    let block = block_near(params, xi);
+    for (var k = 0u; k < body_count(); k++) {
+        let centre = body_centres[k].xyz;
+        var force = vec3<f32>(0.0);
+        var torque = vec3<f32>(0.0);
+        if walls != LIST_OVERFLOW {
+            for (var t = 1u; t <= walls; t++) {
+                let b = wall_neighbour(i, t);
+                if b_owner[b] != k { continue; }
+                let xb = b_x_pressure[b];
+                let d = xi - xb.xyz;
+                let f = c * (qi + xb.w * inv_rho0_2) * (d * kernel_grad_factor(kernel, sqrt(dot(d, d))));
+                force += f;
+                torque += cross(xb.xyz - centre, f);
+            }
+        } else {
+            for (var row = 0u; row < block_rows(block); row++) {
+                let span = wall_span(block, row);
+                for (var b = span.x; b < span.y; b++) {
+                    let xb = b_x_pressure[b];
+                    let d = xi - xb.xyz;
+                    if dot(d, d) >= h2 || b_owner[b] != k { continue; }
+                    let f = c * (qi + xb.w * inv_rho0_2) * (d * kernel_grad_factor(kernel, sqrt(dot(d, d))));
+                    force += f;
+                    torque += cross(xb.xyz - centre, f);
+                }
+            }
+        }
+        let s = body_slot(k, i);
+        body_parts[s] = vec4<f32>(force, 0.0);
+        body_parts[s + 1u] = vec4<f32>(torque, 0.0);
+    }
+}
+
+// One viscosity substep's no-slip reaction on each body, from the velocities the substep
+// starts from: the fluid particle gains m h F ν Ψ/ρ0 (v_ib·x_ib)/(|x_ib|² + 0.01 h²) ∇W_ib, so
+// the body loses as much (impulse, and its moment about the centre), added up over the step.
+fn add_drag(i: u32, vi: vec3<f32>) {
+    let kernel = kernel_of(params);
+    let h2 = kernel.h * kernel.h;
+    let eps = 0.01 * h2;
+    let xi = x[i].xyz;
+    let c = params.particle_mass * step_u.sub_dt * params.laplacian_factor * params.viscosity
+        * params.boundary_psi / params.rest_density;
+    let walls = list_fw[i];
+    let block = block_near(params, xi);
+    for (var k = 0u; k < body_count(); k++) {
+        let centre = body_centres[k].xyz;
+        var impulse = vec3<f32>(0.0);
+        var moment = vec3<f32>(0.0);
+        if walls != LIST_OVERFLOW {
+            for (var t = 1u; t <= walls; t++) {
+                let b = wall_neighbour(i, t);
+                if b_owner[b] != k { continue; }
+                let xb = b_x[b].xyz;
+                let d = xi - xb;
+                let r2 = dot(d, d);
+                let push = c * (dot(vi - b_v[b].xyz, d) / (r2 + eps)) * (d * kernel_grad_factor(kernel, sqrt(r2)));
+                impulse -= push;
+                moment -= cross(xb - centre, push);
+            }
+        } else {
+            for (var row = 0u; row < block_rows(block); row++) {
+                let span = wall_span(block, row);
+                for (var b = span.x; b < span.y; b++) {
+                    let xb = b_x[b].xyz;
+                    let d = xi - xb;
+                    let r2 = dot(d, d);
+                    if r2 >= h2 || b_owner[b] != k { continue; }
+                    let push = c * (dot(vi - b_v[b].xyz, d) / (r2 + eps)) * (d * kernel_grad_factor(kernel, sqrt(r2)));
+                    impulse -= push;
+                    moment -= cross(xb - centre, push);
+                }
+            }
+        }
+        let s = body_slot(k, i);
+        body_drag[s] += vec4<f32>(impulse, 0.0);
+        body_drag[s + 1u] += vec4<f32>(moment, 0.0);
+    }
+}
+
+// Before a substep that reads v_star, and before one that reads v_tmp.
+@compute @workgroup_size(WG)
+fn body_drag_star(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
+                  @builtin(local_invocation_id) lid: vec3<u32>) {
+    let i = invocation(wid, nwg, lid, WG);
+    if i >= params.fluid_count { return; }
+    add_drag(i, v_star[i].xyz);
+}
+
+@compute @workgroup_size(WG)
+fn body_drag_tmp(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
+                 @builtin(local_invocation_id) lid: vec3<u32>) {
+    let i = invocation(wid, nwg, lid, WG);
+    if i >= params.fluid_count { return; }
+    add_drag(i, v_tmp[i].xyz);
+}
