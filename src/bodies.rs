@@ -29,16 +29,23 @@ pub struct RigidState {
     pub torque: [f64; 3],
 }
 
-/// A floating box: its constants and state.
+/// A floating box or mesh: its constants and state.
 #[derive(Clone, Debug, PartialEq)]
 pub struct RigidBody {
     pub name: String,
     pub mass: f64,
-    /// Principal moments of inertia about the centre of mass (the box's axes).
-    pub inertia: DVec3,
-    /// The centre of mass as the scene places the box, and the box's half extents.
+    /// The inertia tensor about the centre of mass, in the axes the scene places the body in,
+    /// and its inverse.
+    pub inertia: DMat3,
+    inverse: DMat3,
+    /// The centre of mass as the scene places the body.
     pub origin: DVec3,
-    pub half: DVec3,
+    /// The points that meet the walls, from the centre of mass as placed: a box's corners, a
+    /// mesh's vertices; and the largest coordinate of one, the contacts' length scale.
+    hull: Vec<DVec3>,
+    reach: f64,
+    /// A mesh body's placed mesh (for its posed copies in the frames).
+    pub mesh: Option<std::sync::Arc<crate::geometry::TriMesh>>,
     pub state: RigidState,
 }
 
@@ -59,14 +66,51 @@ impl RigidBody {
         let size = hi - lo;
         let mass = density * size.x * size.y * size.z;
         let sq = size * size;
-        let inertia = mass / 12.0 * DVec3::new(sq.y + sq.z, sq.x + sq.z, sq.x + sq.y);
-        let origin = 0.5 * (lo + hi);
+        let moments = mass / 12.0 * DVec3::new(sq.y + sq.z, sq.x + sq.z, sq.x + sq.y);
+        let half = 0.5 * size;
+        let corners = (0..8)
+            .map(|k| {
+                let s = |bit: usize| if k & bit == 0 { -1.0 } else { 1.0 };
+                DVec3::new(s(1), s(2), s(4)) * half
+            })
+            .collect();
+        let mut b = RigidBody::with(name, mass, 0.5 * (lo + hi), corners, velocity);
+        b.inertia = DMat3::from_diagonal(moments);
+        b.inverse = DMat3::from_diagonal(moments.recip());
+        b
+    }
+
+    /// A closed mesh (placed, facing outward) of `density`, moving at `velocity`: its mass,
+    /// centre of mass and inertia tensor from the mesh's volume integrals (`mass_properties`).
+    pub fn solid_mesh(
+        name: &str,
+        mesh: std::sync::Arc<crate::geometry::TriMesh>,
+        density: f64,
+        velocity: [f64; 3],
+    ) -> RigidBody {
+        let (volume, centre, inertia) = mass_properties(&mesh);
+        let hull = mesh.vertices.iter().map(|&v| v - centre).collect();
+        let mut b = RigidBody::with(name, density * volume, centre, hull, velocity);
+        b.inertia = density * inertia;
+        b.inverse = b.inertia.inverse();
+        b.mesh = Some(mesh);
+        b
+    }
+
+    fn with(name: &str, mass: f64, origin: DVec3, hull: Vec<DVec3>, velocity: [f64; 3]) -> Self {
+        let reach = hull
+            .iter()
+            .map(|p| p.abs().max_element())
+            .fold(0.0, f64::max);
         RigidBody {
             name: name.to_string(),
             mass,
-            inertia,
+            inertia: DMat3::IDENTITY,
+            inverse: DMat3::IDENTITY,
             origin,
-            half: 0.5 * size,
+            hull,
+            reach,
+            mesh: None,
             state: RigidState {
                 position: origin.to_array(),
                 velocity,
@@ -78,10 +122,26 @@ impl RigidBody {
         }
     }
 
+    /// The mesh body's mesh at its pose, as Wavefront OBJ text (`None` for a box).
+    pub fn posed_obj(&self) -> Option<String> {
+        let mesh = self.mesh.as_ref()?;
+        let (c, r) = (d3(self.state.position), self.rotation());
+        let mut out = format!("# {} at its pose (wgsph)\n", self.name);
+        for &v in &mesh.vertices {
+            let p = c + r * (v - self.origin);
+            out += &format!("v {} {} {}\n", p.x, p.y, p.z);
+        }
+        for t in &mesh.triangles {
+            out += &format!("f {} {} {}\n", t[0] + 1, t[1] + 1, t[2] + 1);
+        }
+        Some(out)
+    }
+
     /// The scene's bodies, in its order.
     pub fn of(scene: &crate::scene::Scene) -> Vec<RigidBody> {
-        let each = |(k, b): (usize, &crate::scene::Body)| {
-            RigidBody::solid_box(&b.label(k), b.min, b.max, b.density, b.velocity)
+        let each = |(k, b): (usize, &crate::scene::Body)| match &b.geometry {
+            Some(mesh) => RigidBody::solid_mesh(&b.label(k), mesh.clone(), b.density, b.velocity),
+            None => RigidBody::solid_box(&b.label(k), b.min, b.max, b.density, b.velocity),
         };
         scene.body.iter().enumerate().map(each).collect()
     }
@@ -98,7 +158,7 @@ impl RigidBody {
     /// The world-frame inverse inertia R I⁻¹ Rᵀ.
     fn inverse_inertia(&self) -> DMat3 {
         let r = self.rotation();
-        r * DMat3::from_diagonal(self.inertia.recip()) * r.transpose()
+        r * self.inverse * r.transpose()
     }
 
     /// ω = I_w⁻¹ L.
@@ -118,17 +178,10 @@ impl RigidBody {
         }
     }
 
-    /// The box's corners where they are now.
-    fn corners(&self) -> [DVec3; 8] {
+    /// The hull's points (a box's corners, a mesh's vertices) where they are now.
+    fn corners(&self) -> Vec<DVec3> {
         let (c, r) = (d3(self.state.position), self.rotation());
-        std::array::from_fn(|k| {
-            let s = DVec3::new(
-                if k & 1 == 0 { -1.0 } else { 1.0 },
-                if k & 2 == 0 { -1.0 } else { 1.0 },
-                if k & 4 == 0 { -1.0 } else { 1.0 },
-            );
-            c + r * (s * self.half)
-        })
+        self.hull.iter().map(|&p| c + r * p).collect()
     }
 
     /// One step of `dt` under the fluid's `force` and `torque` (about the centre of mass) and
@@ -196,7 +249,7 @@ impl RigidBody {
         let mut normal = DVec3::ZERO;
         normal[a] = n;
         self.state.position = (d3(self.state.position) + depth * normal).to_array();
-        let touching = 1e-4 * self.half.max_element();
+        let touching = 1e-4 * self.reach;
         let on: Vec<DVec3> = self
             .corners()
             .into_iter()
@@ -256,9 +309,69 @@ impl RigidBody {
     }
 }
 
+/// A closed, outward-facing mesh's volume V, centroid c and inertia tensor about c per unit
+/// density, from the divergence theorem: each triangle (a, b, e) and the origin make a
+/// tetrahedron of signed volume a·(b × e)/6, centroid (a + b + e)/4 and second moment
+/// V/20 (a aᵀ + b bᵀ + e eᵀ + s sᵀ), s = a + b + e; summed, moved to c, and I = tr(C) 1 − C.
+pub fn mass_properties(mesh: &crate::geometry::TriMesh) -> (f64, DVec3, DMat3) {
+    let (mut volume, mut first, mut second) = (0.0, DVec3::ZERO, DMat3::ZERO);
+    let outer = |u: DVec3| DMat3::from_cols(u * u.x, u * u.y, u * u.z);
+    for t in &mesh.triangles {
+        let [a, b, e] = t.map(|k| mesh.vertices[k as usize]);
+        let v = a.dot(b.cross(e)) / 6.0;
+        let s = a + b + e;
+        volume += v;
+        first += v * s / 4.0;
+        second += (outer(a) + outer(b) + outer(e) + outer(s)) * (v / 20.0);
+    }
+    let c = first / volume;
+    let about_c = second - outer(c) * volume;
+    let trace = about_c.x_axis.x + about_c.y_axis.y + about_c.z_axis.z;
+    (
+        volume,
+        c,
+        DMat3::from_diagonal(DVec3::splat(trace)) - about_c,
+    )
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The mesh integrals give a cube's and a sphere's mass, centre and inertia: the unit cube
+    /// exactly (its 12 triangles), the built-in icosphere within 1 % of the sphere's.
+    #[test]
+    fn a_mesh_has_the_mass_properties_of_its_solid() {
+        let place = |s: f64, t: [f64; 3]| crate::geometry::Placement {
+            translate: t,
+            rotate: [30.0, 0.0, 10.0],
+            scale: [s; 3],
+        };
+        let cube =
+            crate::geometry::TriMesh::builtin("cube.stl", &place(0.2, [0.5, 0.4, 0.3])).unwrap();
+        let (v, c, i) = mass_properties(&cube);
+        let (lo, hi) = cube.bounds();
+        let side = (v.cbrt() * 1e12).round() / 1e12;
+        assert!((v - side.powi(3)).abs() < 1e-12, "{v}");
+        // A cube's inertia is isotropic: V s²/6 about any axis through its centre, however turned.
+        let expect = DMat3::from_diagonal(DVec3::splat(v * side * side / 6.0));
+        assert!(
+            (i - expect).to_cols_array().iter().all(|x| x.abs() < 1e-12),
+            "{i:?}"
+        );
+        assert!((c - 0.5 * (lo + hi)).length() < 1e-12, "{c:?}");
+        let ball =
+            crate::geometry::TriMesh::builtin("sphere.obj", &place(0.1, [0.2, 0.3, 0.4])).unwrap();
+        let (v, c, i) = mass_properties(&ball);
+        let r = 0.1f64;
+        let sphere = 4.0 / 3.0 * std::f64::consts::PI * r.powi(3);
+        assert!((v / sphere - 1.0).abs() < 0.01, "{v} against {sphere}");
+        assert!((c - DVec3::new(0.2, 0.3, 0.4)).length() < 1e-9, "{c:?}");
+        for k in 0..3 {
+            let ik = i.col(k)[k];
+            assert!((ik / (0.4 * v * r * r) - 1.0).abs() < 0.01, "{ik}");
+        }
+    }
 
     /// A free box keeps its momentum and angular momentum and its quaternion stays unit; under
     /// gravity alone it falls g t²/2 (to the step's first order) and comes to rest on the floor.

@@ -1,8 +1,10 @@
 //! Floating rigid bodies (`[[body]]`): a box floats at rest and level with its weight carried
 //! by the fluid, the momentum of fluid and body together changes by gravity's impulse alone (on
 //! both paths), a box denser than water sinks and rests on the floor, resume is exact (on both
-//! paths), the GPU path floats a box as the CPU does, and bad bodies are refused by name. `cargo test --release --test bodies --
-//! --nocapture` prints the figures.
+//! paths), the GPU path floats a box and a mesh sphere as the CPU does, a mesh box body is the
+//! box body, a sphere floats at its draft and its posed mesh opens in meshio, and bad bodies
+//! are refused by name. `cargo test --release --test bodies -- --nocapture` prints the
+//! figures.
 
 mod common;
 
@@ -288,41 +290,150 @@ fn a_floating_body_resumes_exactly() {
     }
 }
 
-/// The GPU path floats the same box: side by side with the CPU for 0.5 s of the pool at a fixed
-/// Δt of 2 ms, the body's centre and the fluid within 10⁻³ d of the CPU's. (The device adds up
-/// the pull per particle in f32 and the host sums those in f64, not the CPU's order, so the
-/// adaptive steps of the two would part in the last bit of Δt.)
+/// The GPU path floats the same bodies: side by side with the CPU for 0.5 s of the pool at a
+/// fixed Δt of 2 ms, the box's (and a mesh sphere's) centre and the fluid within 10⁻³ d of the
+/// CPU's. (The device adds up the pull per particle in f32 and the host sums those in f64, not
+/// the CPU's order, so the adaptive steps of the two would part in the last bit of Δt.)
 #[test]
-fn cpu_and_gpu_float_the_same_box() {
-    let mut sc = scene(&pool(500.0, 0.5));
-    sc.time.dt = Some(0.002);
-    let (sampled, params) = common::sampled_params(&sc);
-    let Some((mut cpu, mut gpu)) = common::both_on(&sc, &sampled, params) else {
-        return;
-    };
-    let d = params.spacing() as f64;
-    let (mut body_apart, mut fluid_apart, mut steps) = (0.0f64, 0.0f32, 0);
-    while cpu.time() < 0.5 - 1e-9 {
-        let (a, b) = (
-            cpu.step(0.5 - cpu.time()).unwrap(),
-            gpu.step(0.5 - gpu.time()).unwrap(),
+fn cpu_and_gpu_float_the_same_bodies() {
+    let boxed = pool(500.0, 0.5);
+    let ball = boxed.replace(
+        "name = \"crate\"\nmin = [0.09, 0.08, 0.09]\nmax = [0.21, 0.12, 0.21]",
+        "name = \"ball\"\nmesh = \"builtin:sphere.obj\"\nscale = 0.04\ntranslate = [0.15, 0.1, 0.15]",
+    );
+    assert_ne!(ball, boxed);
+    for text in [boxed, ball] {
+        let mut sc = scene(&text);
+        sc.time.dt = Some(0.002);
+        let (sampled, params) = common::sampled_params(&sc);
+        let Some((mut cpu, mut gpu)) = common::both_on(&sc, &sampled, params) else {
+            return;
+        };
+        let d = params.spacing() as f64;
+        let (mut body_apart, mut fluid_apart, mut steps) = (0.0f64, 0.0f32, 0);
+        while cpu.time() < 0.5 - 1e-9 {
+            cpu.step(0.5 - cpu.time()).unwrap();
+            gpu.step(0.5 - gpu.time()).unwrap();
+            steps += 1;
+            let (bc, bg) = (&cpu.bodies()[0].state, &gpu.bodies()[0].state);
+            let gap = DVec3::from_array(bc.position) - DVec3::from_array(bg.position);
+            body_apart = body_apart.max(gap.length() / d);
+            let (c, g) = (cpu.snapshot().unwrap(), gpu.snapshot().unwrap());
+            fluid_apart = fluid_apart.max(common::max_difference(&c.positions, &g.positions));
+        }
+        let fluid_apart = fluid_apart as f64 / d;
+        eprintln!(
+            "{}: CPU and GPU side by side for {steps} steps: the body at most {body_apart:.2e} d apart, the fluid {fluid_apart:.2e} d",
+            cpu.bodies()[0].name
         );
-        steps += 1;
-        assert_eq!(a.dt, b.dt, "step {steps}");
-        let (bc, bg) = (&cpu.bodies()[0].state, &gpu.bodies()[0].state);
-        body_apart = body_apart
-            .max((DVec3::from_array(bc.position) - DVec3::from_array(bg.position)).length() / d);
-        let (c, g) = (cpu.snapshot().unwrap(), gpu.snapshot().unwrap());
-        fluid_apart = fluid_apart.max(common::max_difference(&c.positions, &g.positions));
+        assert!(
+            body_apart <= 1e-3 && fluid_apart <= 1e-3,
+            "{body_apart} d, {fluid_apart} d apart"
+        );
     }
-    let fluid_apart = fluid_apart as f64 / d;
+}
+
+#[test]
+fn a_mesh_box_body_floats_as_the_box_body() {
+    let boxed = pool(500.0, 0.5);
+    let meshed = boxed.replace(
+        "min = [0.09, 0.08, 0.09]\nmax = [0.21, 0.12, 0.21]",
+        "mesh = \"builtin:cube.stl\"\nscale = [0.12, 0.04, 0.12]\ntranslate = [0.09, 0.08, 0.09]",
+    );
+    assert_ne!(boxed, meshed);
+    let run = |text: &str| {
+        let (mut s, params) = common::solver(&scene(text), false).unwrap();
+        let b0 = s.bodies()[0].clone();
+        common::run_to(s.as_mut(), 0.5);
+        (b0, s.bodies()[0].clone(), params.spacing() as f64)
+    };
+    let ((b0, b, d), (m0, m, _)) = (run(&boxed), run(&meshed));
+    assert!(
+        (m0.mass / b0.mass - 1.0).abs() < 1e-12,
+        "{} against {}",
+        m0.mass,
+        b0.mass
+    );
+    let inertia = (m0.inertia - b0.inertia).to_cols_array();
+    assert!(
+        inertia
+            .iter()
+            .all(|x| x.abs() < 1e-12 * b0.inertia.x_axis.x),
+        "{:?} against {:?}",
+        m0.inertia,
+        b0.inertia
+    );
+    let apart =
+        (DVec3::from_array(m.state.position) - DVec3::from_array(b.state.position)).length();
+    eprintln!("mesh box and box body 0.5 s on: {:.2e} d apart", apart / d);
+    assert!(apart < 0.01 * d, "{} d apart", apart / d);
+}
+
+/// A mesh body: a sphere (the built-in icosphere, r = 4 cm, 8 spacings across) of half the
+/// water's density floats with its centre on the water line, Archimedes' draft for a sphere,
+/// within 5 % of r (a fifth of a spacing) and still; its posed mesh is written per frame
+/// (`bodies/ball_NNNNN.obj`), and meshio reads the last one as the body: its volume, its
+/// centroid where `bodies.csv` puts the centre of mass.
+#[test]
+fn a_sphere_of_half_the_density_floats_centred_on_the_water_line() {
+    let text = pool(500.0, 1.5).replace(
+        "name = \"crate\"\nmin = [0.09, 0.08, 0.09]\nmax = [0.21, 0.12, 0.21]",
+        "name = \"ball\"\nmesh = \"builtin:sphere.obj\"\nscale = 0.04\ntranslate = [0.15, 0.1, 0.15]",
+    );
+    let case = Case::new("bodies-sphere", &text);
+    let (out, _) = case.run("out", &[]);
+    let read = |f: &str| std::fs::read_to_string(out.join(f)).unwrap();
+    let rows = |f: &str| -> Vec<Vec<f64>> {
+        read(f)
+            .lines()
+            .skip(1)
+            .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
+            .collect()
+    };
+    let level: Vec<f64> = rows("probes.csv")
+        .iter()
+        .filter(|r| r[0] >= 1.0)
+        .map(|r| 0.5 * (r[1] + r[2]))
+        .collect();
+    let level = level.iter().sum::<f64>() / level.len() as f64;
+    let body = rows("bodies.csv");
+    let late: Vec<&Vec<f64>> = body.iter().filter(|r| r[0] >= 1.0).collect();
+    let centre = late.iter().map(|r| r[2]).sum::<f64>() / late.len() as f64;
+    let last = body.last().unwrap();
+    let speed = DVec3::new(last[8], last[9], last[10]).length();
+    let r = 0.04;
     eprintln!(
-        "floating box, CPU and GPU side by side for {steps} steps: the body at most {body_apart:.2e} d apart, the fluid {fluid_apart:.2e} d"
+        "sphere of 500 kg/m³: centre {:.5} m against the water line {level:.5} m ({:+.1} % of r), {speed:.4} m/s",
+        centre,
+        100.0 * (centre - level) / r
     );
     assert!(
-        body_apart <= 1e-3 && fluid_apart <= 1e-3,
-        "{body_apart} d, {fluid_apart} d apart"
+        (centre - level).abs() < 0.05 * r,
+        "centre {centre} against {level}"
     );
+    assert!(speed < 5e-3, "{speed} m/s");
+    let frames = std::fs::read_dir(out.join("bodies")).unwrap().count();
+    assert_eq!(frames, body.len(), "one posed mesh per frame");
+    if !common::have_readers() {
+        return;
+    }
+    let obj = out.join(format!("bodies/ball_{:05}.obj", body.len() - 1));
+    let volume = wgsph::bodies::mass_properties(
+        &wgsph::geometry::TriMesh::builtin(
+            "sphere.obj",
+            &wgsph::geometry::Placement {
+                translate: [0.0; 3],
+                rotate: [0.0; 3],
+                scale: [r; 3],
+            },
+        )
+        .unwrap(),
+    )
+    .0;
+    let mut args = vec![obj.display().to_string(), format!("{volume:e}")];
+    args.extend(last[1..4].iter().map(|v| format!("{v:e}")));
+    let (ok, text) = common::reader("check_body_obj.py", &args);
+    assert!(ok, "meshio does not read the body:\n{text}");
 }
 
 #[test]

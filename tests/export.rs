@@ -2,10 +2,9 @@
 //! values, PNG frames show the fluid, and attributes can be left out (resume: `resume.rs`).
 
 use std::path::Path;
-use std::process::Command;
 
 mod common;
-use common::{temp_dir, Case, TINY};
+use common::{reader, temp_dir, Case, TINY};
 
 /// What the simulator holds, for the readers: per particle x y z vx vy vz density pressure as
 /// little-endian f32, in id order, in `dir/reference.bin`.
@@ -52,43 +51,11 @@ fn simulate(
     (dir, out, snap, reference)
 }
 
-/// Runs `tests/readers/SCRIPT ARGS…` with the test interpreter (`WGSPH_PYTHON`, default
-/// `python3`): whether it succeeded, and what it printed.
-fn reader(script: &str, args: &[String]) -> (bool, String) {
-    let python = std::env::var("WGSPH_PYTHON").unwrap_or_else(|_| "python3".into());
-    let script = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("tests/readers")
-        .join(script);
-    let o = Command::new(&python)
-        .arg(&script)
-        .args(args)
-        .output()
-        .unwrap();
-    let text = format!(
-        "{}{}",
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    );
-    eprintln!("{text}");
-    (o.status.success(), text)
-}
-
 #[test]
 fn independent_readers_load_vtk_and_ply_frames_with_the_simulators_values() {
     let (dir, out, snap, ref_path) = simulate("export-readers", TINY);
     let n = snap.positions.len();
-    let python = std::env::var("WGSPH_PYTHON").unwrap_or_else(|_| "python3".into());
-    let required = std::env::var("WGSPH_REQUIRE_READERS").is_ok_and(|v| v == "1");
-    let have = Command::new(&python)
-        .args(["-c", "import meshio, plyfile, numpy"])
-        .output()
-        .is_ok_and(|o| o.status.success());
-    if !have {
-        assert!(
-            !required,
-            "WGSPH_REQUIRE_READERS=1 but {python} cannot import meshio, plyfile and numpy"
-        );
-        eprintln!("skipped: {python} lacks meshio/plyfile (pip install meshio plyfile; WGSPH_PYTHON selects the interpreter)");
+    if !common::have_readers() {
         return;
     }
     let frames = out.join("frames").display().to_string();

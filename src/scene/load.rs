@@ -142,7 +142,7 @@ impl Scene {
         Ok(())
     }
 
-    /// Reads, places and checks every mesh obstacle's and fluid block's mesh; its path becomes
+    /// Reads, places and checks every mesh obstacle's, fluid block's and body's mesh; its path becomes
     /// absolute (so a checkpoint's copy of the scene finds it again).
     fn load_meshes(&mut self, origin: &str, base: Option<&Path>) -> Result<()> {
         for (k, o) in self.obstacle.iter_mut().enumerate() {
@@ -172,6 +172,19 @@ impl Scene {
                 invert: false,
             };
             f.geometry = load_mesh(place, origin, &format!("fluid[{k}]"), base)?;
+        }
+        for (k, b) in self.body.iter_mut().enumerate() {
+            let label = format!("body[{k}] ({})", b.label(k));
+            let place = MeshPlace {
+                mesh: &mut b.mesh,
+                min: b.min,
+                max: b.max,
+                translate: b.translate,
+                rotate: b.rotate,
+                scale: b.scale,
+                invert: false,
+            };
+            b.geometry = load_mesh(place, origin, &label, base)?;
         }
         Ok(())
     }

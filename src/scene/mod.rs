@@ -223,35 +223,48 @@ pub struct Obstacle {
     pub geometry: Option<std::sync::Arc<crate::geometry::TriMesh>>,
 }
 
-/// A floating rigid body: a solid box of uniform `density` (kg/m³), starting at `velocity`
-/// (m/s), moved by the fluid's pressure and by gravity, and stopped by the walls and the fixed
-/// boxes (`crate::bodies`).
+/// A floating rigid body: a solid box (`min`, `max`) or closed mesh (`mesh`, placed as an
+/// obstacle's) of uniform `density` (kg/m³), starting at `velocity` (m/s), moved by the fluid's
+/// pressure and by gravity, and stopped by the walls and the fixed boxes (`crate::bodies`).
 #[derive(Clone, Debug, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct Body {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub name: Option<String>,
+    #[serde(default)]
     pub min: [f64; 3],
+    #[serde(default)]
     pub max: [f64; 3],
     pub density: f64,
     #[serde(default)]
     pub velocity: [f64; 3],
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mesh: Option<String>,
+    #[serde(default)]
+    pub translate: [f64; 3],
+    #[serde(default)]
+    pub rotate: [f64; 3],
+    #[serde(default)]
+    pub scale: Scale,
+    /// The loaded, placed and checked mesh.
+    #[serde(skip)]
+    pub geometry: Option<std::sync::Arc<crate::geometry::TriMesh>>,
 }
 
 impl Body {
-    /// The body as a box obstacle where the scene places it (how it is sampled).
+    /// The body as an obstacle where the scene places it (how it is sampled).
     pub fn as_obstacle(&self) -> Obstacle {
         Obstacle {
             name: self.name.clone(),
             min: self.min,
             max: self.max,
-            mesh: None,
-            translate: [0.0; 3],
-            rotate: [0.0; 3],
-            scale: Scale::default(),
+            mesh: self.mesh.clone(),
+            translate: self.translate,
+            rotate: self.rotate,
+            scale: self.scale,
             invert: false,
             motion: None,
-            geometry: None,
+            geometry: self.geometry.clone(),
         }
     }
 

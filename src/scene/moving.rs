@@ -65,16 +65,16 @@ impl Scene {
     /// a density or velocity that is not a positive or finite number.
     fn body_problem(&self) -> Option<String> {
         let dom = &self.domain;
-        for (k, b) in self.body.iter().enumerate() {
-            let at = format!("body[{k}] ({})", b.label(k));
-            if !(b.density.is_finite() && b.density > 0.0) {
+        for (k, body) in self.body.iter().enumerate() {
+            let at = format!("body[{k}] ({})", body.label(k));
+            let (b, density, velocity) = (body.as_obstacle().aabb(), body.density, body.velocity);
+            if !(density.is_finite() && density > 0.0) {
                 return Some(format!(
-                    "{at}: density = {} must be a positive number of kg/m³ (water is 1000)",
-                    b.density
+                    "{at}: density = {density} must be a positive number of kg/m³ (water is 1000)"
                 ));
             }
-            if b.velocity.iter().any(|v| !v.is_finite()) {
-                return Some(format!("{at}: velocity {:?} must be finite", b.velocity));
+            if velocity.iter().any(|v| !v.is_finite()) {
+                return Some(format!("{at}: velocity {velocity:?} must be finite"));
             }
             for a in 0..3 {
                 let axis = "xyz".as_bytes()[a] as char;

@@ -249,6 +249,17 @@ impl Simulation {
             }
             w.row(time, &values)?;
         }
+        // A mesh body's mesh at its pose, for a renderer (Blender, Houdini and ParaView read
+        // OBJ): bodies/NAME_NNNNN.obj beside the frames.
+        for body in self.solver.bodies() {
+            if let Some(obj) = body.posed_obj() {
+                let dir = out.folder.root.join("bodies");
+                let path = dir.join(format!("{}_{frame:05}.obj", body.name));
+                std::fs::create_dir_all(&dir)
+                    .and_then(|_| std::fs::write(&path, obj))
+                    .map_err(|e| crate::Error::io("cannot write", &path, e))?;
+            }
+        }
         Ok(())
     }
 }

@@ -350,3 +350,44 @@ pub fn energy(s: &wgsph::Snapshot, p: &Params) -> f64 {
         .map(|(x, v)| 0.5 * m * v.length_squared() as f64 - m * g.dot(*x) as f64)
         .sum()
 }
+
+/// Whether the test interpreter (`WGSPH_PYTHON`, default `python3`) has the third-party
+/// readers (meshio, plyfile, numpy); with `WGSPH_REQUIRE_READERS=1` (as CI sets) their absence
+/// is a failure instead of a skip.
+pub fn have_readers() -> bool {
+    let python = std::env::var("WGSPH_PYTHON").unwrap_or_else(|_| "python3".into());
+    let required = std::env::var("WGSPH_REQUIRE_READERS").is_ok_and(|v| v == "1");
+    let have = std::process::Command::new(&python)
+        .args(["-c", "import meshio, plyfile, numpy"])
+        .output()
+        .is_ok_and(|o| o.status.success());
+    if !have {
+        assert!(
+            !required,
+            "WGSPH_REQUIRE_READERS=1 but {python} cannot import meshio, plyfile and numpy"
+        );
+        eprintln!("skipped: {python} lacks meshio/plyfile (pip install meshio plyfile; WGSPH_PYTHON selects the interpreter)");
+    }
+    have
+}
+
+/// Runs `tests/readers/SCRIPT ARGS…` with the test interpreter: whether it succeeded, and what
+/// it printed.
+pub fn reader(script: &str, args: &[String]) -> (bool, String) {
+    let python = std::env::var("WGSPH_PYTHON").unwrap_or_else(|_| "python3".into());
+    let script = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/readers")
+        .join(script);
+    let o = std::process::Command::new(&python)
+        .arg(&script)
+        .args(args)
+        .output()
+        .unwrap();
+    let text = format!(
+        "{}{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    );
+    eprintln!("{text}");
+    (o.status.success(), text)
+}
