@@ -458,6 +458,21 @@ fn bad_bodies_are_refused_by_name() {
             "thin",
         ),
         ("density = 500.0", "density = 500.0\nspeed = 2.0", "speed"),
+        (
+            "density = 500.0",
+            "density = 500.0\nmesh = \"builtin:sphere.obj\"\nscale = 0.04",
+            "has both a mesh",
+        ),
+        (
+            "min = [0.09, 0.08, 0.09]\nmax = [0.21, 0.12, 0.21]",
+            "mesh = \"builtin:sphere.obj\"\nscale = 0.04\ntranslate = [0.28, 0.1, 0.15]",
+            "leaves the domain",
+        ),
+        (
+            "min = [0.09, 0.08, 0.09]\nmax = [0.21, 0.12, 0.21]",
+            "mesh = \"builtin:teapot.obj\"",
+            "no built-in mesh",
+        ),
     ] {
         let text = base.replace(from, to);
         assert_ne!(text, base, "{from} not in the scene");
