@@ -249,6 +249,39 @@ fn a_box_denser_than_water_sinks_and_rests_on_the_floor() {
     assert!(tilt(body.state.orientation) < 1.0);
 }
 
+/// A cube of 500 kg/m³ is unstable upright (its metacentric height is −H/12 at half the
+/// water's density): released tilted 3° in the pool (a mesh cube, so that it can start turned)
+/// it tips onto an edge within 3 s, its diagonal upright (tilt 45° within 5°), its centre on the
+/// water line within a tenth of a spacing. Measured: it swings back to 0.3°, then creeps to
+/// 1.6° at 3 s (2.4° at 10 s), and does not tip (`docs/known-problems.md`).
+#[test]
+#[ignore = "known problem: a half-density cube rights itself on the lattice start instead of tipping (docs/known-problems.md)"]
+fn a_cube_of_half_the_density_tips_onto_an_edge() {
+    let text = pool(500.0, 3.0)
+        .replace("max = [0.3, 0.1, 0.3]", "max = [0.3, 0.12, 0.3]")
+        .replace(
+            "min = [0.09, 0.08, 0.09]\nmax = [0.21, 0.12, 0.21]",
+            "mesh = \"builtin:cube.stl\"\nscale = 0.08\nrotate = [0.0, 0.0, 3.0]\ntranslate = [0.11, 0.08, 0.11]",
+        );
+    let (mut s, params) = common::solver(&scene(&text), false).unwrap();
+    common::run_to(s.as_mut(), 3.0);
+    let body = &s.bodies()[0];
+    // The start is turned 3° about z already; the orientation is from there.
+    let turned = DQuat::from_rotation_z(3f64.to_radians());
+    let [w, x, y, z] = body.state.orientation;
+    let now = DQuat::from_xyzw(x, y, z, w) * turned;
+    let tilt = tilt([now.w, now.x, now.y, now.z]);
+    // The pool stands 0.12 m deep; its gauges read that within a few 10⁻⁴ m.
+    let level = 0.12;
+    let centre = body.state.position[1];
+    eprintln!("cube of 500 kg/m³ after 3 s: tilt {tilt:.1}°, centre {centre:.4} m");
+    assert!((tilt - 45.0).abs() < 5.0, "tilt {tilt}°");
+    assert!(
+        (centre - level).abs() < 0.1 * params.spacing() as f64,
+        "centre {centre}"
+    );
+}
+
 /// A run split while the box bobs and resumed ends with the bytes of a run made in one go:
 /// the checkpoint carries the body.
 #[test]
