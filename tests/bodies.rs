@@ -325,7 +325,7 @@ fn a_floating_body_resumes_exactly() {
 
 /// The GPU path floats the same bodies: side by side with the CPU for 0.5 s of the pool at a
 /// fixed Δt of 2 ms, the box's (and a mesh sphere's) centre and the fluid within 10⁻³ d of the
-/// CPU's. (The device adds up the pull per particle in f32 and the host sums those in f64, not
+/// CPU's, and on neither path a particle inside the body after any step. (The device adds up the pull per particle in f32 and the host sums those in f64, not
 /// the CPU's order, so the adaptive steps of the two would part in the last bit of Δt.)
 #[test]
 fn cpu_and_gpu_float_the_same_bodies() {
@@ -344,6 +344,7 @@ fn cpu_and_gpu_float_the_same_bodies() {
         };
         let d = params.spacing() as f64;
         let (mut body_apart, mut fluid_apart, mut steps) = (0.0f64, 0.0f32, 0);
+        let mut inside = 0.0f64;
         while cpu.time() < 0.5 - 1e-9 {
             cpu.step(0.5 - cpu.time()).unwrap();
             gpu.step(0.5 - gpu.time()).unwrap();
@@ -353,16 +354,20 @@ fn cpu_and_gpu_float_the_same_bodies() {
             body_apart = body_apart.max(gap.length() / d);
             let (c, g) = (cpu.snapshot().unwrap(), gpu.snapshot().unwrap());
             fluid_apart = fluid_apart.max(common::max_difference(&c.positions, &g.positions));
+            for (body, snap) in [(&cpu.bodies()[0], &c), (&gpu.bodies()[0], &g)] {
+                inside = inside.max(deepest_inside(body, &snap.positions) / d);
+            }
         }
         let fluid_apart = fluid_apart as f64 / d;
         eprintln!(
-            "{}: CPU and GPU side by side for {steps} steps: the body at most {body_apart:.2e} d apart, the fluid {fluid_apart:.2e} d",
+            "{}: CPU and GPU side by side for {steps} steps: the body at most {body_apart:.2e} d apart, the fluid {fluid_apart:.2e} d; deepest inside the body {inside:.4} d",
             cpu.bodies()[0].name
         );
         assert!(
             body_apart <= 1e-3 && fluid_apart <= 1e-3,
             "{body_apart} d, {fluid_apart} d apart"
         );
+        assert!(inside < 0.01, "a particle {inside} d inside the body");
     }
 }
 
@@ -400,6 +405,29 @@ fn a_mesh_box_body_floats_as_the_box_body() {
         (DVec3::from_array(m.state.position) - DVec3::from_array(b.state.position)).length();
     eprintln!("mesh box and box body 0.5 s on: {:.2e} d apart", apart / d);
     assert!(apart < 0.01 * d, "{} d apart", apart / d);
+}
+
+/// How deep the deepest of `positions` lies inside `body` where it is now (m): the box's
+/// nearest face in its frame, or for the sphere (r = 4 cm) 0.99 r less the distance from its
+/// centre (its mesh lies within 0.2 % of r inside the sphere).
+fn deepest_inside(body: &wgsph::bodies::RigidBody, positions: &[glam::Vec3]) -> f64 {
+    let pose = body.pose();
+    let half = match &body.mesh {
+        Some(_) => None,
+        None => Some(DVec3::new(0.06, 0.02, 0.06)),
+    };
+    positions
+        .iter()
+        .map(|x| {
+            let y = pose.to_body(*x).as_dvec3() - body.origin;
+            match half {
+                Some(h) => (0..3)
+                    .map(|a| h[a] - y[a].abs())
+                    .fold(f64::INFINITY, f64::min),
+                None => 0.99 * 0.04 - y.length(),
+            }
+        })
+        .fold(0.0, f64::max)
 }
 
 /// A mesh body: a sphere (the built-in icosphere, r = 4 cm, 8 spacings across) of half the
