@@ -46,17 +46,17 @@ pub const PRESETS: &[Preset] = &[
     },
     Preset {
         name: "wave-tank",
-        description: "a piston wave maker sending waves down a 1.5 m flume past three height gauges (CPU path)",
+        description: "a piston wave maker sending waves down a 1.5 m flume past three height gauges",
         toml: include_str!("../../scenes/wave-tank.toml"),
     },
     Preset {
         name: "slosh",
-        description: "a tank moved one sine cycle sideways, then held: it rings at its first sloshing mode (CPU path)",
+        description: "a tank moved one sine cycle sideways, then held: it rings at its first sloshing mode",
         toml: include_str!("../../scenes/slosh.toml"),
     },
     Preset {
         name: "floating-crate",
-        description: "a crate of half the water's density dropped into a pool: it bobs and floats level (CPU path)",
+        description: "a crate of half the water's density dropped into a pool: it bobs and floats level",
         toml: include_str!("../../scenes/floating-crate.toml"),
     },
     Preset {

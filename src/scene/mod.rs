@@ -51,7 +51,7 @@ pub struct Domain {
     pub max: [f64; 3],
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub open: Vec<String>,
-    /// A translation of the whole tank, its walls and what they hold (CPU path); `min` and
+    /// A translation of the whole tank, its walls and what they hold; `min` and
     /// `max` are where it stands at t = 0.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub motion: Option<crate::motion::Motion>,
@@ -215,7 +215,7 @@ pub struct Obstacle {
     /// Mesh: the solid is outside the mesh (a container holding the fluid inside).
     #[serde(default)]
     pub invert: bool,
-    /// Prescribed motion (CPU path); the placement above is its pose at t = 0.
+    /// Prescribed motion; the placement above is its pose at t = 0.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub motion: Option<crate::motion::Motion>,
     /// The loaded, placed and checked mesh.
@@ -388,7 +388,7 @@ pub struct Scene {
     /// Static boxes inside the domain, sampled like the walls.
     #[serde(default)]
     pub obstacle: Vec<Obstacle>,
-    /// Floating rigid boxes, moved by the fluid and gravity (CPU path).
+    /// Floating rigid boxes and meshes, moved by the fluid and gravity.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub body: Vec<Body>,
     /// Sensors sampled during the run into `probes.csv`.
