@@ -1,6 +1,6 @@
-//! Moving obstacles (`[obstacle.motion]`, CPU path): a piston paddle's waves, nothing inside a
-//! moving or swinging body, and bad motions refused by name (the GPU path's twin runs are in
-//! `tests/motion_gpu.rs`).
+//! Moving obstacles (`[obstacle.motion]`) and a moving tank: a piston paddle's waves and a
+//! sloshing tank's period (on both paths), nothing inside a moving or swinging body, and bad
+//! motions refused by name (the GPU path's side-by-side runs are in `tests/motion_gpu.rs`).
 //! `cargo test --release --test motion -- --nocapture` prints the figures.
 
 mod common;
@@ -117,9 +117,9 @@ fn solve3(mut a: [[f64; 3]; 3], mut b: [f64; 3]) -> [f64; 3] {
 }
 
 /// The gauges' readings of a run of `text` (time, then one column per probe).
-fn gauges(name: &str, text: &str) -> Vec<(f64, Vec<f64>)> {
+fn gauges(name: &str, text: &str, backend: &str) -> Vec<(f64, Vec<f64>)> {
     let case = common::Case::new(name, text);
-    let (out, _) = case.run("out", &[]);
+    let (out, _) = case.run_on(backend, "out", &[]);
     let csv = std::fs::read_to_string(out.join("probes.csv")).unwrap();
     csv.lines()
         .skip(1)
@@ -136,11 +136,26 @@ fn gauges(name: &str, text: &str) -> Vec<(f64, Vec<f64>)> {
 /// before the reflection from the far wall returns at 3.0 s; a spacing is 1/92 of the
 /// wavelength). The sine at the paddle's period carries the signal: its residual is under half
 /// its amplitude (at this steepness, k a ≈ 0.08 in 0.1 m, Stokes' second order alone puts a
-/// harmonic of 0.27 of the first into the trace).
+/// harmonic of 0.27 of the first into the trace). On both paths.
 #[test]
 fn a_piston_paddle_makes_waves_at_the_linear_phase_speed() {
+    for backend in backends() {
+        piston_phase_speed(backend);
+    }
+}
+
+/// The paths the tests run on: the CPU, and the GPU where there is an adapter.
+fn backends() -> Vec<&'static str> {
+    let mut b = vec!["cpu"];
+    if common::gpu().is_some() {
+        b.push("gpu");
+    }
+    b
+}
+
+fn piston_phase_speed(backend: &str) {
     let (a, period, h) = (0.02, 1.0, 0.1);
-    let rows = gauges("motion-piston", &wave_tank(a, period, 3.0));
+    let rows = gauges("motion-piston", &wave_tank(a, period, 3.0), backend);
     let (w, k) = dispersion(period, h);
     let (a1, p1, r1) = fit(&rows, 0, w, 2.0, 2.98);
     let (a2, p2, r2) = fit(&rows, 1, w, 2.0, 2.98);
@@ -149,7 +164,7 @@ fn a_piston_paddle_makes_waves_at_the_linear_phase_speed() {
     let kh = k * h;
     let biesel = 2.0 * ((2.0 * kh).cosh() - 1.0) / ((2.0 * kh).sinh() + 2.0 * kh);
     eprintln!(
-        "piston, S/h = {:.2}, kh = {kh:.2}: G1 H = {:.4} m (residual {r1:.4}), G2 H = {:.4} m (residual {r2:.4}); H/S = {:.3} / {:.3} against Biesel's {biesel:.3}; phase speed {speed:.3} m/s against ω/k = {:.3}",
+        "{backend} path, piston, S/h = {:.2}, kh = {kh:.2}: G1 H = {:.4} m (residual {r1:.4}), G2 H = {:.4} m (residual {r2:.4}); H/S = {:.3} / {:.3} against Biesel's {biesel:.3}; phase speed {speed:.3} m/s against ω/k = {:.3}",
         2.0 * a / h,
         2.0 * a1,
         2.0 * a2,
@@ -173,7 +188,7 @@ fn a_piston_paddle_makes_waves_at_the_linear_phase_speed() {
 #[ignore = "known problem (docs/known-problems.md): at r = 5 mm a wave of H ≈ 2 d loses 10–30 % of its height within a wavelength, and S/h ≤ 0.05 needs a depth of ~100 spacings for H ≫ d"]
 fn a_piston_wave_has_biesels_height() {
     let (a, period, h) = (0.02, 1.0, 0.1);
-    let rows = gauges("motion-biesel", &wave_tank(a, period, 3.0));
+    let rows = gauges("motion-biesel", &wave_tank(a, period, 3.0), "cpu");
     let (w, k) = dispersion(period, h);
     let (a1, _, _) = fit(&rows, 0, w, 2.0, 2.98);
     let kh = k * h;
@@ -330,7 +345,8 @@ fn check(text: &str, says: &str) {
 /// Sloshing: a tank 0.4 m long holding 0.1 m of water is moved one sine cycle sideways (1 cm,
 /// 0.4 s) and then held still; it rings at its first mode, ω² = g k tanh(k h) with k = π/L
 /// (T₁ = 0.884 s). The period of a damped sine fitted to the difference of the end walls'
-/// gauges over [0.5, 4] s is within 3 % of T₁, and nothing leaves the moving tank.
+/// gauges over [0.5, 4] s is within 3 % of T₁, and nothing leaves the moving tank. On both
+/// paths.
 #[test]
 fn a_tank_rings_at_its_first_sloshing_mode() {
     let text = r#"
@@ -361,8 +377,14 @@ name = "right"
 kind = "height"
 at = [0.38, 0.0, 0.02]
 "#;
+    for backend in backends() {
+        slosh_period(text, backend);
+    }
+}
+
+fn slosh_period(text: &str, backend: &str) {
     let case = common::Case::new("motion-slosh", text);
-    let (out, _) = case.run("out", &[]);
+    let (out, _) = case.run_on(backend, "out", &[]);
     let summary = common::summary(&out);
     let csv = std::fs::read_to_string(out.join("probes.csv")).unwrap();
     let pts: Vec<(f64, f64)> = csv
@@ -394,7 +416,7 @@ at = [0.38, 0.0, 0.02]
     let k = std::f64::consts::PI / l;
     let t1 = 2.0 * std::f64::consts::PI / (9.81 * k * (k * h).tanh()).sqrt();
     eprintln!(
-        "slosh: period {:.4} s against T₁ = {t1:.4} s ({:+.3}), decay {:.2} /s; {} put back",
+        "{backend} path, slosh: period {:.4} s against T₁ = {t1:.4} s ({:+.3}), decay {:.2} /s; {} put back",
         best.1,
         best.1 / t1 - 1.0,
         best.2,
