@@ -60,12 +60,20 @@ fn tilt(orientation: [f64; 4]) -> f64 {
 /// A box of half the water's density, released half under, floats: over the last 0.5 s of
 /// 1.5 s the fluid carries its weight to 1 %, it moves less than 5 mm/s, stays level to 2°, and
 /// its draft below the gauges' level is (ρ_b/ρ0) H within 5 %, a twentieth of a spacing at
-/// this 4-spacing-high box. (The 3 % for 250, 500 and 750 kg/m³ is
+/// this 4-spacing-high box, on both paths. (The 3 % for 250, 500 and 750 kg/m³ is
 /// `floats_at_archimedes_draft`, not met yet.)
 #[test]
 fn a_box_of_half_the_density_floats_level_at_its_draft() {
+    for on_gpu in [false, true] {
+        half_density_box_floats(on_gpu);
+    }
+}
+
+fn half_density_box_floats(on_gpu: bool) {
     let sc = scene(&pool(500.0, 1.5));
-    let (mut s, _) = common::solver(&sc, false).unwrap();
+    let Some((mut s, _)) = common::solver(&sc, on_gpu) else {
+        return;
+    };
     let (mut samples, mut speed, mut worst_tilt, mut load) = (Vec::new(), 0.0f64, 0.0f64, 0.0);
     let points = wgsph::probes::ProbeSet::new(&sc, &common::sampled_params(&sc).1).unwrap();
     while s.time() < 1.5 - 1e-9 {
@@ -85,7 +93,8 @@ fn a_box_of_half_the_density_floats_level_at_its_draft() {
     let draft = level - (y - 0.02);
     let expected = 0.5 * 0.04;
     eprintln!(
-        "ρ_b = 500: draft {draft:.5} m against {expected:.5} ({:+.1} %), level {level:.5} m, fastest {speed:.4} m/s, tilt {worst_tilt:.3}°, the fluid carries {load:.4} of its weight",
+        "{} path, ρ_b = 500: draft {draft:.5} m against {expected:.5} ({:+.1} %), level {level:.5} m, fastest {speed:.4} m/s, tilt {worst_tilt:.3}°, the fluid carries {load:.4} of its weight",
+        s.backend(),
         100.0 * (draft / expected - 1.0)
     );
     assert!(
