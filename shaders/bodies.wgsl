@@ -132,3 +132,75 @@ fn body_drag_tmp(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups)
     if i >= params.fluid_count { return; }
     add_drag(i, v_tmp[i].xyz);
 }
+
+// The rows summed over the fluid on the device, in a fixed order: `body_sums` holds the totals
+// first (four rows per body: force, torque, impulse, moment), then the partials of each
+// workgroup of RED_WG particles, row by row (`gpu/bodies.rs` reads the totals alone).
+var<workgroup> body_red: array<vec4<f32>, RED_WG>;
+const BODY_LANES: u32 = 16u;
+const BODY_RUN: u32 = RED_WG / BODY_LANES;
+
+// Σ v over the workgroup, valid in invocation 0: BODY_LANES runs of BODY_RUN values added in
+// order, then the runs in order (as `reduce_workgroup4`). Call from uniform control flow.
+fn body_workgroup_sum(t: u32, v: vec4<f32>) -> vec4<f32> {
+    body_red[t] = v;
+    workgroupBarrier();
+    if t < BODY_LANES {
+        let first = t * BODY_RUN;
+        var a = body_red[first];
+        for (var k = first + 1u; k < first + BODY_RUN; k++) {
+            a += body_red[k];
+        }
+        body_red[first] = a;
+    }
+    workgroupBarrier();
+    var total = vec4<f32>(0.0);
+    if t == 0u {
+        total = body_red[0];
+        for (var r = 1u; r < BODY_LANES; r++) {
+            total += body_red[r * BODY_RUN];
+        }
+    }
+    workgroupBarrier();
+    return total;
+}
+
+fn body_groups() -> u32 {
+    return (params.fluid_count + RED_WG - 1u) / RED_WG;
+}
+
+// Row r (0 force, 1 torque, 2 impulse, 3 moment) of particle i for body k.
+fn body_row(k: u32, i: u32, r: u32) -> vec4<f32> {
+    let s = body_slot(k, i);
+    if r < 2u { return body_parts[s + r]; }
+    return body_drag[s + r - 2u];
+}
+
+@compute @workgroup_size(RED_WG)
+fn body_partials(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
+                 @builtin(local_invocation_id) lid: vec3<u32>) {
+    let t = lid.x;
+    let g = group_index(wid, nwg);
+    let i = invocation(wid, nwg, lid, RED_WG);
+    let groups = body_groups();
+    let rows = 4u * body_count();
+    for (var q = 0u; q < rows; q++) {
+        var v = vec4<f32>(0.0);
+        if i < params.fluid_count { v = body_row(q / 4u, i, q % 4u); }
+        let total = body_workgroup_sum(t, v);
+        if t == 0u && g < groups { body_sums[rows + q * groups + g] = total; }
+    }
+}
+
+@compute @workgroup_size(RED_WG)
+fn body_fold(@builtin(local_invocation_id) lid: vec3<u32>) {
+    let t = lid.x;
+    let groups = body_groups();
+    let rows = 4u * body_count();
+    for (var q = 0u; q < rows; q++) {
+        var a = vec4<f32>(0.0);
+        for (var g = t; g < groups; g += RED_WG) { a += body_sums[rows + q * groups + g]; }
+        let total = body_workgroup_sum(t, a);
+        if t == 0u { body_sums[q] = total; }
+    }
+}

@@ -1,9 +1,9 @@
 //! Floating bodies on the GPU path, the twin of `CpuIisph::float_bodies` and
 //! `CpuIisph::viscous_drag`: the device adds up, per fluid particle and body, the reaction to
-//! the body's samples (pressure after the solve, the no-slip drag in each viscosity substep);
-//! the host reads those rows, sums them in f64 and moves the bodies with `RigidBody::advance`,
-//! the CPU's own code, before the commit places their samples (`bodies.wgsl`,
-//! `docs/method.md#floating-bodies`).
+//! the body's samples (pressure after the solve, the no-slip drag in each viscosity substep),
+//! and sums those over the fluid in a fixed order; the host reads four rows per body and moves
+//! the bodies with `RigidBody::advance`, the CPU's own code, before the commit places their
+//! samples (`bodies.wgsl`, `docs/method.md#floating-bodies`).
 
 use glam::DVec3;
 
@@ -20,9 +20,9 @@ family!(
     files: ["helpers/wall_spans.wgsl", "bodies.wgsl"],
     uniform: [params, step_u],
     read: [x, p, rho, v_star, v_tmp, b_x, b_start, b_v, b_x_pressure, b_owner, list_fw, body_centres],
-    write: [body_parts, body_drag],
+    write: [body_parts, body_drag, body_sums],
     scan_levels: false,
-    entries: [body_forces, body_drag_star, body_drag_tmp],
+    entries: [body_forces, body_drag_star, body_drag_tmp, body_partials, body_fold],
 );
 
 impl GpuIisph {
@@ -63,17 +63,13 @@ impl GpuIisph {
         let mut enc = self.encoder("wgsph.bodies");
         {
             let mut pass = self.begin_pass(&mut enc, "wgsph.bodies", "floating bodies");
-            self.particles(
-                &mut pass,
-                &self.groups.bodies,
-                &self.kernels.bodies.body_forces,
-            );
+            let (k, g) = (&self.kernels.bodies, &self.groups.bodies);
+            self.particles(&mut pass, g, &k.body_forces);
+            self.reduction(&mut pass, g, &k.body_partials);
+            self.fold(&mut pass, g, &k.body_fold);
         }
         self.ctx.queue.submit([enc.finish()]);
-        let bytes = self.bufs.body_parts.size();
-        let parts: Vec<[f32; 4]> = self.read(&self.bufs.body_parts, bytes)?;
-        let drag: Vec<[f32; 4]> = self.read(&self.bufs.body_drag, bytes)?;
-        let capacity = (bytes / (2 * VEC4 * count as u64)) as usize;
+        let sums: Vec<[f32; 4]> = self.read(&self.bufs.body_sums, 4 * VEC4 * count as u64)?;
         let d = |r: [f32; 4]| DVec3::new(r[0] as f64, r[1] as f64, r[2] as f64);
         let viscous = self.params.viscosity > 0.0;
         let g = self.params.gravity().as_dvec3();
@@ -81,22 +77,13 @@ impl GpuIisph {
             self.params.wall_min.truncate().as_dvec3(),
             self.params.wall_max.truncate().as_dvec3(),
         );
-        let n = self.n as usize;
         let m = self.moving.as_mut().expect("floating bodies move");
         for (k, body) in m.bodies.iter_mut().enumerate() {
-            let (mut force, mut torque) = (DVec3::ZERO, DVec3::ZERO);
-            let (mut impulse, mut moment) = (DVec3::ZERO, DVec3::ZERO);
-            for i in 0..n {
-                let s = 2 * (k * capacity + i);
-                force += d(parts[s]);
-                torque += d(parts[s + 1]);
-                if viscous {
-                    impulse += d(drag[s]);
-                    moment += d(drag[s + 1]);
-                }
+            let (mut force, mut torque) = (d(sums[4 * k]), d(sums[4 * k + 1]));
+            if viscous {
+                force += d(sums[4 * k + 2]) / dt as f64;
+                torque += d(sums[4 * k + 3]) / dt as f64;
             }
-            force += impulse / dt as f64;
-            torque += moment / dt as f64;
             body.advance(dt as f64, force, torque, g, lo, hi, &m.fixed_boxes);
         }
         Ok(())

@@ -123,6 +123,7 @@ buffers!(
     body_centres,
     body_parts,
     body_drag,
+    body_sums,
     obstacles,
     sdf,
     b_sums,
@@ -189,7 +190,7 @@ pub(crate) fn wgsl_type(name: &str) -> Option<&'static str> {
         // fluid particle and body two rows of the pull on it (`bodies.wgsl`); one row each
         // where nothing floats.
         "b_owner" => "array<u32>",
-        "body_centres" | "body_parts" | "body_drag" => "array<vec4<f32>>",
+        "body_centres" | "body_parts" | "body_drag" | "body_sums" => "array<vec4<f32>>",
         "obstacles" => "array<vec4<f32>>",
         // The mesh obstacles' distance fields, a header and the values (`obstacles.wgsl`).
         "sdf" => "array<u32>",
@@ -402,6 +403,11 @@ impl GpuData {
             body_centres: empty("wgsph.body_centres", VEC4 * floats.max(1) as u64),
             body_parts: empty("wgsph.body_parts", 2 * VEC4 * (floats * n64).max(1)),
             body_drag: empty("wgsph.body_drag", 2 * VEC4 * (floats * n64).max(1)),
+            // Four totals per body, then four partials per body and workgroup of the fluid.
+            body_sums: empty(
+                "wgsph.body_sums",
+                4 * VEC4 * (floats * (1 + capacity.div_ceil(RED_WG) as u64)).max(1),
+            ),
             poses: init(
                 "wgsph.poses",
                 bytemuck::cast_slice(&super::motion::pose_rows(&vec![None; slots])),
