@@ -44,6 +44,9 @@ pub struct RigidBody {
     /// mesh's vertices; and the largest coordinate of one, the contacts' length scale.
     hull: Vec<DVec3>,
     reach: f64,
+    /// Points on the body's surface, from its centre of mass as placed, that meet a fixed
+    /// mesh's surface: a box's faces on a grid of at most `SURFACE_STEP`, a mesh's vertices.
+    surface: Vec<DVec3>,
     /// A mesh body's placed mesh (for its posed copies in the frames).
     pub mesh: Option<std::sync::Arc<crate::geometry::TriMesh>>,
     pub state: RigidState,
@@ -75,6 +78,7 @@ impl RigidBody {
             })
             .collect();
         let mut b = RigidBody::with(name, mass, 0.5 * (lo + hi), corners, velocity);
+        b.surface = box_surface(half);
         b.inertia = DMat3::from_diagonal(moments);
         b.inverse = DMat3::from_diagonal(moments.recip());
         b
@@ -89,8 +93,9 @@ impl RigidBody {
         velocity: [f64; 3],
     ) -> RigidBody {
         let (volume, centre, inertia) = mass_properties(&mesh);
-        let hull = mesh.vertices.iter().map(|&v| v - centre).collect();
-        let mut b = RigidBody::with(name, density * volume, centre, hull, velocity);
+        let hull: Vec<DVec3> = mesh.vertices.iter().map(|&v| v - centre).collect();
+        let mut b = RigidBody::with(name, density * volume, centre, hull.clone(), velocity);
+        b.surface = hull;
         b.inertia = density * inertia;
         b.inverse = b.inertia.inverse();
         b.mesh = Some(mesh);
@@ -110,6 +115,7 @@ impl RigidBody {
             origin,
             hull,
             reach,
+            surface: Vec::new(),
             mesh: None,
             state: RigidState {
                 position: origin.to_array(),
@@ -185,7 +191,8 @@ impl RigidBody {
     }
 
     /// One step of `dt` under the fluid's `force` and `torque` (about the centre of mass) and
-    /// `gravity`, then contact with the walls `lo`, `hi` and the fixed `boxes`.
+    /// `gravity`, then contact with the walls `lo`, `hi` and the `fixed` obstacles.
+    #[allow(clippy::too_many_arguments)]
     pub fn advance(
         &mut self,
         dt: f64,
@@ -194,7 +201,7 @@ impl RigidBody {
         gravity: DVec3,
         lo: DVec3,
         hi: DVec3,
-        boxes: &[(Vec3, Vec3)],
+        fixed: Fixed,
     ) {
         let s = &mut self.state;
         s.force = force.to_array();
@@ -209,14 +216,14 @@ impl RigidBody {
         let dq = DQuat::from_xyzw(w.x, w.y, w.z, 0.0) * q * (0.5 * dt);
         let q = (q + dq).normalize();
         self.state.orientation = [q.w, q.x, q.y, q.z];
-        self.collide(lo, hi, boxes);
+        self.collide(lo, hi, fixed);
     }
 
     /// Keeps every corner inside the walls and out of the fixed boxes: the deepest corner past
     /// a plane moves the body back onto it, and an inelastic impulse there takes away the
     /// velocity into the plane. A few sweeps, so a box resting on a floor settles on its
     /// corners together.
-    fn collide(&mut self, lo: DVec3, hi: DVec3, boxes: &[(Vec3, Vec3)]) {
+    fn collide(&mut self, lo: DVec3, hi: DVec3, fixed: Fixed) {
         for _ in 0..4 {
             let mut touched = false;
             for a in 0..3 {
@@ -224,8 +231,11 @@ impl RigidBody {
                     touched |= self.push_out(a, plane, n);
                 }
             }
-            for &(bl, bh) in boxes {
+            for &(bl, bh) in fixed.boxes {
                 touched |= self.leave_box(bl.as_dvec3(), bh.as_dvec3());
+            }
+            for field in fixed.fields {
+                touched |= self.leave_field(field);
             }
             if !touched {
                 break;
@@ -290,6 +300,39 @@ impl RigidBody {
         self.push_out(a, at[a] + depth * normal[a], normal[a])
     }
 
+    /// The contact with a fixed mesh's field (φ > 0 on the fluid's side): the surface point
+    /// deepest in the solid moves the body out along ∇φ by its depth, and one impulse at the
+    /// centre of the points on the surface (within 10⁻³ of the body's size) stops their
+    /// approach.
+    fn leave_field(&mut self, field: &crate::geometry::SdfGrid) -> bool {
+        let (c, r) = (d3(self.state.position), self.rotation());
+        let at = |p: &DVec3| c + r * *p;
+        let mut deepest: Option<(f64, DVec3)> = None;
+        for p in &self.surface {
+            let (phi, g) = field.sample(at(p).as_vec3());
+            if phi < 0.0 && g.length() > 0.0 && deepest.is_none_or(|d| -phi as f64 > d.0) {
+                deepest = Some((-phi as f64, g.as_dvec3().normalize()));
+            }
+        }
+        let Some((depth, normal)) = deepest else {
+            return false;
+        };
+        self.state.position = (c + depth * normal).to_array();
+        let touching = 1e-3 * self.reach;
+        let c = d3(self.state.position);
+        let on: Vec<DVec3> = self
+            .surface
+            .iter()
+            .map(|p| c + r * *p)
+            .filter(|x| (field.sample(x.as_vec3()).0 as f64) <= touching)
+            .collect();
+        if !on.is_empty() {
+            let centre = on.iter().sum::<DVec3>() / on.len() as f64;
+            self.impulse(centre, normal);
+        }
+        true
+    }
+
     /// The impulse at `at` along `normal` that stops the point's approach (inelastic, no
     /// friction); whether there was one.
     fn impulse(&mut self, at: DVec3, normal: DVec3) -> bool {
@@ -307,6 +350,39 @@ impl RigidBody {
         s.angular_momentum = (d3(s.angular_momentum) + r.cross(j * normal)).to_array();
         true
     }
+}
+
+/// What a floating body meets besides the walls: the fixed boxes and the fixed meshes' fields.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Fixed<'a> {
+    pub boxes: &'a [(Vec3, Vec3)],
+    pub fields: &'a [crate::geometry::SdfGrid],
+}
+
+/// The largest spacing of a box body's surface points (m), against a fixed mesh.
+const SURFACE_STEP: f64 = 0.005;
+
+/// Points on the faces of a box of half extents `half` (centred on the origin), on a grid of
+/// at most `SURFACE_STEP` along each edge, corners included.
+fn box_surface(half: DVec3) -> Vec<DVec3> {
+    let steps = (2.0 * half / SURFACE_STEP).ceil().max(DVec3::ONE);
+    let (nx, ny, nz) = (steps.x as usize, steps.y as usize, steps.z as usize);
+    let mut out = Vec::new();
+    for i in 0..=nx {
+        for j in 0..=ny {
+            for k in 0..=nz {
+                if i == 0 || i == nx || j == 0 || j == ny || k == 0 || k == nz {
+                    let f = DVec3::new(
+                        i as f64 / nx as f64,
+                        j as f64 / ny as f64,
+                        k as f64 / nz as f64,
+                    );
+                    out.push((2.0 * f - DVec3::ONE) * half);
+                }
+            }
+        }
+    }
+    out
 }
 
 /// A closed, outward-facing mesh's volume V, centroid c and inertia tensor about c per unit
@@ -373,6 +449,52 @@ mod tests {
         }
     }
 
+    /// A box dropped on a fixed mesh never has a surface point inside it: on a mesh slab it comes
+    /// to rest on the top as on a box shelf; on a sphere it lands and, frictionless, slides off.
+    #[test]
+    fn a_box_rests_on_a_fixed_mesh() {
+        use crate::geometry::{Placement, SdfGrid, TriMesh};
+        let d = 0.01;
+        let slab = Placement {
+            translate: [0.0; 3],
+            rotate: [0.0; 3],
+            scale: [1.0, 0.3, 1.0],
+        };
+        let ball = Placement {
+            translate: [0.5, 0.2, 0.45],
+            rotate: [0.0; 3],
+            scale: [0.1; 3],
+        };
+        let g = DVec3::new(0.0, -9.81, 0.0);
+        let (lo, hi) = (DVec3::ZERO, DVec3::ONE);
+        // Frictionless, the box lands on the sphere's top facet and slides off it.
+        for (mesh, top) in [("cube.stl", slab, Some(0.3)), ("sphere.obj", ball, None)]
+            .map(|(name, place, top)| (TriMesh::builtin(name, &place).unwrap(), top))
+        {
+            let field = [SdfGrid::of(&mesh, false, d)];
+            let fixed = Fixed {
+                boxes: &[],
+                fields: &field,
+            };
+            let mut b =
+                RigidBody::solid_box("b", [0.4, 0.5, 0.4], [0.6, 0.55, 0.5], 500.0, [0.0; 3]);
+            let mut deepest = 0.0f64;
+            for _ in 0..2000 {
+                b.advance(1e-3, DVec3::ZERO, DVec3::ZERO, g, lo, hi, fixed);
+                let (c, r) = (d3(b.state.position), b.rotation());
+                for p in &b.surface {
+                    deepest = deepest.max(-field[0].sample((c + r * *p).as_vec3()).0 as f64);
+                }
+            }
+            assert!(deepest < 0.01 * d, "a surface point {deepest} m inside");
+            if let Some(top) = top {
+                let bottom = b.state.position[1] - 0.025;
+                assert!((bottom - top).abs() < 0.01 * d, "bottom {bottom} on {top}");
+                assert!(d3(b.state.velocity).length() < 1e-6, "{:?}", b.state);
+            }
+        }
+    }
+
     /// A free box keeps its momentum and angular momentum and its quaternion stays unit; under
     /// gravity alone it falls g t²/2 (to the step's first order) and comes to rest on the floor.
     #[test]
@@ -382,7 +504,15 @@ mod tests {
         b.state.angular_momentum = [0.01, 0.02, -0.005];
         let (lo, hi) = (DVec3::ZERO, DVec3::ONE);
         for _ in 0..1000 {
-            b.advance(1e-3, DVec3::ZERO, DVec3::ZERO, DVec3::ZERO, lo, hi, &[]);
+            b.advance(
+                1e-3,
+                DVec3::ZERO,
+                DVec3::ZERO,
+                DVec3::ZERO,
+                lo,
+                hi,
+                Fixed::default(),
+            );
         }
         assert_eq!(b.state.angular_momentum, [0.01, 0.02, -0.005]);
         assert_eq!(b.state.velocity, [0.0; 3]);
@@ -390,7 +520,7 @@ mod tests {
         let mut b = RigidBody::solid_box("b", [0.4, 0.5, 0.4], [0.6, 0.55, 0.5], 500.0, [0.0; 3]);
         let g = DVec3::new(0.0, -9.81, 0.0);
         for _ in 0..100 {
-            b.advance(1e-3, DVec3::ZERO, DVec3::ZERO, g, lo, hi, &[]);
+            b.advance(1e-3, DVec3::ZERO, DVec3::ZERO, g, lo, hi, Fixed::default());
         }
         let fall = 0.525 - b.state.position[1];
         assert!(
@@ -398,15 +528,19 @@ mod tests {
             "{fall}"
         );
         for _ in 0..2000 {
-            b.advance(1e-3, DVec3::ZERO, DVec3::ZERO, g, lo, hi, &[]);
+            b.advance(1e-3, DVec3::ZERO, DVec3::ZERO, g, lo, hi, Fixed::default());
         }
         assert!((b.state.position[1] - 0.025).abs() < 1e-9, "{:?}", b.state);
         assert!(d3(b.state.velocity).length() < 1e-9);
         // A fixed box under it holds it the same way.
         let mut b = RigidBody::solid_box("b", [0.4, 0.5, 0.4], [0.6, 0.55, 0.5], 500.0, [0.0; 3]);
         let shelf = [(Vec3::new(0.0, 0.0, 0.0), Vec3::new(1.0, 0.3, 1.0))];
+        let fixed = Fixed {
+            boxes: &shelf,
+            fields: &[],
+        };
         for _ in 0..2000 {
-            b.advance(1e-3, DVec3::ZERO, DVec3::ZERO, g, lo, hi, &shelf);
+            b.advance(1e-3, DVec3::ZERO, DVec3::ZERO, g, lo, hi, fixed);
         }
         assert!((b.state.position[1] - 0.325).abs() < 1e-6, "{:?}", b.state);
     }

@@ -63,6 +63,7 @@ pub struct MovingBoundary {
     sample_body: Vec<u32>,
     owner_sorted: Vec<u32>,
     fixed_boxes: Vec<(Vec3, Vec3)>,
+    fixed_fields: Vec<crate::geometry::SdfGrid>,
     /// Per floating body, the no-slip viscous impulse the fluid handed it in this step's
     /// predict (N s) and its moment about the body's centre (N m s): the reaction to the
     /// walls' term of the viscosity (`CpuIisph::viscous_drag`).
@@ -83,7 +84,7 @@ impl MovingBoundary {
         }
         let (mut boxes, mut fields) = (0, 0);
         let mut bodies = Vec::new();
-        let mut fixed_boxes = Vec::new();
+        let (mut fixed_boxes, mut fixed_fields) = (Vec::new(), Vec::new());
         for (k, motion) in sampled.motions.iter().enumerate() {
             let slot = if sampled.mesh_obstacle[k] {
                 fields += 1;
@@ -103,11 +104,11 @@ impl MovingBoundary {
                     driver,
                     slot,
                 }),
-                None => {
-                    if let Slot::Box(b) = slot {
-                        fixed_boxes.push(sampled.obstacles[b]);
-                    }
-                }
+                None => match slot {
+                    Slot::Box(b) => fixed_boxes.push(sampled.obstacles[b]),
+                    Slot::Field(f) => fixed_fields.push(sampled.sdfs[f].clone()),
+                    Slot::Domain => {}
+                },
             }
         }
         let n = sampled.boundary_positions.len();
@@ -141,6 +142,7 @@ impl MovingBoundary {
             sample_body: owner,
             owner_sorted: Vec::new(),
             fixed_boxes,
+            fixed_fields,
             drag: vec![(DVec3::ZERO, DVec3::ZERO); floating as usize],
         })
     }
@@ -311,9 +313,13 @@ impl CpuIisph {
             self.params.wall_min.truncate().as_dvec3(),
             self.params.wall_max.truncate().as_dvec3(),
         );
-        let fixed = m.fixed_boxes.clone();
+        let (boxes, fields) = (m.fixed_boxes.clone(), m.fixed_fields.clone());
+        let fixed = crate::bodies::Fixed {
+            boxes: &boxes,
+            fields: &fields,
+        };
         for (k, body) in m.floating_mut().enumerate() {
-            body.advance(dt as f64, force[k], torque[k], g, lo, hi, &fixed);
+            body.advance(dt as f64, force[k], torque[k], g, lo, hi, fixed);
         }
     }
 }

@@ -84,7 +84,11 @@ impl GpuIisph {
                 force += d(sums[4 * k + 2]) / dt as f64;
                 torque += d(sums[4 * k + 3]) / dt as f64;
             }
-            body.advance(dt as f64, force, torque, g, lo, hi, &m.fixed_boxes);
+            let fixed = crate::bodies::Fixed {
+                boxes: &m.fixed_boxes,
+                fields: &m.fixed_fields,
+            };
+            body.advance(dt as f64, force, torque, g, lo, hi, fixed);
         }
         Ok(())
     }

@@ -57,6 +57,7 @@ pub(super) struct GpuMotion {
     pub(super) bodies: Vec<RigidBody>,
     owner: Vec<u32>,
     pub(super) fixed_boxes: Vec<(Vec3, Vec3)>,
+    pub(super) fixed_fields: Vec<crate::geometry::SdfGrid>,
 }
 
 /// The body of a sample that belongs to no floating body (`NOT_FLOATING` in `bodies.wgsl`).
@@ -101,6 +102,7 @@ impl GpuMotion {
     pub(super) fn of(sampled: &Sampled, params: &Params) -> Option<GpuMotion> {
         let (mut boxes, mut fields) = (0, 0);
         let (mut movers, mut bodies, mut fixed_boxes) = (Vec::new(), Vec::new(), Vec::new());
+        let mut fixed_fields = Vec::new();
         for (k, motion) in sampled.motions.iter().enumerate() {
             let slot = if sampled.mesh_obstacle[k] {
                 fields += 1;
@@ -116,7 +118,9 @@ impl GpuMotion {
                     Driver::Floating(bodies.len() - 1)
                 }
                 (None, None) => {
-                    if !sampled.mesh_obstacle[k] {
+                    if sampled.mesh_obstacle[k] {
+                        fixed_fields.push(sampled.sdfs[fields - 1].clone());
+                    } else {
                         fixed_boxes.push(sampled.obstacles[boxes - 1]);
                     }
                     continue;
@@ -158,6 +162,7 @@ impl GpuMotion {
             bodies,
             owner,
             fixed_boxes,
+            fixed_fields,
         })
     }
 
