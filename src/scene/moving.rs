@@ -1,5 +1,5 @@
 //! The checks of moving obstacles, floating bodies and a moving domain (`motion.rs` has the
-//! motions, `bodies.rs` the bodies).
+//! motions, `bodies/` the bodies).
 
 use super::Scene;
 
