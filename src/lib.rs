@@ -22,6 +22,7 @@ pub mod grid;
 pub mod kernel;
 pub mod mesh;
 pub mod motion;
+pub mod movers;
 pub mod params;
 pub mod probes;
 pub mod reduction;

@@ -203,33 +203,7 @@ fn a_piston_wave_has_biesels_height() {
 /// and the fluid moves.
 #[test]
 fn nothing_enters_a_moving_paddle_or_a_swinging_flap() {
-    let sc = scene(
-        r#"
-name = "paddle-and-flap"
-[domain]
-min = [0.0, 0.0, 0.0]
-max = [0.8, 0.3, 0.04]
-[[fluid]]
-min = [0.06, 0.0, 0.0]
-max = [0.8, 0.12, 0.04]
-[[obstacle]]
-name = "paddle"
-min = [0.03, 0.0, 0.0]
-max = [0.06, 0.25, 0.04]
-[obstacle.motion]
-translate = { amplitude = [0.02, 0.0, 0.0], period = 0.6 }
-[[obstacle]]
-name = "flap"
-min = [0.5, 0.0, 0.0]
-max = [0.53, 0.1, 0.04]
-[obstacle.motion]
-rotate = { axis = [0.0, 0.0, 1.0], center = [0.515, 0.0, 0.02], amplitude = 15.0, period = 0.8 }
-[physics]
-particle_radius = 0.005
-[time]
-end = 1.0
-"#,
-    );
+    let sc = scene(common::PADDLE_AND_FLAP);
     let (mut s, params) = solver(&sc, false).unwrap();
     let d = params.spacing();
     let bodies: Vec<(Vec3, Vec3, wgsph::motion::Motion)> = sc

@@ -1,52 +1,22 @@
-//! Moving obstacles on the CPU path (`motion.rs` has the poses): before each step's lists the
-//! moving obstacles' samples are placed at their pose for the step's start, given its
-//! velocity, and all samples are sorted into their grid again. A scene without motion keeps
-//! its samples sorted once and pays nothing here. The velocities enter the source term, the
+//! Moving obstacles on the CPU path (`motion.rs` has the poses, `movers.rs` the bodies both
+//! paths place): before each step's lists the moving obstacles' samples are placed at their
+//! pose for the step's start, given its velocity, and all samples are sorted into their grid
+//! again. A scene without motion keeps its samples sorted once and pays nothing here. The velocities enter the source term, the
 //! no-slip viscosity and the wall contact (`docs/method.md#moving-obstacles`).
-
-use std::ops::Range;
 
 use glam::{DVec3, Vec3};
 
 use super::iisph::CpuIisph;
 use crate::bodies::RigidBody;
 use crate::grid::permute;
-use crate::motion::{place_samples, Motion, Pose};
+use crate::motion::Pose;
+use crate::movers::{Movers, Slot, NOT_FLOATING};
 use crate::sampling::Sampled;
 
-/// Which contact list a moving obstacle is in: the boxes (`Sampled::obstacles`) or the mesh
-/// fields (`Sampled::sdfs`), by index.
-#[derive(Clone, Copy, Debug)]
-enum Slot {
-    Box(usize),
-    Field(usize),
-    Domain,
-}
-
-/// What moves a body: its prescribed motion, or the fluid and gravity.
-#[derive(Clone, Debug)]
-enum Driver {
-    Prescribed(Motion),
-    Floating(RigidBody),
-}
-
-#[derive(Clone, Debug)]
-struct Body {
-    samples: Range<usize>,
-    driver: Driver,
-    slot: Slot,
-}
-
-/// The moving obstacles and the samples' state in sampling order.
+/// The moving bodies (`movers`, shared with the GPU path) and what the CPU step reads of them.
 #[derive(Clone, Debug)]
 pub struct MovingBoundary {
-    bodies: Vec<Body>,
-    /// Every sample where the scene places it, in sampling order.
-    reference: Vec<Vec3>,
-    /// Every sample where it is now and its velocity, in sampling order.
-    placed: Vec<Vec3>,
-    placed_velocity: Vec<Vec3>,
-    ids: Vec<u32>,
+    movers: Movers,
     /// The samples' velocities in their grid's order (as `CpuIisph::xb`).
     pub velocities: Vec<Vec3>,
     /// The pose of each box and each mesh field at the step's start (`None`: it stands
@@ -55,130 +25,50 @@ pub struct MovingBoundary {
     pub field_poses: Vec<Option<Pose>>,
     /// The domain's pose (a translation), for its wall planes.
     pub domain_pose: Option<Pose>,
-    /// The fastest sample (m/s), for the time step.
-    pub max_speed: f32,
-    /// Per sample in sampling order and in the grid's, the floating body it belongs to
-    /// (`NOT_FLOATING` otherwise), by its index among the floating bodies; and the fixed boxes
-    /// the bodies collide with.
-    sample_body: Vec<u32>,
+    /// Per sample in the grid's order, the floating body it belongs to (`NOT_FLOATING`
+    /// otherwise).
     owner_sorted: Vec<u32>,
-    fixed_boxes: Vec<(Vec3, Vec3)>,
-    fixed_fields: Vec<crate::geometry::SdfGrid>,
     /// Per floating body, the no-slip viscous impulse the fluid handed it in this step's
     /// predict (N s) and its moment about the body's centre (N m s): the reaction to the
     /// walls' term of the viscosity (`CpuIisph::viscous_drag`).
     drag: Vec<(DVec3, DVec3)>,
 }
 
-/// The body index of a sample that belongs to no floating body.
-const NOT_FLOATING: u32 = u32::MAX;
-
 impl MovingBoundary {
     /// The scene's moving obstacles, or `None` when nothing moves.
     pub fn of(sampled: &Sampled) -> Option<MovingBoundary> {
-        if sampled.motions.iter().all(Option::is_none)
-            && sampled.floating.iter().all(Option::is_none)
-            && sampled.domain_motion.is_none()
-        {
-            return None;
-        }
-        let (mut boxes, mut fields) = (0, 0);
-        let mut bodies = Vec::new();
-        let (mut fixed_boxes, mut fixed_fields) = (Vec::new(), Vec::new());
-        for (k, motion) in sampled.motions.iter().enumerate() {
-            let slot = if sampled.mesh_obstacle[k] {
-                fields += 1;
-                Slot::Field(fields - 1)
-            } else {
-                boxes += 1;
-                Slot::Box(boxes - 1)
-            };
-            let driver = match (motion, &sampled.floating[k]) {
-                (Some(motion), _) => Some(Driver::Prescribed(motion.clone())),
-                (None, Some(body)) => Some(Driver::Floating(body.clone())),
-                (None, None) => None,
-            };
-            match driver {
-                Some(driver) => bodies.push(Body {
-                    samples: sampled.obstacle_samples[k].clone(),
-                    driver,
-                    slot,
-                }),
-                None => match slot {
-                    Slot::Box(b) => fixed_boxes.push(sampled.obstacles[b]),
-                    Slot::Field(f) => fixed_fields.push(sampled.sdfs[f].clone()),
-                    Slot::Domain => {}
-                },
-            }
-        }
+        let movers = Movers::of(sampled)?;
         let n = sampled.boundary_positions.len();
-        if let Some(motion) = &sampled.domain_motion {
-            let walls = sampled.obstacle_samples.first().map_or(n, |r| r.start);
-            bodies.push(Body {
-                samples: 0..walls,
-                driver: Driver::Prescribed(motion.clone()),
-                slot: Slot::Domain,
-            });
-        }
-        let mut floating = 0;
-        let mut owner = vec![NOT_FLOATING; n];
-        for b in &bodies {
-            if let Driver::Floating(_) = b.driver {
-                owner[b.samples.clone()].fill(floating);
-                floating += 1;
-            }
-        }
+        let floating = movers.floating().count();
         Some(MovingBoundary {
-            bodies,
-            reference: sampled.boundary_positions.clone(),
-            placed: sampled.boundary_positions.clone(),
-            placed_velocity: vec![Vec3::ZERO; n],
-            ids: (0..n as u32).collect(),
             velocities: vec![Vec3::ZERO; n],
-            box_poses: vec![None; boxes],
-            field_poses: vec![None; fields],
+            box_poses: vec![None; movers.boxes],
+            field_poses: vec![None; movers.fields],
             domain_pose: None,
-            max_speed: 0.0,
-            sample_body: owner,
             owner_sorted: Vec::new(),
-            fixed_boxes,
-            fixed_fields,
-            drag: vec![(DVec3::ZERO, DVec3::ZERO); floating as usize],
+            drag: vec![(DVec3::ZERO, DVec3::ZERO); floating],
+            movers,
         })
+    }
+
+    /// The fastest sample (m/s), for the time step.
+    pub fn max_speed(&self) -> f32 {
+        self.movers.max_speed
     }
 
     /// The floating bodies, in scene order.
     pub fn floating(&self) -> impl Iterator<Item = &RigidBody> {
-        self.bodies.iter().filter_map(|b| match &b.driver {
-            Driver::Floating(r) => Some(r),
-            Driver::Prescribed(_) => None,
-        })
-    }
-
-    /// The floating bodies' centres of mass, in scene order.
-    fn centres(&self) -> Vec<DVec3> {
-        self.floating()
-            .map(|b| DVec3::from_array(b.state.position))
-            .collect()
-    }
-
-    fn floating_mut(&mut self) -> impl Iterator<Item = &mut RigidBody> {
-        self.bodies.iter_mut().filter_map(|b| match &mut b.driver {
-            Driver::Floating(r) => Some(r),
-            Driver::Prescribed(_) => None,
-        })
+        self.movers.floating()
     }
 
     /// The floating bodies' states (for the checkpoint).
     pub fn floating_states(&self) -> Vec<crate::bodies::RigidState> {
-        self.floating().map(|b| b.state.clone()).collect()
+        self.movers.floating_states()
     }
 
     /// Puts the floating bodies in `states` (a checkpoint's), in scene order.
     pub fn set_floating_states(&mut self, states: &[crate::bodies::RigidState]) {
-        for (b, s) in self.floating_mut().zip(states) {
-            b.state = s.clone();
-        }
+        self.movers.set_floating_states(states);
     }
 }
 
@@ -189,33 +79,19 @@ impl CpuIisph {
         let Some(m) = self.moving.as_mut() else {
             return;
         };
-        let t = self.time;
-        m.max_speed = 0.0;
-        for body in &m.bodies {
-            let pose = match &body.driver {
-                Driver::Prescribed(motion) => motion.pose(t),
-                Driver::Floating(rigid) => rigid.pose(),
-            };
-            match body.slot {
-                Slot::Box(k) => m.box_poses[k] = Some(pose),
-                Slot::Field(k) => m.field_poses[k] = Some(pose),
-                Slot::Domain => m.domain_pose = Some(pose),
-            }
-            let r = body.samples.clone();
-            let speed = place_samples(
-                &pose,
-                &m.reference[r.clone()],
-                &mut m.placed[r.clone()],
-                &mut m.placed_velocity[r],
-            );
-            m.max_speed = m.max_speed.max(speed);
-        }
-        self.bgrid.build(&m.placed, &m.ids);
+        let (boxes, fields, domain) = (&mut m.box_poses, &mut m.field_poses, &mut m.domain_pose);
+        m.movers
+            .place(self.time, &mut self.bgrid, |slot, pose| match slot {
+                Slot::Box(k) => boxes[k] = Some(pose),
+                Slot::Field(k) => fields[k] = Some(pose),
+                Slot::Domain => *domain = Some(pose),
+            });
         // (The grid's origin and size leave room for a moving domain's travel, `Params::new`.)
-        permute(&self.bgrid.order, &m.placed, &mut self.xb);
-        permute(&self.bgrid.order, &m.placed_velocity, &mut m.velocities);
-        if m.floating().next().is_some() {
-            permute(&self.bgrid.order, &m.sample_body, &mut m.owner_sorted);
+        let mv = &m.movers;
+        permute(&self.bgrid.order, &mv.placed, &mut self.xb);
+        permute(&self.bgrid.order, &mv.placed_velocity, &mut m.velocities);
+        if !m.drag.is_empty() {
+            permute(&self.bgrid.order, &mv.owner, &mut m.owner_sorted);
         }
         self.bgrid
             .order
@@ -246,7 +122,7 @@ impl CpuIisph {
         if m.drag.is_empty() {
             return;
         }
-        let centres = m.centres();
+        let centres = m.movers.centres();
         let c = (self.params.particle_mass * h * rate * self.psi / self.params.rest_density) as f64;
         let eps = 0.01 * self.kernel.h * self.kernel.h;
         let active = &self.active;
@@ -280,11 +156,11 @@ impl CpuIisph {
         let Some(m) = self.moving.as_mut() else {
             return;
         };
-        let count = m.floating().count();
+        let count = m.drag.len();
         if count == 0 {
             return;
         }
-        let centres = m.centres();
+        let centres = m.movers.centres();
         let (mut force, mut torque) = (vec![DVec3::ZERO; count], vec![DVec3::ZERO; count]);
         let (mass, psi) = (self.params.particle_mass, self.psi);
         let inv_rho0_2 = 1.0 / (self.params.rest_density * self.params.rest_density);
@@ -313,14 +189,8 @@ impl CpuIisph {
             self.params.wall_min.truncate().as_dvec3(),
             self.params.wall_max.truncate().as_dvec3(),
         );
-        let (boxes, fields) = (m.fixed_boxes.clone(), m.fixed_fields.clone());
-        let fixed = crate::bodies::Fixed {
-            boxes: &boxes,
-            fields: &fields,
-        };
-        for (k, body) in m.floating_mut().enumerate() {
-            body.advance(dt as f64, force[k], torque[k], g, lo, hi, fixed);
-        }
+        let pulls: Vec<(DVec3, DVec3)> = force.into_iter().zip(torque).collect();
+        m.movers.advance_floating(dt as f64, &pulls, g, (lo, hi));
     }
 }
 

@@ -51,7 +51,7 @@ impl CpuIisph {
             .par_iter()
             .map(|&v| (v + dt_prev * g).length())
             .reduce(|| 0.0f32, f32::max)
-            .max(self.moving.as_ref().map_or(0.0, |m| m.max_speed));
+            .max(self.moving.as_ref().map_or(0.0, |m| m.max_speed()));
         // Only IISPH reads p̄: for the time-step limit and, with the fluid's height, the
         // fewest iterations (the GPU skips the same reductions for WCSPH).
         let pressure_mean = if self.params.is_wcsph() {
@@ -223,9 +223,7 @@ impl Solver for CpuIisph {
             self.layers.clone_from(&state.layers);
         }
         if let Some(m) = self.moving.as_mut() {
-            if state.bodies.len() == m.floating().count() {
-                m.set_floating_states(&state.bodies);
-            }
+            m.set_floating_states(&state.bodies);
         }
         self.time = state.time;
         self.steps = state.steps;

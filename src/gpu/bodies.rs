@@ -28,7 +28,9 @@ family!(
 impl GpuIisph {
     /// How many floating bodies the scene has.
     pub(super) fn floating_count(&self) -> usize {
-        self.moving.as_ref().map_or(0, |m| m.bodies.len())
+        self.moving
+            .as_ref()
+            .map_or(0, |m| m.movers.floating().count())
     }
 
     /// Starts a step's drag (each try of a step starts it again).
@@ -77,19 +79,18 @@ impl GpuIisph {
             self.params.wall_min.truncate().as_dvec3(),
             self.params.wall_max.truncate().as_dvec3(),
         );
+        let pulls: Vec<(DVec3, DVec3)> = (0..count)
+            .map(|k| {
+                let (mut force, mut torque) = (d(sums[4 * k]), d(sums[4 * k + 1]));
+                if viscous {
+                    force += d(sums[4 * k + 2]) / dt as f64;
+                    torque += d(sums[4 * k + 3]) / dt as f64;
+                }
+                (force, torque)
+            })
+            .collect();
         let m = self.moving.as_mut().expect("floating bodies move");
-        for (k, body) in m.bodies.iter_mut().enumerate() {
-            let (mut force, mut torque) = (d(sums[4 * k]), d(sums[4 * k + 1]));
-            if viscous {
-                force += d(sums[4 * k + 2]) / dt as f64;
-                torque += d(sums[4 * k + 3]) / dt as f64;
-            }
-            let fixed = crate::bodies::Fixed {
-                boxes: &m.fixed_boxes,
-                fields: &m.fixed_fields,
-            };
-            body.advance(dt as f64, force, torque, g, lo, hi, fixed);
-        }
+        m.movers.advance_floating(dt as f64, &pulls, g, (lo, hi));
         Ok(())
     }
 }

@@ -377,7 +377,7 @@ impl Solver for GpuIisph {
         state.next_id = self.next_id;
         state.layers.clone_from(&self.layers);
         if let Some(m) = &self.moving {
-            state.bodies = m.bodies.iter().map(|b| b.state.clone()).collect();
+            state.bodies = m.movers.floating_states();
         }
         Ok(state)
     }
@@ -385,7 +385,7 @@ impl Solver for GpuIisph {
     fn bodies(&self) -> Vec<crate::bodies::RigidBody> {
         self.moving
             .as_ref()
-            .map_or_else(Vec::new, |m| m.bodies.clone())
+            .map_or_else(Vec::new, |m| m.movers.floating().cloned().collect())
     }
 
     fn restore(&mut self, state: &SolverState) -> Result<()> {
@@ -429,11 +429,7 @@ impl Solver for GpuIisph {
         self.reset_info();
         self.set_gradient_scale(state.gradient_scale);
         if let Some(m) = self.moving.as_mut() {
-            if state.bodies.len() == m.bodies.len() {
-                for (b, s) in m.bodies.iter_mut().zip(&state.bodies) {
-                    b.state = s.clone();
-                }
-            }
+            m.movers.set_floating_states(&state.bodies);
         }
         self.place_samples(state.time);
         self.write_poses();

@@ -391,3 +391,30 @@ pub fn reader(script: &str, args: &[String]) -> (bool, String) {
     eprintln!("{text}");
     (o.status.success(), text)
 }
+
+/// A paddle that strokes and a flap that swings in a 0.8 m tank 0.12 m deep.
+pub const PADDLE_AND_FLAP: &str = r#"
+name = "paddle-and-flap"
+[domain]
+min = [0.0, 0.0, 0.0]
+max = [0.8, 0.3, 0.04]
+[[fluid]]
+min = [0.06, 0.0, 0.0]
+max = [0.8, 0.12, 0.04]
+[[obstacle]]
+name = "paddle"
+min = [0.03, 0.0, 0.0]
+max = [0.06, 0.25, 0.04]
+[obstacle.motion]
+translate = { amplitude = [0.02, 0.0, 0.0], period = 0.6 }
+[[obstacle]]
+name = "flap"
+min = [0.5, 0.0, 0.0]
+max = [0.53, 0.1, 0.04]
+[obstacle.motion]
+rotate = { axis = [0.0, 0.0, 1.0], center = [0.515, 0.0, 0.02], amplitude = 15.0, period = 0.8 }
+[physics]
+particle_radius = 0.005
+[time]
+end = 1.0
+"#;
