@@ -133,6 +133,29 @@ impl Kernel {
         }
     }
 
+    /// Wendland's (W, F) for four squared distances at once: the arithmetic of
+    /// `w_and_grad_factor(r2.sqrt())` lane by lane, bit for bit (IEEE square roots and
+    /// quotients are correctly rounded in lanes as in scalars, and every product keeps its
+    /// order). The list build evaluates its hits four at a time with it. `None` for the cubic
+    /// spline.
+    #[inline]
+    pub fn wendland_lanes(&self, r2: wide::f32x4) -> Option<(wide::f32x4, wide::f32x4)> {
+        use wide::{f32x4, CmpGt, CmpLe};
+        if !self.wendland {
+            return None;
+        }
+        let r = r2.sqrt();
+        let h = f32x4::splat(self.h);
+        let q = r / h;
+        let f = f32x4::splat(1.0) - q;
+        let outside = q.cmp_gt(f32x4::splat(1.0));
+        let zero = f32x4::splat(0.0);
+        let w = f32x4::splat(self.k) * f * f * f * f * (f32x4::splat(1.0) + f32x4::splat(4.0) * q);
+        let g = f32x4::splat(-self.l) * f * f * f / f32x4::splat(self.h * self.h);
+        let no_grad = outside | r.cmp_le(f32x4::splat(1.0e-9));
+        Some((outside.blend(zero, w), no_grad.blend(zero, g)))
+    }
+
     /// W(0): the self contribution.
     #[inline]
     pub fn w_zero(&self) -> f32 {

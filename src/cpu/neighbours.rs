@@ -121,12 +121,26 @@ impl<P: Neighbour> Csr<P> {
         // counts and, where `sums` is not empty, its W sums.
         // The candidates' coordinates apart, for the distance test in SIMD lanes.
         let soa = Soa::of(others);
+        let wendland = kernel.is_wendland();
         let fill = |c: usize, pairs: &mut Vec<P>, counts: &mut [u32], sums: &mut [f32]| {
             pairs.clear();
+            let mut hits = Hits::default();
             for (k, count) in counts.iter_mut().enumerate() {
                 let i = c * CHUNK + k;
                 let xi = queries[i];
                 let before = pairs.len();
+                if wendland {
+                    // Hits first, then their kernel four at a time (`Kernel::wendland_lanes`).
+                    let skip = if exclude_self { i } else { usize::MAX };
+                    hits.n = 0;
+                    grid.for_each_span(xi, |span| soa.collect(xi, h2, span, skip, &mut hits));
+                    let w_sum = hits.push_pairs(xi, &soa, kernel, pairs);
+                    if let Some(s) = sums.get_mut(k) {
+                        *s = w_sum;
+                    }
+                    *count = (pairs.len() - before) as u32;
+                    continue;
+                }
                 let mut w_sum = 0.0f32;
                 let mut hit = |k: usize| {
                     if !(exclude_self && k == i) {
@@ -193,6 +207,46 @@ impl Soa {
         }
     }
 
+    /// Appends to `hits` the slots of `span` closer to `p` than √h2 (except `skip`), in span
+    /// order: the test of `within`, its mask added up instead of branched on.
+    #[inline]
+    fn collect(
+        &self,
+        p: Vec3,
+        h2: f32,
+        span: std::ops::Range<usize>,
+        skip: usize,
+        hits: &mut Hits,
+    ) {
+        use wide::{f32x4, CmpLt};
+        hits.reserve(span.len());
+        let (px, py, pz, lim) = (
+            f32x4::splat(p.x),
+            f32x4::splat(p.y),
+            f32x4::splat(p.z),
+            f32x4::splat(h2),
+        );
+        let (slot, mut n) = (&mut hits.slot, hits.n);
+        let mut k = span.start;
+        while k + 4 <= span.end {
+            let lane = |a: &[f32]| f32x4::from(<[f32; 4]>::try_from(&a[k..k + 4]).unwrap());
+            let (dx, dy, dz) = (px - lane(&self.x), py - lane(&self.y), pz - lane(&self.z));
+            let r2 = dx * dx + dy * dy + dz * dz;
+            let bits = r2.cmp_lt(lim).move_mask() as usize;
+            for l in 0..4 {
+                slot[n] = (k + l) as u32;
+                n += (bits >> l) & 1 & usize::from(k + l != skip);
+            }
+            k += 4;
+        }
+        for k in k..span.end {
+            let d = p - Vec3::new(self.x[k], self.y[k], self.z[k]);
+            slot[n] = k as u32;
+            n += usize::from(d.length_squared() < h2) & usize::from(k != skip);
+        }
+        hits.n = n;
+    }
+
     /// Calls `hit` with each point of `span` closer to `p` than √h2, in span order. The test
     /// runs four lanes at a time in the arithmetic of `Vec3::length_squared` ((dx² + dy²) +
     /// dz², no fused multiply-add), so it keeps exactly the points a scalar test keeps.
@@ -223,6 +277,66 @@ impl Soa {
                 hit(k);
             }
         }
+    }
+}
+
+/// One query's hits, as slots in span order, packed without a branch per candidate (the
+/// mask of a lane test is data, not control flow: a branch on it was mispredicted most of the
+/// time). `docs/benchmarks-log.md#neighbour-lists-without-branches`.
+#[derive(Default)]
+struct Hits {
+    slot: Vec<u32>,
+    n: usize,
+}
+
+impl Hits {
+    /// Room for `more` candidates after the current hits.
+    #[inline]
+    fn reserve(&mut self, more: usize) {
+        if self.slot.len() < self.n + more + 4 {
+            self.slot.resize(self.n + more + 4, 0);
+        }
+    }
+
+    /// Pushes the hits as pairs of the query at `p`, W and ∇W four at a time
+    /// (`Kernel::wendland_lanes`, with the offsets and squared distances in the lane test's
+    /// arithmetic); returns Σ W in list order.
+    #[inline]
+    fn push_pairs<P: Neighbour>(
+        &self,
+        p: Vec3,
+        soa: &Soa,
+        kernel: &Kernel,
+        pairs: &mut Vec<P>,
+    ) -> f32 {
+        use wide::f32x4;
+        let (px, py, pz) = (f32x4::splat(p.x), f32x4::splat(p.y), f32x4::splat(p.z));
+        let mut w_sum = 0.0f32;
+        let mut at = 0;
+        while at < self.n {
+            let count = (self.n - at).min(4);
+            let mut lanes = [[p.x; 4], [p.y; 4], [p.z; 4]];
+            for l in 0..count {
+                let k = self.slot[at + l] as usize;
+                (lanes[0][l], lanes[1][l], lanes[2][l]) = (soa.x[k], soa.y[k], soa.z[k]);
+            }
+            let dx = px - f32x4::from(lanes[0]);
+            let dy = py - f32x4::from(lanes[1]);
+            let dz = pz - f32x4::from(lanes[2]);
+            let r2 = dx * dx + dy * dy + dz * dz;
+            let (w, g) = kernel
+                .wendland_lanes(r2)
+                .expect("the lane path is Wendland's");
+            let (w, g) = (w.to_array(), g.to_array());
+            let (dx, dy, dz) = (dx.to_array(), dy.to_array(), dz.to_array());
+            for l in 0..count {
+                w_sum += w[l];
+                let x = Vec3::new(dx[l], dy[l], dz[l]);
+                pairs.push(P::new(self.slot[at + l], w[l], x * g[l]));
+            }
+            at += count;
+        }
+        w_sum
     }
 }
 
