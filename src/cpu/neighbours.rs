@@ -32,6 +32,7 @@ pub struct FluidPair {
 pub trait Neighbour: Copy + Default + Send + Sync {
     fn new(k: u32, w: f32, grad: Vec3) -> Self;
     fn k(&self) -> u32;
+    fn grad(&self) -> Vec3;
 }
 
 impl Neighbour for Pair {
@@ -43,6 +44,10 @@ impl Neighbour for Pair {
     fn k(&self) -> u32 {
         self.k
     }
+    #[inline]
+    fn grad(&self) -> Vec3 {
+        self.grad
+    }
 }
 
 impl Neighbour for FluidPair {
@@ -53,6 +58,10 @@ impl Neighbour for FluidPair {
     #[inline]
     fn k(&self) -> u32 {
         self.k
+    }
+    #[inline]
+    fn grad(&self) -> Vec3 {
+        self.grad
     }
 }
 

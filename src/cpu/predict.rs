@@ -5,8 +5,11 @@
 use glam::Vec3;
 use rayon::prelude::*;
 
+use wide::f32x4;
+
 use super::iisph::CpuIisph;
 use super::motion::in_frame;
+use super::neighbours::Neighbour;
 
 /// The volume a viscous pair term weighs with: 2m/(ρ_i + ρ_j), the same for i and j, so the
 /// pair's forces are equal and opposite along x_ij and keep momentum and angular momentum.
@@ -15,6 +18,54 @@ use super::motion::in_frame;
 #[inline]
 pub(super) fn pair_volume(m: f32, rho_i: f32, rho_j: f32) -> f32 {
     2.0 * m / (rho_i + rho_j)
+}
+
+/// `pair_volume` of four pairs at once (`rho_j` in lanes), bit for bit.
+#[inline]
+fn pair_volumes(m: f32, rho_i: f32, rho_j: [f32; 4]) -> f32x4 {
+    f32x4::splat(2.0 * m) / (f32x4::splat(rho_i) + f32x4::from(rho_j))
+}
+
+/// Calls `f` with the pairs four at a time (the last group padded with the default pair) and
+/// how many of them are real.
+#[inline]
+fn lanes<P: Neighbour>(pairs: &[P], mut f: impl FnMut(&[P; 4], usize)) {
+    let mut groups = pairs.chunks_exact(4);
+    for group in &mut groups {
+        f(group.try_into().expect("four pairs"), 4);
+    }
+    let rest = groups.remainder();
+    if !rest.is_empty() {
+        let mut last = [P::default(); 4];
+        last[..rest.len()].copy_from_slice(rest);
+        f(&last, rest.len());
+    }
+}
+
+/// volume/(r² + ε) |∇W| r for four pairs of the particle at `xi` with the points `others`, in
+/// the order of the scalar `volume / (r2 + eps) * grad.length() * r2.sqrt()`; lanes past `n`
+/// are padding.
+#[inline]
+fn rate_lanes<P: Neighbour>(
+    xi: Vec3,
+    pairs: &[P; 4],
+    n: usize,
+    others: &[Vec3],
+    volume: f32x4,
+    eps: f32,
+) -> f32x4 {
+    let (mut d, mut g) = ([[0.0f32; 4]; 3], [[0.0f32; 4]; 3]);
+    for l in 0..n {
+        let (x, grad) = (xi - others[pairs[l].k() as usize], pairs[l].grad());
+        for a in 0..3 {
+            (d[a][l], g[a][l]) = (x[a], grad[a]);
+        }
+    }
+    let [dx, dy, dz] = d.map(f32x4::from);
+    let [gx, gy, gz] = g.map(f32x4::from);
+    let r2 = dx * dx + dy * dy + dz * dz;
+    let length = (gx * gx + gy * gy + gz * gz).sqrt();
+    volume / (r2 + f32x4::splat(eps)) * length * r2.sqrt()
 }
 
 impl CpuIisph {
@@ -32,18 +83,28 @@ impl CpuIisph {
             (&self.x, &self.rho, &self.fluid_nbrs, &self.wall_nbrs);
         let xb = &self.active.positions;
         let psi = self.psi;
+        // Each pair's term is the scalar arithmetic of
+        //   Σ_j 2m/(ρ_i + ρ_j) / (r² + ε) |∇W_ij| r  +  Σ_b Ψ/ρ0 / (r² + ε) |∇W_ib| r,
+        // four pairs in lanes (their quotients and roots are correctly rounded there too), added
+        // in list order: the same bits as pair by pair.
+        let wall_weight = psi / rho0;
         self.visc_rate
             .par_extend((0..x.len()).into_par_iter().map(|i| {
                 let mut rate = 0.0f32;
-                for pair in fluid_nbrs.of(i) {
-                    let r2 = (x[i] - x[pair.k as usize]).length_squared();
-                    let volume = pair_volume(m, rho[i], rho[pair.k as usize]);
-                    rate += volume / (r2 + eps) * pair.grad.length() * r2.sqrt();
-                }
-                for pair in wall_nbrs.of(i) {
-                    let r2 = (x[i] - xb[pair.k as usize]).length_squared();
-                    rate += psi / rho0 / (r2 + eps) * pair.grad.length() * r2.sqrt();
-                }
+                let (xi, rho_i) = (x[i], rho[i]);
+                lanes(fluid_nbrs.of(i), |pairs, n| {
+                    let mut rho_j = [1.0f32; 4];
+                    for l in 0..n {
+                        rho_j[l] = rho[pairs[l].k as usize];
+                    }
+                    let volume = pair_volumes(m, rho_i, rho_j);
+                    let terms = rate_lanes(xi, pairs, n, x, volume, eps).to_array();
+                    terms[..n].iter().for_each(|t| rate += t);
+                });
+                lanes(wall_nbrs.of(i), |pairs, n| {
+                    let terms = rate_lanes(xi, pairs, n, xb, f32x4::splat(wall_weight), eps);
+                    terms.to_array()[..n].iter().for_each(|t| rate += t);
+                });
                 factor * rate
             }));
     }
