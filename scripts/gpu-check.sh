@@ -16,7 +16,7 @@
 #
 # Without .gpu-check/bin it builds with cargo (needs the crates: network or a vendored copy).
 # Environment: BENCH_SIZES (fluid particle counts, default 100000,1000000,4000000),
-# BENCH_STEPS (default 20).
+# BENCH_STEPS (default 20), CPU_THREADS (the CPU path's thread counts, default 1 2 4 8 16).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 PACK=.gpu-check
@@ -114,7 +114,21 @@ table=$(timeout "${BENCH_LIMIT:-300}" "$WGSPH" bench double-dam-break --backend 
     --particles "$SIZES" --steps "$STEPS" --warmup 5) || bench_ok=0
 echo "$table"
 [[ $bench_ok == 1 ]] || echo "== GPU benchmark FAILED or ran past BENCH_LIMIT"
+
+# The CPU path's thread scaling on the same machine, on SPlisHSPlasH's DamBreakModel (32,768
+# particles): one line per thread count (CPU_THREADS, default 1 2 4 8 16, capped at the cores).
+echo "== CPU threads"
+cpu_table="| threads | ms/step | particle-steps/s |"$'\n'"|---:|---:|---:|"
+for t in ${CPU_THREADS:-1 2 4 8 16}; do
+    (( t <= $(nproc) )) || continue
+    row=$(RAYON_NUM_THREADS=$t timeout 60 "$WGSPH" bench benches/peers/dam-break-model.toml \
+        --backend cpu --steps 10 --from 0.3 | grep '^| cpu' |
+        awk -F'|' -v t="$t" '{gsub(/ /, "", $6); gsub(/ /, "", $9); print "| " t " | " $6 " | " $9 " |"}') ||
+        row="| $t | failed | |"
+    cpu_table+=$'\n'"$row"
+done
+echo "$cpu_table"
 if [[ -n "$OUT" ]]; then
-    printf '%s\n' "$table" > "$OUT/gpu-check.md"
+    printf '%s\n\n%s\n' "$table" "$cpu_table" > "$OUT/gpu-check.md"
 fi
 [[ $tests_ok == 1 && $bench_ok == 1 ]]
