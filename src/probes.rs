@@ -155,6 +155,47 @@ pub struct ProbePoints {
     pub points: Vec<ProbePoint>,
     ranges: Vec<Range<usize>>,
     areas: Vec<Vec3>,
+    /// The force probes' points that move with their obstacle.
+    pub motion: PointMotion,
+}
+
+/// The probe points that move with an obstacle (a force probe's on a moving obstacle), and
+/// the obstacle's motion: both paths read them where the obstacle stands at the row's time.
+#[derive(Clone, Debug, Default)]
+pub struct PointMotion {
+    parts: Vec<(Range<usize>, crate::motion::Motion)>,
+}
+
+impl PointMotion {
+    /// Whether every probe point stands still.
+    pub fn is_empty(&self) -> bool {
+        self.parts.is_empty()
+    }
+
+    /// `points` with each moving part placed where its obstacle stands at time `t`, its
+    /// normals turned with it.
+    pub fn place(&self, points: &[ProbePoint], t: f64) -> Vec<ProbePoint> {
+        let mut out = points.to_vec();
+        for (range, motion) in &self.parts {
+            let pose = motion.pose(t);
+            for p in &mut out[range.clone()] {
+                (p.at, p.normal) = (pose.place(p.at), pose.dir_from_body(p.normal));
+            }
+        }
+        out
+    }
+
+    /// `dirs` (one per point) with each moving part's turned as its obstacle is at time `t`.
+    fn turn(&self, dirs: &[Vec3], t: f64) -> Vec<Vec3> {
+        let mut out = dirs.to_vec();
+        for (range, motion) in &self.parts {
+            let pose = motion.pose(t);
+            out[range.clone()]
+                .iter_mut()
+                .for_each(|a| *a = pose.dir_from_body(*a));
+        }
+        out
+    }
 }
 
 impl ProbePoints {
@@ -166,6 +207,7 @@ impl ProbePoints {
             points: Vec::new(),
             ranges: Vec::new(),
             areas: Vec::new(),
+            motion: PointMotion::default(),
         };
         for probe in &scene.probe {
             let first = out.points.len();
@@ -224,6 +266,9 @@ impl ProbePoints {
                             face_points(v3(b.min), v3(b.max), 0.5 * d, &mut push);
                         }
                         Some(mesh) => mesh_points(mesh, o.invert, 0.5 * d, &mut push),
+                    }
+                    if let Some(m) = &o.motion {
+                        out.motion.parts.push((first..out.points.len(), m.clone()));
                     }
                 }
             }
@@ -336,14 +381,21 @@ impl ProbeSet {
             .join(",")
     }
 
-    /// Every probe's value(s) for the state `s`, in header order (after `time`).
-    pub fn sample(&self, params: &Params, s: &Snapshot) -> Vec<f64> {
-        self.values(&point_sums(self.points(), params, s))
+    /// Every probe's value(s) for the state `s` at time `time`, in header order (after `time`).
+    pub fn sample(&self, params: &Params, s: &Snapshot, time: f64) -> Vec<f64> {
+        let points = self.points.motion.place(self.points(), time);
+        self.values(&point_sums(&points, params, s), time)
     }
 
-    /// Every probe's value(s) from the sums at its points, in header order (after `time`).
-    pub fn values(&self, sums: &[PointSums]) -> Vec<f64> {
+    /// Every probe's value(s) at time `time` from the sums at their points, in header order
+    /// (after `time`); a moving obstacle's force and torque from its faces where they stand.
+    pub fn values(&self, sums: &[PointSums], time: f64) -> Vec<f64> {
         assert_eq!(sums.len(), self.points().len(), "one sum per probe point");
+        let motion = &self.points.motion;
+        let (placed, turned) = (
+            motion.place(&self.points.points, time),
+            motion.turn(&self.points.areas, time),
+        );
         let mut out = Vec::new();
         for ((probe, kind), range) in self.probes.iter().zip(&self.points.ranges) {
             let at = &sums[range.clone()];
@@ -358,8 +410,7 @@ impl ProbeSet {
                 }
                 ProbeKind::Velocity => out.extend(at[0].velocity().to_array().map(|c| c as f64)),
                 ProbeKind::Force => {
-                    let areas = &self.points.areas[range.clone()];
-                    let points = &self.points.points[range.clone()];
+                    let (areas, points) = (&turned[range.clone()], &placed[range.clone()]);
                     let about = probe.about.map(|c| glam::DVec3::from_array(c));
                     let (mut f, mut torque) = (glam::DVec3::ZERO, glam::DVec3::ZERO);
                     for ((s, area), point) in at.iter().zip(areas).zip(points) {

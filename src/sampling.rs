@@ -76,8 +76,10 @@ pub struct Sampled {
     /// The mesh obstacles' signed distance fields, in scene order: the wall contact keeps fluid
     /// on their positive side.
     pub sdfs: Vec<SdfGrid>,
-    /// The points the scene's probes read (`probes::ProbePoints`), for the GPU path's buffers.
+    /// The points the scene's probes read (`probes::ProbePoints`), for the GPU path's buffers,
+    /// and those that move with an obstacle.
     pub probe_points: Vec<crate::probes::ProbePoint>,
+    pub probe_motion: crate::probes::PointMotion,
     /// The emitters, sinks and open faces.
     pub flows: crate::flows::Flows,
     /// The boundary samples each obstacle holds (scene order): what its motion moves.
@@ -366,6 +368,7 @@ pub fn sample(scene: &Scene) -> Sampled {
     let removed_in_obstacles = removed_per_obstacle.iter().sum();
     let fluid_pressures = resting_pressure_in(scene, &solid, &fluid_positions, &fluid_velocities);
     let (boundary_positions, obstacle_samples) = sample_boundary_in(scene, &sdfs);
+    let probes = crate::probes::ProbePoints::of(scene);
     Sampled {
         fluid_positions,
         fluid_velocities,
@@ -392,7 +395,8 @@ pub fn sample(scene: &Scene) -> Sampled {
                 (v(o.min), v(o.max))
             })
             .collect(),
-        probe_points: crate::probes::ProbePoints::of(scene).points,
+        probe_points: probes.points,
+        probe_motion: probes.motion,
         flows: crate::flows::Flows::of(scene),
         sdfs,
     }

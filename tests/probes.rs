@@ -28,6 +28,10 @@ const COLUMN: &str = include_str!("scenes/probe-column.toml");
 
 const OBSTACLE: &str = include_str!("scenes/probe-obstacle.toml");
 
+/// A 6 cm box lowered 4 cm into a pool, from 2 cm out of the water until its top is 2 cm under
+/// it, then held there, with a force probe on it.
+const MOVING_BOX: &str = include_str!("scenes/probe-moving-box.toml");
+
 /// Runs `text` on `backend`: its folder (kept while the case lives) and the run's output.
 fn run(text: &str, name: &str, backend: &str) -> (Case, std::path::PathBuf) {
     let case = Case::new(name, text);
@@ -228,4 +232,76 @@ fn gpu_probes_match_the_cpu() {
             assert!((x[k] - y[k]).abs() < 1e-3, "velocity {} vs {}", x[k], y[k]);
         }
     }
+}
+
+/// VALIDATION: a force probe reads a moving obstacle's faces where it stands. The box lowered
+/// into the pool and held there settles to Archimedes' ρ0 g L³ within 2 % (the lattice's fixed
+/// box reads +0.6 %; the fluid the motion stirred has not quite come back), pushed straight up
+/// (sideways under 1 % of it). Read on its faces at t = 0, the bottom 0.06 m up and the top
+/// out of the water, the probe would give ρ0 g L² (h − 0.06), about 0.7 of that.
+#[test]
+fn a_force_probe_reads_a_moving_obstacle_where_it_stands() {
+    let (_case, out) = run(MOVING_BOX, "probes-moving", "cpu");
+    let (h, rows) = read_probes(&out);
+    assert_eq!(h, ["time", "F_x", "F_y", "F_z"].map(String::from));
+    let buoyancy = 1000.0 * 9.81 * 0.06f64.powi(3);
+    let settled: Vec<&Vec<f64>> = rows.iter().filter(|r| r[0] >= 3.5 - 1e-9).collect();
+    assert!(settled.len() >= 5, "{} rows after 3.5 s", settled.len());
+    for r in settled {
+        eprintln!(
+            "t = {:.2} s: F = ({:.4}, {:.4}, {:.4}) N, ρ0 g L³ = {buoyancy:.4} N",
+            r[0], r[1], r[2], r[3]
+        );
+        assert!(
+            (r[2] / buoyancy - 1.0).abs() < 0.02,
+            "t = {}: F_y = {} N",
+            r[0],
+            r[2]
+        );
+        assert!(
+            r[1].abs().max(r[3].abs()) < 0.01 * buoyancy,
+            "t = {}: {r:?}",
+            r[0]
+        );
+    }
+}
+
+/// The GPU path sums at a moving obstacle's probe points where the obstacle stands: each step's
+/// device sums are the CPU's `point_sums` at the points placed at the state's time (to the order
+/// of their terms, 1e-5 of the largest), while the box moves.
+#[test]
+fn gpu_force_probes_follow_a_moving_obstacle() {
+    let sc = common::scene(MOVING_BOX);
+    let (sampled, params) = common::sampled_params(&sc);
+    assert!(!sampled.probe_motion.is_empty());
+    let Some(mut gpu) = common::gpu_on(
+        &sc,
+        &sampled,
+        params,
+        wgsph::gpu::shaders::KernelOptions::default(),
+    ) else {
+        return;
+    };
+    use wgsph::Solver;
+    let mut moved = 0.0f32;
+    for step in 0..120 {
+        gpu.probes_due(0.0);
+        gpu.step(4.0).unwrap();
+        let device = gpu.probe_sums().unwrap();
+        let placed = sampled
+            .probe_motion
+            .place(&sampled.probe_points, gpu.time());
+        moved = moved.max((placed[0].at - sampled.probe_points[0].at).length());
+        let twin = wgsph::probes::point_sums(&placed, &params, &gpu.snapshot().unwrap());
+        let scale = twin.iter().map(|s| s.pressure.abs()).fold(1e-12, f32::max);
+        for (k, (a, b)) in device.iter().zip(&twin).enumerate() {
+            assert!(
+                (a.pressure - b.pressure).abs() <= 1e-5 * scale
+                    && (a.weight - b.weight).abs() <= 1e-5 * b.weight.max(1.0),
+                "step {step}, point {k}: device {a:?} vs cpu {b:?}"
+            );
+        }
+    }
+    // The box has moved by then (0.25 s: 1.5 mm), more than the sums' tolerance could hide.
+    assert!(moved > 1e-3, "the probe points moved {moved} m");
 }

@@ -41,8 +41,9 @@ pub struct CpuIisph {
     pub(super) obstacles: Vec<(Vec3, Vec3)>,
     /// The mesh obstacles' distance fields for the wall contact (`Sampled::sdfs`).
     pub(super) fields: Vec<crate::geometry::SdfGrid>,
-    /// The points the probes read (`Sampled::probe_points`).
+    /// The points the probes read (`Sampled::probe_points`), and those that move.
     pub(super) probe_points: Vec<crate::probes::ProbePoint>,
+    pub(super) probe_motion: crate::probes::PointMotion,
     /// The emitters, sinks and open faces (`Sampled::flows`), the id the next emitted
     /// particle gets, and the layers each emitter has laid.
     pub(super) flows: crate::flows::Flows,
@@ -180,6 +181,7 @@ impl CpuIisph {
             obstacles: sampled.obstacles.clone(),
             fields: sampled.sdfs.clone(),
             probe_points: sampled.probe_points.clone(),
+            probe_motion: sampled.probe_motion.clone(),
             flows: sampled.flows.clone(),
             next_id: n as u32,
             layers: vec![0; sampled.flows.nozzles.len()],

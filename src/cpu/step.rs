@@ -176,11 +176,8 @@ impl Solver for CpuIisph {
 
     fn probe_sums(&mut self) -> Result<Vec<crate::probes::PointSums>> {
         let s = self.snapshot()?;
-        Ok(crate::probes::point_sums(
-            &self.probe_points,
-            &self.params,
-            &s,
-        ))
+        let points = self.probe_motion.place(&self.probe_points, self.time);
+        Ok(crate::probes::point_sums(&points, &self.params, &s))
     }
 
     fn snapshot(&self) -> Result<Snapshot> {

@@ -97,6 +97,8 @@ pub struct GpuIisph {
     /// commit sums at them (`Solver::probes_due`), and the last sums it read back with the
     /// step count of the state they are for.
     pub(super) probe_count: u32,
+    /// The probe points and those that move with an obstacle (`None`: they all stand still).
+    pub(super) probe_motion: Option<(Vec<crate::probes::ProbePoint>, crate::probes::PointMotion)>,
     pub(super) probes_due: Option<f64>,
     pub(super) probe_sums: Option<(u64, Vec<crate::probes::PointSums>)>,
     /// The moving obstacles and domain (`None`: the samples stay as uploaded).
@@ -240,6 +242,8 @@ impl GpuIisph {
             software_subgroup: options.software_subgroup,
             list_halves: options.list_halves,
             probe_count: sampled.probe_points.len() as u32,
+            probe_motion: (!sampled.probe_motion.is_empty())
+                .then(|| (sampled.probe_points.clone(), sampled.probe_motion.clone())),
             probes_due: None,
             probe_sums: None,
             moving: super::motion::GpuMotion::of(sampled, &params),

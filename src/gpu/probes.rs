@@ -21,6 +21,21 @@ family!(
 pub(super) const POINT_SUMS_BYTES: u64 = 32;
 
 impl GpuIisph {
+    /// Writes the probe points that move with an obstacle where it stands at `time`, before
+    /// a submission that sums at them.
+    pub(super) fn place_probe_points(&self, time: f64) {
+        if let Some((points, motion)) = &self.probe_motion {
+            let rows: Vec<[f32; 4]> = motion
+                .place(points, time)
+                .iter()
+                .flat_map(|p| super::rows::vec4s(&[p.at, p.normal]))
+                .collect();
+            self.ctx
+                .queue
+                .write_buffer(&self.bufs.probe_points, 0, bytemuck::cast_slice(&rows));
+        }
+    }
+
     /// Sums at every probe point for the sorted state, then copies them to the readback
     /// buffer for `submit_and_read_info_with`.
     pub(super) fn encode_probe_sums(&self, enc: &mut wgpu::CommandEncoder) {

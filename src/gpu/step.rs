@@ -275,6 +275,7 @@ impl GpuIisph {
         self.place_samples(time);
         self.encode_prepare(&mut enc);
         let extra = if probes {
+            self.place_probe_points(time);
             self.encode_probe_sums(&mut enc);
             let bytes = super::probes::POINT_SUMS_BYTES * self.probe_count as u64;
             Some((&self.bufs.probe_readback, bytes))
@@ -343,6 +344,7 @@ impl Solver for GpuIisph {
                 return Ok(sums);
             }
         }
+        self.place_probe_points(self.time);
         let mut enc = self.encoder("wgsph.probes");
         self.encode_probe_sums(&mut enc);
         let bytes = super::probes::POINT_SUMS_BYTES * self.probe_count as u64;

@@ -179,16 +179,6 @@ impl Scene {
                             "probe {n:?} names obstacle {o:?}, which no obstacle is called (named obstacles: {known:?})"
                         ));
                     }
-                    Some(o)
-                        if self
-                            .obstacle
-                            .iter()
-                            .any(|b| b.name.as_deref() == Some(o.as_str()) && b.motion.is_some()) =>
-                    {
-                        return fail(format!(
-                            "probe {n:?}: obstacle {o:?} moves, and a force probe reads its faces where they stand at t = 0, so it would read the wrong fluid: remove the probe or the motion"
-                        ));
-                    }
                     _ => {}
                 }
             }

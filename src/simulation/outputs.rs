@@ -157,7 +157,7 @@ impl Outputs {
     /// The probes' row at `time` from the sums at their points into `probes.csv`.
     pub(super) fn probe_row(&mut self, time: f64, sums: &[crate::probes::PointSums]) -> Result<()> {
         if let Some((set, w)) = &mut self.probes {
-            let values = set.values(sums);
+            let values = set.values(sums, time);
             w.row(time, &values)?;
         }
         Ok(())
