@@ -82,7 +82,11 @@ fn half_density_box_floats(on_gpu: bool) {
             let b = &s.bodies()[0];
             speed = speed.max(DVec3::from_array(b.state.velocity).length());
             worst_tilt = worst_tilt.max(tilt(b.state.orientation));
-            let level: f64 = points.values(&s.probe_sums().unwrap()).iter().sum::<f64>() / 2.0;
+            let level: f64 = points
+                .values(&s.probe_sums().unwrap(), s.time())
+                .iter()
+                .sum::<f64>()
+                / 2.0;
             samples.push((b.state.position[1], level));
             load = b.state.force[1] / (b.mass * 9.81);
         }
@@ -120,7 +124,11 @@ fn floats_at_archimedes_draft() {
         while s.time() < 2.0 - 1e-9 {
             s.step(2.0 - s.time()).unwrap();
             if s.time() >= 1.5 {
-                let level: f64 = points.values(&s.probe_sums().unwrap()).iter().sum::<f64>() / 2.0;
+                let level: f64 = points
+                    .values(&s.probe_sums().unwrap(), s.time())
+                    .iter()
+                    .sum::<f64>()
+                    / 2.0;
                 samples.push(level - (s.bodies()[0].state.position[1] - 0.02));
             }
         }

@@ -345,7 +345,10 @@ obstacle = "box"
             }
         }
         wet += twin.iter().filter(|s| s.weight > 0.0).count();
-        let (vd, vt) = (set.values(&device), set.values(&twin));
+        let (vd, vt) = (
+            set.values(&device, gpu.time()),
+            set.values(&twin, gpu.time()),
+        );
         for (a, b) in vd.iter().zip(&vt) {
             assert!(
                 (a - b).abs() <= 1e-4 * b.abs().max(1.0),
