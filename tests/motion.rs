@@ -266,16 +266,19 @@ fn bad_motions_are_refused_by_name() {
             "translate = { amplitude = [0.02, 0.0, 0.0], period = 1.0, speed = 2.0 }",
             "speed",
         ),
-        (
-            "[physics]",
-            "[[probe]]\nname = \"F\"\nkind = \"force\"\nobstacle = \"paddle\"\n[physics]",
-            "moves",
-        ),
     ] {
         let text = base.replace(from, to);
         assert_ne!(text, base, "{from} not in the scene");
         check(&text, says);
     }
+    // A force probe may name a moving obstacle: it reads the faces where they stand
+    // (`tests/probes.rs`).
+    let probed = base.replace(
+        "[physics]",
+        "[[probe]]\nname = \"F\"\nkind = \"force\"\nobstacle = \"paddle\"\n[physics]",
+    );
+    assert_ne!(probed, base);
+    assert!(Scene::from_toml(&probed, "tank").is_ok_and(|s| s.validate("tank").is_ok()));
     // A moving domain: translation only, and no moving obstacles, open faces or flows with it.
     let tank = base.replace(
         "[[fluid]]",
