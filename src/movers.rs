@@ -163,10 +163,7 @@ impl Movers {
     }
 
     fn floating_mut(&mut self) -> impl Iterator<Item = &mut RigidBody> {
-        self.movers.iter_mut().filter_map(|m| match &mut m.driver {
-            Driver::Floating(r) => Some(r),
-            Driver::Prescribed(_) => None,
-        })
+        floating_in(&mut self.movers)
     }
 
     /// The floating bodies' centres of mass, in scene order.
@@ -204,12 +201,17 @@ impl Movers {
             boxes: &self.fixed_boxes,
             fields: &self.fixed_fields,
         };
-        let bodies = self.movers.iter_mut().filter_map(|m| match &mut m.driver {
-            Driver::Floating(r) => Some(r),
-            Driver::Prescribed(_) => None,
-        });
-        for (body, &(force, torque)) in bodies.zip(pulls) {
+        for (body, &(force, torque)) in floating_in(&mut self.movers).zip(pulls) {
             body.advance(dt, force, torque, gravity, lo, hi, fixed);
         }
     }
+}
+
+/// The floating bodies among `movers`, in scene order (apart from `Movers`, so the fixed
+/// obstacles can be borrowed beside them).
+fn floating_in(movers: &mut [Mover]) -> impl Iterator<Item = &mut RigidBody> {
+    movers.iter_mut().filter_map(|m| match &mut m.driver {
+        Driver::Floating(r) => Some(r),
+        Driver::Prescribed(_) => None,
+    })
 }

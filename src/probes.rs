@@ -28,6 +28,7 @@
 //! device (`probes.wgsl`), in the last submission of the step that the row is due after, and
 //! reads the sums back with that submission's `info`.
 
+use std::borrow::Cow;
 use std::collections::HashMap;
 use std::ops::Range;
 
@@ -173,28 +174,34 @@ impl PointMotion {
     }
 
     /// `points` with each moving part placed where its obstacle stands at time `t`, its
-    /// normals turned with it.
-    pub fn place(&self, points: &[ProbePoint], t: f64) -> Vec<ProbePoint> {
-        let mut out = points.to_vec();
-        for (range, motion) in &self.parts {
-            let pose = motion.pose(t);
-            for p in &mut out[range.clone()] {
-                (p.at, p.normal) = (pose.place(p.at), pose.dir_from_body(p.normal));
-            }
-        }
-        out
+    /// normals turned with it (borrowed as they are when nothing moves).
+    pub fn place<'a>(&self, points: &'a [ProbePoint], t: f64) -> Cow<'a, [ProbePoint]> {
+        self.each_part(points, t, |pose, p| {
+            (p.at, p.normal) = (pose.place(p.at), pose.dir_from_body(p.normal))
+        })
     }
 
     /// `dirs` (one per point) with each moving part's turned as its obstacle is at time `t`.
-    fn turn(&self, dirs: &[Vec3], t: f64) -> Vec<Vec3> {
-        let mut out = dirs.to_vec();
+    fn turn<'a>(&self, dirs: &'a [Vec3], t: f64) -> Cow<'a, [Vec3]> {
+        self.each_part(dirs, t, |pose, a| *a = pose.dir_from_body(*a))
+    }
+
+    /// `items` with `f` applied to each moving part's at its obstacle's pose at time `t`.
+    fn each_part<'a, T: Clone>(
+        &self,
+        items: &'a [T],
+        t: f64,
+        f: impl Fn(&crate::motion::Pose, &mut T),
+    ) -> Cow<'a, [T]> {
+        if self.parts.is_empty() {
+            return Cow::Borrowed(items);
+        }
+        let mut out = items.to_vec();
         for (range, motion) in &self.parts {
             let pose = motion.pose(t);
-            out[range.clone()]
-                .iter_mut()
-                .for_each(|a| *a = pose.dir_from_body(*a));
+            out[range.clone()].iter_mut().for_each(|x| f(&pose, x));
         }
-        out
+        Cow::Owned(out)
     }
 }
 

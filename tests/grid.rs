@@ -142,6 +142,14 @@ fn neighbour_lists_equal_brute_force() {
                 "{name}: neighbours of particle {}",
                 grid.order[i]
             );
+            // Each pair's W and ∇W are the scalar kernel's at x_i − x_k, bit for bit (the
+            // build evaluates Wendland's four hits at a time).
+            for pr in lists.of(i) {
+                let x = sorted[i] - sorted[pr.k as usize];
+                let (w, g) = kernel.w_and_grad_factor(x.length_squared().sqrt());
+                assert_eq!(pr.w.to_bits(), w.to_bits(), "{name}: W of {i}, {}", pr.k);
+                assert_eq!(pr.grad, x * g, "{name}: ∇W of {i}, {}", pr.k);
+            }
             // Pairs come in sorted-slot order: the order of every sum is fixed.
             assert!(
                 lists.of(i).windows(2).all(|w| w[0].k < w[1].k),

@@ -191,3 +191,27 @@ fn fused_w_and_gradient_equal_the_separate_ones_exactly() {
         }
     }
 }
+
+/// The list build's lane evaluation (`Kernel::wendland_lanes`) is the scalar `w_and_grad_factor`
+/// of √r² bit for bit in every lane, across the support (r = 0, the edge and beyond), and the
+/// cubic spline has none (its lists take the scalar path).
+#[test]
+fn lane_kernel_equals_the_scalar_one_exactly() {
+    let k = Kernel::wendland(0.02).with_gradient_scale(1.0201);
+    for i in (0..=20_000).step_by(4) {
+        let r2: [f32; 4] = std::array::from_fn(|l| {
+            let r = 0.02 * 1.1 * (i + l) as f32 / 20_000.0;
+            r * r
+        });
+        let (w, g) = k.wendland_lanes(wide::f32x4::from(r2)).unwrap();
+        let (w, g) = (w.to_array(), g.to_array());
+        for l in 0..4 {
+            let (ws, gs) = k.w_and_grad_factor(r2[l].sqrt());
+            assert_eq!(w[l].to_bits(), ws.to_bits(), "W at r² = {}", r2[l]);
+            assert_eq!(g[l].to_bits(), gs.to_bits(), "F at r² = {}", r2[l]);
+        }
+    }
+    assert!(Kernel::new(0.02)
+        .wendland_lanes(wide::f32x4::splat(0.0))
+        .is_none());
+}
