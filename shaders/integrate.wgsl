@@ -128,8 +128,9 @@ fn stop_in_frame(slot: u32, kind: u32, k: u32, x: vec3<f32>, xn: vec3<f32>, vn: 
     return Stop(xn, vn, 0.0);
 }
 
-// Puts particles that left the domain back ½ spacing inside it, removing the velocity
-// component, relative to its walls, that carried them out (the twin of `CpuIisph::confine`).
+// Puts particles that left the domain (a moving one in its frame at the step's end) back ½
+// spacing inside it, removing the velocity component, relative to its walls, that carried them
+// out (the twin of `CpuIisph::confine`).
 @compute @workgroup_size(WG)
 fn confine(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
            @builtin(local_invocation_id) lid: vec3<u32>) {
@@ -137,31 +138,37 @@ fn confine(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: 
     if i >= params.fluid_count { return; }
     var xn = x_new[i].xyz;
     var vn = v_new[i].xyz;
-    // A moving domain where it is at the step's end, the velocity relative to its walls, and a
-    // tolerance for the rounding of its frame's way back (`CpuIisph::confine`).
-    var shift = vec3<f32>(0.0);
-    var wall_v = vec3<f32>(0.0);
+    // A moving domain's frame, the velocity relative to its walls, and a tolerance for the
+    // rounding of the frame's way (`CpuIisph::confine`).
+    let moves = pose_moves(0u);
+    var domain: Pose;
+    var vb = vec3<f32>(0.0);
     var tol = 0.0;
-    if pose_moves(0u) {
-        let domain = pose_of(0u);
-        shift = domain.offset + step_u.dt * domain.velocity;
-        wall_v = domain.velocity;
+    if moves {
+        domain = pose_of(0u);
+        vb = pose_velocity_at(domain, xn);
+        xn = pose_to_step_end(domain, xn, step_u.dt);
+        vn = rotate_back(domain, vn - vb);
         tol = 1e-4 * 2.0 * params.particle_radius;
     }
-    let lo = params.wall_min.xyz + shift - vec3<f32>(tol);
-    let hi = params.wall_max.xyz + shift + vec3<f32>(tol);
+    let lo = params.wall_min.xyz - vec3<f32>(tol);
+    let hi = params.wall_max.xyz + vec3<f32>(tol);
     let inset = params.particle_radius + tol;
     var out = false;
     for (var a = 0u; a < 3u; a++) {
         if xn[a] < lo[a] {
             xn[a] = lo[a] + inset;
-            vn[a] = max(vn[a], wall_v[a]);
+            vn[a] = max(vn[a], 0.0);
             out = true;
         } else if xn[a] > hi[a] {
             xn[a] = hi[a] - inset;
-            vn[a] = min(vn[a], wall_v[a]);
+            vn[a] = min(vn[a], 0.0);
             out = true;
         }
+    }
+    if out && moves {
+        xn = pose_from_step_end(domain, xn, step_u.dt);
+        vn = rotate(domain, vn) + vb;
     }
     if out {
         x_new[i] = vec4<f32>(xn, 0.0);

@@ -85,14 +85,11 @@ fn shift_particles(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroup
     let y = x_new[i].xyz + own;
     // A moving domain where it is at the step's end, a moving obstacle in its own frame (as
     // `CpuIisph::shift`).
-    var shift = vec3<f32>(0.0);
-    if pose_moves(0u) {
-        let domain = pose_of(0u);
-        shift = domain.offset + step_u.dt * domain.velocity;
-    }
-    let lo = params.domain_min.xyz + shift;
-    let hi = params.domain_max.xyz + shift;
-    if all(own == vec3<f32>(0.0)) || any(y < lo) || any(y > hi) { return; }
+    var yd = y;
+    if pose_moves(0u) { yd = pose_to_step_end(pose_of(0u), y, step_u.dt); }
+    let lo = params.domain_min.xyz;
+    let hi = params.domain_max.xyz;
+    if all(own == vec3<f32>(0.0)) || any(yd < lo) || any(yd > hi) { return; }
     for (var k = 0u; k < obstacle_count(); k++) {
         var yb = y;
         if pose_moves(box_slot(k)) { yb = pose_to_body(pose_of(box_slot(k)), y); }

@@ -115,13 +115,13 @@ impl Params {
         let rho0 = scene.physics.rest_density as f32;
         let gradient_correction = crate::kernel::lattice_gradient_correction(&kernel, d);
         // The grid covers the domain plus the wall layers plus one cell of slack, and as far
-        // again as a moving domain travels.
-        let travel = scene
-            .domain
-            .motion
-            .as_ref()
-            .map_or(0.0, |m| m.reach_length());
-        let pad = crate::scene::WALL_LAYERS as f64 * d as f64 + h as f64 + travel;
+        // again as any point of that moves with a moving domain (its turn included).
+        let slack = crate::scene::WALL_LAYERS as f64 * d as f64 + h as f64;
+        let travel = scene.domain.motion.as_ref().map_or(0.0, |m| {
+            let (lo, hi) = (scene.domain.min, scene.domain.max);
+            m.sweep_length(lo.map(|x| x - slack), hi.map(|x| x + slack))
+        });
+        let pad = slack + travel;
         let mut origin = [0.0f32; 4];
         let mut dims = [0u32; 4];
         for a in 0..3 {

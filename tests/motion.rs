@@ -279,7 +279,7 @@ fn bad_motions_are_refused_by_name() {
     );
     assert_ne!(probed, base);
     assert!(Scene::from_toml(&probed, "tank").is_ok_and(|s| s.validate("tank").is_ok()));
-    // A moving domain: translation only, and no moving obstacles, open faces or flows with it.
+    // A moving domain: no moving obstacles, open faces or flows with it.
     let tank = base.replace(
         "[[fluid]]",
         "[domain.motion]\ntranslate = { amplitude = [0.01, 0.0, 0.0], period = 0.4 }\n[[fluid]]",
@@ -291,10 +291,10 @@ fn bad_motions_are_refused_by_name() {
     );
     assert_ne!(still, tank);
     assert!(Scene::from_toml(&still, "tank").is_ok_and(|s| s.validate("tank").is_ok()));
-    check(
-        &still.replace("period = 0.4 }", "period = 0.4 }\nrotate = { axis = [0.0, 0.0, 1.0], center = [0.0, 0.0, 0.0], amplitude = 5.0, period = 1.0 }"),
-        "can only translate",
-    );
+    // It may turn too.
+    let pitching = still.replace("period = 0.4 }", "period = 0.4 }\nrotate = { axis = [0.0, 0.0, 1.0], center = [0.0, 0.0, 0.0], amplitude = 5.0, period = 1.0 }");
+    assert_ne!(pitching, still);
+    assert!(Scene::from_toml(&pitching, "tank").is_ok_and(|s| s.validate("tank").is_ok()));
     check(
         &still.replace("[domain.motion]", "open = [\"+x\"]\n[domain.motion]"),
         "open faces",
@@ -501,5 +501,92 @@ fn moving_runs_resume_exactly() {
                 "{name}: {f} differs after the resume"
             );
         }
+    }
+}
+
+/// A tank 0.3 m long holding 8 cm of water, turned 6° about the middle of its floor over a
+/// second (a quarter period of a 4 s swing, `cycles = 0.25`) and then held there.
+const TILTED: &str = r#"
+name = "tilted"
+[domain]
+min = [0.0, 0.0, 0.0]
+max = [0.3, 0.2, 0.04]
+[domain.motion]
+rotate = { axis = [0.0, 0.0, 1.0], center = [0.15, 0.0, 0.02], amplitude = 6.0, period = 4.0 }
+cycles = 0.25
+[[fluid]]
+min = [0.0, 0.0, 0.0]
+max = [0.3, 0.08, 0.04]
+[physics]
+particle_radius = 0.005
+[time]
+end = 3.0
+"#;
+
+/// The water of `TILTED` stands level in the world, not in its tank. Averaged over [2, 3] s
+/// (its first mode rings at 0.55 s), the top particles at the two ends (world x within 4 cm of
+/// 0.04 and 0.26 m) stand within 0.25 d of each other, where water turned with its tank would
+/// differ by 0.22 tan 6° = 2.3 d, and each at the level the volume gives, h cos θ less the half
+/// spacing a top particle sits below the surface, within 0.5 d. No particle leaves the turning
+/// tank: none put back, none outside it in its frame by 0.01 d after any step. At the default
+/// settings (inviscid), on both paths.
+#[test]
+fn a_tilted_tank_keeps_its_water_level() {
+    let sc = scene(TILTED);
+    let motion = sc.domain.motion.clone().unwrap();
+    for backend in backends() {
+        let (mut s, params) = solver(&sc, backend == "gpu").unwrap();
+        let d = params.spacing();
+        let (lo, hi) = (params.domain_min.truncate(), params.domain_max.truncate());
+        let (mut outside, mut escaped) = (0.0f32, 0u32);
+        let (mut ends, mut samples) = ([0.0f64; 2], 0);
+        while s.time() < 3.0 - 1e-9 {
+            escaped += s.step(3.0 - s.time()).unwrap().escaped;
+            let snap = s.snapshot().unwrap();
+            let pose = motion.pose(s.time());
+            for x in &snap.positions {
+                let xl = pose.to_body(*x);
+                outside = outside.max((lo - xl).max(xl - hi).max_element());
+            }
+            if s.time() >= 2.0 {
+                for (k, centre) in [0.04f32, 0.26].into_iter().enumerate() {
+                    let mut tops: Vec<f32> = snap
+                        .positions
+                        .iter()
+                        .filter(|x| (x.x - centre).abs() < 0.04)
+                        .map(|x| x.y)
+                        .collect();
+                    tops.sort_by(|a, b| b.total_cmp(a));
+                    // The highest half of the 32 a layer holds over the 8 cm.
+                    let top = &tops[..16];
+                    ends[k] += top.iter().map(|&y| y as f64).sum::<f64>() / top.len() as f64;
+                }
+                samples += 1;
+            }
+        }
+        let [left, right] = ends.map(|e| e / samples as f64);
+        let level = 0.08 * 6f64.to_radians().cos() - 0.5 * d as f64;
+        eprintln!(
+            "{backend} path, tilted tank: the ends' top particles at {left:.4} / {right:.4} m \
+             ({:+.3} d apart; turned with the tank 2.3 d), the volume's level {level:.4} m; \
+             farthest outside {:.4} d, {escaped} put back",
+            (right - left) / d as f64,
+            outside / d
+        );
+        assert!(
+            (right - left).abs() < 0.25 * d as f64,
+            "{backend}: the surface is not level: {left} against {right}"
+        );
+        for end in [left, right] {
+            assert!(
+                (end - level).abs() < 0.5 * d as f64,
+                "{backend}: the surface stands at {end}, the volume's level {level}"
+            );
+        }
+        assert!(
+            outside < 0.01 * d,
+            "{backend}: a particle {outside} m outside"
+        );
+        assert_eq!(escaped, 0, "{backend}: particles put back");
     }
 }

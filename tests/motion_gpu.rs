@@ -31,6 +31,24 @@ viscosity = 0.001
 end = 1.0
 "#;
 
+/// A tank pitching ±4° about the middle of its floor while it surges ±1 cm.
+const PITCH: &str = r#"
+name = "pitch"
+[domain]
+min = [0.0, 0.0, 0.0]
+max = [0.3, 0.2, 0.04]
+[domain.motion]
+translate = { amplitude = [0.01, 0.0, 0.0], period = 0.5 }
+rotate = { axis = [0.0, 0.0, 1.0], center = [0.15, 0.0, 0.02], amplitude = 4.0, period = 0.6 }
+[[fluid]]
+min = [0.0, 0.0, 0.0]
+max = [0.3, 0.08, 0.04]
+[physics]
+particle_radius = 0.005
+[time]
+end = 1.0
+"#;
+
 /// A sphere (mesh) stirred through a pool on a swing about its own axis and a stroke, at a
 /// fixed Δt: a mesh's field rounds differently on the device even standing still
 /// (`tests/meshes.rs`), so the adaptive steps of the two paths would part.
@@ -69,6 +87,7 @@ fn cases() -> Vec<(Scene, f64)> {
     vec![
         (scene(common::PADDLE_AND_FLAP), 0.3),
         (scene(SLOSH), 0.5),
+        (scene(PITCH), 0.5),
         (stirred_sphere(&dir), 0.3),
     ]
 }
@@ -110,7 +129,8 @@ fn cpu_and_gpu_agree_with_moving_walls() {
 }
 
 /// Two GPU runs of each scene end with the same bytes, and after every step no particle lies
-/// inside the moving box or sphere (in its own frame, by more than a hundredth of a spacing).
+/// inside the moving box or sphere or outside the moving tank (in its own frame, by more than a
+/// hundredth of a spacing).
 #[test]
 fn the_gpu_path_moves_walls_deterministically_and_nothing_enters_them() {
     if common::gpu().is_none() {
@@ -146,9 +166,22 @@ fn the_gpu_path_moves_walls_deterministically_and_nothing_enters_them() {
 
 /// How deep the deepest of `positions` lies inside a moving obstacle at `time` (m): a box's
 /// nearest face, or 0.99 of the sphere's radius less the distance from its centre (its mesh
-/// lies within 0.2 % of r inside the sphere).
+/// lies within 0.2 % of r inside the sphere); or how far outside a moving domain, in its frame.
 fn deepest_inside(sc: &Scene, time: f64, positions: &[Vec3]) -> f32 {
     let mut worst = 0.0f32;
+    if let Some(m) = &sc.domain.motion {
+        let pose = m.pose(time);
+        let (lo, hi) = (
+            sc.domain.min.map(|v| v as f32),
+            sc.domain.max.map(|v| v as f32),
+        );
+        for x in positions {
+            let y = pose.to_body(*x);
+            for a in 0..3 {
+                worst = worst.max(lo[a] - y[a]).max(y[a] - hi[a]);
+            }
+        }
+    }
     for o in &sc.obstacle {
         let Some(m) = &o.motion else { continue };
         let pose = m.pose(time);

@@ -62,3 +62,14 @@ fn pose_velocity_at(p: Pose, x: vec3<f32>) -> vec3<f32> {
 fn pose_to_body(p: Pose, x: vec3<f32>) -> vec3<f32> {
     return p.center + rotate_back(p, x - p.center - p.offset);
 }
+
+// The body's point at the place of x a further dt on (`Pose::to_step_end`), and back
+// (`Pose::from_step_end`).
+fn pose_to_step_end(p: Pose, x: vec3<f32>, dt: f32) -> vec3<f32> {
+    return pose_to_body(p, x - dt * pose_velocity_at(p, x));
+}
+
+fn pose_from_step_end(p: Pose, xl: vec3<f32>, dt: f32) -> vec3<f32> {
+    let y = p.offset + p.center + rotate(p, xl - p.center);
+    return y + dt * pose_velocity_at(p, y);
+}

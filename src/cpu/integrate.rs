@@ -89,11 +89,8 @@ impl CpuIisph {
         );
         let (delta, x, nbrs, kernel) = (&self.scratch_v3, &self.x, &self.fluid_nbrs, &self.kernel);
         let (boxes, fields, moving) = (&self.obstacles, &self.fields, self.moving.as_ref());
-        let shift = self.domain_shift(dt).0;
-        let (lo, hi) = (
-            params.domain_min.truncate() + shift,
-            params.domain_max.truncate() + shift,
-        );
+        let domain = self.domain_pose().copied();
+        let (lo, hi) = (params.domain_min.truncate(), params.domain_max.truncate());
         let cap = crate::params::SHIFT_CAP * params.spacing();
         self.x_new.par_iter_mut().enumerate().for_each(|(i, xn)| {
             let own = local_shift(
@@ -106,9 +103,11 @@ impl CpuIisph {
                 cap,
             );
             let y = *xn + own;
+            // Inside a moving domain where it stands at the step's end.
+            let yd = domain.as_ref().map_or(y, |p| p.to_step_end(y, dt));
             let free = own != Vec3::ZERO
-                && y.cmpge(lo).all()
-                && y.cmple(hi).all()
+                && yd.cmpge(lo).all()
+                && yd.cmple(hi).all()
                 && !boxes.iter().enumerate().any(|(k, &(bl, bh))| {
                     let y = moving
                         .and_then(|m| m.box_poses[k].as_ref())
@@ -128,43 +127,53 @@ impl CpuIisph {
     }
 
     /// Puts particles that left the domain (where a moving one is at the end of the step of
-    /// `dt`) back ½ spacing inside it, removing the velocity component, relative to its walls,
-    /// that carried them out. Returns how many.
+    /// `dt`, in its frame) back ½ spacing inside it, removing the velocity component, relative
+    /// to its walls, that carried them out. Returns how many.
     pub(super) fn confine(&mut self, dt: f32) -> u32 {
         // Not through an open face: what leaves there is outflow (`flows`).
         let (lo, hi) = (
             self.params.wall_min.truncate(),
             self.params.wall_max.truncate(),
         );
-        let (shift, wall_v) = self.domain_shift(dt);
-        // A moving domain's contact puts particles on its planes in its own frame, and the
-        // way back rounds: a particle on a plane is not out. (0 for a still domain.)
-        let domain_moves = self
-            .moving
-            .as_ref()
-            .is_some_and(|m| m.domain_pose.is_some());
-        let tol = if domain_moves {
+        let domain = self.domain_pose().copied();
+        // A moving domain's contact puts particles on its planes in its frame at the step's
+        // start, and the way to the frame at its end rounds (and, turning, differs by
+        // O(Δt² |ω| |v|)): a particle on a plane is not out. (0 for a still domain.)
+        let tol = if domain.is_some() {
             1e-4 * self.params.spacing()
         } else {
             0.0
         };
-        let (lo, hi) = (lo + shift - Vec3::splat(tol), hi + shift + Vec3::splat(tol));
+        let (lo, hi) = (lo - Vec3::splat(tol), hi + Vec3::splat(tol));
         let inset = self.params.particle_radius + tol;
         self.x_new
             .par_iter_mut()
             .zip(self.v_new.par_iter_mut())
             .map(|(x, v)| {
+                let (mut xl, mut vl, vb) = match &domain {
+                    Some(p) => {
+                        let vb = p.velocity_at(*x);
+                        (p.to_step_end(*x, dt), p.dir_to_body(*v - vb), vb)
+                    }
+                    None => (*x, *v, Vec3::ZERO),
+                };
                 let mut out = false;
                 for a in 0..3 {
-                    if x[a] < lo[a] {
-                        x[a] = lo[a] + inset;
-                        v[a] = v[a].max(wall_v[a]);
+                    if xl[a] < lo[a] {
+                        xl[a] = lo[a] + inset;
+                        vl[a] = vl[a].max(0.0);
                         out = true;
-                    } else if x[a] > hi[a] {
-                        x[a] = hi[a] - inset;
-                        v[a] = v[a].min(wall_v[a]);
+                    } else if xl[a] > hi[a] {
+                        xl[a] = hi[a] - inset;
+                        vl[a] = vl[a].min(0.0);
                         out = true;
                     }
+                }
+                if out {
+                    (*x, *v) = match &domain {
+                        Some(p) => (p.from_step_end(xl, dt), p.dir_from_body(vl) + vb),
+                        None => (xl, vl),
+                    };
                 }
                 out as u32
             })

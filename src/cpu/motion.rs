@@ -23,7 +23,7 @@ pub struct MovingBoundary {
     /// still), for the wall contact.
     pub box_poses: Vec<Option<Pose>>,
     pub field_poses: Vec<Option<Pose>>,
-    /// The domain's pose (a translation), for its wall planes.
+    /// The domain's pose, for its wall planes.
     pub domain_pose: Option<Pose>,
     /// Per sample in the grid's order, the floating body it belongs to (`NOT_FLOATING`
     /// otherwise).
@@ -195,13 +195,10 @@ impl CpuIisph {
 }
 
 impl CpuIisph {
-    /// How far a moving domain is from where it started at the end of a step of `dt`, and its
-    /// velocity (zero for a still one).
-    pub(super) fn domain_shift(&self, dt: f32) -> (Vec3, Vec3) {
-        match self.moving.as_ref().and_then(|m| m.domain_pose.as_ref()) {
-            Some(p) => (p.offset + dt * p.velocity, p.velocity),
-            None => (Vec3::ZERO, Vec3::ZERO),
-        }
+    /// The moving domain's pose at the step's start (`None` for a still domain): its walls at
+    /// the step's end are `Pose::to_step_end`'s frame.
+    pub(super) fn domain_pose(&self) -> Option<&Pose> {
+        self.moving.as_ref().and_then(|m| m.domain_pose.as_ref())
     }
 }
 

@@ -1,4 +1,4 @@
-//! The checks of moving obstacles, floating bodies and a moving domain (`motion.rs` has the
+//! The checks of moving obstacles, floating bodies and a moving domain (`motion/` has the
 //! motions, `bodies/` the bodies).
 
 use super::Scene;
@@ -38,15 +38,6 @@ impl Scene {
         };
         if let Some(problem) = motion.problem() {
             return Some(format!("domain.motion: {problem}"));
-        }
-        let turns = motion
-            .keyframes
-            .first()
-            .is_some_and(|f| motion.keyframes.iter().any(|r| r[4..] != f[4..]));
-        if motion.rotate.is_some() || turns {
-            return Some(
-                "domain.motion: the domain can only translate so far; remove rotate (a swinging tank is not supported yet)".into(),
-            );
         }
         if !dom.open.is_empty() || !self.emitter.is_empty() || !self.sink.is_empty() {
             return Some(

@@ -5,12 +5,15 @@
 //!   angle(t)  = θ (sin(2πt/T_r + φ_r) − sin φ_r)  about `axis` through `center` (moving with
 //!               the offset).
 //! With `cycles` a motion stops after that many periods of each part and holds its pose (a
-//! pulse, then rest). The domain may translate too (`[domain.motion]`: a tank that sloshes).
+//! pulse, then rest). The domain may move too (`[domain.motion]`: a tank that sloshes or pitches).
 //! Path-neutral: both paths move the samples with `Pose` (`place_samples`), and their contact
 //! works in the body's frame (`docs/method.md#moving-obstacles`).
 
 use glam::{DVec3, Mat3, Vec3};
 use serde::{Deserialize, Serialize};
+
+mod pose;
+pub use pose::{place_samples, Pose};
 
 /// An obstacle's motion; either part may be left out.
 #[derive(Clone, Debug, Default, PartialEq, Deserialize, Serialize)]
@@ -58,79 +61,6 @@ pub struct Swing {
     pub period: f64,
     #[serde(default)]
     pub phase: f64,
-}
-
-/// A rigid body's pose and velocity at one time: x = offset + center + R (x₀ − center) for a
-/// point x₀ of the body as the scene places it, moving at velocity + spin × (x − center −
-/// offset).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Pose {
-    pub rotation: Mat3,
-    pub center: Vec3,
-    pub offset: Vec3,
-    pub velocity: Vec3,
-    pub spin: Vec3,
-}
-
-impl Pose {
-    /// Where the body's point `x0` (scene placement) is.
-    #[inline]
-    pub fn place(&self, x0: Vec3) -> Vec3 {
-        self.offset + self.center + self.rotation * (x0 - self.center)
-    }
-
-    /// The body's velocity at the point `x` (where it is now).
-    #[inline]
-    pub fn velocity_at(&self, x: Vec3) -> Vec3 {
-        self.velocity + self.spin.cross(x - self.center - self.offset)
-    }
-
-    /// The point `x` in the body's frame: where it would be had the body not moved.
-    #[inline]
-    pub fn to_body(&self, x: Vec3) -> Vec3 {
-        self.center + self.rotation.transpose() * (x - self.center - self.offset)
-    }
-
-    /// A direction (a velocity) from the world into the body's frame, and back.
-    #[inline]
-    pub fn dir_to_body(&self, v: Vec3) -> Vec3 {
-        self.rotation.transpose() * v
-    }
-
-    #[inline]
-    pub fn dir_from_body(&self, v: Vec3) -> Vec3 {
-        self.rotation * v
-    }
-
-    /// A velocity `v` at `x` after `f` has acted on it in the body's frame, where the body is
-    /// at rest: f(x in the body's frame, v relative to the body there, in its axes).
-    #[inline]
-    pub fn relative(&self, x: Vec3, v: Vec3, f: impl FnOnce(Vec3, Vec3) -> Vec3) -> Vec3 {
-        let vb = self.velocity_at(x);
-        self.dir_from_body(f(self.to_body(x), self.dir_to_body(v - vb))) + vb
-    }
-}
-
-/// Places a body's samples `reference` (where the scene put them) at `pose` into `placed`,
-/// with their velocities; returns the fastest one's speed. Both paths place their moving
-/// samples with it.
-pub fn place_samples(
-    pose: &Pose,
-    reference: &[Vec3],
-    placed: &mut [Vec3],
-    velocity: &mut [Vec3],
-) -> f32 {
-    use rayon::prelude::*;
-    placed
-        .par_iter_mut()
-        .zip(velocity.par_iter_mut())
-        .zip(reference.par_iter())
-        .map(|((x, v), &x0)| {
-            *x = pose.place(x0);
-            *v = pose.velocity_at(*x);
-            v.length()
-        })
-        .reduce(|| 0.0f32, f32::max)
 }
 
 fn angular(period: f64) -> f64 {
@@ -371,6 +301,49 @@ impl Motion {
         let (lo, hi) = self.reach();
         (0..3).map(|a| lo[a].max(hi[a])).fold(0.0, f64::max)
     }
+
+    /// The largest angle the motion turns the body from its start (radians), bounded above:
+    /// a swing's angle is θ (sin(ωt + φ) − sin φ), at most θ (1 + |sin φ|); a path's relative
+    /// rotation at most the sum of its rows' largest and its first row's |rx| + |ry| + |rz|.
+    pub fn turn_bound(&self) -> f64 {
+        if let Some(first) = self.keyframes.first() {
+            let turn = |r: &[f64; 7]| r[4..].iter().map(|a| a.abs()).sum::<f64>();
+            let most = self.keyframes.iter().map(turn).fold(0.0, f64::max);
+            return (most + turn(first)).to_radians();
+        }
+        self.rotate.as_ref().map_or(0.0, |s| {
+            (s.amplitude.abs() * (1.0 + s.phase.sin().abs())).to_radians()
+        })
+    }
+
+    /// How far any point within `lo`, `hi` (the box at its start) can move under the motion
+    /// (m): the translation's reach plus the turn's arc, ρ α for the corner farthest from the
+    /// pivot (from a swing's axis), at most 2ρ. A rotating domain's grid is padded by it.
+    pub fn sweep_length(&self, lo: [f64; 3], hi: [f64; 3]) -> f64 {
+        // A point moves by offset + (R − I)(x₀ − c): the arc is about the pivot where the scene
+        // places it, whatever the offset, and a swing's radius is the distance from its axis.
+        let (pivot, axis) = match (&self.rotate, self.keyframes.is_empty()) {
+            (Some(s), true) => (
+                DVec3::from_array(s.center),
+                DVec3::from_array(s.axis).normalize(),
+            ),
+            _ => (DVec3::from_array(self.pivot), DVec3::ZERO),
+        };
+        let rho = (0..8)
+            .map(|c| {
+                let pick = |a: usize| if c >> a & 1 == 0 { lo[a] } else { hi[a] };
+                let r = DVec3::new(pick(0), pick(1), pick(2)) - pivot;
+                (r - r.dot(axis) * axis).length()
+            })
+            .fold(0.0, f64::max);
+        let turn = self.turn_bound();
+        let arc = if turn >= std::f64::consts::PI {
+            2.0 * rho
+        } else {
+            rho * turn
+        };
+        self.reach_length() + arc
+    }
 }
 
 #[cfg(test)]
@@ -473,5 +446,55 @@ mod tests {
             (hi[0] - 0.05 * (1.0 - s)).abs() < 1e-12 && (lo[0] - 0.05 * (1.0 + s)).abs() < 1e-12
         );
         assert_eq!((lo[1], hi[1]), (0.0, 0.0));
+    }
+
+    /// A tank pitching, and pitching while it surges: no corner of its box gets farther from
+    /// where it started than `sweep_length`, which the pitching one's farthest corner comes
+    /// within 1 % of (the chord against the arc); the step's end frame of a point fixed in the
+    /// tank is where it was placed, to first order.
+    #[test]
+    fn a_turning_box_stays_within_its_sweep() {
+        let mut m = Motion {
+            translate: Some(Oscillation {
+                amplitude: [0.02, 0.0, 0.0],
+                period: 0.5,
+                phase: 0.0,
+            }),
+            rotate: Some(Swing {
+                axis: [0.0, 0.0, 1.0],
+                center: [0.2, 0.0, 0.02],
+                amplitude: 8.0,
+                period: 0.5,
+                phase: 0.0,
+            }),
+            ..Motion::default()
+        };
+        let (lo, hi) = ([-0.05, -0.05, -0.05], [0.45, 0.3, 0.09]);
+        let farthest = |m: &Motion| {
+            let mut most = 0.0f64;
+            for k in 0..=1000 {
+                let pose = m.pose(k as f64 * 5e-4);
+                for c in 0..8 {
+                    let pick = |a: usize| if c >> a & 1 == 0 { lo[a] } else { hi[a] };
+                    let x0 = glam::DVec3::new(pick(0), pick(1), pick(2)).as_vec3();
+                    most = most.max((pose.place(x0) - x0).length() as f64);
+                }
+            }
+            most
+        };
+        let (most, bound) = (farthest(&m), m.sweep_length(lo, hi));
+        assert!(most <= bound, "{most} against {bound}");
+        let surge = m.translate.take();
+        let (most, bound) = (farthest(&m), m.sweep_length(lo, hi));
+        assert!(
+            most <= bound && most > 0.99 * bound,
+            "{most} against {bound}"
+        );
+        m.translate = surge;
+        let (pose, dt) = (m.pose(0.1), 1e-3);
+        let x0 = Vec3::new(0.4, 0.2, 0.0);
+        let later = m.pose(0.1 + dt as f64).place(x0);
+        assert!((pose.to_step_end(later, dt) - x0).length() < 1e-5);
+        assert!((pose.from_step_end(x0, dt) - later).length() < 1e-5);
     }
 }
