@@ -8,7 +8,7 @@ use std::ops::Range;
 
 use glam::{DVec3, Vec3};
 
-use crate::bodies::{Fixed, RigidBody, RigidState};
+use crate::bodies::{Fixed, RigidBody, RigidState, WallFrame};
 use crate::grid::Grid;
 use crate::motion::{place_samples, Motion, Pose};
 use crate::sampling::Sampled;
@@ -188,18 +188,24 @@ impl Movers {
         }
     }
 
-    /// Moves each floating body through a step of `dt` under its (force, torque) from the
-    /// fluid and `gravity`, then meets the walls `lo`, `hi` and the fixed obstacles.
+    /// Moves each floating body through the step of `dt` that ends at `end` (s) under its
+    /// (force, torque) from the fluid and `gravity`, then meets the walls `lo`, `hi` (a moving
+    /// domain's where they stand at `end`) and the fixed obstacles.
     pub fn advance_floating(
         &mut self,
-        dt: f64,
+        (dt, end): (f64, f64),
         pulls: &[(DVec3, DVec3)],
         gravity: DVec3,
         (lo, hi): (DVec3, DVec3),
     ) {
+        let walls = self.movers.iter().find_map(|m| match (&m.slot, &m.driver) {
+            (Slot::Domain, Driver::Prescribed(motion)) => Some(WallFrame::of(&motion.pose(end))),
+            _ => None,
+        });
         let fixed = Fixed {
             boxes: &self.fixed_boxes,
             fields: &self.fixed_fields,
+            walls,
         };
         for (body, &(force, torque)) in floating_in(&mut self.movers).zip(pulls) {
             body.advance(dt, force, torque, gravity, lo, hi, fixed);

@@ -564,3 +564,78 @@ fn bad_bodies_are_refused_by_name() {
         }
     }
 }
+
+/// A raft of half the water's density (10 × 3 × 6 cm) floating in a tank 0.3 m long that turns
+/// 6° about its floor's middle over 1 s and is held there: the raft rides the water, not the
+/// tank. Over [2.5, 3] s it stays level in the world to 2° (the tank stands at 6°) and the
+/// fluid carries its weight to 2 %; after every step none of its corners is outside the tank
+/// in the tank's frame. At the default settings (inviscid), on both paths.
+#[test]
+fn a_raft_in_a_turned_tank_floats_level_in_the_world() {
+    let text = r#"
+name = "turned-raft"
+[domain]
+min = [0.0, 0.0, 0.0]
+max = [0.3, 0.2, 0.1]
+[domain.motion]
+rotate = { axis = [0.0, 0.0, 1.0], center = [0.15, 0.0, 0.05], amplitude = 6.0, period = 4.0 }
+cycles = 0.25
+[[fluid]]
+min = [0.0, 0.0, 0.0]
+max = [0.3, 0.08, 0.1]
+[[body]]
+name = "raft"
+min = [0.1, 0.07, 0.02]
+max = [0.2, 0.1, 0.08]
+density = 500.0
+[physics]
+particle_radius = 0.005
+"#;
+    let sc = scene(text);
+    let motion = sc.domain.motion.clone().unwrap();
+    for on_gpu in [false, true] {
+        let Some((mut s, params)) = common::solver(&sc, on_gpu) else {
+            continue;
+        };
+        let d = params.spacing() as f64;
+        let (lo, hi) = (
+            DVec3::from_array(sc.domain.min),
+            DVec3::from_array(sc.domain.max),
+        );
+        let half = DVec3::new(0.05, 0.015, 0.03);
+        let (mut outside, mut worst_tilt, mut load) = (0.0f64, 0.0f64, (0.0f64, 0.0f64));
+        while s.time() < 3.0 - 1e-9 {
+            s.step(3.0 - s.time()).unwrap();
+            let b = &s.bodies()[0];
+            let [w, x, y, z] = b.state.orientation;
+            let (q, c) = (
+                DQuat::from_xyzw(x, y, z, w),
+                DVec3::from_array(b.state.position),
+            );
+            let tank = motion.pose(s.time());
+            for k in 0..8 {
+                let sign = |a: usize| if k >> a & 1 == 0 { -1.0 } else { 1.0 };
+                let corner = c + q * (half * DVec3::new(sign(0), sign(1), sign(2)));
+                let xl = tank.to_body(corner.as_vec3()).as_dvec3();
+                outside = outside.max((lo - xl).max(xl - hi).max_element());
+            }
+            if s.time() >= 2.5 {
+                worst_tilt = worst_tilt.max(tilt(b.state.orientation));
+                load = (load.0 + b.state.force[1] / (b.mass * 9.81), load.1 + 1.0);
+            }
+        }
+        let load = load.0 / load.1;
+        eprintln!(
+            "{} path, a raft in a tank turned 6°: tilt at most {worst_tilt:.2}° in the world, \
+             the fluid carries {load:.4} of its weight, corners at most {:.4} d outside the tank",
+            s.backend(),
+            outside / d
+        );
+        assert!(worst_tilt < 2.0, "tilted {worst_tilt}°");
+        assert!(
+            (load - 1.0).abs() < 0.02,
+            "the fluid carries {load} of the weight"
+        );
+        assert!(outside < 0.01 * d, "a corner {outside} m outside the tank");
+    }
+}

@@ -14,7 +14,9 @@ use serde::{Deserialize, Serialize};
 
 use crate::motion::Pose;
 
+mod frame;
 mod shape;
+pub use frame::WallFrame;
 use shape::box_surface;
 pub use shape::mass_properties;
 
@@ -220,19 +222,31 @@ impl RigidBody {
         let dq = DQuat::from_xyzw(w.x, w.y, w.z, 0.0) * q * (0.5 * dt);
         let q = (q + dq).normalize();
         self.state.orientation = [q.w, q.x, q.y, q.z];
-        self.collide(lo, hi, fixed);
+        match fixed.walls {
+            None => self.collide(Some((lo, hi)), fixed),
+            // A moving domain's walls in their frame where the step ends, then the fixed
+            // obstacles where they stand.
+            Some(frame) => {
+                self.to_frame(&frame);
+                self.collide(Some((lo, hi)), Fixed::default());
+                self.from_frame(&frame);
+                self.collide(None, fixed);
+            }
+        }
     }
 
     /// Keeps every corner inside the walls and out of the fixed boxes: the deepest corner past
     /// a plane moves the body back onto it, and an inelastic impulse there takes away the
     /// velocity into the plane. A few sweeps, so a box resting on a floor settles on its
     /// corners together.
-    fn collide(&mut self, lo: DVec3, hi: DVec3, fixed: Fixed) {
+    fn collide(&mut self, walls: Option<(DVec3, DVec3)>, fixed: Fixed) {
         for _ in 0..4 {
             let mut touched = false;
-            for a in 0..3 {
-                for (plane, n) in [(lo[a], 1.0), (hi[a], -1.0)] {
-                    touched |= self.push_out(a, plane, n);
+            if let Some((lo, hi)) = walls {
+                for a in 0..3 {
+                    for (plane, n) in [(lo[a], 1.0), (hi[a], -1.0)] {
+                        touched |= self.push_out(a, plane, n);
+                    }
                 }
             }
             for &(bl, bh) in fixed.boxes {
@@ -248,9 +262,9 @@ impl RigidBody {
     }
 
     /// The contact with the plane x_a = `plane` whose normal into the free side is n e_a: the
-    /// body moves out by its deepest corner's depth, and one impulse at the centre of the
-    /// corners on the plane (within 10⁻⁴ of the box's size) stops their approach, so a box
-    /// landing flat stays flat and one landing on an edge or a corner turns about it.
+    /// body moves out by its deepest corner's depth, and impulses at the corners on the plane
+    /// (within 10⁻³ of the box's size) stop their approach (`stop_approach`), so a box landing
+    /// flat stays flat and one landing on an edge or a corner turns about it.
     fn push_out(&mut self, a: usize, plane: f64, n: f64) -> bool {
         let depth = self
             .corners()
@@ -263,15 +277,32 @@ impl RigidBody {
         let mut normal = DVec3::ZERO;
         normal[a] = n;
         self.state.position = (d3(self.state.position) + depth * normal).to_array();
-        let touching = 1e-4 * self.reach;
+        let touching = 1e-3 * self.reach;
         let on: Vec<DVec3> = self
             .corners()
             .into_iter()
             .filter(|c| n * (plane - c[a]) >= -touching)
             .collect();
+        self.stop_approach(&on, normal);
+        true
+    }
+
+    /// One impulse at the centre of the touching points `on`, then a few passes of one at each
+    /// point still approaching along `normal`: the centre's stops a flat landing without
+    /// turning it, and the points' take away a rocking about the contact that the centre does
+    /// not see (a box pressed into a corner otherwise rocked from corner to corner at 1.4 cm/s).
+    fn stop_approach(&mut self, on: &[DVec3], normal: DVec3) {
         let centre = on.iter().sum::<DVec3>() / on.len() as f64;
         self.impulse(centre, normal);
-        true
+        for _ in 0..8 {
+            let mut any = false;
+            for &p in on {
+                any |= self.impulse(p, normal);
+            }
+            if !any {
+                break;
+            }
+        }
     }
 
     /// The contact with a fixed box: each corner inside it would leave through its nearest
@@ -331,8 +362,7 @@ impl RigidBody {
             .filter(|x| (field.sample(x.as_vec3()).0 as f64) <= touching)
             .collect();
         if !on.is_empty() {
-            let centre = on.iter().sum::<DVec3>() / on.len() as f64;
-            self.impulse(centre, normal);
+            self.stop_approach(&on, normal);
         }
         true
     }
@@ -356,64 +386,14 @@ impl RigidBody {
     }
 }
 
-/// What a floating body meets besides the walls: the fixed boxes and the fixed meshes' fields.
+/// What a floating body meets besides the walls: the fixed boxes and the fixed meshes' fields;
+/// and, in a moving domain, the frame its walls stand still in.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct Fixed<'a> {
     pub boxes: &'a [(Vec3, Vec3)],
     pub fields: &'a [crate::geometry::SdfGrid],
+    pub walls: Option<WallFrame>,
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// A free box keeps its momentum and angular momentum and its quaternion stays unit; under
-    /// gravity alone it falls g t²/2 (to the step's first order) and comes to rest on the floor.
-    #[test]
-    fn a_box_spins_freely_falls_and_rests_on_the_floor() {
-        let mut b = RigidBody::solid_box("b", [0.4, 0.5, 0.4], [0.6, 0.55, 0.5], 500.0, [0.0; 3]);
-        assert!((b.mass - 500.0 * 0.2 * 0.05 * 0.1).abs() < 1e-12);
-        b.state.angular_momentum = [0.01, 0.02, -0.005];
-        let (lo, hi) = (DVec3::ZERO, DVec3::ONE);
-        for _ in 0..1000 {
-            b.advance(
-                1e-3,
-                DVec3::ZERO,
-                DVec3::ZERO,
-                DVec3::ZERO,
-                lo,
-                hi,
-                Fixed::default(),
-            );
-        }
-        assert_eq!(b.state.angular_momentum, [0.01, 0.02, -0.005]);
-        assert_eq!(b.state.velocity, [0.0; 3]);
-        assert!((b.orientation().length() - 1.0).abs() < 1e-12);
-        let mut b = RigidBody::solid_box("b", [0.4, 0.5, 0.4], [0.6, 0.55, 0.5], 500.0, [0.0; 3]);
-        let g = DVec3::new(0.0, -9.81, 0.0);
-        for _ in 0..100 {
-            b.advance(1e-3, DVec3::ZERO, DVec3::ZERO, g, lo, hi, Fixed::default());
-        }
-        let fall = 0.525 - b.state.position[1];
-        assert!(
-            (fall - 0.5 * 9.81 * 0.1 * 0.1).abs() < 0.01 * fall,
-            "{fall}"
-        );
-        for _ in 0..2000 {
-            b.advance(1e-3, DVec3::ZERO, DVec3::ZERO, g, lo, hi, Fixed::default());
-        }
-        assert!((b.state.position[1] - 0.025).abs() < 1e-9, "{:?}", b.state);
-        assert!(d3(b.state.velocity).length() < 1e-9);
-        // A fixed box under it holds it the same way.
-        let mut b = RigidBody::solid_box("b", [0.4, 0.5, 0.4], [0.6, 0.55, 0.5], 500.0, [0.0; 3]);
-        let shelf = [(Vec3::new(0.0, 0.0, 0.0), Vec3::new(1.0, 0.3, 1.0))];
-        let fixed = Fixed {
-            boxes: &shelf,
-            fields: &[],
-        };
-        for _ in 0..2000 {
-            b.advance(1e-3, DVec3::ZERO, DVec3::ZERO, g, lo, hi, fixed);
-        }
-        assert!((b.state.position[1] - 0.325).abs() < 1e-6, "{:?}", b.state);
-    }
-}
+mod tests;

@@ -119,6 +119,7 @@ mod tests {
             let fixed = Fixed {
                 boxes: &[],
                 fields: &field,
+                walls: None,
             };
             let mut b =
                 RigidBody::solid_box("b", [0.4, 0.5, 0.4], [0.6, 0.55, 0.5], 500.0, [0.0; 3]);

@@ -190,7 +190,8 @@ impl CpuIisph {
             self.params.wall_max.truncate().as_dvec3(),
         );
         let pulls: Vec<(DVec3, DVec3)> = force.into_iter().zip(torque).collect();
-        m.movers.advance_floating(dt as f64, &pulls, g, (lo, hi));
+        m.movers
+            .advance_floating((dt as f64, self.time + dt as f64), &pulls, g, (lo, hi));
     }
 }
 

@@ -90,7 +90,8 @@ impl GpuIisph {
             })
             .collect();
         let m = self.moving.as_mut().expect("floating bodies move");
-        m.movers.advance_floating(dt as f64, &pulls, g, (lo, hi));
+        m.movers
+            .advance_floating((dt as f64, self.time + dt as f64), &pulls, g, (lo, hi));
         Ok(())
     }
 }

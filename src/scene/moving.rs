@@ -44,9 +44,9 @@ impl Scene {
                 "domain.motion: a moving domain cannot have open faces, emitters or sinks yet; remove them or the motion".into(),
             );
         }
-        if self.obstacle.iter().any(|o| o.motion.is_some()) || !self.body.is_empty() {
+        if self.obstacle.iter().any(|o| o.motion.is_some()) {
             return Some(
-                "domain.motion: a moving domain with moving obstacles or floating bodies is not supported yet; move one or the other".into(),
+                "domain.motion: a moving domain with moving obstacles is not supported yet; move one or the other (floating bodies may ride in it)".into(),
             );
         }
         None
