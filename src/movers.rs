@@ -82,17 +82,21 @@ impl Movers {
                 boxes += 1;
                 Slot::Box(boxes - 1)
             };
+            // What the floating bodies meet: the obstacles that stand still, in the world or,
+            // riding a moving domain, in its frame (`bodies::Fixed::walls`).
+            let fixed = sampled.floating[k].is_none()
+                && (motion.is_none() || sampled.domain_motion.is_some());
+            if fixed {
+                match slot {
+                    Slot::Box(b) => fixed_boxes.push(sampled.obstacles[b]),
+                    Slot::Field(f) => fixed_fields.push(sampled.sdfs[f].clone()),
+                    Slot::Domain => {}
+                }
+            }
             let driver = match (motion, &sampled.floating[k]) {
                 (Some(motion), _) => Driver::Prescribed(motion.clone()),
                 (None, Some(body)) => Driver::Floating(body.clone()),
-                (None, None) => {
-                    match slot {
-                        Slot::Box(b) => fixed_boxes.push(sampled.obstacles[b]),
-                        Slot::Field(f) => fixed_fields.push(sampled.sdfs[f].clone()),
-                        Slot::Domain => {}
-                    }
-                    continue;
-                }
+                (None, None) => continue,
             };
             movers.push(Mover {
                 samples: sampled.obstacle_samples[k].clone(),

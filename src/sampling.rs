@@ -375,7 +375,7 @@ pub fn sample(scene: &Scene) -> Sampled {
         fluid_pressures,
         boundary_positions,
         obstacle_samples,
-        motions: scene.obstacle.iter().map(|o| o.motion.clone()).collect(),
+        motions: scene.obstacle_motions(fixed),
         floating,
         domain_motion: scene.domain.motion.clone(),
         mesh_obstacle: scene

@@ -31,7 +31,8 @@ viscosity = 0.001
 end = 1.0
 "#;
 
-/// A tank pitching ±4° about the middle of its floor while it surges ±1 cm.
+/// A tank pitching ±4° about the middle of its floor while it surges ±1 cm, with a baffle on
+/// its floor riding with it.
 const PITCH: &str = r#"
 name = "pitch"
 [domain]
@@ -43,6 +44,10 @@ rotate = { axis = [0.0, 0.0, 1.0], center = [0.15, 0.0, 0.02], amplitude = 4.0, 
 [[fluid]]
 min = [0.0, 0.0, 0.0]
 max = [0.3, 0.08, 0.04]
+[[obstacle]]
+name = "baffle"
+min = [0.14, 0.0, 0.0]
+max = [0.16, 0.05, 0.04]
 [physics]
 particle_radius = 0.005
 [time]
@@ -129,8 +134,8 @@ fn cpu_and_gpu_agree_with_moving_walls() {
 }
 
 /// Two GPU runs of each scene end with the same bytes, and after every step no particle lies
-/// inside the moving box or sphere or outside the moving tank (in its own frame, by more than a
-/// hundredth of a spacing).
+/// inside a moving box (a baffle riding with its tank too) or sphere or outside the moving tank
+/// (in its own frame, by more than a hundredth of a spacing).
 #[test]
 fn the_gpu_path_moves_walls_deterministically_and_nothing_enters_them() {
     if common::gpu().is_none() {
@@ -183,7 +188,9 @@ fn deepest_inside(sc: &Scene, time: f64, positions: &[Vec3]) -> f32 {
         }
     }
     for o in &sc.obstacle {
-        let Some(m) = &o.motion else { continue };
+        let Some(m) = sc.obstacle_motion(o) else {
+            continue;
+        };
         let pose = m.pose(time);
         for x in positions {
             let y = pose.to_body(*x);

@@ -224,13 +224,12 @@ impl RigidBody {
         self.state.orientation = [q.w, q.x, q.y, q.z];
         match fixed.walls {
             None => self.collide(Some((lo, hi)), fixed),
-            // A moving domain's walls in their frame where the step ends, then the fixed
-            // obstacles where they stand.
+            // A moving domain's walls, and the obstacles riding with it, in their frame where
+            // the step ends.
             Some(frame) => {
                 self.to_frame(&frame);
-                self.collide(Some((lo, hi)), Fixed::default());
+                self.collide(Some((lo, hi)), fixed);
                 self.from_frame(&frame);
-                self.collide(None, fixed);
             }
         }
     }
@@ -387,7 +386,8 @@ impl RigidBody {
 }
 
 /// What a floating body meets besides the walls: the fixed boxes and the fixed meshes' fields;
-/// and, in a moving domain, the frame its walls stand still in.
+/// and, in a moving domain, the frame its walls and those obstacles (riding with it) stand
+/// still in.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct Fixed<'a> {
     pub boxes: &'a [(Vec3, Vec3)],

@@ -117,3 +117,37 @@ fn a_box_pressed_into_a_corner_comes_to_rest() {
     assert!(d3(b.state.velocity).length() < 1e-9, "{:?}", b.state);
     assert!(b.orientation().angle_between(DQuat::IDENTITY) < 1e-9);
 }
+
+/// An obstacle riding with a turned tank (a shelf in its frame, `Fixed::boxes` with
+/// `Fixed::walls`) holds a box dropped on it as the floor does: at rest on its top, turned with
+/// the tank, within the contact's 10⁻³ of the box's size.
+#[test]
+fn a_shelf_riding_with_a_turned_tank_holds_a_box() {
+    let turn = glam::Mat3::from_rotation_z(10f32.to_radians());
+    let tank = Pose {
+        rotation: turn,
+        center: Vec3::new(0.5, 0.0, 0.5),
+        offset: Vec3::new(0.0, 0.02, 0.0),
+        velocity: Vec3::ZERO,
+        spin: Vec3::ZERO,
+    };
+    let shelf = [(Vec3::new(0.0, 0.0, 0.0), Vec3::new(1.0, 0.3, 1.0))];
+    let fixed = Fixed {
+        boxes: &shelf,
+        fields: &[],
+        walls: Some(WallFrame::of(&tank)),
+    };
+    let mut b = RigidBody::solid_box("b", [0.4, 0.5, 0.4], [0.6, 0.55, 0.5], 500.0, [0.0; 3]);
+    let (lo, hi, g) = (DVec3::ZERO, DVec3::ONE, DVec3::new(0.0, -9.81, 0.0));
+    for _ in 0..4000 {
+        b.advance(1e-3, DVec3::ZERO, DVec3::ZERO, g, lo, hi, fixed);
+    }
+    let at = tank.to_body(d3(b.state.position).as_vec3());
+    assert!(
+        (at - Vec3::new(0.1, 0.325, 0.45)).length() < 1e-4,
+        "{at} in the tank's frame, {:?}",
+        b.state
+    );
+    let lying = b.orientation() * DQuat::from_mat3(&turn.as_dmat3()).conjugate();
+    assert!(lying.angle_between(DQuat::IDENTITY) < 1e-3, "{lying}");
+}

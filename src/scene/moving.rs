@@ -4,6 +4,25 @@
 use super::Scene;
 
 impl Scene {
+    /// How the obstacle `o` of the scene moves: by its own motion, or, in a moving domain, with
+    /// the domain (a fixed obstacle rides with its tank).
+    pub fn obstacle_motion<'a>(
+        &'a self,
+        o: &'a super::Obstacle,
+    ) -> Option<&'a crate::motion::Motion> {
+        o.motion.as_ref().or(self.domain.motion.as_ref())
+    }
+
+    /// Each obstacle's motion (`obstacle_motion`), of a scene whose obstacles after the first
+    /// `fixed` are floating bodies' (which move by their own).
+    pub fn obstacle_motions(&self, fixed: usize) -> Vec<Option<crate::motion::Motion>> {
+        let own = |(k, o): (usize, &super::Obstacle)| match k < fixed {
+            true => self.obstacle_motion(o).cloned(),
+            false => o.motion.clone(),
+        };
+        self.obstacle.iter().enumerate().map(own).collect()
+    }
+
     /// The first problem with the scene's motions, as a message naming it and what would work.
     pub(super) fn motion_problem(&self) -> Option<String> {
         let (dom, eps) = (&self.domain, 1e-9);
