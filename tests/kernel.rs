@@ -215,3 +215,101 @@ fn lane_kernel_equals_the_scalar_one_exactly() {
         .wendland_lanes(wide::f32x4::splat(0.0))
         .is_none());
 }
+
+/// The lattice the fluid starts on, held by a uniform pressure p, is a stable rest state for
+/// the default kernel and support, and not for the cubic spline or a wider Wendland support.
+///
+/// A displacement δ_j = ε e^{ik·x_j} with k on the Brillouin zone's boundary changes no density
+/// to first order (Σ_j ∇W_ij sin(k·x_ij) = 0 there), so the pressure solve cannot resist it:
+/// only the uniform pressure's term acts, m δẍ = −(2 p m / ρ0²) D(k) δ with
+/// D(k) = Σ_j H_W(x_j) (1 − cos k·x_j), H_W the Hessian of W. The lattice is stable where D is
+/// positive definite. Over k ∈ {0, π/2, π}³/d (26 modes) the least eigenvalue of D over its
+/// largest is +0.008 for Wendland C2 at 2 d (the default) and +0.007 at 2.1 d, but −0.055 at
+/// 2.4 d, and −0.032 for the cubic spline at 2 d: the growth `docs/wall-pressure.md` measures
+/// in still columns at 2.2–2.6 d and with the cubic spline. Its e-folding time at the foot of a
+/// 30-layer column is printed.
+#[test]
+fn the_lattice_under_pressure_is_stable_at_the_default_support_only() {
+    let d = 0.01f32;
+    let (wendland, wide, cubic) = (
+        stiffness(&Kernel::wendland(2.0 * d), d),
+        stiffness(&Kernel::wendland(2.4 * d), d),
+        stiffness(&Kernel::new(2.0 * d), d),
+    );
+    let nearly = stiffness(&Kernel::wendland(2.1 * d), d);
+    // Growth rate of the worst mode at 2.4 d: σ² = 2 p m |λ| / ρ0², p = ρ0 g · 0.3 m.
+    let (rho0, p) = (1000.0f64, 1000.0 * 9.81 * 0.3);
+    let mass = wgsph::kernel::lattice_mass(&Kernel::wendland(2.4 * d), d, rho0 as f32) as f64;
+    let sigma = (2.0 * p * mass * -wide.0 / (rho0 * rho0)).sqrt();
+    eprintln!(
+        "least / largest eigenvalue of D: Wendland 2 d {:+.4}, 2.1 d {:+.4}, 2.4 d {:+.4}, \
+         cubic spline 2 d {:+.4}; at 2.4 d the worst mode grows e-fold in {:.1} ms at {p:.0} Pa",
+        wendland.0 / wendland.1,
+        nearly.0 / nearly.1,
+        wide.0 / wide.1,
+        cubic.0 / cubic.1,
+        1e3 / sigma
+    );
+    assert!(wendland.0 / wendland.1 > 0.003 && nearly.0 / nearly.1 > 0.003);
+    assert!(wide.0 / wide.1 < -0.03 && cubic.0 / cubic.1 < -0.01);
+}
+
+/// (least, largest) eigenvalue of D(k) = Σ_j H_W(x_j)(1 − cos k·x_j) over the simple cubic
+/// lattice of spacing d and k ∈ {0, π/2, π}³/d less the origin (1/m⁵).
+fn stiffness(kernel: &Kernel, d: f32) -> (f64, f64) {
+    let reach = (kernel.h / d).ceil() as i32;
+    let mut sites = Vec::new();
+    for x in -reach..=reach {
+        for y in -reach..=reach {
+            for z in -reach..=reach {
+                let s = glam::DVec3::new(x as f64, y as f64, z as f64) * d as f64;
+                if s.length() > 0.0 && s.length() < kernel.h as f64 {
+                    sites.push((s, hessian(kernel, s)));
+                }
+            }
+        }
+    }
+    let (mut least, mut largest) = (f64::INFINITY, f64::NEG_INFINITY);
+    for m in 1..27 {
+        let k = glam::DVec3::new((m % 3) as f64, (m / 3 % 3) as f64, (m / 9) as f64)
+            * (std::f64::consts::FRAC_PI_2 / d as f64);
+        let mut dk = glam::DMat3::ZERO;
+        for (s, h) in &sites {
+            dk += *h * (1.0 - k.dot(*s).cos());
+        }
+        let (lo, hi) = eigen_range(dk);
+        least = least.min(lo);
+        largest = largest.max(hi);
+    }
+    (least, largest)
+}
+
+/// The Hessian of W at the offset x: ∇W = F(r) x, so H = F I + (F'(r)/r) x xᵀ, with F' by a
+/// central difference of ±10⁻³ h.
+fn hessian(kernel: &Kernel, x: glam::DVec3) -> glam::DMat3 {
+    let r = x.length();
+    let e = 1e-3 * kernel.h as f64;
+    let f = |r: f64| kernel.grad_factor(r as f32) as f64;
+    let df = (f(r + e) - f(r - e)) / (2.0 * e);
+    let outer = glam::DMat3::from_cols(x * x.x, x * x.y, x * x.z);
+    glam::DMat3::from_diagonal(glam::DVec3::splat(f(r))) + outer * (df / r)
+}
+
+/// The least and largest eigenvalue of a symmetric 3 × 3 matrix (the characteristic cubic's
+/// trigonometric roots).
+fn eigen_range(m: glam::DMat3) -> (f64, f64) {
+    let a = m.to_cols_array_2d();
+    let q = (a[0][0] + a[1][1] + a[2][2]) / 3.0;
+    let off = a[0][1] * a[0][1] + a[0][2] * a[0][2] + a[1][2] * a[1][2];
+    let p = ((0..3).map(|i| (a[i][i] - q).powi(2)).sum::<f64>() + 2.0 * off) / 6.0;
+    let p = p.sqrt();
+    if p < 1e-300 {
+        return (q, q);
+    }
+    let b = glam::DMat3::from_cols_array_2d(&a) - glam::DMat3::from_diagonal(glam::DVec3::splat(q));
+    let r = ((b * (1.0 / p)).determinant() / 2.0).clamp(-1.0, 1.0);
+    let phi = r.acos() / 3.0;
+    let hi = q + 2.0 * p * phi.cos();
+    let lo = q + 2.0 * p * (phi + 2.0 * std::f64::consts::PI / 3.0).cos();
+    (lo, hi)
+}
