@@ -84,8 +84,11 @@ impl Movers {
             };
             // What the floating bodies meet: the obstacles that stand still, in the world or,
             // riding a moving domain, in its frame (`bodies::Fixed::walls`).
+            // (In a moving domain a motion given in no frame of its own is the domain's.)
             let fixed = sampled.floating[k].is_none()
-                && (motion.is_none() || sampled.domain_motion.is_some());
+                && motion
+                    .as_ref()
+                    .is_none_or(|m| sampled.domain_motion.is_some() && m.frame.is_none());
             if fixed {
                 match slot {
                     Slot::Box(b) => fixed_boxes.push(sampled.obstacles[b]),

@@ -275,7 +275,7 @@ impl ProbePoints {
                         Some(mesh) => mesh_points(mesh, o.invert, 0.5 * d, &mut push),
                     }
                     if let Some(m) = scene.obstacle_motion(o) {
-                        out.motion.parts.push((first..out.points.len(), m.clone()));
+                        out.motion.parts.push((first..out.points.len(), m));
                     }
                 }
             }

@@ -279,12 +279,13 @@ fn bad_motions_are_refused_by_name() {
     );
     assert_ne!(probed, base);
     assert!(Scene::from_toml(&probed, "tank").is_ok_and(|s| s.validate("tank").is_ok()));
-    // A moving domain: no moving obstacles, open faces or flows with it.
+    // A moving domain, its obstacle moving in it; no open faces or flows with it.
     let tank = base.replace(
         "[[fluid]]",
         "[domain.motion]\ntranslate = { amplitude = [0.01, 0.0, 0.0], period = 0.4 }\n[[fluid]]",
     );
-    check(&tank, "with moving obstacles");
+    assert_ne!(tank, base);
+    assert!(Scene::from_toml(&tank, "tank").is_ok_and(|s| s.validate("tank").is_ok()));
     let still = tank.replace(
         "[obstacle.motion]\ntranslate = { amplitude = [0.02, 0.0, 0.0], period = 1.0 }\n",
         "",

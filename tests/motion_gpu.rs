@@ -86,11 +86,25 @@ dt = 0.002
     Scene::from_file(&path).unwrap()
 }
 
+/// The paddle and the flap moving in a tank that pitches ±3° about its floor's middle: their
+/// poses composed with the tank's (`Motion::frame`).
+fn in_a_pitching_tank() -> Scene {
+    let text = common::PADDLE_AND_FLAP
+        .replace("name = \"paddle-and-flap\"", "name = \"paddle-and-flap-in-a-pitching-tank\"")
+        .replace(
+            "[[fluid]]",
+            "[domain.motion]\nrotate = { axis = [0.0, 0.0, 1.0], center = [0.4, 0.0, 0.02], amplitude = 3.0, period = 1.0 }\n[[fluid]]",
+        );
+    assert_ne!(text, common::PADDLE_AND_FLAP);
+    scene(&text)
+}
+
 /// The scenes, and how long each runs side by side.
 fn cases() -> Vec<(Scene, f64)> {
     let dir = common::temp_dir("motion-gpu-sphere");
     vec![
         (scene(common::PADDLE_AND_FLAP), 0.3),
+        (in_a_pitching_tank(), 0.3),
         (scene(SLOSH), 0.5),
         (scene(PITCH), 0.5),
         (stirred_sphere(&dir), 0.3),

@@ -163,7 +163,7 @@ impl Renderer {
                 .obstacle
                 .iter()
                 .filter(|o| o.geometry.is_none())
-                .map(|o| (o.aabb(), scene.obstacle_motion(o).cloned())),
+                .map(|o| (o.aabb(), scene.obstacle_motion(o))),
         );
         let meshes = scene
             .obstacle

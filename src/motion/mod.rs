@@ -38,6 +38,10 @@ pub struct Motion {
     /// The centre the path's angles turn about (the body's, set when the scene loads).
     #[serde(skip)]
     pub pivot: [f64; 3],
+    /// The motion of the frame this one is given in (a moving domain's, for an obstacle that
+    /// moves in it; `Scene::obstacle_motion`).
+    #[serde(skip)]
+    pub frame: Option<Box<Motion>>,
 }
 
 /// A sine translation: `amplitude` (m per axis), `period` (s), `phase` (radians).
@@ -70,6 +74,15 @@ fn angular(period: f64) -> f64 {
 impl Motion {
     /// The pose at time `t` (s).
     pub fn pose(&self, t: f64) -> Pose {
+        let own = self.own_pose(t);
+        match &self.frame {
+            Some(frame) => own.within(&frame.pose(t)),
+            None => own,
+        }
+    }
+
+    /// The pose in the motion's own frame.
+    fn own_pose(&self, t: f64) -> Pose {
         if !self.keyframes.is_empty() {
             return self.path_pose(t);
         }
@@ -496,5 +509,50 @@ mod tests {
         let later = m.pose(0.1 + dt as f64).place(x0);
         assert!((pose.to_step_end(later, dt) - x0).length() < 1e-5);
         assert!((pose.from_step_end(x0, dt) - later).length() < 1e-5);
+    }
+
+    /// A swinging paddle given in the frame of a tank that pitches and surges: its points are
+    /// where placing them in the paddle's pose and then the tank's puts them, and they move at
+    /// the rate the composite pose changes by (a central difference of 0.1 ms).
+    #[test]
+    fn a_motion_in_a_moving_frame_composes() {
+        let tank = Motion {
+            translate: Some(Oscillation {
+                amplitude: [0.02, 0.01, 0.0],
+                period: 0.7,
+                phase: 0.3,
+            }),
+            rotate: Some(Swing {
+                axis: [0.0, 0.0, 1.0],
+                center: [0.2, 0.0, 0.02],
+                amplitude: 6.0,
+                period: 0.9,
+                phase: 0.0,
+            }),
+            ..Motion::default()
+        };
+        let paddle = Motion {
+            frame: Some(Box::new(tank.clone())),
+            ..paddle()
+        };
+        let x0 = Vec3::new(0.07, 0.2, 0.1);
+        let t = 0.37;
+        let inner = Motion {
+            frame: None,
+            ..paddle.clone()
+        };
+        let (p, direct) = (paddle.pose(t), tank.pose(t).place(inner.pose(t).place(x0)));
+        assert!(
+            (p.place(x0) - direct).length() < 1e-6,
+            "{} against {direct}",
+            p.place(x0)
+        );
+        let h = 1e-4;
+        let rate = (paddle.pose(t + h).place(x0) - paddle.pose(t - h).place(x0)) / (2.0 * h as f32);
+        let v = p.velocity_at(p.place(x0));
+        assert!(
+            (v - rate).length() < 1e-3 * rate.length(),
+            "{v} against {rate}"
+        );
     }
 }

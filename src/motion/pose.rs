@@ -60,6 +60,23 @@ impl Pose {
         y + dt * self.velocity_at(y)
     }
 
+    /// This pose given in the frame of a body at `outer`, as one pose in the world: x = D(O(x₀))
+    /// with D the outer placement, moving with both.
+    pub fn within(&self, outer: &Pose) -> Pose {
+        let offset = outer.offset
+            + outer.center
+            + outer.rotation * (self.offset + self.center - outer.center)
+            - self.center;
+        let moved = self.center + offset;
+        Pose {
+            rotation: outer.rotation * self.rotation,
+            center: self.center,
+            offset,
+            velocity: outer.velocity_at(moved) + outer.rotation * self.velocity,
+            spin: outer.spin + outer.rotation * self.spin,
+        }
+    }
+
     /// A velocity `v` at `x` after `f` has acted on it in the body's frame, where the body is
     /// at rest: f(x in the body's frame, v relative to the body there, in its axes).
     #[inline]

@@ -4,20 +4,26 @@
 use super::Scene;
 
 impl Scene {
-    /// How the obstacle `o` of the scene moves: by its own motion, or, in a moving domain, with
-    /// the domain (a fixed obstacle rides with its tank).
-    pub fn obstacle_motion<'a>(
-        &'a self,
-        o: &'a super::Obstacle,
-    ) -> Option<&'a crate::motion::Motion> {
-        o.motion.as_ref().or(self.domain.motion.as_ref())
+    /// How the obstacle `o` of the scene moves: by its own motion (in a moving domain, given in
+    /// the domain's frame), or, in a moving domain, with the domain (a fixed obstacle rides with
+    /// its tank).
+    pub fn obstacle_motion(&self, o: &super::Obstacle) -> Option<crate::motion::Motion> {
+        let domain = self.domain.motion.as_ref();
+        match (&o.motion, domain) {
+            (Some(own), Some(frame)) => Some(crate::motion::Motion {
+                frame: Some(Box::new(frame.clone())),
+                ..own.clone()
+            }),
+            (Some(own), None) => Some(own.clone()),
+            (None, frame) => frame.cloned(),
+        }
     }
 
     /// Each obstacle's motion (`obstacle_motion`), of a scene whose obstacles after the first
     /// `fixed` are floating bodies' (which move by their own).
     pub fn obstacle_motions(&self, fixed: usize) -> Vec<Option<crate::motion::Motion>> {
         let own = |(k, o): (usize, &super::Obstacle)| match k < fixed {
-            true => self.obstacle_motion(o).cloned(),
+            true => self.obstacle_motion(o),
             false => o.motion.clone(),
         };
         self.obstacle.iter().enumerate().map(own).collect()
@@ -61,11 +67,6 @@ impl Scene {
         if !dom.open.is_empty() || !self.emitter.is_empty() || !self.sink.is_empty() {
             return Some(
                 "domain.motion: a moving domain cannot have open faces, emitters or sinks yet; remove them or the motion".into(),
-            );
-        }
-        if self.obstacle.iter().any(|o| o.motion.is_some()) {
-            return Some(
-                "domain.motion: a moving domain with moving obstacles is not supported yet; move one or the other (floating bodies may ride in it)".into(),
             );
         }
         None
