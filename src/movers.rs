@@ -83,12 +83,9 @@ impl Movers {
                 Slot::Box(boxes - 1)
             };
             // What the floating bodies meet: the obstacles that stand still, in the world or,
-            // riding a moving domain, in its frame (`bodies::Fixed::walls`).
-            // (In a moving domain a motion given in no frame of its own is the domain's.)
+            // moving as the domain does (riding it), in its frame (`bodies::Fixed::walls`).
             let fixed = sampled.floating[k].is_none()
-                && motion
-                    .as_ref()
-                    .is_none_or(|m| sampled.domain_motion.is_some() && m.frame.is_none());
+                && (motion.is_none() || motion.as_ref() == sampled.domain_motion.as_ref());
             if fixed {
                 match slot {
                     Slot::Box(b) => fixed_boxes.push(sampled.obstacles[b]),

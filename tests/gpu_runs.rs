@@ -316,34 +316,7 @@ obstacle = "box"
             "step {step}: the sums cost a dispatch"
         );
         let twin = wgsph::probes::point_sums(set.points(), &params, &gpu.snapshot().unwrap());
-        assert_eq!(device.len(), twin.len());
-        // Each sum within 1e-5 of its largest magnitude over the points (the momentum's
-        // components of the largest momentum): the sums differ only in the order they add
-        // the same terms.
-        let parts = |s: &wgsph::probes::PointSums| {
-            [
-                s.pressure,
-                s.weight,
-                s.volume,
-                s.momentum.x,
-                s.momentum.y,
-                s.momentum.z,
-            ]
-        };
-        for c in 0..6 {
-            let size = |s: &wgsph::probes::PointSums| match c {
-                0..3 => parts(s)[c].abs(),
-                _ => s.momentum.abs().max_element(),
-            };
-            let scale = twin.iter().map(size).fold(1e-12, f32::max);
-            for (k, (a, b)) in device.iter().zip(&twin).enumerate() {
-                let (a, b) = (parts(a)[c], parts(b)[c]);
-                assert!(
-                    (a - b).abs() <= 1e-5 * scale,
-                    "step {step}, point {k}, component {c}: device {a} vs cpu {b}"
-                );
-            }
-        }
+        common::assert_sums_agree(&device, &twin, &format!("step {step}"));
         wet += twin.iter().filter(|s| s.weight > 0.0).count();
         let (vd, vt) = (
             set.values(&device, gpu.time()),

@@ -267,8 +267,8 @@ fn a_force_probe_reads_a_moving_obstacle_where_it_stands() {
 }
 
 /// The GPU path sums at a moving obstacle's probe points where the obstacle stands: each step's
-/// device sums are the CPU's `point_sums` at the points placed at the state's time (to the order
-/// of their terms, 1e-5 of the largest), while the box moves.
+/// device sums are the CPU's `point_sums` at the points placed at the state's time
+/// (`common::assert_sums_agree`), while the box moves.
 #[test]
 fn gpu_force_probes_follow_a_moving_obstacle() {
     let sc = common::scene(MOVING_BOX);
@@ -293,14 +293,7 @@ fn gpu_force_probes_follow_a_moving_obstacle() {
             .place(&sampled.probe_points, gpu.time());
         moved = moved.max((placed[0].at - sampled.probe_points[0].at).length());
         let twin = wgsph::probes::point_sums(&placed, &params, &gpu.snapshot().unwrap());
-        let scale = twin.iter().map(|s| s.pressure.abs()).fold(1e-12, f32::max);
-        for (k, (a, b)) in device.iter().zip(&twin).enumerate() {
-            assert!(
-                (a.pressure - b.pressure).abs() <= 1e-5 * scale
-                    && (a.weight - b.weight).abs() <= 1e-5 * b.weight.max(1.0),
-                "step {step}, point {k}: device {a:?} vs cpu {b:?}"
-            );
-        }
+        common::assert_sums_agree(&device, &twin, &format!("step {step}"));
     }
     // The box has moved by then (0.25 s: 1.5 mm), more than the sums' tolerance could hide.
     assert!(moved > 1e-3, "the probe points moved {moved} m");

@@ -418,3 +418,38 @@ particle_radius = 0.005
 [time]
 end = 1.0
 "#;
+
+/// The device's probe sums are the CPU twin's (`probes::point_sums`) at the same points: each
+/// component within 1e-5 of its largest magnitude over the points (the momentum's components of
+/// the largest momentum), since the two add the same terms in another order.
+pub fn assert_sums_agree(
+    device: &[wgsph::probes::PointSums],
+    twin: &[wgsph::probes::PointSums],
+    at: &str,
+) {
+    assert_eq!(device.len(), twin.len(), "{at}: one sum per point");
+    let parts = |s: &wgsph::probes::PointSums| {
+        [
+            s.pressure,
+            s.weight,
+            s.volume,
+            s.momentum.x,
+            s.momentum.y,
+            s.momentum.z,
+        ]
+    };
+    for c in 0..6 {
+        let size = |s: &wgsph::probes::PointSums| match c {
+            0..3 => parts(s)[c].abs(),
+            _ => s.momentum.abs().max_element(),
+        };
+        let scale = twin.iter().map(size).fold(1e-12, f32::max);
+        for (k, (a, b)) in device.iter().zip(twin).enumerate() {
+            let (a, b) = (parts(a)[c], parts(b)[c]);
+            assert!(
+                (a - b).abs() <= 1e-5 * scale,
+                "{at}, point {k}, component {c}: device {a} vs cpu {b}"
+            );
+        }
+    }
+}
