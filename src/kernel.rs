@@ -287,3 +287,33 @@ pub fn lattice_mass(kernel: &Kernel, spacing: f32, rest_density: f32) -> f32 {
     }
     (rest_density as f64 / sum) as f32
 }
+
+/// The lattice constants of a crystal whose sites lie at `offsets` (m) from each site, the site
+/// itself included (`lattice::Crystal::offsets`): the particle mass m = ρ0 / Σ W, the gradient
+/// correction Σ W / (−Σ x·∇W / 3), and the viscosity's factor averaged over the six fields
+/// x_j² e_i (i ≠ j), each as the simple cubic lattice's function above gives it there.
+pub fn crystal_constants(kernel: &Kernel, offsets: &[Vec3], rest_density: f32) -> [f32; 3] {
+    let w: f64 = offsets.iter().map(|p| kernel.w(p.length()) as f64).sum();
+    let xg: f64 = offsets
+        .iter()
+        .map(|&p| -(p.dot(kernel.grad_w(p)) as f64))
+        .sum();
+    let correction = (3.0 * w / xg) as f32;
+    let scaled = kernel.with_gradient_scale(correction);
+    let eps = 0.01 * kernel.h as f64 * kernel.h as f64;
+    let mut sum = 0.0f64;
+    for &p in offsets {
+        let g = scaled.grad_w(-p);
+        for i in 0..3 {
+            for j in (0..3).filter(|&j| j != i) {
+                let (pi, pj) = (p[i] as f64, p[j] as f64);
+                sum += pj * pj * pi / (p.length_squared() as f64 + eps) * g[i] as f64;
+            }
+        }
+    }
+    [
+        (rest_density as f64 / w) as f32,
+        correction,
+        (2.0 * w / (sum / 6.0)) as f32,
+    ]
+}

@@ -20,6 +20,7 @@ pub mod geometry;
 pub mod gpu;
 pub mod grid;
 pub mod kernel;
+pub mod lattice;
 pub mod mesh;
 pub mod motion;
 pub mod movers;

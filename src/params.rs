@@ -26,7 +26,7 @@ pub struct Params {
     pub wall_max: Vec4,
     /// Particle radius r (m).
     pub particle_radius: f32,
-    /// Support radius h = 4r (m).
+    /// Support radius h (m): 2 d, or 2.4 d on the BCC lattice (`lattice::Lattice::support`).
     pub support_radius: f32,
     /// Particle mass m (kg), chosen so an interior lattice particle has ρ = ρ0.
     pub particle_mass: f32,
@@ -110,10 +110,19 @@ impl Params {
     pub fn new(scene: &Scene, fluid_count: usize, boundary_count: usize) -> Params {
         let r = scene.physics.particle_radius as f32;
         let d = 2.0 * r;
-        let h = 4.0 * r;
+        let h = (2.0 * scene.physics.lattice.support()) as f32 * r;
         let kernel = Kernel::of_shape(scene.physics.kernel, h);
         let rho0 = scene.physics.rest_density as f32;
-        let gradient_correction = crate::kernel::lattice_gradient_correction(&kernel, d);
+        // m, the gradient correction and the viscosity's factor of the crystal the particles
+        // start on.
+        let [mass, gradient_correction, laplacian_factor] = match scene.crystal() {
+            Some(c) => crate::kernel::crystal_constants(&kernel, &c.offsets(h as f64), rho0),
+            None => {
+                let c = crate::kernel::lattice_gradient_correction(&kernel, d);
+                let f = crate::kernel::lattice_laplacian_factor(&kernel.with_gradient_scale(c), d);
+                [lattice_mass(&kernel, d, rho0), c, f]
+            }
+        };
         // The grid covers the domain plus the wall layers plus one cell of slack, and as far
         // again as any point of that moves with a moving domain (its turn included).
         let slack = crate::scene::WALL_LAYERS as f64 * d as f64 + h as f64;
@@ -167,7 +176,7 @@ impl Params {
             wall_max: Vec4::new(wall(0, true), wall(1, true), wall(2, true), 0.0),
             particle_radius: r,
             support_radius: h,
-            particle_mass: lattice_mass(&kernel, d, rho0),
+            particle_mass: mass,
             rest_density: rho0,
             viscosity: scene.physics.viscosity as f32,
             omega: s.omega as f32,
@@ -186,7 +195,7 @@ impl Params {
             equation: (s.equation == crate::scene::Equation::Linear) as u32,
             stiffness: s.eos_stiffness(scene) as f32,
             sound_speed: s.sound_speed(scene) as f32,
-            boundary_psi: lattice_mass(&kernel, d, rho0),
+            boundary_psi: mass,
             kernel_shape: kernel.is_wendland() as u32,
             shifting: if s.method == crate::scene::Method::Iisph {
                 s.shifting as f32
@@ -196,10 +205,7 @@ impl Params {
             shift_min_density: SHIFT_MIN_DENSITY,
             interior_lo: INTERIOR_BAND[0],
             interior_hi: INTERIOR_BAND[1],
-            laplacian_factor: crate::kernel::lattice_laplacian_factor(
-                &kernel.with_gradient_scale(gradient_correction),
-                d,
-            ),
+            laplacian_factor,
         }
         .with_kernel_constants()
     }

@@ -313,3 +313,61 @@ fn eigen_range(m: glam::DMat3) -> (f64, f64) {
     let lo = q + 2.0 * p * (phi + 2.0 * std::f64::consts::PI / 3.0).cos();
     (lo, hi)
 }
+
+/// The BCC crystal (`physics.lattice = "bcc"`) at its support of 2.4 d is stable under
+/// pressure where the simple cubic lattice is not: over k on a 9³ grid of its cubic cell's
+/// reciprocal (the modes that change nothing skipped), D(k) has no negative eigenvalue, nor
+/// with the crystal stretched 3 % along an axis (the most `lattice::MAX_STRETCH` lets a
+/// domain's crystal stretch) or squeezed 5 % along two; stretched 6 % along two it has.
+#[test]
+fn the_bcc_crystal_under_pressure_is_stable_at_its_support() {
+    let d = 0.01f64;
+    let kernel = Kernel::wendland((wgsph::lattice::Lattice::Bcc.support() * d) as f32);
+    let s = wgsph::lattice::Crystal::unstretched_step(d);
+    let least = |stretch: [f64; 3]| {
+        let c = wgsph::lattice::Crystal {
+            origin: [0.0; 3],
+            step: std::array::from_fn(|a| s * stretch[a]),
+            layers: [1; 3],
+        };
+        let sites: Vec<(glam::DVec3, glam::DMat3)> = c
+            .offsets(kernel.h as f64)
+            .into_iter()
+            .filter(|p| p.length() > 0.0)
+            .map(|p| {
+                let x = p.as_dvec3();
+                (x, hessian(&kernel, x))
+            })
+            .collect();
+        let (mut least, mut largest) = (f64::INFINITY, 0.0f64);
+        let n = 8;
+        for m in 1..(n + 1) * (n + 1) * (n + 1) {
+            let i = [m % (n + 1), m / (n + 1) % (n + 1), m / (n + 1) / (n + 1)];
+            let k = glam::DVec3::from_array(std::array::from_fn(|a| {
+                i[a] as f64 / n as f64 * std::f64::consts::PI / c.step[a]
+            }));
+            let mut dk = glam::DMat3::ZERO;
+            for (x, h) in &sites {
+                dk += *h * (1.0 - k.dot(*x).cos());
+            }
+            let (lo, hi) = eigen_range(dk);
+            largest = largest.max(hi);
+            if hi > 1e-9 * largest {
+                least = least.min(lo);
+            }
+        }
+        least / largest
+    };
+    let rows = [
+        ("unstretched", [1.0, 1.0, 1.0]),
+        ("x +3 %", [1.03, 1.0, 1.0]),
+        ("x, z −5 %", [0.95, 1.0, 0.95]),
+        ("x, z +6 %", [1.06, 1.0, 1.06]),
+    ]
+    .map(|(name, st)| (name, least(st)));
+    eprintln!("least / largest eigenvalue of D on the BCC crystal at 2.4 d: {rows:?}");
+    for (name, e) in &rows[..3] {
+        assert!(*e > -1e-6, "{name}: {e}");
+    }
+    assert!(rows[3].1 < -0.005, "stretched 6 %: {}", rows[3].1);
+}

@@ -171,7 +171,8 @@ fn box_or_bounds(
 #[derive(Clone, Debug, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct Physics {
-    /// Particle radius r (m); spacing is 2r, support radius 4r. Required.
+    /// Particle radius r (m); spacing d = 2r, support radius 2 d (2.4 d on `lattice = "bcc"`).
+    /// Required.
     pub particle_radius: f64,
     /// Rest density ρ0 (kg/m³, default 1000).
     #[serde(default = "default_rest_density")]
@@ -185,6 +186,9 @@ pub struct Physics {
     /// The smoothing kernel: "wendland" (Wendland C2, default) or "cubic" (the cubic spline).
     #[serde(default)]
     pub kernel: KernelShape,
+    /// The crystal the particles start on: "cubic" (default) or "bcc" (`lattice::Lattice`).
+    #[serde(default)]
+    pub lattice: crate::lattice::Lattice,
 }
 
 /// A static solid inside the domain: a box (`min`, `max`, m) or a closed triangle mesh
@@ -419,6 +423,14 @@ impl Scene {
     /// Lattice spacing d = 2r (m).
     pub fn spacing(&self) -> f64 {
         2.0 * self.physics.particle_radius
+    }
+
+    /// The BCC crystal fitted to the domain, where the scene asks for one: every fluid and
+    /// wall sample is one of its sites.
+    pub fn crystal(&self) -> Option<crate::lattice::Crystal> {
+        (self.physics.lattice == crate::lattice::Lattice::Bcc).then(|| {
+            crate::lattice::Crystal::fitted(self.domain.min, self.domain.max, self.spacing())
+        })
     }
 
     /// The speed scale of the scene's flow (m/s): the drop speed of its tallest fluid block,

@@ -15,6 +15,9 @@ pub struct Overrides {
     pub particle_radius: Option<f64>,
     /// `solver.method`.
     pub method: Option<Method>,
+    /// `physics.lattice`.
+    #[serde(default)]
+    pub lattice: Option<crate::lattice::Lattice>,
     /// `solver.max_density_error` (η, a fraction).
     pub eta: Option<f64>,
     /// `solver.speed_of_sound` (m/s); clears `solver.stiffness`, which would take precedence.
@@ -40,6 +43,9 @@ impl Overrides {
         }
         if let Some(m) = self.method {
             scene.solver.method = m;
+        }
+        if let Some(l) = self.lattice {
+            scene.physics.lattice = l;
         }
         if let Some(eta) = self.eta {
             scene.solver.max_density_error = eta;
@@ -81,6 +87,10 @@ impl Overrides {
         if let Some(m) = self.method {
             a.push("--method".into());
             a.push(m.name().into());
+        }
+        if let Some(l) = self.lattice {
+            a.push("--lattice".into());
+            a.push(l.name().into());
         }
         match self.formats.as_deref() {
             Some([]) => a.push("--no-frames".into()),

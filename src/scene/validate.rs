@@ -387,6 +387,29 @@ impl Scene {
                 return Some(format!("domain.open names {face:?} twice"));
             }
         }
+        if let Some(c) = self.crystal() {
+            if !(dom.open.is_empty() && self.emitter.is_empty()) {
+                return Some(
+                    "physics.lattice = \"bcc\" does not yet sample emitters' layers or open faces: use the default lattice (\"cubic\") for a scene with [[emitter]] or domain.open".into(),
+                );
+            }
+            let s = crate::lattice::Crystal::unstretched_step(d);
+            for a in 0..3 {
+                let stretch = c.step[a] / s - 1.0;
+                if stretch.abs() > crate::lattice::MAX_STRETCH {
+                    let n = c.layers[a] as f64;
+                    return Some(format!(
+                        "physics.lattice = \"bcc\": the domain's {} extent ({} m) holds {n} layers of the crystal only stretched by {:+.1} %, past the {} % at which it stays stable under pressure: make it about {:.4} or {:.4} m, or use the default lattice (\"cubic\")",
+                        ["x", "y", "z"][a],
+                        dom.max[a] - dom.min[a],
+                        100.0 * stretch,
+                        100.0 * crate::lattice::MAX_STRETCH,
+                        n * s,
+                        (n + stretch.signum()) * s
+                    ));
+                }
+            }
+        }
         let finite3 = |v: &[f64; 3]| v.iter().all(|c| c.is_finite());
         for (k, e) in self.emitter.iter().enumerate() {
             let who = match &e.name {

@@ -131,6 +131,7 @@ impl Plan {
                     fps: Some(1.0 / end),
                     formats: Some(Vec::new()),
                     attributes: None,
+                    lattice: None,
                 };
                 Job {
                     task,

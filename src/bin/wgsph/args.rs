@@ -59,6 +59,12 @@ pub(crate) struct ValidateArgs {
     /// A fixed time step (s) instead of the CFL step, for a convergence study in Δt.
     #[arg(long, value_name = "S")]
     pub(crate) dt: Option<f64>,
+    /// The crystal the particles start on, overriding the preset's (`physics.lattice`).
+    #[arg(long, value_enum)]
+    pub(crate) lattice: Option<wgsph::lattice::Lattice>,
+    /// Particle shifting's strength A, overriding the preset's `solver.shifting` (0: off).
+    #[arg(long, value_name = "A")]
+    pub(crate) shifting: Option<f64>,
     #[arg(long, value_enum, default_value = "cpu")]
     pub(crate) backend: BackendArg,
 }
@@ -182,6 +188,9 @@ pub(crate) struct RunArgs {
     /// The pressure model, overriding solver.method.
     #[arg(long, value_enum)]
     pub(crate) method: Option<wgsph::scene::Method>,
+    /// The crystal the particles start on, overriding physics.lattice.
+    #[arg(long, value_enum)]
+    pub(crate) lattice: Option<wgsph::lattice::Lattice>,
     /// η, the target mean compression as a fraction (e.g. 0.001), overriding solver.max_density_error.
     #[arg(long)]
     pub(crate) eta: Option<f64>,
@@ -208,7 +217,7 @@ pub(crate) struct RunArgs {
     #[arg(long, value_name = "S")]
     pub(crate) checkpoint_every: Option<f64>,
     /// Continue the run in DIR from its checkpoint (to --end-time, or the scene's end).
-    #[arg(long, value_name = "DIR", conflicts_with_all = ["scene", "out", "overwrite", "particle_radius", "method", "eta", "speed_of_sound", "cfl", "fps", "format", "no_frames", "attributes", "continue_run"])]
+    #[arg(long, value_name = "DIR", conflicts_with_all = ["scene", "out", "overwrite", "particle_radius", "method", "lattice", "eta", "speed_of_sound", "cfl", "fps", "format", "no_frames", "attributes", "continue_run"])]
     pub(crate) resume: Option<PathBuf>,
     /// When the output folder already holds this run: do nothing if it finished, resume it
     /// from its checkpoint if it was cut, start it afresh if it was cut before one (a job
@@ -233,6 +242,7 @@ impl RunArgs {
             end_time: self.end_time,
             particle_radius: self.particle_radius,
             method: self.method,
+            lattice: self.lattice,
             eta: self.eta,
             speed_of_sound: self.speed_of_sound,
             cfl: self.cfl,

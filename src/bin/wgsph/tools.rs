@@ -52,6 +52,12 @@ pub(crate) fn validate(args: ValidateArgs) -> wgsph::Result<()> {
     if let Some(r) = args.particle_radius {
         scene.physics.particle_radius = r;
     }
+    if let Some(l) = args.lattice {
+        scene.physics.lattice = l;
+    }
+    if let Some(a) = args.shifting {
+        scene.solver.shifting = a;
+    }
     if args.dt.is_some() {
         scene.time.dt = args.dt;
     }

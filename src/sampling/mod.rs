@@ -6,6 +6,9 @@
 
 use glam::Vec3;
 
+mod bcc;
+mod resting;
+
 use crate::geometry::SdfGrid;
 use crate::scene::WALL_LAYERS;
 use crate::scene::{Aabb, Scene};
@@ -53,6 +56,17 @@ fn solids<'a>(scene: &Scene, sdfs: &'a [SdfGrid]) -> Vec<Solid<'a>> {
             None => Solid::Box(o.aabb()),
         })
         .collect()
+}
+
+/// What a sampler makes of a scene's sites (the fields of `Sampled` it fills).
+pub(super) struct Sites {
+    pub fluid_positions: Vec<Vec3>,
+    pub fluid_velocities: Vec<Vec3>,
+    pub fluid_pressures: Vec<f32>,
+    pub removed_per_obstacle: Vec<usize>,
+    pub removed_overlaps: usize,
+    pub boundary_positions: Vec<Vec3>,
+    pub obstacle_samples: Vec<std::ops::Range<usize>>,
 }
 
 /// Particles of a scene before any step.
@@ -363,11 +377,35 @@ pub fn sample(scene: &Scene) -> Sampled {
         .collect();
     let sdfs = mesh_sdfs(scene);
     let solid = solids(scene, &sdfs);
-    let (fluid_positions, fluid_velocities, removed_per_obstacle, removed_overlaps) =
-        sample_fluid_in(scene, &solid);
+    let sites = match scene.crystal() {
+        Some(crystal) => bcc::sample(scene, &crystal, &sdfs, &solid),
+        None => {
+            let (fluid_positions, fluid_velocities, removed_per_obstacle, removed_overlaps) =
+                sample_fluid_in(scene, &solid);
+            let fluid_pressures =
+                resting_pressure_in(scene, &solid, &fluid_positions, &fluid_velocities);
+            let (boundary_positions, obstacle_samples) = sample_boundary_in(scene, &sdfs);
+            Sites {
+                fluid_positions,
+                fluid_velocities,
+                fluid_pressures,
+                removed_per_obstacle,
+                removed_overlaps,
+                boundary_positions,
+                obstacle_samples,
+            }
+        }
+    };
+    let Sites {
+        fluid_positions,
+        fluid_velocities,
+        fluid_pressures,
+        removed_per_obstacle,
+        removed_overlaps,
+        boundary_positions,
+        obstacle_samples,
+    } = sites;
     let removed_in_obstacles = removed_per_obstacle.iter().sum();
-    let fluid_pressures = resting_pressure_in(scene, &solid, &fluid_positions, &fluid_velocities);
-    let (boundary_positions, obstacle_samples) = sample_boundary_in(scene, &sdfs);
     let probes = crate::probes::ProbePoints::of(scene);
     Sampled {
         fluid_positions,
@@ -402,18 +440,8 @@ pub fn sample(scene: &Scene) -> Sampled {
     }
 }
 
-/// The hydrostatic pressure ρ0 |g| (depth below the free surface) of fluid that starts at rest
-/// in balance, as the first pressure solve's initial guess; 0 elsewhere. A particle is in
-/// balance when it is at rest, the unbroken run of lattice sites below it ends on a wall or an
-/// obstacle, and every run of sites through it across gravity ends on walls or obstacles at
-/// both ends (fluid walled in sideways, as in a tank). Fluid with a gap below it falls, and
-/// fluid with a free side (a dam-break column) starts moving: their true initial pressure is
-/// not hydrostatic, and too high a guess at a free face would push it out in the first step, a
-/// push the stopping rule does not see (it measures compression). Depth is counted along
-/// gravity through the run above, the surface half a spacing above its top site. Gravity
-/// along no axis gives no guess. The solve starts from it instead of from 0: a deep column at
-/// rest then begins in balance, rather than falling while Jacobi builds its pressure up over
-/// hundreds of iterations.
+/// The hydrostatic pressure of fluid that starts at rest in balance, 0 elsewhere, on the
+/// simple cubic lattice (`resting::resting_pressure` says when a particle is in balance).
 pub fn resting_pressure(scene: &Scene, positions: &[Vec3], velocities: &[Vec3]) -> Vec<f32> {
     resting_pressure_in(
         scene,
@@ -429,69 +457,17 @@ fn resting_pressure_in(
     positions: &[Vec3],
     velocities: &[Vec3],
 ) -> Vec<f32> {
-    let mut pressure = vec![0.0f32; positions.len()];
-    let g = scene.physics.gravity;
-    let axes: Vec<usize> = (0..3).filter(|&a| g[a] != 0.0).collect();
-    let [a] = axes[..] else {
-        return pressure;
-    };
     let d = scene.spacing();
     // Site keys on a half-spacing grid (as `sample_fluid` finds duplicates): neighbouring sites
     // differ by 2.
-    let key = |p: Vec3| [0, 1, 2].map(|k| (p[k] as f64 / (0.5 * d)).round() as i64);
-    let at_rest: Vec<usize> = (0..positions.len())
-        .filter(|&i| velocities[i] == Vec3::ZERO)
-        .collect();
-    // Whether the site one spacing beyond `site` along axis `axis` (direction `dir`) is a wall
-    // or inside an obstacle.
-    let solid_beyond = |site: Vec3, axis: usize, dir: f64| {
-        let mut p = [site.x as f64, site.y as f64, site.z as f64];
-        p[axis] += dir * d;
-        p[axis] < scene.domain.min[axis]
-            || p[axis] > scene.domain.max[axis]
-            || solids.iter().any(|o| o.contains(p, 0.5 * d))
+    let key = |p: Vec3, _| [0, 1, 2].map(|k| (p[k] as f64 / (0.5 * d)).round() as i64);
+    let solid = |p: [f64; 3]| solids.iter().any(|o| o.contains(p, 0.5 * d));
+    let runs = resting::Runs {
+        key: &key,
+        pitch: [d; 3],
+        beside: &[],
+        surface: [0.5 * d; 3],
+        solid: &solid,
     };
-    // For each axis, the runs of contiguous sites along it: (first, last) site of each
-    // particle's run.
-    let runs = |axis: usize| -> Vec<(usize, usize)> {
-        let (b, c) = ((axis + 1) % 3, (axis + 2) % 3);
-        let mut lines: std::collections::HashMap<(i64, i64), Vec<(i64, usize)>> =
-            std::collections::HashMap::new();
-        for &i in &at_rest {
-            let k = key(positions[i]);
-            lines.entry((k[b], k[c])).or_default().push((k[axis], i));
-        }
-        let mut ends = vec![(usize::MAX, usize::MAX); positions.len()];
-        for line in lines.values_mut() {
-            line.sort_unstable();
-            for run in line.chunk_by(|p, q| q.0 - p.0 == 2) {
-                let (lo, hi) = (run[0].1, run[run.len() - 1].1);
-                for &(_, i) in run {
-                    ends[i] = (lo, hi);
-                }
-            }
-        }
-        ends
-    };
-    let up = if g[a] < 0.0 { 1.0 } else { -1.0 };
-    let vertical = runs(a);
-    let across: Vec<Vec<(usize, usize)>> = [(a + 1) % 3, (a + 2) % 3].map(runs).to_vec();
-    let rho_g = scene.physics.rest_density * g[a].abs();
-    for &i in &at_rest {
-        let (lo, hi) = vertical[i];
-        let (bottom, top) = if up > 0.0 { (lo, hi) } else { (hi, lo) };
-        let supported = solid_beyond(positions[bottom], a, -up);
-        let walled = [(a + 1) % 3, (a + 2) % 3]
-            .iter()
-            .zip(&across)
-            .all(|(&axis, ends)| {
-                let (l, h) = ends[i];
-                solid_beyond(positions[l], axis, -1.0) && solid_beyond(positions[h], axis, 1.0)
-            });
-        if supported && walled {
-            let surface = positions[top][a] as f64 + up * 0.5 * d;
-            pressure[i] = (rho_g * (surface - positions[i][a] as f64) * up) as f32;
-        }
-    }
-    pressure
+    resting::resting_pressure(scene, &runs, positions, velocities)
 }

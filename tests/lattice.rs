@@ -1,0 +1,213 @@
+//! The BCC crystal (`physics.lattice = "bcc"`, support 2.4 d): a full box and its walls start
+//! at ρ0 everywhere, the resting pressure is hydrostatic, a viscous column stays at rest, the
+//! scenes it cannot sample yet are refused, and the GPU path runs it as the CPU path does
+//! (`docs/wall-pressure.md#the-bcc-crystal`).
+
+mod common;
+
+use std::collections::HashSet;
+
+use common::{both_on, gpu_on, sampled_params, scene};
+use wgsph::lattice::{Crystal, Lattice};
+use wgsph::Solver;
+
+fn bcc(text: &str) -> wgsph::Scene {
+    let mut s = scene(text);
+    s.physics.lattice = Lattice::Bcc;
+    s
+}
+
+/// The unstretched layer step at r = 5 mm (6.3 mm).
+fn step() -> f64 {
+    Crystal::unstretched_step(0.01)
+}
+
+#[test]
+fn a_full_box_on_the_bcc_crystal_starts_at_rest_density_everywhere() {
+    // 0.08 × 0.06 × 0.05 m: 13 × 10 × 8 layers (12.7, 9.5 and 7.9 unstretched).
+    let sc = bcc(&common::tank(
+        [0.08, 0.06, 0.05],
+        [[0.0, 0.0, 0.0], [0.08, 0.06, 0.05]],
+        "",
+    ));
+    let (sampled, params) = sampled_params(&sc);
+    assert_eq!(sampled.fluid_positions.len(), 13 * 10 * 8 / 4);
+    assert_eq!(params.support_radius, 4.8 * params.particle_radius);
+    // Every wall sample once, none inside the domain, none on a wall plane.
+    let key = |p: &glam::Vec3| [p.x, p.y, p.z].map(|c| (c as f64 * 1e6).round() as i64);
+    let unique: HashSet<_> = sampled.boundary_positions.iter().map(key).collect();
+    assert_eq!(unique.len(), sampled.boundary_positions.len());
+    let dom = &sc.domain;
+    for p in &sampled.boundary_positions {
+        let c = [p.x as f64, p.y as f64, p.z as f64];
+        assert!(
+            (0..3).any(|a| c[a] < dom.min[a] || c[a] > dom.max[a]),
+            "a wall sample inside the domain or on its planes at {p:?}"
+        );
+    }
+    let solver = common::cpu_on(&sc, &sampled, params);
+    let snap = solver.snapshot().unwrap();
+    let worst = snap
+        .densities
+        .iter()
+        .map(|r| (r / params.rest_density - 1.0).abs())
+        .fold(0.0f32, f32::max);
+    // The walls continue the crystal: at a face, an edge or a corner every particle sees an
+    // interior neighbourhood; left over is f32 rounding of ~60 terms.
+    assert!(worst < 1e-5, "ρ/ρ0 − 1 up to {worst}");
+}
+
+/// A tank's water at rest starts with ρ0 g times its depth below a surface half a layer above
+/// the top layer, every particle, on both sublattices.
+#[test]
+fn the_resting_pressure_on_the_bcc_crystal_is_hydrostatic_below_the_top_layer() {
+    let sc = bcc(&common::tank(
+        [0.08, 0.1, 0.05],
+        [[0.0, 0.0, 0.0], [0.08, 0.06, 0.05]],
+        "",
+    ));
+    let (sampled, _) = sampled_params(&sc);
+    let c = sc.crystal().unwrap();
+    let top = sampled
+        .fluid_positions
+        .iter()
+        .map(|p| p.y as f64)
+        .fold(f64::MIN, f64::max);
+    let surface = top + 0.5 * c.step[1];
+    for (p, &q) in sampled.fluid_positions.iter().zip(&sampled.fluid_pressures) {
+        let expected = 1000.0 * 9.81 * (surface - p.y as f64);
+        assert!(
+            (q as f64 - expected).abs() < 1e-3 * expected,
+            "at {p:?}: {q} Pa against {expected}"
+        );
+    }
+}
+
+/// A column 6 layers (3.8 cm) across and 30 cm deep at ν = 0.01 m²/s, every setting at its
+/// default but the lattice, run 2 s: the fastest particle below 1 cm/s and every layer's mean
+/// pressure within 1 % (of ρ0 g H) of ρ0 g (H − y), H the level its particles give.
+#[test]
+fn a_viscous_column_on_the_bcc_crystal_stays_at_rest() {
+    let w = 6.0 * step();
+    let sc = bcc(&format!(
+        r#"
+name = "column"
+[domain]
+min = [0.0, 0.0, 0.0]
+max = [{w}, 0.35, {w}]
+[[fluid]]
+min = [0.0, 0.0, 0.0]
+max = [{w}, 0.3, {w}]
+[physics]
+particle_radius = 0.005
+viscosity = 0.01
+[time]
+end = 2.0
+"#
+    ));
+    let (mut s, params) = common::cpu_solver(&sc);
+    let stats = common::run_to(&mut s, 2.0);
+    let snap = s.snapshot().unwrap();
+    let n = snap.positions.len() as f64;
+    let height = n * sc.crystal().unwrap().site_volume() / (w * w);
+    let rho_g = 1000.0 * 9.81;
+    let margin = params.support_radius as f64;
+    let mut worst = 0.0f64;
+    for band in 0..30 {
+        let (lo, hi) = (band as f64 * 0.01, (band + 1) as f64 * 0.01);
+        let ids: Vec<usize> = (0..snap.positions.len())
+            .filter(|&i| (lo..hi).contains(&(snap.positions[i].y as f64)))
+            .collect();
+        if ids.is_empty() {
+            continue;
+        }
+        let mean =
+            |f: &dyn Fn(usize) -> f64| ids.iter().map(|&i| f(i)).sum::<f64>() / ids.len() as f64;
+        let y = mean(&|i| snap.positions[i].y as f64);
+        if y < margin || y > height - margin {
+            continue;
+        }
+        let p = mean(&|i| snap.pressures[i] as f64);
+        worst = worst.max((p - rho_g * (height - y)).abs() / (rho_g * height));
+    }
+    let vmax = stats.last().unwrap().max_speed;
+    eprintln!(
+        "BCC column, ν = 0.01, 2 s: max speed {:.2} mm/s, layers within {:.2} % of hydrostatic",
+        1e3 * vmax,
+        100.0 * worst
+    );
+    assert!(vmax < 0.01, "max speed {vmax} m/s");
+    assert!(
+        worst < 0.01,
+        "a layer {:.2} % off hydrostatic",
+        100.0 * worst
+    );
+}
+
+#[test]
+fn the_bcc_crystal_refuses_what_it_cannot_sample_yet() {
+    let base = common::tank([0.2, 0.2, 0.2], [[0.0, 0.0, 0.0], [0.1, 0.1, 0.2]], "");
+    let open = bcc(&base.replace("[domain]", "[domain]\nopen = [\"+x\"]"));
+    let err = open.validate("open").unwrap_err().to_string();
+    assert!(err.contains("bcc") && err.contains("open faces"), "{err}");
+    // 4 cm holds 6.35 layers: 6 of them stretched by 5.8 %.
+    let narrow = bcc(&common::tank(
+        [0.04, 0.2, 0.2],
+        [[0.0, 0.0, 0.0], [0.04, 0.1, 0.2]],
+        "",
+    ));
+    let err = narrow.validate("narrow").unwrap_err().to_string();
+    assert!(err.contains("x extent") && err.contains("+5.8 %"), "{err}");
+    assert!(bcc(&base).validate("base").is_ok());
+}
+
+/// A small dam break on the crystal: 80 steps of a fixed 2 ms agree on both paths by their
+/// statistics, and two GPU runs are bit-identical.
+#[test]
+fn a_bcc_dam_break_runs_alike_on_both_paths() {
+    let sc = bcc(&common::tank(
+        [0.6, 0.3, 0.0441],
+        [[0.0, 0.0, 0.0], [0.15, 0.2, 0.0441]],
+        "[time]\nend = 1.0\ndt = 0.002\n",
+    ));
+    sc.validate("dam").unwrap();
+    let (sampled, params) = sampled_params(&sc);
+    let Some((mut cpu, mut gpu)) = both_on(&sc, &sampled, params) else {
+        return;
+    };
+    let mut second = gpu_on(
+        &sc,
+        &sampled,
+        params,
+        wgsph::gpu::shaders::KernelOptions::default(),
+    )
+    .unwrap();
+    let (mut it_c, mut it_g) = (0u64, 0u64);
+    for _ in 0..80 {
+        let a = cpu.step(1.0).unwrap();
+        let b = gpu.step(1.0).unwrap();
+        assert_eq!(b, second.step(1.0).unwrap(), "two GPU runs differ");
+        it_c += a.iterations as u64;
+        it_g += b.iterations as u64;
+    }
+    let front = |s: &dyn Solver| {
+        let snap = s.snapshot().unwrap();
+        snap.positions.iter().map(|x| x.x).fold(f32::MIN, f32::max)
+    };
+    let (fc, fg) = (front(&cpu), front(&gpu));
+    eprintln!(
+        "BCC dam break, 80 steps: iterations {} / {}, front {fc:.4} / {fg:.4} m (cpu / gpu)",
+        it_c, it_g
+    );
+    assert!(
+        fc > 0.15 + 5.0 * params.spacing(),
+        "the surge has not started: {fc}"
+    );
+    assert!((fc - fg).abs() <= params.spacing(), "front {fc} vs {fg}");
+    assert!(it_c.abs_diff(it_g) <= 80, "iterations {it_c} vs {it_g}");
+    let bytes = |s: &wgsph::Snapshot| wgsph::export::ply::encode(s);
+    assert!(
+        bytes(&gpu.snapshot().unwrap()) == bytes(&second.snapshot().unwrap()),
+        "two GPU runs' frames differ"
+    );
+}
