@@ -9,7 +9,7 @@
 //!   is the mean over the sensor's disc (its centre and six points at 0.6 r). No fluid within
 //!   h: the sensor is dry and reads 0. Negative values read 0 (the solver's p ≥ 0).
 //! - **height** along the vertical line through (x, z): the fluid fraction
-//!   c(y) = Σ_f (m / ρ_f) W(q − x_f) is sampled every d/8 upward from d/2 above the floor (the
+//!   c(y) = Σ_f (m / ρ0) W(q − x_f) is sampled every d/8 upward from d/2 above the floor (the
 //!   domain's, or the top of the highest box obstacle under the line); the
 //!   height is where c first falls below ½, linearly interpolated: the top of the water
 //!   standing on the floor, not spray or a jet above an air gap. 0 when dry.
@@ -54,8 +54,12 @@ pub struct PointSums {
     pub pressure: f32,
     /// Σ w.
     pub weight: f32,
-    /// Σ V_f w: the fluid fraction.
+    /// Σ V_f w: the Shepard sum of the velocity.
     pub volume: f32,
+    /// Σ (m/ρ0) w: the fluid fraction a height gauge reads, with each particle's rest volume
+    /// (with V_f a free surface's particles, short of neighbours, counted large and the level
+    /// read 0.05 d high on the simple cubic lattice, 0.19 d on the BCC crystal).
+    pub fraction: f32,
     /// Σ V_f w v_f.
     pub momentum: Vec3,
 }
@@ -124,6 +128,7 @@ impl Bins {
 pub fn point_sums(points: &[ProbePoint], params: &Params, s: &Snapshot) -> Vec<PointSums> {
     let kernel = params.kernel();
     let (mass, gravity) = (params.particle_mass, params.gravity());
+    let rest_volume = mass / params.rest_density;
     let bins = Bins::new(&s.positions, kernel.h);
     points
         .iter()
@@ -142,6 +147,7 @@ pub fn point_sums(points: &[ProbePoint], params: &Params, s: &Snapshot) -> Vec<P
                     sums.pressure += w * (s.pressures[j] + rho * gravity.dot(q - xj));
                     sums.weight += w;
                     sums.volume += vw;
+                    sums.fraction += rest_volume * w;
                     sums.momentum += vw * s.velocities[j];
                 }
             });
@@ -443,11 +449,11 @@ impl ProbeSet {
     /// gap does not count; 0 when the fraction at d/2 is below ½.
     fn height(&self, points: &[ProbePoint], sums: &[PointSums]) -> f32 {
         let lo = self.domain_min.y;
-        if sums[0].volume < 0.5 {
+        if sums[0].fraction < 0.5 {
             return 0.0;
         }
         for k in 1..sums.len() {
-            let (c_prev, c) = (sums[k - 1].volume, sums[k].volume);
+            let (c_prev, c) = (sums[k - 1].fraction, sums[k].fraction);
             if c < 0.5 {
                 let (y, yn) = (points[k - 1].at.y, points[k].at.y);
                 let f = (c_prev - 0.5) / (c_prev - c);

@@ -111,10 +111,10 @@ fn half_density_box_floats(on_gpu: bool) {
 }
 
 /// The Archimedes bar: boxes of 250, 500 and 750 kg/m³ float at (ρ_b/ρ0) H within 3 %.
-/// Measured at r = 5 mm (12 × 4 spacings): +26 %, +4 % and −6 %; the draft moves 0.79 as far as
-/// the weight asks (`docs/known-problems.md`).
+/// Measured at r = 5 mm (12 × 4 spacings): +18 %, +0.4 % and −8 %; the draft moves 0.79 as far
+/// as the weight asks (`docs/known-problems.md`).
 #[test]
-#[ignore = "known problem: drafts off by +26 / +4 / −6 % on the lattice start (docs/known-problems.md)"]
+#[ignore = "known problem: drafts off by +18 / +0.4 / −8 % on the lattice start (docs/known-problems.md)"]
 fn floats_at_archimedes_draft() {
     for density in [250.0, 500.0, 750.0] {
         let sc = scene(&pool(density, 2.0));

@@ -102,6 +102,58 @@ fn a_splashed_pool_settles_to_its_volume_on_the_gpu() {
     );
 }
 
+/// The splash (`tests/scenes/pool-drop.toml`: a 0.1 m cube dropped into a pool 6 cm
+/// deep, 8,200 particles, ν = 0.01, 6 s): settled below 1 cm/s, each of its three height
+/// gauges reads within 2 % of the level its volume gives (N d³ / A = 0.0683 m). Returns the
+/// gauges' departures, or `None` on the GPU path without an adapter.
+fn pool_drop_gauges(on_gpu: bool) -> Option<Vec<f64>> {
+    let sc = wgsph::Scene::load(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/scenes/pool-drop.toml"
+    ))
+    .unwrap();
+    let (mut s, params) = common::solver(&sc, on_gpu)?;
+    let probes = wgsph::probes::ProbeSet::new(&sc, &params).unwrap();
+    let stats = common::run_to(s.as_mut(), sc.time.end);
+    let n = s.snapshot().unwrap().positions.len() as f64;
+    let expected = n * sc.spacing().powi(3) / (0.4 * 0.3);
+    let levels = probes.values(&s.probe_sums().unwrap(), s.time());
+    let speed = stats.last().unwrap().max_speed;
+    let off: Vec<f64> = levels.iter().map(|h| h / expected - 1.0).collect();
+    eprintln!(
+        "{} path: pool-drop after {} s, max speed {:.1} mm/s: gauges {:?} against {expected:.5} m ({:+.2?} %)",
+        s.backend(),
+        sc.time.end,
+        1e3 * speed,
+        levels,
+        off.iter().map(|o| 100.0 * o).collect::<Vec<_>>()
+    );
+    assert!(speed < 0.01, "not settled: {speed} m/s");
+    for (k, o) in off.iter().enumerate() {
+        assert!(
+            o.abs() < 0.02,
+            "gauge G{}: {:+.2} % off its volume's level",
+            k + 1,
+            100.0 * o
+        );
+    }
+    Some(off)
+}
+
+#[test]
+fn the_pool_drop_scene_settles_to_its_volume_at_every_gauge() {
+    pool_drop_gauges(false).unwrap();
+}
+
+/// The same on the GPU path, which reads the same gauges.
+#[test]
+fn the_pool_drop_scene_settles_to_its_volume_on_the_gpu() {
+    let Some(gpu) = pool_drop_gauges(true) else {
+        return;
+    };
+    assert_eq!(gpu.len(), 3);
+}
+
 /// The fluid keeps its volume to better than η = 0.1 % while it moves (README): the density of
 /// every particle of a dam break is recomputed from the positions alone (m Σ_j W_ij over the
 /// fluid plus Ψ Σ_b W_ib over the wall samples, brute force, independent of the solver's

@@ -69,6 +69,7 @@ pub(super) fn point_sums_from(words: &[u32]) -> Vec<PointSums> {
             pressure: c[0],
             weight: c[1],
             volume: c[2],
+            fraction: c[3],
             momentum: glam::Vec3::new(c[4], c[5], c[6]),
         })
         .collect()

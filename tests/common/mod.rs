@@ -433,14 +433,15 @@ pub fn assert_sums_agree(
             s.pressure,
             s.weight,
             s.volume,
+            s.fraction,
             s.momentum.x,
             s.momentum.y,
             s.momentum.z,
         ]
     };
-    for c in 0..6 {
+    for c in 0..7 {
         let size = |s: &wgsph::probes::PointSums| match c {
-            0..3 => parts(s)[c].abs(),
+            0..4 => parts(s)[c].abs(),
             _ => s.momentum.abs().max_element(),
         };
         let scale = twin.iter().map(size).fold(1e-12, f32::max);
