@@ -9,7 +9,9 @@
 //! moves at u n, prescribed, so the layers stay d apart until they leave it: new particles
 //! neither overlap the last layer nor leave a gap, and the emitted fluid starts at ρ0. The
 //! nozzle is not a wall: it stands anywhere, and the fluid ahead of it is pushed by the
-//! prescribed layers as by a piston.
+//! prescribed layers as by a piston. On the BCC crystal (`lattice = "bcc"`) the layers leave
+//! every s = 0.63 d, a square grid of the cube edge 2s each, the odd ones shifted s along
+//! both axes: the crystal's layers normal to an axis.
 
 use glam::Vec3;
 
@@ -34,8 +36,13 @@ pub struct Nozzle {
     axes: [Vec3; 2],
     half: [f32; 2],
     round: bool,
-    /// The lattice sites of one layer, on the nozzle's plane.
+    /// The lattice sites of an even layer, on the nozzle's plane.
     pub sites: Vec<Vec3>,
+    /// Those of an odd layer: the same on the simple cubic lattice; on the BCC crystal the
+    /// other sublattice, shifted half a cell along both axes.
+    odd_sites: Vec<Vec3>,
+    /// How far apart the layers leave along the normal: d, or the BCC layer step 0.63 d.
+    pitch: f64,
     pub speed: f32,
     speed64: f64,
     pub start: f64,
@@ -52,8 +59,6 @@ pub struct Flows {
     lo: Vec3,
     hi: Vec3,
     d: f32,
-    /// The spacing as the scene gives it, for the layers' times.
-    d64: f64,
 }
 
 fn v3(a: [f64; 3]) -> Vec3 {
@@ -83,6 +88,7 @@ fn lattice(half: f32, d: f32) -> Vec<f32> {
 impl Flows {
     pub fn of(scene: &Scene) -> Flows {
         let d = scene.spacing() as f32;
+        let crystal = scene.crystal();
         let nozzles = scene
             .emitter
             .iter()
@@ -96,14 +102,38 @@ impl Flows {
                     [0.5 * e.size[0] as f32, 0.5 * e.size[1] as f32]
                 };
                 let center = v3(e.center);
-                let mut sites = Vec::new();
-                for &a in &lattice(half[0], d) {
-                    for &b in &lattice(half[1], d) {
-                        if !round || a * a + b * b <= half[0] * half[0] {
-                            sites.push(center + a * axes[0] + b * axes[1]);
+                // On the BCC crystal a layer is a square grid of the cube edge 2s, the next
+                // one s along the normal and shifted s along both axes: each site then stands
+                // for the crystal's 4 s³, and a face a whole number of cells wide lays u A per
+                // second.
+                // The steps are the domain crystal's along the nozzle's axes, so that the
+                // fluid it lays has the mass's density.
+                let (cell, shift, pitch) = match &crystal {
+                    Some(c) => {
+                        let along =
+                            |v: Vec3| (0..3).map(|a| v[a].abs() as f64 * c.step[a]).sum::<f64>();
+                        let (su, sw) = (along(axes[0]), along(axes[1]));
+                        (
+                            [2.0 * su as f32, 2.0 * sw as f32],
+                            [0.5 * su as f32, 0.5 * sw as f32],
+                            along(normal),
+                        )
+                    }
+                    None => ([d; 2], [0.0; 2], scene.spacing()),
+                };
+                let layer = |sign: f32| {
+                    let mut sites = Vec::new();
+                    for &a in &lattice(half[0], cell[0]) {
+                        for &b in &lattice(half[1], cell[1]) {
+                            let (a, b) = (a + sign * shift[0], b + sign * shift[1]);
+                            if !round || a * a + b * b <= half[0] * half[0] {
+                                sites.push(center + a * axes[0] + b * axes[1]);
+                            }
                         }
                     }
-                }
+                    sites
+                };
+                let (sites, odd_sites) = (layer(-1.0), layer(1.0));
                 Nozzle {
                     center,
                     normal,
@@ -111,6 +141,8 @@ impl Flows {
                     half,
                     round,
                     sites,
+                    odd_sites,
+                    pitch,
                     speed: e.speed as f32,
                     speed64: e.speed,
                     start: e.start,
@@ -125,7 +157,6 @@ impl Flows {
             lo: v3(scene.domain.min),
             hi: v3(scene.domain.max),
             d,
-            d64: scene.spacing(),
         }
     }
 
@@ -135,14 +166,15 @@ impl Flows {
     }
 
     /// How many layers nozzle `k` has laid by time `t`: none before its start, then one when
-    /// it starts and one more each d / u, until its end.
+    /// it starts and one more each pitch / u (d / u on the simple cubic lattice), until its
+    /// end.
     pub fn layers_due(&self, k: usize, t: f64) -> u64 {
         let z = &self.nozzles[k];
         if t < z.start {
             return 0;
         }
-        // Layer j leaves at start + j d / u; those leaving before `end` are laid.
-        let per_layer = self.d64 / z.speed64;
+        // Layer j leaves at start + j pitch / u; those leaving before `end` are laid.
+        let per_layer = z.pitch / z.speed64;
         let by_t = ((t - z.start) / per_layer + 1e-9).floor() + 1.0;
         let in_all = ((z.end - z.start) / per_layer - 1e-9).ceil().max(0.0);
         // In f64 first, so that t = ∞ (the whole run) gives all of them.
@@ -153,9 +185,14 @@ impl Flows {
     /// along the normal.
     pub fn layer_at(&self, k: usize, layer: u64, t: f64) -> impl Iterator<Item = Vec3> + '_ {
         let z = &self.nozzles[k];
-        let t_layer = z.start + layer as f64 * self.d64 / z.speed64;
+        let t_layer = z.start + layer as f64 * z.pitch / z.speed64;
         let along = (z.speed64 * (t - t_layer)).max(0.0) as f32;
-        z.sites.iter().map(move |&s| s + along * z.normal)
+        let sites = if layer % 2 == 0 {
+            &z.sites
+        } else {
+            &z.odd_sites
+        };
+        sites.iter().map(move |&s| s + along * z.normal)
     }
 
     /// The layers due by time `t` that `laid` (each nozzle's count so far, advanced here) has
@@ -245,8 +282,11 @@ impl Flows {
     pub fn due_after(&self, laid: &[u64], t: f64) -> u64 {
         (0..self.nozzles.len())
             .map(|k| {
-                let due = self.layers_due(k, t).saturating_sub(laid[k]);
-                self.nozzles[k].sites.len() as u64 * due
+                let (from, due) = (laid[k], self.layers_due(k, t).max(laid[k]));
+                // Even layers among from..due, then odd ones.
+                let even = due.div_ceil(2) - from.div_ceil(2);
+                let z = &self.nozzles[k];
+                z.sites.len() as u64 * even + z.odd_sites.len() as u64 * (due - from - even)
             })
             .sum()
     }

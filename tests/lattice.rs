@@ -145,11 +145,8 @@ end = 2.0
 }
 
 #[test]
-fn the_bcc_crystal_refuses_what_it_cannot_sample_yet() {
+fn the_bcc_crystal_refuses_a_domain_it_would_stretch_too_far() {
     let base = common::tank([0.2, 0.2, 0.2], [[0.0, 0.0, 0.0], [0.1, 0.1, 0.2]], "");
-    let open = bcc(&base.replace("[domain]", "[domain]\nopen = [\"+x\"]"));
-    let err = open.validate("open").unwrap_err().to_string();
-    assert!(err.contains("bcc") && err.contains("open faces"), "{err}");
     // 4 cm holds 6.35 layers: 6 of them stretched by 5.8 %.
     let narrow = bcc(&common::tank(
         [0.04, 0.2, 0.2],
@@ -209,5 +206,103 @@ fn a_bcc_dam_break_runs_alike_on_both_paths() {
     assert!(
         bytes(&gpu.snapshot().unwrap()) == bytes(&second.snapshot().unwrap()),
         "two GPU runs' frames differ"
+    );
+}
+
+/// A block collapsing towards an open face (+x) on the crystal leaves through it: the walls
+/// have no samples behind the face, no particle is ever beyond it, what crosses is removed,
+/// and the GPU path removes the same particles at the same steps.
+#[test]
+fn water_leaves_through_an_open_face_on_the_bcc_crystal() {
+    let sc = bcc(&common::tank(
+        [0.3, 0.15, 0.0441],
+        [[0.0, 0.0, 0.0], [0.1, 0.12, 0.0441]],
+        "[time]\nend = 1.0\ndt = 0.002\n",
+    )
+    .replace("[domain]", "[domain]\nopen = [\"+x\"]"));
+    sc.validate("open").unwrap();
+    let (sampled, params) = sampled_params(&sc);
+    assert!(sampled.boundary_positions.iter().all(|p| p.x < 0.3));
+    let Some((mut cpu, mut gpu)) = both_on(&sc, &sampled, params) else {
+        return;
+    };
+    let (mut removed_c, mut removed_g) = (0u32, 0u32);
+    for _ in 0..250 {
+        let a = cpu.step(1.0).unwrap();
+        let b = gpu.step(1.0).unwrap();
+        removed_c += a.removed;
+        removed_g += b.removed;
+        assert_eq!(a.escaped + b.escaped, 0, "escapes");
+        for s in [cpu.snapshot().unwrap(), gpu.snapshot().unwrap()] {
+            assert!(
+                s.positions.iter().all(|p| p.x <= 0.3),
+                "a particle beyond the open face"
+            );
+        }
+    }
+    let n = sampled.fluid_positions.len() as u32;
+    eprintln!("BCC open face, 0.5 s: {removed_c} / {removed_g} of {n} removed (cpu / gpu)");
+    assert!(removed_c > n / 10, "too little left: {removed_c} of {n}");
+    assert_eq!(removed_c, removed_g);
+    assert_eq!(
+        cpu.snapshot().unwrap().positions.len(),
+        (n - removed_c) as usize
+    );
+}
+
+/// A nozzle on the crystal lays its layers 0.63 d apart, on alternating sublattices: a square
+/// face three cube edges wide (3.75 cm) at 1 m/s for 0.3 s emits N V_site = u A t to the layer,
+/// the fluid it lays starts uncompressed, and the GPU path lays and keeps the same particles.
+#[test]
+fn a_nozzle_on_the_bcc_crystal_lays_u_a_t() {
+    // The domain's 0.2 m hold 32 layers of 6.25 mm: the face is three cube edges of those.
+    let w = 6.0 * 0.2 / 32.0;
+    let sc = bcc(&format!(
+        r#"
+name = "tap"
+[domain]
+min = [0.0, 0.0, 0.0]
+max = [0.2, 0.3, 0.2]
+[[emitter]]
+center = [0.1, 0.25, 0.1]
+normal = [0.0, -1.0, 0.0]
+shape = "rect"
+size = [{w}, {w}]
+speed = 1.0
+end = 0.3
+[physics]
+particle_radius = 0.005
+[time]
+end = 0.35
+dt = 0.001
+"#
+    ));
+    sc.validate("tap").unwrap();
+    let (sampled, params) = sampled_params(&sc);
+    let Some((mut cpu, mut gpu)) = both_on(&sc, &sampled, params) else {
+        return;
+    };
+    let (mut emitted, mut worst) = (0u64, 0.0f64);
+    for _ in 0..350 {
+        let a = cpu.step(1.0).unwrap();
+        let b = gpu.step(1.0).unwrap();
+        assert_eq!(a.emitted, b.emitted, "the paths lay different layers");
+        emitted += a.emitted as u64;
+        worst = worst.max(a.compression_max);
+    }
+    let volume = emitted as f64 * sc.crystal().unwrap().site_volume();
+    let expected = 1.0 * w * w * 0.3;
+    eprintln!(
+        "BCC nozzle: {emitted} particles, N V_site = {volume:.4e} m³ against u A t = {expected:.4e} ({:+.2} %), largest compression {:.3} %",
+        100.0 * (volume / expected - 1.0),
+        100.0 * worst
+    );
+    // 0.3 s at 1 m/s is 48 layers of 6.25 mm, 9 sites each.
+    assert_eq!(emitted, 48 * 9);
+    assert!((volume / expected - 1.0).abs() < 1e-3);
+    assert!(worst < 1e-3, "the laid fluid compressed by {worst}");
+    assert_eq!(
+        cpu.snapshot().unwrap().positions.len(),
+        gpu.snapshot().unwrap().positions.len()
     );
 }

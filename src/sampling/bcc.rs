@@ -69,12 +69,16 @@ pub(super) fn sample(
         fluid_positions.push(vec3(p));
         fluid_velocities.push(Vec3::new(v[0] as f32, v[1] as f32, v[2] as f32));
     }
-    // The walls: the sites beyond the domain's planes, every side closed (open faces are
-    // refused on this crystal, `Scene::validate`).
+    // The walls: the sites beyond the domain's planes, none behind an open face (it has no
+    // wall, and fluid leaving through it is removed, `flows`).
     let n = crystal.layers;
+    let open = scene.domain.open_faces();
+    let behind_open = |k: [i64; 3]| {
+        (0..3).any(|a| (open[2 * a] && k[a] < 0) || (open[2 * a + 1] && k[a] >= n[a]))
+    };
     let mut boundary_positions: Vec<Vec3> = crystal
         .sites(BCC_WALL_LAYERS)
-        .filter(|(k, _)| (0..3).any(|a| k[a] < 0 || k[a] >= n[a]))
+        .filter(|&(k, _)| (0..3).any(|a| k[a] < 0 || k[a] >= n[a]) && !behind_open(k))
         .map(|(_, p)| vec3(p))
         .collect();
     // The obstacles, each after the last.

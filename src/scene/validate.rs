@@ -388,11 +388,6 @@ impl Scene {
             }
         }
         if let Some(c) = self.crystal() {
-            if !(dom.open.is_empty() && self.emitter.is_empty()) {
-                return Some(
-                    "physics.lattice = \"bcc\" does not yet sample emitters' layers or open faces: use the default lattice (\"cubic\") for a scene with [[emitter]] or domain.open".into(),
-                );
-            }
             let s = crate::lattice::Crystal::unstretched_step(d);
             for a in 0..3 {
                 let stretch = c.step[a] / s - 1.0;
