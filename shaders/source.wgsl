@@ -9,9 +9,10 @@ fn density_term(rho0: f32, rho_i: f32, expands: f32) -> f32 {
     return step_u.compression_rate * min(error, 0.0) + expands * step_u.expansion_rate * max(error, 0.0);
 }
 
-// How far particle i's expansion is recompressed: its interior factor, 0 next to a wall.
+// How far particle i's expansion is recompressed: its interior factor, 0 next to a wall
+// unless `expand_at_walls`.
 fn expansion_share(grad: vec3<f32>, walled: bool) -> f32 {
-    return select(interior_factor(params, grad), 0.0, walled);
+    return select(interior_factor(params, grad), 0.0, walled && params.expand_at_walls == 0u);
 }
 
 // s_i = density_term(ρ0, ρ_i, interior) − Δt Σ_j m (v*_i − v*_j)·∇W_ij − Δt Σ_b Ψ (v*_i − v_b)·∇W_ib, G_i + B_i, and

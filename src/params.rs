@@ -79,6 +79,10 @@ pub struct Params {
     /// The viscosity's pair-sum factor, 2(d + 2) made exact on the lattice
     /// (`kernel::lattice_laplacian_factor`).
     pub laplacian_factor: f32,
+    /// 1 where an expansion is recompressed next to walls too (the BCC crystal: its gaps at
+    /// solids whose faces do not fit it stay open otherwise; `docs/wall-pressure.md#the-bcc-crystal`),
+    /// 0 where particles with a wall sample in reach keep theirs (the simple cubic lattice).
+    pub expand_at_walls: u32,
 }
 
 /// Particles denser than this fraction of ρ0 are shifted: the ones at a free surface, whose
@@ -206,6 +210,7 @@ impl Params {
             interior_lo: INTERIOR_BAND[0],
             interior_hi: INTERIOR_BAND[1],
             laplacian_factor,
+            expand_at_walls: scene.crystal().is_some() as u32,
         }
         .with_kernel_constants()
     }

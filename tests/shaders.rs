@@ -201,6 +201,7 @@ fn wgsl_structs_match_their_rust_twins() {
             interior_lo: 46.0,
             interior_hi: 47.0,
             laplacian_factor: 48.0,
+            expand_at_walls: 57,
         },
         [
             gravity,
@@ -235,6 +236,7 @@ fn wgsl_structs_match_their_rust_twins() {
             interior_lo,
             interior_hi,
             laplacian_factor,
+            expand_at_walls,
         ]
     );
     check_uniform!(

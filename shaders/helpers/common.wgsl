@@ -34,6 +34,7 @@ struct Params {
     interior_lo: f32,         // the interior factor's band in c = |G + B| h / ρ0
     interior_hi: f32,
     laplacian_factor: f32,    // the viscosity's pair-sum factor, exact on the lattice
+    expand_at_walls: u32,     // 1: expansion recompressed next to walls too (the BCC crystal)
 }
 
 // What changes from step to step (written by the host before a submission).

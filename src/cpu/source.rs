@@ -43,7 +43,8 @@ impl CpuIisph {
                 }
                 // Expansion is recompressed inside the fluid, away from walls: at a wall it let
                 // thinned fluid onto the wall plane (`docs/method.md#volume-through-a-splash`).
-                let expands = if wall_nbrs.of(i).is_empty() {
+                // On the BCC crystal next to walls too (`Params::expand_at_walls`).
+                let expands = if wall_nbrs.of(i).is_empty() || params.expand_at_walls != 0 {
                     params.interior_factor(grad)
                 } else {
                     0.0
