@@ -116,8 +116,22 @@ fn half_density_box_floats(on_gpu: bool) {
 #[test]
 #[ignore = "known problem: drafts off by +18 / +0.4 / −8 % on the lattice start (docs/known-problems.md)"]
 fn floats_at_archimedes_draft() {
+    archimedes_drafts(wgsph::lattice::Lattice::Cubic);
+}
+
+/// The same on the BCC crystal (`physics.lattice = "bcc"`). Measured: −11.0 %, −0.3 % and
+/// −5.7 %, the draft moving 0.97 as far as the weight asks (`docs/wall-pressure.md#the-bcc-crystal`).
+#[test]
+#[ignore = "known problem: drafts off by −11 / −0.3 / −6 % on the BCC crystal (docs/wall-pressure.md)"]
+fn floats_at_archimedes_draft_on_the_bcc_crystal() {
+    archimedes_drafts(wgsph::lattice::Lattice::Bcc);
+}
+
+/// Each box's draft below the gauges' level over the last 0.5 s of 2 s, against (ρ_b/ρ0) H.
+fn archimedes_drafts(lattice: wgsph::lattice::Lattice) {
     for density in [250.0, 500.0, 750.0] {
-        let sc = scene(&pool(density, 2.0));
+        let mut sc = scene(&pool(density, 2.0));
+        sc.physics.lattice = lattice;
         let (mut s, _) = common::solver(&sc, false).unwrap();
         let points = wgsph::probes::ProbeSet::new(&sc, &common::sampled_params(&sc).1).unwrap();
         let mut samples = Vec::new();
@@ -134,7 +148,10 @@ fn floats_at_archimedes_draft() {
         }
         let draft = samples.iter().sum::<f64>() / samples.len() as f64;
         let expected = density / 1000.0 * 0.04;
-        eprintln!("ρ_b = {density}: draft {draft:.5} m against {expected:.5}");
+        eprintln!(
+            "{lattice:?}, ρ_b = {density}: draft {draft:.5} m against {expected:.5} ({:+.1} %)",
+            100.0 * (draft / expected - 1.0)
+        );
         assert!(
             (draft / expected - 1.0).abs() < 0.03,
             "ρ_b = {density}: draft {draft}"
