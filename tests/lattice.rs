@@ -207,6 +207,10 @@ fn a_bcc_dam_break_runs_alike_on_both_paths() {
         bytes(&gpu.snapshot().unwrap()) == bytes(&second.snapshot().unwrap()),
         "two GPU runs' frames differ"
     );
+    // The lists are sized for 2.4 d: the crystal's 58 neighbours do not overflow them into
+    // the cell walk (which made a step 17× slower on lavapipe).
+    assert_eq!(gpu.list_capacity(), [83, 56, 35]);
+    assert_eq!(gpu.lists_overflowed(), 0, "lists overflowed");
 }
 
 /// A block collapsing towards an open face (+x) on the crystal leaves through it: the walls

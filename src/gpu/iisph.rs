@@ -156,13 +156,20 @@ impl GpuIisph {
         )?;
         let most_capacity = capacity64 as u32;
         let capacity = initial_capacity(sampled, rules.time.end, most_capacity);
-        let most = shaders::KernelOptions::default().list_capacity;
+        let defaults = shaders::KernelOptions::default().list_capacity;
+        let most = list_capacity_for(&params);
+        // Options that ask for smaller lists than the defaults (a test of the overflow path)
+        // get them; the defaults mean the scene's own.
+        let asked = if options.list_capacity == defaults {
+            most
+        } else {
+            std::array::from_fn(|k| options.list_capacity[k].min(most[k]))
+        };
         // The lists and their halves are chosen for the most the run may hold, so that growing
         // needs new buffers only, not new kernels.
         let items = [most_capacity, most_capacity, nb];
         for k in 0..3 {
-            options.list_capacity[k] =
-                list_capacity_within(max, items[k]).min(options.list_capacity[k].min(most[k]));
+            options.list_capacity[k] = list_capacity_within(max, items[k]).min(asked[k]);
         }
         options.kernel_shape = params.kernel_shape;
         // Two list entries a word where every fluid index fits in 16 bits: a pass over a list
@@ -386,6 +393,21 @@ fn initial_capacity(sampled: &Sampled, end: f64, most: u32) -> u32 {
     }
     let early = sampled.fluid_positions.len() as u64 + flows.emitted_by(0.25 * end);
     early.min(most as u64) as u32
+}
+
+/// The lists' capacities for the scene's support: the defaults (`LIST_FF`, `LIST_FW`,
+/// `LIST_WF`) at 2 d, scaled by the cube of a wider support, so that the BCC crystal's 58
+/// neighbours at 2.4 d (26 at 2 d) fit: 83 / 56 / 35. Lists that overflow fall back to the
+/// cell walk, which made a BCC dam break's step 17× slower on lavapipe.
+fn list_capacity_for(params: &Params) -> [u32; 3] {
+    let ratio = params.support_radius / (2.0 * params.spacing());
+    let scale = ratio.powi(3).max(1.0);
+    [
+        super::data::LIST_FF,
+        super::data::LIST_FW,
+        super::data::LIST_WF,
+    ]
+    .map(|c| (c as f32 * scale).ceil() as u32)
 }
 
 /// The most entries a list of `items` rows (count row included) may hold within `max` bytes.

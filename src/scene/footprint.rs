@@ -19,6 +19,13 @@ const DEVICE_PER_WALL: f64 = 110.0;
 /// Fluid particle-steps per second and CPU thread, at the default η (the dam break: 1,149
 /// steps of 9,000 particles in 12.3 s on 2 threads, first solve and frames included).
 const PARTICLE_STEPS_PER_THREAD: f64 = 4.2e5;
+/// What the BCC crystal (`lattice = "bcc"`, support 2.4 d, 58 neighbours against 26) costs
+/// over the simple cubic lattice, measured on the dam break (`BENCHMARKS.md`): host bytes per
+/// fluid particle (2,323 against 1,346 B at 72,000 particles), device bytes per particle
+/// (1,423 against 1,179) and wall time (11.2–11.5 against 6.4–6.5 s).
+const BCC_HOST: f64 = 1.73;
+const BCC_DEVICE: f64 = 1.21;
+const BCC_TIME: f64 = 1.74;
 /// A run estimated longer than this (s) needs `--yes`.
 pub const LONG_RUN: f64 = 3600.0;
 
@@ -73,13 +80,17 @@ impl Footprint {
             None => t.dt_max,
         };
         let steps = (t.end / dt).ceil();
+        let (host, device, time) = match scene.physics.lattice {
+            crate::lattice::Lattice::Cubic => (1.0, 1.0, 1.0),
+            crate::lattice::Lattice::Bcc => (BCC_HOST, BCC_DEVICE, BCC_TIME),
+        };
         Footprint {
             fluid,
             boundary,
-            host_bytes: HOST_BASE + HOST_PER_FLUID * fluid + HOST_PER_WALL * boundary,
-            device_bytes: DEVICE_PER_FLUID * fluid + DEVICE_PER_WALL * boundary,
+            host_bytes: HOST_BASE + host * HOST_PER_FLUID * fluid + HOST_PER_WALL * boundary,
+            device_bytes: device * (DEVICE_PER_FLUID * fluid + DEVICE_PER_WALL * boundary),
             steps,
-            cpu_seconds: fluid * steps / (PARTICLE_STEPS_PER_THREAD * threads.max(1) as f64),
+            cpu_seconds: time * fluid * steps / (PARTICLE_STEPS_PER_THREAD * threads.max(1) as f64),
         }
     }
 
