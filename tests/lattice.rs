@@ -1,7 +1,7 @@
 //! The BCC crystal (`physics.lattice = "bcc"`, support 2.4 d): a full box and its walls start
-//! at ρ0 everywhere, the resting pressure is hydrostatic, a viscous column stays at rest, the
-//! scenes it cannot sample yet are refused, and the GPU path runs it as the CPU path does
-//! (`docs/wall-pressure.md#the-bcc-crystal`).
+//! at ρ0 everywhere, the resting pressure is hydrostatic, a viscous column stays at rest, a
+//! domain it would stretch too far is refused, an open face and a nozzle work, and the GPU path
+//! runs it as the CPU path does (`docs/wall-pressure.md#the-bcc-crystal`).
 
 mod common;
 

@@ -22,6 +22,11 @@ const DROP_END: f64 = 0.4;
 
 /// `wgsph run drop` (coarsened) to `end` on `backend` into `out`.
 fn run_drop(out: &Path, backend: &str, end: f64) {
+    run_drop_with(out, backend, end, &[]);
+}
+
+/// The same with `extra` flags.
+fn run_drop_with(out: &Path, backend: &str, end: f64, extra: &[&str]) {
     let end = end.to_string();
     let mut args = vec![
         "run",
@@ -35,6 +40,7 @@ fn run_drop(out: &Path, backend: &str, end: f64) {
         &end,
     ];
     args.extend(DROP_ARGS);
+    args.extend(extra);
     run_ok(&args);
 }
 
@@ -112,6 +118,23 @@ fn splits_continue_exactly(backend: &str, points: &[f64]) {
         assert_same_output(&whole, &part, &format!("{backend}, split at {t1} s"));
         no_temp_files(&part);
     }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A run on the BCC crystal (`--lattice bcc`), split at the impact and resumed, ends with the
+/// bytes of one made in one go: the checkpoint's scene carries the lattice.
+#[test]
+fn a_bcc_run_split_at_the_impact_continues_exactly() {
+    let dir = temp_dir("resume-bcc");
+    let (whole, part) = (dir.join("whole"), dir.join("part"));
+    let bcc = ["--lattice", "bcc"];
+    run_drop_with(&whole, "cpu", DROP_END, &bcc);
+    // The crystal's count (the cubic lattice's is 525).
+    assert_eq!(summary(&whole).fluid_particles, 512);
+    run_drop_with(&part, "cpu", 0.2, &bcc);
+    let stderr = resume(&part, "cpu", DROP_END);
+    assert!(stderr.contains("resuming"), "{stderr}");
+    assert_same_output(&whole, &part, "BCC, split at 0.2 s");
     let _ = std::fs::remove_dir_all(&dir);
 }
 

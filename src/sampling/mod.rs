@@ -379,40 +379,18 @@ pub fn sample(scene: &Scene) -> Sampled {
     let solid = solids(scene, &sdfs);
     let sites = match scene.crystal() {
         Some(crystal) => bcc::sample(scene, &crystal, &sdfs, &solid),
-        None => {
-            let (fluid_positions, fluid_velocities, removed_per_obstacle, removed_overlaps) =
-                sample_fluid_in(scene, &solid);
-            let fluid_pressures =
-                resting_pressure_in(scene, &solid, &fluid_positions, &fluid_velocities);
-            let (boundary_positions, obstacle_samples) = sample_boundary_in(scene, &sdfs);
-            Sites {
-                fluid_positions,
-                fluid_velocities,
-                fluid_pressures,
-                removed_per_obstacle,
-                removed_overlaps,
-                boundary_positions,
-                obstacle_samples,
-            }
-        }
+        None => cubic_sites(scene, &sdfs, &solid),
     };
-    let Sites {
-        fluid_positions,
-        fluid_velocities,
-        fluid_pressures,
-        removed_per_obstacle,
-        removed_overlaps,
-        boundary_positions,
-        obstacle_samples,
-    } = sites;
-    let removed_in_obstacles = removed_per_obstacle.iter().sum();
     let probes = crate::probes::ProbePoints::of(scene);
     Sampled {
-        fluid_positions,
-        fluid_velocities,
-        fluid_pressures,
-        boundary_positions,
-        obstacle_samples,
+        removed_in_obstacles: sites.removed_per_obstacle.iter().sum(),
+        fluid_positions: sites.fluid_positions,
+        fluid_velocities: sites.fluid_velocities,
+        fluid_pressures: sites.fluid_pressures,
+        boundary_positions: sites.boundary_positions,
+        obstacle_samples: sites.obstacle_samples,
+        removed_per_obstacle: sites.removed_per_obstacle,
+        removed_overlaps: sites.removed_overlaps,
         motions: scene.obstacle_motions(fixed),
         floating,
         domain_motion: scene.domain.motion.clone(),
@@ -421,9 +399,6 @@ pub fn sample(scene: &Scene) -> Sampled {
             .iter()
             .map(|o| o.geometry.is_some())
             .collect(),
-        removed_in_obstacles,
-        removed_per_obstacle,
-        removed_overlaps,
         obstacles: scene
             .obstacle
             .iter()
@@ -437,6 +412,24 @@ pub fn sample(scene: &Scene) -> Sampled {
         probe_motion: probes.motion,
         flows: crate::flows::Flows::of(scene),
         sdfs,
+    }
+}
+
+/// The scene's sites on the simple cubic lattice: the fluid blocks', the walls' and the
+/// obstacles' (`sdfs` and `solids` as `sample` makes them).
+fn cubic_sites(scene: &Scene, sdfs: &[SdfGrid], solids: &[Solid]) -> Sites {
+    let (fluid_positions, fluid_velocities, removed_per_obstacle, removed_overlaps) =
+        sample_fluid_in(scene, solids);
+    let fluid_pressures = resting_pressure_in(scene, solids, &fluid_positions, &fluid_velocities);
+    let (boundary_positions, obstacle_samples) = sample_boundary_in(scene, sdfs);
+    Sites {
+        fluid_positions,
+        fluid_velocities,
+        fluid_pressures,
+        removed_per_obstacle,
+        removed_overlaps,
+        boundary_positions,
+        obstacle_samples,
     }
 }
 
