@@ -75,6 +75,18 @@ fn lobovsky_water_levels_and_impact_time() {
         .unwrap();
     assert!(!o.status.success());
     assert!(String::from_utf8_lossy(&o.stderr).contains("lobovsky"));
+    // A CFL number outside (0, 1] is refused before the run, naming the setting and its range.
+    let o = common::wgsph()
+        .args(["validate", "lobovsky", "--cfl", "1.5", "--out"])
+        .arg(common::temp_dir("validate-bad-cfl"))
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("time.cfl = 1.5") && err.contains("(0, 1]"),
+        "{err}"
+    );
 }
 
 /// On the BCC crystal with particle shifting (`--lattice bcc --shifting 6`), at the preset's

@@ -59,6 +59,10 @@ pub(crate) struct ValidateArgs {
     /// A fixed time step (s) instead of the CFL step, for a convergence study in Δt.
     #[arg(long, value_name = "S")]
     pub(crate) dt: Option<f64>,
+    /// The CFL number of the adaptive step, overriding the default 0.4 (`time.cfl`), for the
+    /// same study with the step still adapting to the flow.
+    #[arg(long)]
+    pub(crate) cfl: Option<f64>,
     /// The crystal the particles start on, overriding the preset's (`physics.lattice`).
     #[arg(long, value_enum)]
     pub(crate) lattice: Option<wgsph::lattice::Lattice>,

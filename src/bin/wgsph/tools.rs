@@ -61,6 +61,9 @@ pub(crate) fn validate(args: ValidateArgs) -> wgsph::Result<()> {
     if args.dt.is_some() {
         scene.time.dt = args.dt;
     }
+    if let Some(c) = args.cfl {
+        scene.time.cfl = c;
+    }
     scene.validate("lobovsky (with command-line overrides)")?;
     let out = args
         .out
