@@ -93,7 +93,10 @@ fn lobovsky_water_levels_and_impact_time() {
 /// r = 5 mm, the two sensors meet the wall-pressure bar of `docs/wall-pressure.md`: window
 /// means at most 1.05 ρ0 g H and noise at most 0.15 ρ0 g H, with the levels and the impact
 /// still passing (measured 1.017 / 0.123 at P1, 0.903 / 0.083 at P2; the default lattice
-/// reads 1.14 / 0.53). About 45 s on two cores.
+/// reads 1.14 / 0.53). That is at the default CFL 0.4: the mean rises as the step shrinks, to
+/// 1.065 at CFL 0.1 and 1.086 at a fixed 0.2 ms
+/// (`docs/wall-pressure.md#the-adaptive-step-is-what-parts-from-the-fixed-ones`). About 45 s
+/// on two cores.
 #[test]
 fn on_the_bcc_crystal_with_shifting_the_sensors_meet_the_pressure_bar() {
     let out = temp_dir("lobovsky-bcc").join("out");
