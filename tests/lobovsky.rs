@@ -68,6 +68,12 @@ fn lobovsky_water_levels_and_impact_time() {
     ] {
         assert!(out.join(f).exists(), "{f} missing");
     }
+    // The report names the settings its wall pressure depends on.
+    let report = std::fs::read_to_string(out.join("validation.md")).unwrap();
+    assert!(
+        report.contains("(the cubic lattice, shifting 0, the adaptive Δt at CFL 0.4)"),
+        "{report}"
+    );
     // Bad input: an unknown case names the ones there are.
     let o = common::wgsph()
         .args(["validate", "koshizuka"])

@@ -71,6 +71,16 @@ pub(crate) fn validate(args: ValidateArgs) -> wgsph::Result<()> {
     let root = RunFolder::create(&out, args.overwrite)?;
     let folder = RunFolder::create(&root.root.join("run"), args.overwrite)?;
     let r = scene.physics.particle_radius;
+    // What moves the wall pressure's mean and noise (`docs/wall-pressure.md`), named in the report.
+    let settings = format!(
+        "the {} lattice, shifting {}, {}",
+        scene.physics.lattice.name(),
+        scene.solver.shifting,
+        match scene.time.dt {
+            Some(dt) => format!("a fixed Δt of {dt} s"),
+            None => format!("the adaptive Δt at CFL {}", scene.time.cfl),
+        }
+    );
     let mut sim = Simulation::new(scene, backend_of(args.backend))?;
     tell!(
         "wgsph: validating against Lobovsky et al. 2014: {} fluid particles, r = {r} m, to t = {} s",
@@ -85,7 +95,7 @@ pub(crate) fn validate(args: ValidateArgs) -> wgsph::Result<()> {
     })?;
     let (rows, traces) = wgsph::validate::compare(&text)?;
     let note = format!(
-        "`wgsph validate lobovsky` at r = {r} m on the {} path: {} fluid particles, {} steps, {:.1} wall seconds.",
+        "`wgsph validate lobovsky` at r = {r} m on the {} path ({settings}): {} fluid particles, {} steps, {:.1} wall seconds.",
         summary.backend, summary.fluid_particles, summary.steps, summary.wall_seconds
     );
     wgsph::validate::write(&root.root, &rows, &traces, &note)?;
