@@ -71,7 +71,7 @@ fn lobovsky_water_levels_and_impact_time() {
     // The report names the settings its wall pressure depends on.
     let report = std::fs::read_to_string(out.join("validation.md")).unwrap();
     assert!(
-        report.contains("(the cubic lattice, shifting 0, the adaptive Δt at CFL 0.4)"),
+        report.contains("(the cubic lattice, ν = 0 m²/s, shifting 0, the adaptive Δt at CFL 0.4)"),
         "{report}"
     );
     // Bad input: an unknown case names the ones there are.
@@ -81,6 +81,15 @@ fn lobovsky_water_levels_and_impact_time() {
         .unwrap();
     assert!(!o.status.success());
     assert!(String::from_utf8_lossy(&o.stderr).contains("lobovsky"));
+    // A negative viscosity is refused before the run, naming the setting.
+    let o = common::wgsph()
+        .args(["validate", "lobovsky", "--viscosity", "-1e-4", "--out"])
+        .arg(common::temp_dir("validate-bad-viscosity"))
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("viscosity"), "{err}");
     // A CFL number outside (0, 1] is refused before the run, naming the setting and its range.
     let o = common::wgsph()
         .args(["validate", "lobovsky", "--cfl", "1.5", "--out"])

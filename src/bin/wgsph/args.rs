@@ -69,6 +69,10 @@ pub(crate) struct ValidateArgs {
     /// Particle shifting's strength A, overriding the preset's `solver.shifting` (0: off).
     #[arg(long, value_name = "A")]
     pub(crate) shifting: Option<f64>,
+    /// Kinematic viscosity ν (m²/s), overriding the preset's inviscid 0 (`physics.viscosity`),
+    /// for comparing with references that carry an artificial viscosity.
+    #[arg(long, value_name = "NU", allow_hyphen_values = true)]
+    pub(crate) viscosity: Option<f64>,
     #[arg(long, value_enum, default_value = "cpu")]
     pub(crate) backend: BackendArg,
 }

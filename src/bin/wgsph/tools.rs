@@ -64,6 +64,9 @@ pub(crate) fn validate(args: ValidateArgs) -> wgsph::Result<()> {
     if let Some(c) = args.cfl {
         scene.time.cfl = c;
     }
+    if let Some(nu) = args.viscosity {
+        scene.physics.viscosity = nu;
+    }
     scene.validate("lobovsky (with command-line overrides)")?;
     let out = args
         .out
@@ -73,8 +76,9 @@ pub(crate) fn validate(args: ValidateArgs) -> wgsph::Result<()> {
     let r = scene.physics.particle_radius;
     // What moves the wall pressure's mean and noise (`docs/wall-pressure.md`), named in the report.
     let settings = format!(
-        "the {} lattice, shifting {}, {}",
+        "the {} lattice, ν = {} m²/s, shifting {}, {}",
         scene.physics.lattice.name(),
+        scene.physics.viscosity,
         scene.solver.shifting,
         match scene.time.dt {
             Some(dt) => format!("a fixed Δt of {dt} s"),
