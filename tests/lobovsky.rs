@@ -33,19 +33,7 @@ fn lobovsky_water_levels_and_impact_time() {
             "{stderr}"
         );
     }
-    let csv = std::fs::read_to_string(out.join("validation.csv")).unwrap();
-    let rows: Vec<Vec<String>> = csv
-        .lines()
-        .skip(1)
-        .map(|l| {
-            // The metric is quoted and may hold commas.
-            let (probe, rest) = l.split_once(",\"").unwrap();
-            let (metric, values) = rest.split_once("\",").unwrap();
-            let mut v = vec![probe.to_string(), metric.to_string()];
-            v.extend(values.split(',').map(String::from));
-            v
-        })
-        .collect();
+    let rows = report_rows(&out);
     let find = |probe: &str, metric: &str| {
         rows.iter()
             .find(|r| r[0] == probe && r[1].starts_with(metric))
@@ -74,30 +62,12 @@ fn lobovsky_water_levels_and_impact_time() {
         report.contains("(the cubic lattice, ν = 0 m²/s, shifting 0, the adaptive Δt at CFL 0.4)"),
         "{report}"
     );
-    // Bad input: an unknown case names the ones there are.
-    let o = common::wgsph()
-        .args(["validate", "koshizuka"])
-        .output()
-        .unwrap();
-    assert!(!o.status.success());
-    assert!(String::from_utf8_lossy(&o.stderr).contains("lobovsky"));
-    // A negative viscosity is refused before the run, naming the setting.
-    let o = common::wgsph()
-        .args(["validate", "lobovsky", "--viscosity", "-1e-4", "--out"])
-        .arg(common::temp_dir("validate-bad-viscosity"))
-        .output()
-        .unwrap();
-    assert!(!o.status.success());
-    let err = String::from_utf8_lossy(&o.stderr);
+    // Bad input is refused before the run, naming what is wrong: an unknown case (and the ones
+    // there are), a negative viscosity, a CFL number outside (0, 1].
+    assert!(refusal(&["koshizuka"]).contains("lobovsky"));
+    let err = refusal(&["lobovsky", "--viscosity", "-1e-4"]);
     assert!(err.contains("viscosity"), "{err}");
-    // A CFL number outside (0, 1] is refused before the run, naming the setting and its range.
-    let o = common::wgsph()
-        .args(["validate", "lobovsky", "--cfl", "1.5", "--out"])
-        .arg(common::temp_dir("validate-bad-cfl"))
-        .output()
-        .unwrap();
-    assert!(!o.status.success());
-    let err = String::from_utf8_lossy(&o.stderr);
+    let err = refusal(&["lobovsky", "--cfl", "1.5"]);
     assert!(
         err.contains("time.cfl = 1.5") && err.contains("(0, 1]"),
         "{err}"
@@ -130,14 +100,13 @@ fn on_the_bcc_crystal_with_shifting_the_sensors_meet_the_pressure_bar() {
         .unwrap();
     let stdout = String::from_utf8_lossy(&o.stdout).to_string();
     eprint!("{stdout}");
-    let csv = std::fs::read_to_string(out.join("validation.csv")).unwrap();
+    let rows = report_rows(&out);
     let value = |probe: &str, metric: &str| -> f64 {
-        let line = csv
-            .lines()
-            .find(|l| l.starts_with(&format!("{probe},\"{metric}")))
-            .unwrap_or_else(|| panic!("no row {probe} {metric}"));
-        let (_, values) = line.split_once("\",").unwrap();
-        values.split(',').next().unwrap().parse().unwrap()
+        rows.iter()
+            .find(|r| r[0] == probe && r[1].starts_with(metric))
+            .unwrap_or_else(|| panic!("no row {probe} {metric}"))[2]
+            .parse()
+            .unwrap()
     };
     for p in ["P1", "P2"] {
         let (mean, noise) = (value(p, "mean p"), value(p, "noise"));
@@ -153,4 +122,33 @@ fn on_the_bcc_crystal_with_shifting_the_sensors_meet_the_pressure_bar() {
         }
         assert!(line.ends_with("pass"), "{line}");
     }
+}
+
+/// `validation.csv`'s rows under `out`: probe, metric (unquoted), then its values.
+fn report_rows(out: &std::path::Path) -> Vec<Vec<String>> {
+    let csv = std::fs::read_to_string(out.join("validation.csv")).unwrap();
+    csv.lines()
+        .skip(1)
+        .map(|l| {
+            // The metric is quoted and may hold commas.
+            let (probe, rest) = l.split_once(",\"").unwrap();
+            let (metric, values) = rest.split_once("\",").unwrap();
+            let mut v = vec![probe.to_string(), metric.to_string()];
+            v.extend(values.split(',').map(String::from));
+            v
+        })
+        .collect()
+}
+
+/// `wgsph validate ARGS` into a fresh folder, which must fail: its stderr.
+fn refusal(args: &[&str]) -> String {
+    let o = common::wgsph()
+        .arg("validate")
+        .args(args)
+        .arg("--out")
+        .arg(temp_dir("validate-refused"))
+        .output()
+        .unwrap();
+    assert!(!o.status.success(), "validate {args:?} ran");
+    String::from_utf8_lossy(&o.stderr).to_string()
 }
