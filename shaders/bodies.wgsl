@@ -72,12 +72,14 @@ fn body_forces(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) n
 // One viscosity substep's no-slip reaction on each body, from the velocities the substep
 // starts from: the fluid particle gains m h F ν Ψ/ρ0 (v_ib·x_ib)/(|x_ib|² + 0.01 h²) ∇W_ib, so
 // the body loses as much (impulse, and its moment about the centre), added up over the step.
-fn add_drag(i: u32, vi: vec3<f32>) {
+fn add_drag(i: u32, vi: vec3<f32>, nu_i: f32) {
     let kernel = kernel_of(params);
     let h2 = kernel.h * kernel.h;
     let eps = 0.01 * h2;
     let xi = x[i].xyz;
-    let c = params.particle_mass * step_u.sub_dt * params.laplacian_factor * params.viscosity
+    // With the eddy viscosity the particle's own ν_i, as the fluid's substep takes it.
+    let nu = select(params.viscosity, nu_i, params.eddy_length2 > 0.0);
+    let c = params.particle_mass * step_u.sub_dt * params.laplacian_factor * nu
         * params.boundary_psi / params.rest_density;
     let walls = list_fw[i];
     let block = block_near(params, xi);
@@ -122,7 +124,7 @@ fn body_drag_star(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups
                   @builtin(local_invocation_id) lid: vec3<u32>) {
     let i = invocation(wid, nwg, lid, WG);
     if i >= params.fluid_count { return; }
-    add_drag(i, v_star[i].xyz);
+    add_drag(i, v_star[i].xyz, v_star[i].w);
 }
 
 @compute @workgroup_size(WG)
@@ -130,7 +132,7 @@ fn body_drag_tmp(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups)
                  @builtin(local_invocation_id) lid: vec3<u32>) {
     let i = invocation(wid, nwg, lid, WG);
     if i >= params.fluid_count { return; }
-    add_drag(i, v_tmp[i].xyz);
+    add_drag(i, v_tmp[i].xyz, v_tmp[i].w);
 }
 
 // The rows summed over the fluid on the device, in a fixed order: `body_sums` holds the totals

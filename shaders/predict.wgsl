@@ -47,7 +47,16 @@ fn viscous_wall(kernel: Kernel, xi: vec3<f32>, vi: vec3<f32>, b: u32) -> vec3<f3
 fn viscosity_rate(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
                   @builtin(local_invocation_id) lid: vec3<u32>) {
     let i = invocation(wid, nwg, lid, WG);
-    if i < params.fluid_count { fold_max(0u, bitcast<u32>(viscosity_rate_at(i))); }
+    if i < params.fluid_count {
+        var rate = viscosity_rate_at(i);
+        // With the eddy viscosity: ν_i into v_star.w for the substeps, and the row's ν_i D_i.
+        if params.eddy_length2 > 0.0 {
+            let nu = params.viscosity + params.eddy_length2 * strain_rate(i);
+            v_star[i].w = nu;
+            rate *= nu;
+        }
+        fold_max(0u, bitcast<u32>(rate));
+    }
     folds_done();
     flush_max(lid.x, 0u, INFO_VISC_RATE);
 }
@@ -91,6 +100,47 @@ fn viscosity_rate_at(i: u32) -> f32 {
     return params.laplacian_factor * rate;
 }
 
+// |S_i| = √(2 S:S), S the symmetric part of Σ_k (m/ρ_k)(v_k − v_i) ⊗ ∇W_ik over the fluid
+// neighbours (the twin of `cpu::predict::strain_rate`).
+fn strain_term(kernel: Kernel, xi: vec3<f32>, vi: vec3<f32>, k: u32) -> mat3x3<f32> {
+    let d = xi - x[k].xyz;
+    let grad = d * kernel_grad_factor(kernel, sqrt(dot(d, d)));
+    let dv = (params.particle_mass / rho[k]) * (v[k].xyz - vi);
+    // Column a holds dv_a ∇W: g[a][b] = dv_a ∂_b W.
+    return mat3x3<f32>(dv.x * grad, dv.y * grad, dv.z * grad);
+}
+
+fn strain_rate(i: u32) -> f32 {
+    let kernel = kernel_of(params);
+    let h2 = kernel.h * kernel.h;
+    let xi = x[i].xyz;
+    let vi = v[i].xyz;
+    var g = mat3x3<f32>(vec3<f32>(0.0), vec3<f32>(0.0), vec3<f32>(0.0));
+    let fluid_neighbours = list_ff[i];
+    if fluid_neighbours != LIST_OVERFLOW {
+        for (var t = 1u; t <= fluid_neighbours; t += 2u) {
+            let k = fluid_pair(i, t);
+            g += strain_term(kernel, xi, vi, k.x);
+            if t < fluid_neighbours { g += strain_term(kernel, xi, vi, k.y); }
+        }
+    } else {
+        let block = block_near(params, xi);
+        for (var row = 0u; row < block_rows(block); row++) {
+            let span = fluid_span(block, row);
+            for (var k = span.x; k < span.y; k++) {
+                let d = xi - x[k].xyz;
+                if dot(d, d) < h2 && k != i { g += strain_term(kernel, xi, vi, k); }
+            }
+        }
+    }
+    let sxy = 0.5 * (g[0].y + g[1].x);
+    let sxz = 0.5 * (g[0].z + g[2].x);
+    let syz = 0.5 * (g[1].z + g[2].y);
+    let ss = g[0].x * g[0].x + g[1].y * g[1].y + g[2].z * g[2].z
+        + 2.0 * (sxy * sxy + sxz * sxz + syz * syz);
+    return sqrt(2.0 * ss);
+}
+
 // v* = v (the viscosity substeps and then gravity follow).
 @compute @workgroup_size(WG)
 fn predict(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
@@ -98,7 +148,10 @@ fn predict(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: 
     let i = invocation(wid, nwg, lid, WG);
     if i >= params.fluid_count { return; }
     // Gravity is added after the viscosity, in `wall_contact` (as `CpuIisph::predict_velocity`).
-    v_star[i] = vec4<f32>(v[i].xyz, 0.0);
+    // w: the eddy viscosity's ν_i, from `viscosity_rate`.
+    var nu = 0.0;
+    if params.eddy_length2 > 0.0 { nu = v_star[i].w; }
+    v_star[i] = vec4<f32>(v[i].xyz, nu);
 }
 
 // One explicit substep of ν Σ_j 10 (2m/(ρ_i + ρ_j)) (v_ij·x_ij)/(|x_ij|² + 0.01h²) ∇W_ij plus the
@@ -110,45 +163,61 @@ fn viscosity_substep(i: u32, vi: vec3<f32>, from_tmp: bool) -> vec3<f32> {
     let xi = x[i].xyz;
     let rho_i = rho[i];
     let block = block_near(params, xi);
+    // With the eddy viscosity a fluid pair weighs ½(ν_i + ν_k) and a wall sample ν_i (the ν in
+    // w of the velocities read); without it every weight is 1 (exact) and ν multiplies the sum.
+    let eddy = params.eddy_length2 > 0.0;
+    let nu_i = viscosity_of(i, from_tmp);
     var acc = vec3<f32>(0.0);
     let fluid_neighbours = list_ff[i];
     if fluid_neighbours != LIST_OVERFLOW {
         for (var t = 1u; t <= fluid_neighbours; t += 2u) {
             let k = fluid_pair(i, t);
-            acc += viscous_fluid(kernel, xi, rho_i, vi, k.x, from_tmp);
-            if t < fluid_neighbours { acc += viscous_fluid(kernel, xi, rho_i, vi, k.y, from_tmp); }
+            acc += pair_weight(eddy, nu_i, k.x, from_tmp) * viscous_fluid(kernel, xi, rho_i, vi, k.x, from_tmp);
+            if t < fluid_neighbours { acc += pair_weight(eddy, nu_i, k.y, from_tmp) * viscous_fluid(kernel, xi, rho_i, vi, k.y, from_tmp); }
         }
     } else {
         for (var row = 0u; row < block_rows(block); row++) {
             let span = fluid_span(block, row);
             for (var k = span.x; k < span.y; k++) {
                 let d = xi - x[k].xyz;
-                if dot(d, d) < h2 && k != i { acc += viscous_fluid(kernel, xi, rho_i, vi, k, from_tmp); }
+                if dot(d, d) < h2 && k != i { acc += pair_weight(eddy, nu_i, k, from_tmp) * viscous_fluid(kernel, xi, rho_i, vi, k, from_tmp); }
             }
         }
     }
+    let w = select(1.0, nu_i, eddy);
     let wall_neighbours = list_fw[i];
     if wall_neighbours != LIST_OVERFLOW {
-        for (var t = 1u; t <= wall_neighbours; t++) { acc += viscous_wall(kernel, xi, vi, list_fw[t * n + i]); }
+        for (var t = 1u; t <= wall_neighbours; t++) { acc += w * viscous_wall(kernel, xi, vi, list_fw[t * n + i]); }
     } else {
         for (var row = 0u; row < block_rows(block); row++) {
             let span = wall_span(block, row);
             for (var k = span.x; k < span.y; k++) {
                 let d = xi - b_x[k].xyz;
-                if dot(d, d) < h2 { acc += viscous_wall(kernel, xi, vi, k); }
+                if dot(d, d) < h2 { acc += w * viscous_wall(kernel, xi, vi, k); }
             }
         }
     }
-    return vi + step_u.sub_dt * params.laplacian_factor * params.viscosity * acc;
+    return vi + step_u.sub_dt * params.laplacian_factor * select(params.viscosity, 1.0, eddy) * acc;
 }
 
-// Substeps alternate v_star → v_tmp → v_star.
+// The eddy viscosity's ν_k, carried in w of the velocities a substep reads.
+fn viscosity_of(k: u32, from_tmp: bool) -> f32 {
+    if from_tmp { return v_tmp[k].w; }
+    return v_star[k].w;
+}
+
+fn pair_weight(eddy: bool, nu_i: f32, k: u32, from_tmp: bool) -> f32 {
+    if !eddy { return 1.0; }
+    return 0.5 * (nu_i + viscosity_of(k, from_tmp));
+}
+
+// Substeps alternate v_star → v_tmp → v_star, each carrying ν_i in w.
 @compute @workgroup_size(WG)
 fn viscosity_to_tmp(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
                     @builtin(local_invocation_id) lid: vec3<u32>) {
     let i = invocation(wid, nwg, lid, WG);
     if i >= params.fluid_count { return; }
-    v_tmp[i] = vec4<f32>(viscosity_substep(i, v_star[i].xyz, false), 0.0);
+    v_tmp[i] = vec4<f32>(viscosity_substep(i, v_star[i].xyz, false), v_star[i].w);
 }
 
 @compute @workgroup_size(WG)
@@ -156,7 +225,7 @@ fn viscosity_to_star(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgro
                      @builtin(local_invocation_id) lid: vec3<u32>) {
     let i = invocation(wid, nwg, lid, WG);
     if i >= params.fluid_count { return; }
-    v_star[i] = vec4<f32>(viscosity_substep(i, v_tmp[i].xyz, true), 0.0);
+    v_star[i] = vec4<f32>(viscosity_substep(i, v_tmp[i].xyz, true), v_tmp[i].w);
 }
 
 // Gravity, then no penetration before the solve (the twin of `CpuIisph::wall_contact`): a v*

@@ -83,6 +83,9 @@ pub struct Params {
     /// solids whose faces do not fit it stay open otherwise; `docs/wall-pressure.md#the-bcc-crystal`),
     /// 0 where particles with a wall sample in reach keep theirs (the simple cubic lattice).
     pub expand_at_walls: u32,
+    /// (C_s d)² of the Smagorinsky eddy viscosity ν_i = ν + (C_s d)² |S_i| (m²; 0: off,
+    /// `docs/wall-pressure.md#a-smagorinsky-eddy-viscosity`).
+    pub eddy_length2: f32,
 }
 
 /// Particles denser than this fraction of ρ0 are shifted: the ones at a free surface, whose
@@ -211,6 +214,7 @@ impl Params {
             interior_hi: INTERIOR_BAND[1],
             laplacian_factor,
             expand_at_walls: scene.crystal().is_some() as u32,
+            eddy_length2: (scene.physics.smagorinsky * scene.spacing()).powi(2) as f32,
         }
         .with_kernel_constants()
     }
@@ -223,6 +227,11 @@ impl Params {
     /// Particle spacing d = 2r (m).
     pub fn spacing(&self) -> f32 {
         2.0 * self.particle_radius
+    }
+
+    /// Whether the viscosity pass runs: a viscosity ν, or the eddy viscosity.
+    pub fn is_viscous(&self) -> bool {
+        self.viscosity > 0.0 || self.eddy_length2 > 0.0
     }
 
     /// The scene's kernel with the lattice's gradient correction: the kernel of the first step

@@ -164,7 +164,7 @@ fn archimedes_drafts(lattice: wgsph::lattice::Lattice) {
 /// a wall: the change of the momentum of fluid and body, less gravity's impulse (M_f + M_b) g t,
 /// over that impulse; the x momentum's drift (gravity has none) over the 0.16 N s the box was
 /// thrown with; and what the box handed the water, over the same.
-fn thrown_box(viscosity: f64, on_gpu: bool) -> Option<(f64, f64, f64)> {
+fn thrown_box(viscosity: f64, smagorinsky: f64, on_gpu: bool) -> Option<(f64, f64, f64)> {
     let sc = scene(&format!(
         r#"
 name = "throw"
@@ -182,6 +182,7 @@ velocity = [1.5, 0.0, 0.0]
 [physics]
 particle_radius = 0.005
 viscosity = {viscosity:?}
+smagorinsky = {smagorinsky:?}
 [time]
 end = 0.3
 "#
@@ -212,7 +213,7 @@ end = 0.3
     let exchanged = (b1 - b0 - body_mass * 0.3 * DVec3::new(0.0, -9.81, 0.0)).length();
     let thrown = b0.length();
     eprintln!(
-        "{} path, ν = {viscosity}: momentum change {change:?} against gravity's impulse {impulse:?}: off by {:.3} %, x drift {:.3} % of the throw; the fluid gave the body {exchanged:.4} N s (largest push {push:.3} N)",
+        "{} path, ν = {viscosity}, C_s = {smagorinsky}: momentum change {change:?} against gravity's impulse {impulse:?}: off by {:.3} %, x drift {:.3} % of the throw; the fluid gave the body {exchanged:.4} N s (largest push {push:.3} N)",
         s.backend(),
         100.0 * miss,
         100.0 * change.x.abs() / thrown
@@ -225,7 +226,7 @@ end = 0.3
 #[test]
 fn fluid_and_body_change_momentum_by_gravity_alone() {
     for on_gpu in [false, true] {
-        let Some((miss, _, exchanged)) = thrown_box(0.0, on_gpu) else {
+        let Some((miss, _, exchanged)) = thrown_box(0.0, 0.0, on_gpu) else {
             continue;
         };
         assert!(miss < 0.01, "off by {miss}");
@@ -242,7 +243,25 @@ fn fluid_and_body_change_momentum_by_gravity_alone() {
 #[test]
 fn a_viscous_fluid_drags_the_body_and_keeps_the_momentum() {
     for on_gpu in [false, true] {
-        let Some((miss, drift, exchanged)) = thrown_box(0.01, on_gpu) else {
+        let Some((miss, drift, exchanged)) = thrown_box(0.01, 0.0, on_gpu) else {
+            continue;
+        };
+        assert!(miss < 0.01, "off by {miss}");
+        assert!(drift < 0.01, "x momentum drifted by {drift} of the throw");
+        assert!(
+            exchanged > 0.5,
+            "the body and the water barely met: {exchanged} of the throw"
+        );
+    }
+}
+
+/// With the Smagorinsky eddy viscosity (`physics.smagorinsky = 0.12`, ν = 0) the drag on the
+/// box's samples takes each particle's own ν_i, as the fluid's substep does: the total changes
+/// by gravity's impulse within 1 % and the x momentum keeps to 1 % of the throw, on both paths.
+#[test]
+fn the_eddy_viscosity_drags_the_body_and_keeps_the_momentum() {
+    for on_gpu in [false, true] {
+        let Some((miss, drift, exchanged)) = thrown_box(0.0, 0.12, on_gpu) else {
             continue;
         };
         assert!(miss < 0.01, "off by {miss}");

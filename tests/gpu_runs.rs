@@ -364,3 +364,33 @@ fn particle_shifting_matches_the_cpu() {
     assert!(apart <= 1e-3, "CPU and GPU shifted {apart} d apart");
     assert!(moved > 0.01, "shifting moved nothing: {moved} d");
 }
+
+/// The Smagorinsky eddy viscosity (`physics.smagorinsky`) acts the same on both paths: after
+/// 60 steps of a dam break the two agree to 10⁻³ d, while the eddy viscosity has moved the
+/// fluid by more than 10⁻³ d from an inviscid run.
+#[test]
+fn the_eddy_viscosity_matches_the_cpu() {
+    let eddy = scene(&dam_break_text().replace("[physics]", "[physics]\nsmagorinsky = 0.12"));
+    let plain = dam_break();
+    let (sampled, params) = disordered(&eddy, 0.05, 0.0);
+    assert!(params.eddy_length2 > 0.0 && params.viscosity == 0.0);
+    let Some((mut cpu, mut gpu)) = both_on(&eddy, &sampled, params) else {
+        return;
+    };
+    let (plain_sampled, plain_params) = disordered(&plain, 0.05, 0.0);
+    let mut reference = common::cpu_on(&plain, &plain_sampled, plain_params);
+    for _ in 0..60 {
+        let (a, b) = (cpu.step(1.0).unwrap(), gpu.step(1.0).unwrap());
+        assert_eq!(a.dt, b.dt);
+        reference.step(1.0).unwrap();
+    }
+    let (c, g) = (cpu.snapshot().unwrap(), gpu.snapshot().unwrap());
+    let d = params.spacing();
+    let apart = max_difference(&c.positions, &g.positions) / d;
+    let moved = max_difference(&c.positions, &reference.snapshot().unwrap().positions) / d;
+    eprintln!(
+        "after 60 steps: CPU and GPU {apart:.2e} d apart; the eddy viscosity moved the fluid {moved:.3} d"
+    );
+    assert!(apart <= 1e-3, "CPU and GPU {apart} d apart");
+    assert!(moved > 1e-3, "the eddy viscosity moved nothing: {moved} d");
+}

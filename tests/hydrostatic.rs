@@ -56,10 +56,16 @@ fn still_column(across: usize, nu: f64, kernel: KernelShape) -> Column {
 
 /// The same with `layers` layers.
 fn still_column_of(across: usize, layers: usize, nu: f64, kernel: KernelShape) -> Column {
-    let d = 0.01f64;
-    let h = layers as f64 * d;
     let mut scene = common::column_scene(across, layers, nu, 2.0);
     scene.physics.kernel = kernel;
+    still_column_in(scene, across, layers)
+}
+
+/// The same for a column scene of `across` × `across` × `layers` set up by the caller.
+fn still_column_in(scene: Scene, across: usize, layers: usize) -> Column {
+    let (nu, kernel) = (scene.physics.viscosity, scene.physics.kernel);
+    let d = 0.01f64;
+    let h = layers as f64 * d;
     let (mut s, params) = common::cpu_solver(&scene);
     let start = s.snapshot().unwrap();
     let top: Vec<usize> = (0..start.positions.len())
@@ -148,6 +154,17 @@ fn still_columns_stay_at_rest_at_the_default_settings() {
 #[test]
 fn a_viscous_column_stays_at_rest_with_the_cubic_spline() {
     assert_at_rest(&still_column(4, 0.01, KernelShape::Cubic), 4, 0.02);
+}
+
+/// The Smagorinsky eddy viscosity (`physics.smagorinsky = 0.12`) leaves still water at rest
+/// at the default bar: water at rest does not shear, so its eddy viscosity is next to 0.
+#[test]
+fn still_columns_stay_at_rest_with_the_eddy_viscosity() {
+    for across in [4, 10] {
+        let mut scene = common::column_scene(across, 30, 0.0, 2.0);
+        scene.physics.smagorinsky = 0.12;
+        assert_at_rest(&still_column_in(scene, across, 30), across, 0.01);
+    }
 }
 
 /// A deep column (80 layers, 4 × 4 across, ν = 0.01) at the default settings: at the same bar

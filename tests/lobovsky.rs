@@ -63,10 +63,16 @@ fn lobovsky_water_levels_and_impact_time() {
         "{report}"
     );
     // Bad input is refused before the run, naming what is wrong: an unknown case (and the ones
-    // there are), a negative viscosity, a CFL number outside (0, 1].
+    // there are), a negative viscosity, a negative Smagorinsky constant, a CFL number outside
+    // (0, 1].
     assert!(refusal(&["koshizuka"]).contains("lobovsky"));
     let err = refusal(&["lobovsky", "--viscosity", "-1e-4"]);
     assert!(err.contains("viscosity"), "{err}");
+    let err = refusal(&["lobovsky", "--smagorinsky", "-0.1"]);
+    assert!(
+        err.contains("physics.smagorinsky = -0.1") && err.contains("[0, 1]"),
+        "{err}"
+    );
     let err = refusal(&["lobovsky", "--cfl", "1.5"]);
     assert!(
         err.contains("time.cfl = 1.5") && err.contains("(0, 1]"),

@@ -202,6 +202,7 @@ fn wgsl_structs_match_their_rust_twins() {
             interior_hi: 47.0,
             laplacian_factor: 48.0,
             expand_at_walls: 57,
+            eddy_length2: 58.0,
         },
         [
             gravity,
@@ -237,6 +238,7 @@ fn wgsl_structs_match_their_rust_twins() {
             interior_hi,
             laplacian_factor,
             expand_at_walls,
+            eddy_length2,
         ]
     );
     check_uniform!(

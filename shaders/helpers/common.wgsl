@@ -35,6 +35,7 @@ struct Params {
     interior_hi: f32,
     laplacian_factor: f32,    // the viscosity's pair-sum factor, exact on the lattice
     expand_at_walls: u32,     // 1: expansion recompressed next to walls too (the BCC crystal)
+    eddy_length2: f32,        // (C_s d)² of the Smagorinsky eddy viscosity (0: off)
 }
 
 // What changes from step to step (written by the host before a submission).

@@ -75,6 +75,9 @@ pub struct CpuIisph {
     pub(super) rho: Vec<f32>,
     /// Gershgorin bound D_i of the viscosity operator's row, Σ_k c_ik (1/m²; ν D_i is a rate).
     pub(super) visc_rate: Vec<f32>,
+    /// Each particle's ν + ν_t, with the eddy viscosity only (`Params::eddy_length2`; empty
+    /// without it).
+    pub(super) nu_i: Vec<f32>,
     pub(super) v_star: Vec<Vec3>,
     pub(super) grad_sum: Vec<Vec3>,
     pub(super) s: Vec<f32>,
@@ -127,6 +130,7 @@ impl CpuIisph {
             p_over_rho2,
             rho,
             visc_rate,
+            nu_i,
             v_star,
             grad_sum,
             s,
@@ -199,6 +203,7 @@ impl CpuIisph {
             p_over_rho2: Vec::new(),
             rho: Vec::new(),
             visc_rate: Vec::new(),
+            nu_i: Vec::new(),
             v_star: Vec::new(),
             grad_sum: Vec::new(),
             s: Vec::new(),

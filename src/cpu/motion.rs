@@ -139,6 +139,10 @@ impl CpuIisph {
                 let push = (v_ib.dot(xib) / (xib.length_squared() + eps)) as f64
                     * pair.grad.as_dvec3()
                     * c;
+                let push = match self.nu_i.get(i) {
+                    Some(&nu) => push * nu as f64,
+                    None => push,
+                };
                 let r = active.positions[k].as_dvec3() - centres[b as usize];
                 let drag = &mut m.drag[b as usize];
                 drag.0 -= push;

@@ -73,7 +73,8 @@ impl CpuIisph {
     /// Laplacian, no-slip against the static walls); zero work when ν = 0.
     pub(super) fn viscosity_rate(&mut self) {
         self.visc_rate.clear();
-        if self.params.viscosity == 0.0 {
+        self.nu_i.clear();
+        if !self.params.is_viscous() {
             return;
         }
         let rho0 = self.params.rest_density;
@@ -107,6 +108,14 @@ impl CpuIisph {
                 });
                 factor * rate
             }));
+        if self.params.eddy_length2 > 0.0 {
+            let (nu, l2, v) = (self.params.viscosity, self.params.eddy_length2, &self.v);
+            self.nu_i.par_extend(
+                (0..x.len())
+                    .into_par_iter()
+                    .map(|i| nu + l2 * strain_rate(m, i, v, rho, fluid_nbrs.of(i))),
+            );
+        }
     }
 
     /// The largest Δt for which one explicit viscosity step is stable: 1 / (ν max_i D_i)
@@ -117,6 +126,17 @@ impl CpuIisph {
             .par_iter()
             .copied()
             .reduce(|| 0.0f32, f32::max);
+        if !self.nu_i.is_empty() {
+            // With the eddy viscosity each row's bound is its own ν_i D_i.
+            let rate = (self.visc_rate.par_iter().zip(&self.nu_i))
+                .map(|(d, nu)| d * nu)
+                .reduce(|| 0.0f32, f32::max);
+            return if rate > 0.0 {
+                1.0 / rate
+            } else {
+                f32::INFINITY
+            };
+        }
         if self.params.viscosity > 0.0 && dmax > 0.0 {
             1.0 / (self.params.viscosity * dmax)
         } else {
@@ -132,7 +152,7 @@ impl CpuIisph {
         let (nu, factor) = (self.params.viscosity, self.params.laplacian_factor);
         self.v_star.clear();
         self.clear_drag();
-        if nu == 0.0 {
+        if !self.params.is_viscous() {
             // No viscosity: gravity and the wall contact in one pass.
             let (lo, hi, inv_dt) = self.contact_planes(dt);
             let (boxes, fields, moving) = (&self.obstacles, &self.fields, self.moving.as_ref());
@@ -155,12 +175,13 @@ impl CpuIisph {
         let psi = self.psi;
         for _ in 0..substeps {
             let m = self.params.particle_mass;
-            let (x, rho, fluid_nbrs, wall_nbrs, vs) = (
+            let (x, rho, fluid_nbrs, wall_nbrs, vs, nu_i) = (
                 &self.x,
                 &self.rho,
                 &self.fluid_nbrs,
                 &self.wall_nbrs,
                 &self.v_star,
+                &self.nu_i,
             );
             let xb = &self.active.positions;
             let (active, moving) = (&self.active.sample, self.moving.as_ref());
@@ -170,23 +191,36 @@ impl CpuIisph {
             self.scratch_v3.clear();
             self.scratch_v3
                 .par_extend((0..x.len()).into_par_iter().map(|i| {
+                    // With the eddy viscosity a fluid pair takes ½(ν_i + ν_j), so that its
+                    // forces stay equal and opposite, and a wall sample ν_i; without it every
+                    // weight is 1 (exact) and ν multiplies the sum.
+                    let eddy = !nu_i.is_empty();
                     let mut acc = Vec3::ZERO;
                     for pair in fluid_nbrs.of(i) {
                         let j = pair.k as usize;
                         let xij = x[i] - x[j];
-                        acc += pair_volume(m, rho[i], rho[j]) / (xij.length_squared() + eps)
+                        let w = if eddy { 0.5 * (nu_i[i] + nu_i[j]) } else { 1.0 };
+                        acc += w * pair_volume(m, rho[i], rho[j]) / (xij.length_squared() + eps)
                             * (vs[i] - vs[j]).dot(xij)
                             * pair.grad;
                     }
+                    let w = if eddy { nu_i[i] } else { 1.0 };
                     for pair in wall_nbrs.of(i) {
                         let xib = x[i] - xb[pair.k as usize];
                         let v_ib = vs[i] - wall_velocity(pair.k);
-                        acc +=
-                            psi / rho0 / (xib.length_squared() + eps) * v_ib.dot(xib) * pair.grad;
+                        acc += w * psi / rho0 / (xib.length_squared() + eps)
+                            * v_ib.dot(xib)
+                            * pair.grad;
                     }
-                    vs[i] + h * factor * nu * acc
+                    vs[i] + h * factor * (if eddy { 1.0 } else { nu }) * acc
                 }));
-            self.viscous_drag(h, factor * nu);
+            // With the eddy viscosity the drag takes each particle's own ν_i.
+            let rate = if self.nu_i.is_empty() {
+                factor * nu
+            } else {
+                factor
+            };
+            self.viscous_drag(h, rate);
             std::mem::swap(&mut self.v_star, &mut self.scratch_v3);
         }
         self.wall_contact(dt);
@@ -284,4 +318,79 @@ pub(super) fn contact_velocity(v: Vec3, x: Vec3, lo: Vec3, hi: Vec3, inv_dt: f32
         }
     }
     out
+}
+
+/// |S_i| = √(2 S:S), S the symmetric part of Σ_j (m/ρ_j)(v_j − v_i) ⊗ ∇W_ij over the fluid
+/// neighbours `pairs`: the strain rate the Smagorinsky eddy viscosity (C_s d)² |S_i| grows with
+/// (the twin of `strain_rate` in `predict.wgsl`).
+pub(super) fn strain_rate(
+    m: f32,
+    i: usize,
+    v: &[Vec3],
+    rho: &[f32],
+    pairs: &[super::neighbours::FluidPair],
+) -> f32 {
+    // g[a][b] = Σ V_j (v_j − v_i)_a ∂_b W_ij
+    let mut g = [Vec3::ZERO; 3];
+    for pair in pairs {
+        let j = pair.k as usize;
+        let dv = (m / rho[j]) * (v[j] - v[i]);
+        g[0] += dv.x * pair.grad;
+        g[1] += dv.y * pair.grad;
+        g[2] += dv.z * pair.grad;
+    }
+    let (sxy, sxz, syz) = (
+        0.5 * (g[0].y + g[1].x),
+        0.5 * (g[0].z + g[2].x),
+        0.5 * (g[1].z + g[2].y),
+    );
+    let ss = g[0].x * g[0].x
+        + g[1].y * g[1].y
+        + g[2].z * g[2].z
+        + 2.0 * (sxy * sxy + sxz * sxz + syz * syz);
+    (2.0 * ss).sqrt()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::cpu::neighbours::FluidPair;
+    use crate::kernel::{lattice_gradient_correction, lattice_mass, Kernel};
+
+    /// A shear flow v = (γ y, 0, 0) over the lattice strains at |S| = √(2 S:S) = γ. With the
+    /// lattice's gradient correction the SPH gradient of a linear field is exact on the lattice,
+    /// so an interior particle's strain rate is γ to rounding.
+    #[test]
+    fn a_shear_flow_strains_at_its_shear_rate() {
+        let d = 0.01f32;
+        let base = Kernel::wendland(2.0 * d);
+        let kernel = base.with_gradient_scale(lattice_gradient_correction(&base, d));
+        let m = lattice_mass(&kernel, d, 1000.0);
+        let gamma = 3.0f32;
+        let mut x = Vec::new();
+        for i in -3..=3 {
+            for j in -3..=3 {
+                for k in -3..=3 {
+                    x.push(Vec3::new(i as f32, j as f32, k as f32) * d);
+                }
+            }
+        }
+        let v: Vec<Vec3> = x.iter().map(|p| Vec3::new(gamma * p.y, 0.0, 0.0)).collect();
+        let rho = vec![1000.0f32; x.len()];
+        let centre = x.iter().position(|p| *p == Vec3::ZERO).unwrap();
+        let pairs: Vec<FluidPair> = (0..x.len())
+            .filter(|&k| k != centre && x[k].length() < kernel.h)
+            .map(|k| FluidPair {
+                k: k as u32,
+                grad: kernel.grad_w(x[centre] - x[k]),
+            })
+            .collect();
+        let s = strain_rate(m, centre, &v, &rho, &pairs);
+        assert!((s / gamma - 1.0).abs() < 1e-4, "|S| = {s} for γ = {gamma}");
+        // A rigid rotation does not strain: v = ω × x.
+        let w = Vec3::new(0.3, -1.0, 2.0);
+        let v: Vec<Vec3> = x.iter().map(|p| w.cross(*p)).collect();
+        let s = strain_rate(m, centre, &v, &rho, &pairs);
+        assert!(s < 1e-4 * w.length(), "a rotation strains at {s} 1/s");
+    }
 }

@@ -73,7 +73,7 @@ impl GpuIisph {
         self.ctx.queue.submit([enc.finish()]);
         let sums: Vec<[f32; 4]> = self.read(&self.bufs.body_sums, 4 * VEC4 * count as u64)?;
         let d = |r: [f32; 4]| DVec3::new(r[0] as f64, r[1] as f64, r[2] as f64);
-        let viscous = self.params.viscosity > 0.0;
+        let viscous = self.params.is_viscous();
         let g = self.params.gravity().as_dvec3();
         let (lo, hi) = (
             self.params.wall_min.truncate().as_dvec3(),

@@ -334,7 +334,7 @@ impl GpuData {
         };
         let n64 = capacity as u64;
         let ids: Vec<u32> = (0..n).collect();
-        let viscous = params.viscosity > 0.0;
+        let viscous = params.is_viscous();
         let bufs = Buffers {
             params: device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
                 label: Some("wgsph.params"),

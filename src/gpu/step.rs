@@ -46,7 +46,7 @@ impl GpuIisph {
         self.encode_density(&mut pass);
         self.encode_state_sums(&mut pass);
         self.encode_boundary_weights(&mut pass);
-        if self.params.viscosity > 0.0 {
+        if self.params.is_viscous() {
             self.encode_viscosity_rate(&mut pass);
         }
     }
@@ -91,10 +91,14 @@ impl GpuIisph {
 
     /// Explicit viscosity substeps for a step of `dt` (as on the CPU).
     pub(super) fn substeps(&self, dt: f32) -> u32 {
-        let nu = self.params.viscosity;
-        if nu == 0.0 {
+        if !self.params.is_viscous() {
             return 0;
         }
+        // With the eddy viscosity the reduction is of each row's own ν_i D_i.
+        let nu = match self.params.eddy_length2 > 0.0 {
+            true => 1.0,
+            false => self.params.viscosity,
+        };
         let dmax = self.info.f(INFO_VISC_RATE);
         let limit = if dmax > 0.0 {
             1.0 / (nu * dmax)

@@ -189,6 +189,11 @@ pub struct Physics {
     /// The crystal the particles start on: "cubic" (default) or "bcc" (`lattice::Lattice`).
     #[serde(default)]
     pub lattice: crate::lattice::Lattice,
+    /// The Smagorinsky constant C_s of an eddy viscosity ν_t = (C_s d)² |S| added to ν where
+    /// the flow shears (default 0: off; 0.12 is the literature's,
+    /// `docs/wall-pressure.md#a-smagorinsky-eddy-viscosity`).
+    #[serde(default)]
+    pub smagorinsky: f64,
 }
 
 /// A static solid inside the domain: a box (`min`, `max`, m) or a closed triangle mesh

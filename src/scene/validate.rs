@@ -40,6 +40,12 @@ impl Scene {
                 p.viscosity
             ));
         }
+        if !(p.smagorinsky.is_finite() && (0.0..=1.0).contains(&p.smagorinsky)) {
+            return fail(format!(
+                "physics.smagorinsky = {} must lie in [0, 1] (0: off; 0.12 is the usual constant)",
+                p.smagorinsky
+            ));
+        }
         let d = self.spacing();
         let dom = &self.domain;
         if !finite3(&dom.min) || !finite3(&dom.max) {

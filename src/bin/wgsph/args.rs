@@ -73,6 +73,10 @@ pub(crate) struct ValidateArgs {
     /// for comparing with references that carry an artificial viscosity.
     #[arg(long, value_name = "NU", allow_hyphen_values = true)]
     pub(crate) viscosity: Option<f64>,
+    /// The Smagorinsky constant C_s of an eddy viscosity (`physics.smagorinsky`; 0: off, 0.12
+    /// the usual value).
+    #[arg(long, value_name = "CS", allow_hyphen_values = true)]
+    pub(crate) smagorinsky: Option<f64>,
     #[arg(long, value_enum, default_value = "cpu")]
     pub(crate) backend: BackendArg,
 }

@@ -67,6 +67,9 @@ pub(crate) fn validate(args: ValidateArgs) -> wgsph::Result<()> {
     if let Some(nu) = args.viscosity {
         scene.physics.viscosity = nu;
     }
+    if let Some(cs) = args.smagorinsky {
+        scene.physics.smagorinsky = cs;
+    }
     scene.validate("lobovsky (with command-line overrides)")?;
     let out = args
         .out
@@ -75,8 +78,12 @@ pub(crate) fn validate(args: ValidateArgs) -> wgsph::Result<()> {
     let folder = RunFolder::create(&root.root.join("run"), args.overwrite)?;
     let r = scene.physics.particle_radius;
     // What moves the wall pressure's mean and noise (`docs/wall-pressure.md`), named in the report.
+    let eddy = match scene.physics.smagorinsky {
+        cs if cs > 0.0 => format!(", the Smagorinsky eddy viscosity at C_s = {cs}"),
+        _ => String::new(),
+    };
     let settings = format!(
-        "the {} lattice, ν = {} m²/s, shifting {}, {}",
+        "the {} lattice, ν = {} m²/s{eddy}, shifting {}, {}",
         scene.physics.lattice.name(),
         scene.physics.viscosity,
         scene.solver.shifting,
