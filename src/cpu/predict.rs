@@ -70,7 +70,8 @@ fn rate_lanes<P: Neighbour>(
 
 impl CpuIisph {
     /// Each particle's Gershgorin bound D_i of the viscosity operator (standard SPH
-    /// Laplacian, no-slip against the static walls); zero work when ν = 0.
+    /// Laplacian, no-slip against the static walls) and, with the eddy viscosity, each particle's
+    /// ν_i; zero work without viscosity.
     pub(super) fn viscosity_rate(&mut self) {
         self.visc_rate.clear();
         self.nu_i.clear();
@@ -118,14 +119,10 @@ impl CpuIisph {
         }
     }
 
-    /// The largest Δt for which one explicit viscosity step is stable: 1 / (ν max_i D_i)
-    /// (the operator's eigenvalues lie in [−2 max D_i, 0] by Gershgorin's theorem).
+    /// The largest Δt for which one explicit viscosity step is stable: 1 / (ν max_i D_i), or
+    /// 1 / max_i (ν_i D_i) with the eddy viscosity (the operator's eigenvalues lie in
+    /// [−2 max D_i, 0] by Gershgorin's theorem).
     pub(super) fn viscous_step_limit(&self) -> f32 {
-        let dmax = self
-            .visc_rate
-            .par_iter()
-            .copied()
-            .reduce(|| 0.0f32, f32::max);
         if !self.nu_i.is_empty() {
             // With the eddy viscosity each row's bound is its own ν_i D_i.
             let rate = (self.visc_rate.par_iter().zip(&self.nu_i))
@@ -137,6 +134,11 @@ impl CpuIisph {
                 f32::INFINITY
             };
         }
+        let dmax = self
+            .visc_rate
+            .par_iter()
+            .copied()
+            .reduce(|| 0.0f32, f32::max);
         if self.params.viscosity > 0.0 && dmax > 0.0 {
             1.0 / (self.params.viscosity * dmax)
         } else {
