@@ -25,20 +25,21 @@ fn rate_wall(kernel: Kernel, xi: vec3<f32>, b: u32) -> f32 {
     return params.boundary_psi / params.rest_density / (r2 + 0.01 * kernel.h * kernel.h) * length(grad) * r;
 }
 
-fn viscous_fluid(kernel: Kernel, xi: vec3<f32>, rho_i: f32, vi: vec3<f32>, k: u32, from_tmp: bool) -> vec3<f32> {
+// w: the pair's weight, 1 (exact) without the eddy viscosity, first in the product as on the CPU.
+fn viscous_fluid(kernel: Kernel, xi: vec3<f32>, rho_i: f32, vi: vec3<f32>, k: u32, from_tmp: bool, w: f32) -> vec3<f32> {
     let d = xi - x[k].xyz;
     let r2 = dot(d, d);
     let grad = d * kernel_grad_factor(kernel, sqrt(r2));
     var vk = v_star[k].xyz;
     if from_tmp { vk = v_tmp[k].xyz; }
-    return pair_volume(rho_i, rho[k]) / (r2 + 0.01 * kernel.h * kernel.h) * dot(vi - vk, d) * grad;
+    return w * pair_volume(rho_i, rho[k]) / (r2 + 0.01 * kernel.h * kernel.h) * dot(vi - vk, d) * grad;
 }
 
-fn viscous_wall(kernel: Kernel, xi: vec3<f32>, vi: vec3<f32>, b: u32) -> vec3<f32> {
+fn viscous_wall(kernel: Kernel, xi: vec3<f32>, vi: vec3<f32>, b: u32, w: f32) -> vec3<f32> {
     let d = xi - b_x[b].xyz;
     let r2 = dot(d, d);
     let grad = d * kernel_grad_factor(kernel, sqrt(r2));
-    return params.boundary_psi / params.rest_density / (r2 + 0.01 * kernel.h * kernel.h) * dot(vi - wall_velocity(b), d) * grad;
+    return w * params.boundary_psi / params.rest_density / (r2 + 0.01 * kernel.h * kernel.h) * dot(vi - wall_velocity(b), d) * grad;
 }
 
 // D_i = 10 Σ_j (2m/(ρ_i + ρ_j)) |∇W_ij| r_ij / (r_ij² + 0.01 h²) + the wall term (1/s per unit ν), over
@@ -172,28 +173,28 @@ fn viscosity_substep(i: u32, vi: vec3<f32>, from_tmp: bool) -> vec3<f32> {
     if fluid_neighbours != LIST_OVERFLOW {
         for (var t = 1u; t <= fluid_neighbours; t += 2u) {
             let k = fluid_pair(i, t);
-            acc += pair_weight(eddy, nu_i, k.x, from_tmp) * viscous_fluid(kernel, xi, rho_i, vi, k.x, from_tmp);
-            if t < fluid_neighbours { acc += pair_weight(eddy, nu_i, k.y, from_tmp) * viscous_fluid(kernel, xi, rho_i, vi, k.y, from_tmp); }
+            acc += viscous_fluid(kernel, xi, rho_i, vi, k.x, from_tmp, pair_weight(eddy, nu_i, k.x, from_tmp));
+            if t < fluid_neighbours { acc += viscous_fluid(kernel, xi, rho_i, vi, k.y, from_tmp, pair_weight(eddy, nu_i, k.y, from_tmp)); }
         }
     } else {
         for (var row = 0u; row < block_rows(block); row++) {
             let span = fluid_span(block, row);
             for (var k = span.x; k < span.y; k++) {
                 let d = xi - x[k].xyz;
-                if dot(d, d) < h2 && k != i { acc += pair_weight(eddy, nu_i, k, from_tmp) * viscous_fluid(kernel, xi, rho_i, vi, k, from_tmp); }
+                if dot(d, d) < h2 && k != i { acc += viscous_fluid(kernel, xi, rho_i, vi, k, from_tmp, pair_weight(eddy, nu_i, k, from_tmp)); }
             }
         }
     }
     let w = select(1.0, nu_i, eddy);
     let wall_neighbours = list_fw[i];
     if wall_neighbours != LIST_OVERFLOW {
-        for (var t = 1u; t <= wall_neighbours; t++) { acc += w * viscous_wall(kernel, xi, vi, list_fw[t * n + i]); }
+        for (var t = 1u; t <= wall_neighbours; t++) { acc += viscous_wall(kernel, xi, vi, list_fw[t * n + i], w); }
     } else {
         for (var row = 0u; row < block_rows(block); row++) {
             let span = wall_span(block, row);
             for (var k = span.x; k < span.y; k++) {
                 let d = xi - b_x[k].xyz;
-                if dot(d, d) < h2 { acc += w * viscous_wall(kernel, xi, vi, k); }
+                if dot(d, d) < h2 { acc += viscous_wall(kernel, xi, vi, k, w); }
             }
         }
     }
