@@ -366,8 +366,8 @@ fn particle_shifting_matches_the_cpu() {
 }
 
 /// The Smagorinsky eddy viscosity (`physics.smagorinsky`) acts the same on both paths: after
-/// 60 steps of a dam break the two agree to 10⁻³ d, while the eddy viscosity has moved the
-/// fluid by more than 10⁻³ d from an inviscid run.
+/// 60 steps of a dam break the two agree to 10⁻³ d (measured: to the bit on lavapipe), while
+/// the eddy viscosity has moved the fluid by more than 10⁻³ d from an inviscid run (0.73 d).
 #[test]
 fn the_eddy_viscosity_matches_the_cpu() {
     let eddy = scene(&dam_break_text().replace("[physics]", "[physics]\nsmagorinsky = 0.12"));
