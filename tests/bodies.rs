@@ -242,26 +242,22 @@ fn fluid_and_body_change_momentum_by_gravity_alone() {
 /// momentum, which gravity does not change, keeps to 1 % of the throw.
 #[test]
 fn a_viscous_fluid_drags_the_body_and_keeps_the_momentum() {
-    for on_gpu in [false, true] {
-        let Some((miss, drift, exchanged)) = thrown_box(0.01, 0.0, on_gpu) else {
-            continue;
-        };
-        assert!(miss < 0.01, "off by {miss}");
-        assert!(drift < 0.01, "x momentum drifted by {drift} of the throw");
-        assert!(
-            exchanged > 0.5,
-            "the body and the water barely met: {exchanged} of the throw"
-        );
-    }
+    viscous_momentum_is_kept(0.01, 0.0);
 }
 
 /// With the Smagorinsky eddy viscosity (`physics.smagorinsky = 0.12`, ν = 0) the drag on the
-/// box's samples takes each particle's own ν_i, as the fluid's substep does: the total changes
-/// by gravity's impulse within 1 % and the x momentum keeps to 1 % of the throw, on both paths.
+/// box's samples takes each particle's own ν_i, as the fluid's substep does: the same bars.
 #[test]
 fn the_eddy_viscosity_drags_the_body_and_keeps_the_momentum() {
+    viscous_momentum_is_kept(0.0, 0.12);
+}
+
+/// On both paths, the thrown box at viscosity ν and Smagorinsky constant C_s: the total changes
+/// by gravity's impulse within 1 %, the x momentum keeps to 1 % of the throw, and most of the
+/// throw went into the water.
+fn viscous_momentum_is_kept(viscosity: f64, smagorinsky: f64) {
     for on_gpu in [false, true] {
-        let Some((miss, drift, exchanged)) = thrown_box(0.0, 0.12, on_gpu) else {
+        let Some((miss, drift, exchanged)) = thrown_box(viscosity, smagorinsky, on_gpu) else {
             continue;
         };
         assert!(miss < 0.01, "off by {miss}");

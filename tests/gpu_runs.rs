@@ -341,23 +341,9 @@ obstacle = "box"
 #[test]
 fn particle_shifting_matches_the_cpu() {
     let shifted = scene(&dam_break_text().replace("[solver]", "[solver]\nshifting = 6.0"));
-    let plain = dam_break();
-    let (sampled, params) = disordered(&shifted, 0.05, 0.0);
-    let Some((mut cpu, mut gpu)) = both_on(&shifted, &sampled, params) else {
+    let Some((apart, moved)) = against_the_plain_dam_break(&shifted) else {
         return;
     };
-    let (plain_sampled, plain_params) = disordered(&plain, 0.05, 0.0);
-    assert_eq!(plain_sampled.fluid_positions, sampled.fluid_positions);
-    let mut reference = common::cpu_on(&plain, &plain_sampled, plain_params);
-    for _ in 0..60 {
-        let (a, b) = (cpu.step(1.0).unwrap(), gpu.step(1.0).unwrap());
-        assert_eq!(a.dt, b.dt);
-        reference.step(1.0).unwrap();
-    }
-    let (c, g) = (cpu.snapshot().unwrap(), gpu.snapshot().unwrap());
-    let d = params.spacing();
-    let apart = max_difference(&c.positions, &g.positions) / d;
-    let moved = max_difference(&c.positions, &reference.snapshot().unwrap().positions) / d;
     eprintln!(
         "after 60 steps: CPU and GPU {apart:.2e} d apart; shifting moved the fluid {moved:.3} d"
     );
@@ -371,13 +357,28 @@ fn particle_shifting_matches_the_cpu() {
 #[test]
 fn the_eddy_viscosity_matches_the_cpu() {
     let eddy = scene(&dam_break_text().replace("[physics]", "[physics]\nsmagorinsky = 0.12"));
-    let plain = dam_break();
-    let (sampled, params) = disordered(&eddy, 0.05, 0.0);
+    let params = disordered(&eddy, 0.05, 0.0).1;
     assert!(params.eddy_length2 > 0.0 && params.viscosity == 0.0);
-    let Some((mut cpu, mut gpu)) = both_on(&eddy, &sampled, params) else {
+    let Some((apart, moved)) = against_the_plain_dam_break(&eddy) else {
         return;
     };
+    eprintln!(
+        "after 60 steps: CPU and GPU {apart:.2e} d apart; the eddy viscosity moved the fluid {moved:.3} d"
+    );
+    assert!(apart <= 1e-3, "CPU and GPU {apart} d apart");
+    assert!(moved > 1e-3, "the eddy viscosity moved nothing: {moved} d");
+}
+
+/// 60 steps of the dam break `sc` (a setting added to `dam_break()`) on both paths, from the
+/// same disordered start as the plain dam break on the CPU path: how far apart the two paths'
+/// positions end, and how far the CPU's are from the plain run's, in spacings. `None` without
+/// an adapter.
+fn against_the_plain_dam_break(sc: &wgsph::Scene) -> Option<(f32, f32)> {
+    let plain = dam_break();
+    let (sampled, params) = disordered(sc, 0.05, 0.0);
+    let (mut cpu, mut gpu) = both_on(sc, &sampled, params)?;
     let (plain_sampled, plain_params) = disordered(&plain, 0.05, 0.0);
+    assert_eq!(plain_sampled.fluid_positions, sampled.fluid_positions);
     let mut reference = common::cpu_on(&plain, &plain_sampled, plain_params);
     for _ in 0..60 {
         let (a, b) = (cpu.step(1.0).unwrap(), gpu.step(1.0).unwrap());
@@ -388,9 +389,5 @@ fn the_eddy_viscosity_matches_the_cpu() {
     let d = params.spacing();
     let apart = max_difference(&c.positions, &g.positions) / d;
     let moved = max_difference(&c.positions, &reference.snapshot().unwrap().positions) / d;
-    eprintln!(
-        "after 60 steps: CPU and GPU {apart:.2e} d apart; the eddy viscosity moved the fluid {moved:.3} d"
-    );
-    assert!(apart <= 1e-3, "CPU and GPU {apart} d apart");
-    assert!(moved > 1e-3, "the eddy viscosity moved nothing: {moved} d");
+    Some((apart, moved))
 }

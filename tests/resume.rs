@@ -138,6 +138,43 @@ fn a_bcc_run_split_at_the_impact_continues_exactly() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// A run with the Smagorinsky eddy viscosity (`physics.smagorinsky`, from a scene file), split
+/// at the impact and resumed, ends with the bytes of one made in one go: the checkpoint's scene
+/// carries the constant, and ν_i is rebuilt from the state each step.
+#[test]
+fn an_eddy_viscous_run_split_at_the_impact_continues_exactly() {
+    let dir = temp_dir("resume-eddy");
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("drop-eddy.toml");
+    let text =
+        include_str!("../scenes/drop.toml").replace("[physics]", "[physics]\nsmagorinsky = 0.12");
+    assert!(text.contains("smagorinsky = 0.12"));
+    std::fs::write(&file, text).unwrap();
+    let (whole, part) = (dir.join("whole"), dir.join("part"));
+    let run = |out: &Path, end: f64| {
+        let end = end.to_string();
+        let mut args = vec![
+            "run",
+            file.to_str().unwrap(),
+            "--backend",
+            "cpu",
+            "--out",
+            out.to_str().unwrap(),
+            "--quiet",
+            "--end-time",
+            &end,
+        ];
+        args.extend(DROP_ARGS);
+        run_ok(&args);
+    };
+    run(&whole, DROP_END);
+    run(&part, 0.2);
+    let stderr = resume(&part, "cpu", DROP_END);
+    assert!(stderr.contains("resuming"), "{stderr}");
+    assert_same_output(&whole, &part, "the eddy viscosity, split at 0.2 s");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 /// Every frame time of a run with an impact as the split point, on the CPU path. (At 0.2 s the
 /// run used to take a sliver step of 5e-11 s to reach its end time, f32 steps having left it
 /// that short; its pressures, ∝ 1/Δt², were saved as the warm start and threw the fluid up.)

@@ -95,9 +95,10 @@ impl GpuIisph {
             return 0;
         }
         // With the eddy viscosity the reduction is of each row's own ν_i D_i.
-        let nu = match self.params.eddy_length2 > 0.0 {
-            true => 1.0,
-            false => self.params.viscosity,
+        let nu = if self.params.eddy_length2 > 0.0 {
+            1.0
+        } else {
+            self.params.viscosity
         };
         let dmax = self.info.f(INFO_VISC_RATE);
         let limit = if dmax > 0.0 {
