@@ -494,7 +494,8 @@ fn nothing_passes_an_obstacle() {
 
 /// A pool 20 layers deep (1.5 m long, 2 particles across) moving at 3 cm/s into its end wall:
 /// stopping it makes a surge a few millimetres high, with speeds of the order of the 3 cm/s it
-/// had, so no particle should pass 10 cm/s.
+/// had, so no particle should pass 10 cm/s. (The stop's pressure impulse lifts the water line
+/// at the wall fastest: (2U/π) ln coth(πx/4h) at x from it, 0.075 m/s half a spacing away.)
 #[test]
 #[ignore = "known problem (docs/known-problems.md): with 2 Jacobi iterations per step the surface of a disturbed pool 20 layers deep runs away (0.7 m/s by 0.2 s); 4–6 iterations, or a fixed 1 ms Δt, hold it"]
 fn a_disturbed_deep_pool_stays_calm() {
