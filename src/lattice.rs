@@ -36,6 +36,45 @@ impl Lattice {
     }
 }
 
+/// The simple cubic lattice's step along each axis of the domain [lo, hi]: d stretched or
+/// squeezed to len / round(len / d), as the walls' samples are (`sampling::wall_axis`), so that
+/// fluid filling the domain meets both walls of an axis half a step from their planes. `None`
+/// where every axis holds a whole number of spacings (to 10⁻⁹): the fluid then keeps each
+/// block's own lattice. Without it a pool 37.5 spacings long started a spacing short of its far
+/// wall and burst into the gap at 4–19 m/s (`docs/method.md#walls`).
+pub fn cubic_steps(lo: [f64; 3], hi: [f64; 3], d: f64) -> Option<[f64; 3]> {
+    let steps: [f64; 3] = std::array::from_fn(|a| {
+        let len = hi[a] - lo[a];
+        len / (len / d).round().max(1.0)
+    });
+    steps
+        .iter()
+        .any(|&s| (s / d - 1.0).abs() > 1e-9)
+        .then_some(steps)
+}
+
+/// The offsets of the simple cubic lattice with these steps closer than `reach`, the origin
+/// included (what `kernel::crystal_constants` sums).
+pub fn cubic_offsets(step: [f64; 3], reach: f64) -> Vec<Vec3> {
+    let n: [i64; 3] = std::array::from_fn(|a| (reach / step[a]).ceil() as i64 + 1);
+    let mut out = Vec::new();
+    for z in -n[2]..=n[2] {
+        for y in -n[1]..=n[1] {
+            for x in -n[0]..=n[0] {
+                let p = Vec3::new(
+                    (x as f64 * step[0]) as f32,
+                    (y as f64 * step[1]) as f32,
+                    (z as f64 * step[2]) as f32,
+                );
+                if p.length() < reach as f32 {
+                    out.push(p);
+                }
+            }
+        }
+    }
+    out
+}
+
 /// A body-centred cubic crystal fitted to a box. Its sites lie on layers normal to each axis,
 /// at origin + (k + ½) step, and a site is every index triple whose three entries have the
 /// same parity. The unstretched layer step is a/2 with a = 2^⅓ d, the cube edge of a BCC

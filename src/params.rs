@@ -124,6 +124,11 @@ impl Params {
         // start on.
         let [mass, gradient_correction, laplacian_factor] = match scene.crystal() {
             Some(c) => crate::kernel::crystal_constants(&kernel, &c.offsets(h as f64), rho0),
+            None if scene.cubic_steps().is_some() => {
+                let steps = scene.cubic_steps().expect("checked");
+                let offsets = crate::lattice::cubic_offsets(steps, h as f64);
+                crate::kernel::crystal_constants(&kernel, &offsets, rho0)
+            }
             None => {
                 let c = crate::kernel::lattice_gradient_correction(&kernel, d);
                 let f = crate::kernel::lattice_laplacian_factor(&kernel.with_gradient_scale(c), d);

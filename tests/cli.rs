@@ -517,7 +517,7 @@ fn bench_rounds_take_turns_and_count_every_step() {
 
 /// The CPU path's frames and statistics do not depend on how many threads rayon runs: every
 /// sum is taken in fixed chunks in the sorted order (`cpu/reduce.rs`), so 1, 2 and 4 threads
-/// write the same bytes. 2,618 particles (more than ten chunks) with viscosity, 0.15 s.
+/// write the same bytes. 2,737 particles (more than ten chunks) with viscosity, 0.15 s.
 #[test]
 fn cpu_runs_are_byte_identical_at_any_thread_count() {
     let case = Case::new(
@@ -555,7 +555,9 @@ fn cpu_runs_are_byte_identical_at_any_thread_count() {
     let one = files("1");
     assert_eq!(one.len(), 5, "frames 0–3 and stats.csv");
     let frame = decode(&one[1].1).unwrap();
-    assert_eq!(frame.rows.len(), 2618);
+    // The domain is not a whole number of spacings, so the block lies on the walls' stretched
+    // lattice: 17 × 23 × 7 sites (`lattice::cubic_steps`).
+    assert_eq!(frame.rows.len(), 2737);
     for threads in ["2", "4"] {
         let other = files(threads);
         for ((name, a), (_, b)) in one.iter().zip(&other) {

@@ -371,3 +371,60 @@ fn the_bcc_crystal_under_pressure_is_stable_at_its_support() {
     }
     assert!(rows[3].1 < -0.005, "stretched 6 %: {}", rows[3].1);
 }
+
+/// The simple cubic lattice stretched or squeezed along an axis, as a domain whose length is
+/// not a whole number of spacings has it (`lattice::cubic_steps`): least over largest
+/// eigenvalue of D(k) over k on a 9³ grid of the positive octant of its zone.
+fn stretched_cubic_least(kernel: &Kernel, d: f64, stretch: [f64; 3]) -> f64 {
+    let step: [f64; 3] = std::array::from_fn(|a| d * stretch[a]);
+    let sites: Vec<(glam::DVec3, glam::DMat3)> =
+        wgsph::lattice::cubic_offsets(step, kernel.h as f64)
+            .into_iter()
+            .filter(|p| p.length() > 0.0)
+            .map(|p| {
+                let x = p.as_dvec3();
+                (x, hessian(kernel, x))
+            })
+            .collect();
+    let (mut least, mut largest) = (f64::INFINITY, 0.0f64);
+    let n = 8;
+    for m in 1..(n + 1) * (n + 1) * (n + 1) {
+        let i = [m % (n + 1), m / (n + 1) % (n + 1), m / (n + 1) / (n + 1)];
+        let k = glam::DVec3::from_array(std::array::from_fn(|a| {
+            i[a] as f64 / n as f64 * std::f64::consts::PI / step[a]
+        }));
+        let mut dk = glam::DMat3::ZERO;
+        for (x, h) in &sites {
+            dk += *h * (1.0 - k.dot(*x).cos());
+        }
+        let (lo, hi) = eigen_range(dk);
+        largest = largest.max(hi);
+        if hi > 1e-9 * largest {
+            least = least.min(lo);
+        }
+    }
+    least / largest
+}
+
+/// A domain whose length is not a whole number of spacings stretches the simple cubic lattice
+/// (`lattice::cubic_steps`) by at most 1/(2n) for n layers. At Wendland C2's 2 d the lattice
+/// stays stable under pressure for squeezes to 8 % and stretches to 6 % (a domain 9 spacings
+/// across or more), and is not at a squeeze of 10 % or a stretch of 7 %. On this finer scan the
+/// unstretched lattice's least eigenvalue is +0.0006 of the largest (the 3³ scan above: +0.008).
+#[test]
+fn the_stretched_simple_cubic_lattice_under_pressure() {
+    let d = 0.01f64;
+    let kernel = Kernel::wendland((2.0 * d) as f32);
+    let least = |s: f64| (s, stretched_cubic_least(&kernel, d, [s, 1.0, 1.0]));
+    let stable = [1.0, 1.013, 0.987, 1.03, 0.97, 1.06, 0.95, 0.92].map(least);
+    let unstable = [1.07, 1.1, 0.9].map(least);
+    eprintln!(
+        "least / largest eigenvalue of D, simple cubic stretched along x: {stable:?}, {unstable:?}"
+    );
+    for (s, e) in &stable {
+        assert!(*e > 0.0, "stretched ×{s}: {e}");
+    }
+    for (s, e) in &unstable {
+        assert!(*e < -0.002, "stretched ×{s}: {e}");
+    }
+}

@@ -143,3 +143,65 @@ fn resting_pressure_is_hydrostatic_only_for_fluid_walled_in_at_rest() {
     moving.fluid[0].velocity = [0.1, 0.0, 0.0];
     assert!(sample(&moving).fluid_pressures.iter().all(|&p| p == 0.0));
 }
+
+/// A box filled with fluid whose lengths are not whole numbers of spacings (7.5 × 6.3 × 5.5 at
+/// r = 5 mm): the fluid lies on the walls' stretched lattice (`lattice::cubic_steps`), so every
+/// particle starts at ρ0 as on a fitting box, and the walls stand half a step from the sites.
+/// Before, the block kept its own lattice and ended a spacing short of the far walls, its last
+/// layer at 0.89 ρ0.
+#[test]
+fn a_box_that_is_no_whole_number_of_spacings_starts_at_rest_density_everywhere() {
+    let scene = common::scene(&common::tank(
+        [0.075, 0.063, 0.055],
+        [[0.0, 0.0, 0.0], [0.075, 0.063, 0.055]],
+        "",
+    ));
+    let steps = scene.cubic_steps().expect("a stretched domain");
+    let (solver, params) = common::cpu_solver(&scene);
+    let snap = solver.snapshot().unwrap();
+    // round(7.5, 6.3, 5.5) = 8, 6, 6 layers.
+    assert_eq!(snap.densities.len(), 8 * 6 * 6);
+    for a in 0..3 {
+        let (lo, hi) = snap
+            .positions
+            .iter()
+            .fold((f32::MAX, f32::MIN), |(lo, hi), p| {
+                (lo.min(p[a]), hi.max(p[a]))
+            });
+        let far = [0.075f32, 0.063, 0.055][a];
+        let half = 0.5 * steps[a] as f32;
+        assert!(
+            (lo - half).abs() < 1e-6 && (far - hi - half).abs() < 1e-6,
+            "axis {a}: {lo} … {hi}"
+        );
+    }
+    for (i, &rho) in snap.densities.iter().enumerate() {
+        assert!(
+            (rho / params.rest_density - 1.0).abs() < 1e-5,
+            "particle {i} at {:?}: ρ = {rho}",
+            snap.positions[i]
+        );
+    }
+}
+
+/// A still pool 37.5 spacings long and 20 deep stays at rest: 0.5 s at the defaults, every
+/// particle below 1 cm/s. Measured before the fluid lay on the walls' lattice: it burst into the
+/// spacing left at its far wall at 4–19 m/s within 0.1 s; now below 6 mm/s.
+#[test]
+fn a_pool_that_is_no_whole_number_of_spacings_long_stays_at_rest() {
+    let scene = common::scene(&format!(
+        "{}[time]\nend = 0.5\n",
+        common::tank(
+            [0.375, 0.3, 0.02],
+            [[0.0, 0.0, 0.0], [0.375, 0.2, 0.02]],
+            ""
+        )
+    ));
+    let (mut solver, _) = common::cpu_solver(&scene);
+    let fastest = common::run_to(&mut solver, 0.5)
+        .iter()
+        .map(|st| st.max_speed)
+        .fold(0.0f64, f64::max);
+    eprintln!("pool 37.5 spacings long: fastest particle {fastest:.4} m/s in 0.5 s");
+    assert!(fastest < 0.01, "{fastest} m/s");
+}

@@ -109,6 +109,16 @@ pub struct Sampled {
     pub mesh_obstacle: Vec<bool>,
 }
 
+/// The sites along one axis of a block [lo, hi] on a domain lattice stretched to `step` from
+/// `origin` (`Scene::cubic_steps`): those whose cell lies inside the block.
+fn domain_lattice_1d(origin: f64, step: f64, lo: f64, hi: f64) -> Vec<f64> {
+    let first = ((lo - origin) / step - 1e-6).ceil() as i64;
+    let end = ((hi - origin) / step + 1e-6).floor() as i64;
+    (first..end)
+        .map(|k| origin + (k as f64 + 0.5) * step)
+        .collect()
+}
+
 /// Lattice coordinates along one axis for a block [lo, hi]: lo + (k + ½) d, as many as fit.
 fn lattice_1d(lo: f64, hi: f64, d: f64) -> Vec<f64> {
     let n = ((hi - lo) / d + 1e-6).floor().max(0.0) as usize;
@@ -126,6 +136,7 @@ pub fn sample_fluid(scene: &Scene) -> (Vec<Vec3>, Vec<Vec3>, usize, usize) {
 /// counted at the first that holds it) and those dropped as overlaps.
 fn sample_fluid_in(scene: &Scene, solids: &[Solid]) -> (Vec<Vec3>, Vec<Vec3>, Vec<usize>, usize) {
     let d = scene.spacing();
+    let steps = scene.cubic_steps();
     let mut positions = Vec::new();
     let mut velocities = Vec::new();
     let mut in_obstacles = vec![0; solids.len()];
@@ -135,9 +146,12 @@ fn sample_fluid_in(scene: &Scene, solids: &[Solid]) -> (Vec<Vec3>, Vec<Vec3>, Ve
     let key = |p: [f64; 3]| [0, 1, 2].map(|a| (p[a] / (0.5 * d)).round() as i64);
     for block in &scene.fluid {
         let b = block.aabb();
-        let xs = lattice_1d(b.min[0], b.max[0], d);
-        let ys = lattice_1d(b.min[1], b.max[1], d);
-        let zs = lattice_1d(b.min[2], b.max[2], d);
+        // On a stretched domain every block lies on the walls' lattice, else on its own.
+        let axis = |a: usize| match steps {
+            Some(st) => domain_lattice_1d(scene.domain.min[a], st[a], b.min[a], b.max[a]),
+            None => lattice_1d(b.min[a], b.max[a], d),
+        };
+        let (xs, ys, zs) = (axis(0), axis(1), axis(2));
         // A mesh block keeps the lattice sites inside its surface: each stands for its cell,
         // so the cells of the sites inside fill the mesh's volume (a box's are its own).
         let shape = block.geometry.as_ref().map(|m| SdfGrid::of(m, false, d));
@@ -180,20 +194,23 @@ fn inside_solid(o: &Aabb, p: [f64; 3], clearance: f64) -> bool {
 }
 
 /// Wall-aligned coordinates along one axis: `WALL_LAYERS` below lo, the interior sites, and
-/// `WALL_LAYERS` above hi. The interior spacing is stretched to len / round(len / d) so the far
-/// wall is also exactly ½ spacing from the last site (exact when len is a multiple of d).
+/// `WALL_LAYERS` above hi. The spacing is stretched to len / round(len / d) so the far wall is
+/// also exactly ½ step from the last site (exact when len is a multiple of d).
 fn wall_axis(lo: f64, hi: f64, d: f64) -> (Vec<f64>, usize) {
     let n = ((hi - lo) / d).round().max(1.0) as usize;
     let di = (hi - lo) / n as f64;
+    // Beyond the planes the layers continue the stretched step (`lattice::cubic_steps`), so
+    // that a wall stands as far from the fluid as the fluid's sites from each other.
+    let dw = if (di / d - 1.0).abs() > 1e-9 { di } else { d };
     let mut c = Vec::with_capacity(n + 2 * WALL_LAYERS);
     for k in (0..WALL_LAYERS).rev() {
-        c.push(lo - (k as f64 + 0.5) * d);
+        c.push(lo - (k as f64 + 0.5) * dw);
     }
     for k in 0..n {
         c.push(lo + (k as f64 + 0.5) * di);
     }
     for k in 0..WALL_LAYERS {
-        c.push(hi + (k as f64 + 0.5) * d);
+        c.push(hi + (k as f64 + 0.5) * dw);
     }
     (c, n)
 }
@@ -453,13 +470,20 @@ fn resting_pressure_in(
     let d = scene.spacing();
     // Site keys on a half-spacing grid (as `sample_fluid` finds duplicates): neighbouring sites
     // differ by 2.
-    let key = |p: Vec3, _| [0, 1, 2].map(|k| (p[k] as f64 / (0.5 * d)).round() as i64);
+    // On a stretched domain the keys count the walls' lattice steps from its corner.
+    let (origin, step) = match scene.cubic_steps() {
+        Some(st) => (scene.domain.min, st),
+        None => ([0.0; 3], [d; 3]),
+    };
+    let key = |p: Vec3, _| {
+        [0, 1, 2].map(|k| ((p[k] as f64 - origin[k]) / (0.5 * step[k])).round() as i64)
+    };
     let solid = |p: [f64; 3]| solids.iter().any(|o| o.contains(p, 0.5 * d));
     let runs = resting::Runs {
         key: &key,
-        pitch: [d; 3],
+        pitch: step,
         beside: &[],
-        surface: [0.5 * d; 3],
+        surface: step.map(|s| 0.5 * s),
         solid: &solid,
     };
     resting::resting_pressure(scene, &runs, positions, velocities)

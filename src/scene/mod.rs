@@ -12,6 +12,7 @@ mod load;
 mod moving;
 mod overrides;
 mod settings;
+mod sites;
 mod validate;
 
 pub use load::{Preset, PRESETS};
@@ -425,19 +426,6 @@ fn default_gravity() -> [f64; 3] {
 }
 
 impl Scene {
-    /// Lattice spacing d = 2r (m).
-    pub fn spacing(&self) -> f64 {
-        2.0 * self.physics.particle_radius
-    }
-
-    /// The BCC crystal fitted to the domain, where the scene asks for one: every fluid and
-    /// wall sample is one of its sites.
-    pub fn crystal(&self) -> Option<crate::lattice::Crystal> {
-        (self.physics.lattice == crate::lattice::Lattice::Bcc).then(|| {
-            crate::lattice::Crystal::fitted(self.domain.min, self.domain.max, self.spacing())
-        })
-    }
-
     /// The speed scale of the scene's flow (m/s): the drop speed of its tallest fluid block,
     /// or of an emitter's stream falling from its nozzle to the floor, whichever is faster.
     pub fn speed_scale(&self) -> f64 {
