@@ -41,7 +41,8 @@ pub struct Nozzle {
     /// Those of an odd layer: the same on the simple cubic lattice; on the BCC crystal the
     /// other sublattice, shifted half a cell along both axes.
     odd_sites: Vec<Vec3>,
-    /// How far apart the layers leave along the normal: d, or the BCC layer step 0.63 d.
+    /// How far apart the layers leave along the normal: d (on a stretched domain its step), or
+    /// the BCC layer step 0.63 d.
     pitch: f64,
     pub speed: f32,
     speed64: f64,
@@ -119,7 +120,16 @@ impl Flows {
                             along(normal),
                         )
                     }
-                    None => ([d; 2], [0.0; 2], scene.spacing()),
+                    // On a stretched simple cubic lattice its steps (`lattice::cubic_steps`).
+                    None => match scene.cubic_steps() {
+                        Some(st) => {
+                            let along =
+                                |v: Vec3| (0..3).map(|a| v[a].abs() as f64 * st[a]).sum::<f64>();
+                            let cell = [along(axes[0]) as f32, along(axes[1]) as f32];
+                            (cell, [0.0; 2], along(normal))
+                        }
+                        None => ([d; 2], [0.0; 2], scene.spacing()),
+                    },
                 };
                 let layer = |sign: f32| {
                     let mut sites = Vec::new();
