@@ -342,5 +342,30 @@ end = 0.8
         assert_eq!(flows.emitted_by(0.15), 16 * 16);
         assert_eq!(flows.due_after(&[16], 0.155), 0);
         assert_eq!(flows.due_after(&[16], 0.16), 16);
+        // In a domain 20.5 × 30.5 × 10.5 spacings the sites and layers take its steps: 0.205 / 21
+        // across x, 0.105 / 11 across z, and 0.305 / 31 along the normal.
+        let text = toml::to_string(&scene)
+            .unwrap()
+            .replace("0.2, 0.3, 0.1]", "0.205, 0.305, 0.105]");
+        let stretched: crate::scene::Scene = toml::from_str(&text).unwrap();
+        let steps = stretched.cubic_steps().unwrap();
+        let flows = Flows::of(&stretched);
+        let z = &flows.nozzles[0];
+        let xs: Vec<f32> = z.sites.iter().map(|p| p.x).collect();
+        let gap = |v: &[f32]| {
+            v.windows(2)
+                .map(|w| (w[1] - w[0]).abs())
+                .filter(|g| *g > 1e-6)
+                .fold(f32::MAX, f32::min)
+        };
+        assert!(
+            (gap(&xs) as f64 - steps[0]).abs() < 1e-6,
+            "{} against {}",
+            gap(&xs),
+            steps[0]
+        );
+        let zs: Vec<f32> = z.sites.iter().map(|p| p.z).collect();
+        assert!((gap(&zs) as f64 - steps[2]).abs() < 1e-6);
+        assert!((z.pitch - steps[1]).abs() < 1e-12);
     }
 }
