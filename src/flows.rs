@@ -90,6 +90,7 @@ impl Flows {
     pub fn of(scene: &Scene) -> Flows {
         let d = scene.spacing() as f32;
         let crystal = scene.crystal();
+        let stretched = scene.cubic_steps();
         let nozzles = scene
             .emitter
             .iter()
@@ -109,27 +110,23 @@ impl Flows {
                 // second.
                 // The steps are the domain crystal's along the nozzle's axes, so that the
                 // fluid it lays has the mass's density.
-                let (cell, shift, pitch) = match &crystal {
-                    Some(c) => {
-                        let along =
-                            |v: Vec3| (0..3).map(|a| v[a].abs() as f64 * c.step[a]).sum::<f64>();
-                        let (su, sw) = (along(axes[0]), along(axes[1]));
+                // On a stretched simple cubic lattice its steps (`lattice::cubic_steps`).
+                let along =
+                    |st: &[f64; 3], v: Vec3| (0..3).map(|a| v[a].abs() as f64 * st[a]).sum::<f64>();
+                let (cell, shift, pitch) = match (&crystal, &stretched) {
+                    (Some(c), _) => {
+                        let (su, sw) = (along(&c.step, axes[0]), along(&c.step, axes[1]));
                         (
                             [2.0 * su as f32, 2.0 * sw as f32],
                             [0.5 * su as f32, 0.5 * sw as f32],
-                            along(normal),
+                            along(&c.step, normal),
                         )
                     }
-                    // On a stretched simple cubic lattice its steps (`lattice::cubic_steps`).
-                    None => match scene.cubic_steps() {
-                        Some(st) => {
-                            let along =
-                                |v: Vec3| (0..3).map(|a| v[a].abs() as f64 * st[a]).sum::<f64>();
-                            let cell = [along(axes[0]) as f32, along(axes[1]) as f32];
-                            (cell, [0.0; 2], along(normal))
-                        }
-                        None => ([d; 2], [0.0; 2], scene.spacing()),
-                    },
+                    (None, Some(st)) => {
+                        let cell = [along(st, axes[0]) as f32, along(st, axes[1]) as f32];
+                        (cell, [0.0; 2], along(st, normal))
+                    }
+                    (None, None) => ([d; 2], [0.0; 2], scene.spacing()),
                 };
                 let layer = |sign: f32| {
                     let mut sites = Vec::new();

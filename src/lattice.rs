@@ -43,24 +43,37 @@ impl Lattice {
 /// block's own lattice. Without it a pool 37.5 spacings long started a spacing short of its far
 /// wall and burst into the gap at 4–19 m/s (`docs/method.md#walls`).
 pub fn cubic_steps(lo: [f64; 3], hi: [f64; 3], d: f64) -> Option<[f64; 3]> {
-    let steps: [f64; 3] = std::array::from_fn(|a| {
-        let len = hi[a] - lo[a];
-        len / (len / d).round().max(1.0)
-    });
-    steps
-        .iter()
-        .any(|&s| (s / d - 1.0).abs() > 1e-9)
-        .then_some(steps)
+    let steps: [f64; 3] = std::array::from_fn(|a| cubic_layers(hi[a] - lo[a], d).1);
+    steps.iter().any(|&s| stretched(s, d)).then_some(steps)
+}
+
+/// The layers a length `len` holds at spacing d, round(len / d) (at least 1), and their step.
+pub fn cubic_layers(len: f64, d: f64) -> (usize, f64) {
+    let n = (len / d).round().max(1.0);
+    (n as usize, len / n)
+}
+
+/// Whether a step differs from d by more than rounding (10⁻⁹ of it).
+pub fn stretched(step: f64, d: f64) -> bool {
+    (step / d - 1.0).abs() > 1e-9
 }
 
 /// The offsets of the simple cubic lattice with these steps closer than `reach`, the origin
 /// included (what `kernel::crystal_constants` sums).
 pub fn cubic_offsets(step: [f64; 3], reach: f64) -> Vec<Vec3> {
+    offsets_where(step, reach, |_| true)
+}
+
+/// The offsets k·step closer than `reach` whose index triple k is a site.
+fn offsets_where(step: [f64; 3], reach: f64, site: impl Fn([i64; 3]) -> bool) -> Vec<Vec3> {
     let n: [i64; 3] = std::array::from_fn(|a| (reach / step[a]).ceil() as i64 + 1);
     let mut out = Vec::new();
     for z in -n[2]..=n[2] {
         for y in -n[1]..=n[1] {
             for x in -n[0]..=n[0] {
+                if !site([x, y, z]) {
+                    continue;
+                }
                 let p = Vec3::new(
                     (x as f64 * step[0]) as f32,
                     (y as f64 * step[1]) as f32,
@@ -147,26 +160,7 @@ impl Crystal {
     /// The offsets (m) from a site to every site within `reach`, itself included: what the
     /// lattice sums run over.
     pub fn offsets(&self, reach: f64) -> Vec<Vec3> {
-        let n: [i64; 3] = std::array::from_fn(|a| (reach / self.step[a]).ceil() as i64 + 1);
-        let mut out = Vec::new();
-        for z in -n[2]..=n[2] {
-            for y in -n[1]..=n[1] {
-                for x in -n[0]..=n[0] {
-                    if !Self::is_site([x, y, z]) {
-                        continue;
-                    }
-                    let p = Vec3::new(
-                        (x as f64 * self.step[0]) as f32,
-                        (y as f64 * self.step[1]) as f32,
-                        (z as f64 * self.step[2]) as f32,
-                    );
-                    if p.length() < reach as f32 {
-                        out.push(p);
-                    }
-                }
-            }
-        }
-        out
+        offsets_where(self.step, reach, Self::is_site)
     }
 
     /// The volume each site stands for: 4 steps cubed, d³ unstretched.

@@ -122,19 +122,22 @@ impl Params {
         let rho0 = scene.physics.rest_density as f32;
         // m, the gradient correction and the viscosity's factor of the crystal the particles
         // start on.
-        let [mass, gradient_correction, laplacian_factor] = match scene.crystal() {
-            Some(c) => crate::kernel::crystal_constants(&kernel, &c.offsets(h as f64), rho0),
-            None if scene.cubic_steps().is_some() => {
-                let steps = scene.cubic_steps().expect("checked");
-                let offsets = crate::lattice::cubic_offsets(steps, h as f64);
-                crate::kernel::crystal_constants(&kernel, &offsets, rho0)
-            }
-            None => {
-                let c = crate::kernel::lattice_gradient_correction(&kernel, d);
-                let f = crate::kernel::lattice_laplacian_factor(&kernel.with_gradient_scale(c), d);
-                [lattice_mass(&kernel, d, rho0), c, f]
-            }
-        };
+        let [mass, gradient_correction, laplacian_factor] =
+            match (scene.crystal(), scene.cubic_steps()) {
+                (Some(c), _) => {
+                    crate::kernel::crystal_constants(&kernel, &c.offsets(h as f64), rho0)
+                }
+                (None, Some(steps)) => {
+                    let offsets = crate::lattice::cubic_offsets(steps, h as f64);
+                    crate::kernel::crystal_constants(&kernel, &offsets, rho0)
+                }
+                (None, None) => {
+                    let c = crate::kernel::lattice_gradient_correction(&kernel, d);
+                    let f =
+                        crate::kernel::lattice_laplacian_factor(&kernel.with_gradient_scale(c), d);
+                    [lattice_mass(&kernel, d, rho0), c, f]
+                }
+            };
         // The grid covers the domain plus the wall layers plus one cell of slack, and as far
         // again as any point of that moves with a moving domain (its turn included).
         let slack = crate::scene::WALL_LAYERS as f64 * d as f64 + h as f64;

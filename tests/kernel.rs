@@ -325,38 +325,13 @@ fn the_bcc_crystal_under_pressure_is_stable_at_its_support() {
     let kernel = Kernel::wendland((wgsph::lattice::Lattice::Bcc.support() * d) as f32);
     let s = wgsph::lattice::Crystal::unstretched_step(d);
     let least = |stretch: [f64; 3]| {
+        let step = std::array::from_fn(|a| s * stretch[a]);
         let c = wgsph::lattice::Crystal {
             origin: [0.0; 3],
-            step: std::array::from_fn(|a| s * stretch[a]),
+            step,
             layers: [1; 3],
         };
-        let sites: Vec<(glam::DVec3, glam::DMat3)> = c
-            .offsets(kernel.h as f64)
-            .into_iter()
-            .filter(|p| p.length() > 0.0)
-            .map(|p| {
-                let x = p.as_dvec3();
-                (x, hessian(&kernel, x))
-            })
-            .collect();
-        let (mut least, mut largest) = (f64::INFINITY, 0.0f64);
-        let n = 8;
-        for m in 1..(n + 1) * (n + 1) * (n + 1) {
-            let i = [m % (n + 1), m / (n + 1) % (n + 1), m / (n + 1) / (n + 1)];
-            let k = glam::DVec3::from_array(std::array::from_fn(|a| {
-                i[a] as f64 / n as f64 * std::f64::consts::PI / c.step[a]
-            }));
-            let mut dk = glam::DMat3::ZERO;
-            for (x, h) in &sites {
-                dk += *h * (1.0 - k.dot(*x).cos());
-            }
-            let (lo, hi) = eigen_range(dk);
-            largest = largest.max(hi);
-            if hi > 1e-9 * largest {
-                least = least.min(lo);
-            }
-        }
-        least / largest
+        least_over_largest(&kernel, &c.offsets(kernel.h as f64), step)
     };
     let rows = [
         ("unstretched", [1.0, 1.0, 1.0]),
@@ -373,19 +348,28 @@ fn the_bcc_crystal_under_pressure_is_stable_at_its_support() {
 }
 
 /// The simple cubic lattice stretched or squeezed along an axis, as a domain whose length is
-/// not a whole number of spacings has it (`lattice::cubic_steps`): least over largest
-/// eigenvalue of D(k) over k on a 9³ grid of the positive octant of its zone.
+/// not a whole number of spacings has it (`lattice::cubic_steps`).
 fn stretched_cubic_least(kernel: &Kernel, d: f64, stretch: [f64; 3]) -> f64 {
     let step: [f64; 3] = std::array::from_fn(|a| d * stretch[a]);
-    let sites: Vec<(glam::DVec3, glam::DMat3)> =
-        wgsph::lattice::cubic_offsets(step, kernel.h as f64)
-            .into_iter()
-            .filter(|p| p.length() > 0.0)
-            .map(|p| {
-                let x = p.as_dvec3();
-                (x, hessian(kernel, x))
-            })
-            .collect();
+    least_over_largest(
+        kernel,
+        &wgsph::lattice::cubic_offsets(step, kernel.h as f64),
+        step,
+    )
+}
+
+/// Least over largest eigenvalue of D(k) for the lattice of `offsets` (cells of `step`), over
+/// k on a 9³ grid of the positive octant of the cell's reciprocal, the modes that change
+/// nothing skipped.
+fn least_over_largest(kernel: &Kernel, offsets: &[glam::Vec3], step: [f64; 3]) -> f64 {
+    let sites: Vec<(glam::DVec3, glam::DMat3)> = offsets
+        .iter()
+        .filter(|p| p.length() > 0.0)
+        .map(|p| {
+            let x = p.as_dvec3();
+            (x, hessian(kernel, x))
+        })
+        .collect();
     let (mut least, mut largest) = (f64::INFINITY, 0.0f64);
     let n = 8;
     for m in 1..(n + 1) * (n + 1) * (n + 1) {

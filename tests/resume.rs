@@ -27,10 +27,15 @@ fn run_drop(out: &Path, backend: &str, end: f64) {
 
 /// The same with `extra` flags.
 fn run_drop_with(out: &Path, backend: &str, end: f64, extra: &[&str]) {
+    run_coarsened("drop", out, backend, end, extra);
+}
+
+/// `wgsph run SCENE` (a preset or a file), coarsened as the drop is, to `end`.
+fn run_coarsened(scene: &str, out: &Path, backend: &str, end: f64, extra: &[&str]) {
     let end = end.to_string();
     let mut args = vec![
         "run",
-        "drop",
+        scene,
         "--backend",
         backend,
         "--out",
@@ -151,22 +156,7 @@ fn an_eddy_viscous_run_split_at_the_impact_continues_exactly() {
     assert!(text.contains("smagorinsky = 0.12"));
     std::fs::write(&file, text).unwrap();
     let (whole, part) = (dir.join("whole"), dir.join("part"));
-    let run = |out: &Path, end: f64| {
-        let end = end.to_string();
-        let mut args = vec![
-            "run",
-            file.to_str().unwrap(),
-            "--backend",
-            "cpu",
-            "--out",
-            out.to_str().unwrap(),
-            "--quiet",
-            "--end-time",
-            &end,
-        ];
-        args.extend(DROP_ARGS);
-        run_ok(&args);
-    };
+    let run = |out: &Path, end: f64| run_coarsened(file.to_str().unwrap(), out, "cpu", end, &[]);
     run(&whole, DROP_END);
     run(&part, 0.2);
     let stderr = resume(&part, "cpu", DROP_END);

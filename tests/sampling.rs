@@ -22,20 +22,22 @@ fn a_full_box_starts_at_rest_density_everywhere() {
     let (solver, params) = common::cpu_solver(&scene);
     let snap = solver.snapshot().unwrap();
     assert_eq!(snap.densities.len(), 8 * 6 * 5);
-    let rho0 = params.rest_density;
-    let mut worst = 0.0f32;
+    // Walls continue the lattice with Ψ = m: every particle, at a face, an edge or a corner,
+    // sees an interior neighbourhood.
+    every_particle_at_rest_density(&snap, params.rest_density);
+}
+
+/// Every particle of `snap` within 10⁻⁵ of ρ0: what is left over is the f32 rounding of ~60
+/// terms.
+fn every_particle_at_rest_density(snap: &wgsph::Snapshot, rho0: f32) {
     for (i, &rho) in snap.densities.iter().enumerate() {
         let dev = (rho / rho0 - 1.0).abs();
-        worst = worst.max(dev);
-        // Walls continue the lattice with Ψ = m: every particle, at a face, an edge or a
-        // corner, sees an interior neighbourhood. Left over is f32 rounding of ~60 terms.
         assert!(
             dev < 1e-5,
             "particle {i} at {:?}: ρ/ρ0 − 1 = {dev}",
             snap.positions[i]
         );
     }
-    assert!(worst < 1e-5);
 }
 
 #[test]
@@ -50,12 +52,7 @@ fn an_aligned_obstacle_keeps_the_density_exact_and_removes_fluid_inside() {
     assert_eq!(sampled.removed_per_obstacle, vec![20]);
     assert_eq!(sampled.fluid_positions.len(), 8 * 6 * 5 - 20);
     let (solver, params) = common::cpu_solver(&scene);
-    for (i, &rho) in solver.snapshot().unwrap().densities.iter().enumerate() {
-        assert!(
-            (rho / params.rest_density - 1.0).abs() < 1e-5,
-            "particle {i}: ρ = {rho}"
-        );
-    }
+    every_particle_at_rest_density(&solver.snapshot().unwrap(), params.rest_density);
 }
 
 #[test]
@@ -175,13 +172,7 @@ fn a_box_that_is_no_whole_number_of_spacings_starts_at_rest_density_everywhere()
             "axis {a}: {lo} … {hi}"
         );
     }
-    for (i, &rho) in snap.densities.iter().enumerate() {
-        assert!(
-            (rho / params.rest_density - 1.0).abs() < 1e-5,
-            "particle {i} at {:?}: ρ = {rho}",
-            snap.positions[i]
-        );
-    }
+    every_particle_at_rest_density(&snap, params.rest_density);
 }
 
 /// A still pool 37.5 spacings long and 20 deep stays at rest: 0.5 s at the defaults, every

@@ -109,20 +109,15 @@ pub struct Sampled {
     pub mesh_obstacle: Vec<bool>,
 }
 
-/// The sites along one axis of a block [lo, hi] on a domain lattice stretched to `step` from
-/// `origin` (`Scene::cubic_steps`): those whose cell lies inside the block.
-fn domain_lattice_1d(origin: f64, step: f64, lo: f64, hi: f64) -> Vec<f64> {
+/// The sites along one axis of a block [lo, hi] on a lattice of `step` from `origin`,
+/// origin + (k + ½) step: those whose cell lies inside the block. The block's own lattice has
+/// its lower face as the origin; a stretched domain's (`Scene::cubic_steps`) the domain's.
+fn lattice_1d(origin: f64, step: f64, lo: f64, hi: f64) -> Vec<f64> {
     let first = ((lo - origin) / step - 1e-6).ceil() as i64;
     let end = ((hi - origin) / step + 1e-6).floor() as i64;
     (first..end)
         .map(|k| origin + (k as f64 + 0.5) * step)
         .collect()
-}
-
-/// Lattice coordinates along one axis for a block [lo, hi]: lo + (k + ½) d, as many as fit.
-fn lattice_1d(lo: f64, hi: f64, d: f64) -> Vec<f64> {
-    let n = ((hi - lo) / d + 1e-6).floor().max(0.0) as usize;
-    (0..n).map(|k| lo + (k as f64 + 0.5) * d).collect()
 }
 
 /// Samples the fluid blocks; particles inside obstacles are removed and counted, and where
@@ -148,8 +143,8 @@ fn sample_fluid_in(scene: &Scene, solids: &[Solid]) -> (Vec<Vec3>, Vec<Vec3>, Ve
         let b = block.aabb();
         // On a stretched domain every block lies on the walls' lattice, else on its own.
         let axis = |a: usize| match steps {
-            Some(st) => domain_lattice_1d(scene.domain.min[a], st[a], b.min[a], b.max[a]),
-            None => lattice_1d(b.min[a], b.max[a], d),
+            Some(st) => lattice_1d(scene.domain.min[a], st[a], b.min[a], b.max[a]),
+            None => lattice_1d(b.min[a], d, b.min[a], b.max[a]),
         };
         let (xs, ys, zs) = (axis(0), axis(1), axis(2));
         // A mesh block keeps the lattice sites inside its surface: each stands for its cell,
@@ -197,11 +192,14 @@ fn inside_solid(o: &Aabb, p: [f64; 3], clearance: f64) -> bool {
 /// `WALL_LAYERS` above hi. The spacing is stretched to len / round(len / d) so the far wall is
 /// also exactly ½ step from the last site (exact when len is a multiple of d).
 fn wall_axis(lo: f64, hi: f64, d: f64) -> (Vec<f64>, usize) {
-    let n = ((hi - lo) / d).round().max(1.0) as usize;
-    let di = (hi - lo) / n as f64;
+    let (n, di) = crate::lattice::cubic_layers(hi - lo, d);
     // Beyond the planes the layers continue the stretched step (`lattice::cubic_steps`), so
     // that a wall stands as far from the fluid as the fluid's sites from each other.
-    let dw = if (di / d - 1.0).abs() > 1e-9 { di } else { d };
+    let dw = if crate::lattice::stretched(di, d) {
+        di
+    } else {
+        d
+    };
     let mut c = Vec::with_capacity(n + 2 * WALL_LAYERS);
     for k in (0..WALL_LAYERS).rev() {
         c.push(lo - (k as f64 + 0.5) * dw);
