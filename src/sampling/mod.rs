@@ -194,7 +194,9 @@ fn inside_solid(o: &Aabb, p: [f64; 3], clearance: f64) -> bool {
 fn wall_axis(lo: f64, hi: f64, d: f64) -> (Vec<f64>, usize) {
     let (n, di) = crate::lattice::cubic_layers(hi - lo, d);
     // Beyond the planes the layers continue the stretched step (`lattice::cubic_steps`), so
-    // that a wall stands as far from the fluid as the fluid's sites from each other.
+    // that a wall stands as far from the fluid as the fluid's sites from each other. Where the
+    // axis fits, d itself (len / n can differ from it by rounding), so fitting domains keep
+    // their samples bit for bit.
     let dw = if crate::lattice::stretched(di, d) {
         di
     } else {
