@@ -492,14 +492,11 @@ fn nothing_passes_an_obstacle() {
     }
 }
 
-/// A pool 20 layers deep (1.5 m long, 2 particles across) moving at 3 cm/s into its end wall:
-/// stopping it makes a surge a few millimetres high, with speeds of the order of the 3 cm/s it
-/// had, so no particle should pass 10 cm/s. (The stop's pressure impulse lifts the water line
-/// at the wall fastest: (2U/π) ln coth(πx/4h) at x from it, 0.075 m/s half a spacing away.)
-#[test]
-#[ignore = "known problem (docs/known-problems.md): with 2 Jacobi iterations per step the surface of a disturbed pool 20 layers deep runs away (0.7 m/s by 0.2 s); 4–6 iterations, or a fixed 1 ms Δt, hold it"]
-fn a_disturbed_deep_pool_stays_calm() {
-    let sc = scene(
+/// A pool 20 layers deep (1.5 m long, 2 particles across) moving at 3 cm/s into its end
+/// wall, run for `end` s with the solver settings `settings` (TOML lines): (time, fastest
+/// particle) after each step.
+fn disturbed_deep_pool(end: f64, settings: &str) -> Vec<(f64, f64)> {
+    let sc = scene(&format!(
         r#"
 name = "disturbed-pool"
 [domain]
@@ -511,15 +508,44 @@ max = [1.5, 0.2, 0.02]
 velocity = [0.03, 0.0, 0.0]
 [physics]
 particle_radius = 0.005
+[solver]
+{settings}
 [time]
-end = 0.2
-"#,
-    );
+end = {end:?}
+"#
+    ));
     let (mut s, _) = solver(&sc, false).unwrap();
-    let vmax = common::run_to(s.as_mut(), sc.time.end)
-        .iter()
-        .map(|st| st.max_speed)
-        .fold(0.0f64, f64::max);
+    let mut out = Vec::new();
+    while s.time() < sc.time.end - 1e-9 {
+        let st = s.step(sc.time.end - s.time()).unwrap();
+        out.push((s.time(), st.max_speed));
+    }
+    out
+}
+
+/// The pool above: stopping it makes a surge a few millimetres high, with speeds of the order of
+/// the 3 cm/s it had, so no particle should pass 10 cm/s. (The stop's pressure impulse lifts the
+/// water line at the wall fastest: (2U/π) ln coth(πx/4h) at x from it, 0.075 m/s half a spacing
+/// away.)
+#[test]
+#[ignore = "known problem (docs/known-problems.md): with 2 Jacobi iterations per step the surface of a disturbed pool 20 layers deep runs away (0.6 m/s by 0.2 s); η = 1e-4 keeps it below 0.14 m/s, and 4–6 iterations or a fixed 1 ms Δt hold it"]
+fn a_disturbed_deep_pool_stays_calm() {
+    let vmax = disturbed_deep_pool(0.2, "")
+        .into_iter()
+        .fold(0.0f64, |m, (_, v)| m.max(v));
     eprintln!("disturbed 20-layer pool: fastest particle {vmax:.3} m/s in 0.2 s");
     assert!(vmax < 0.1, "the pool ran away: {vmax} m/s");
+}
+
+/// What the README offers for such a pool, `--eta 0.0001`: it keeps the pool from running away.
+/// The defaults pass 0.5 m/s by 0.2 s and reach 0.8 m/s within a second; at η = 1e-4 the
+/// fastest particle of any step in the first second was measured at 0.139 m/s (0.04–0.12 m/s
+/// in frames over 3 s), the surge of the stop and the pool's slosh.
+#[test]
+fn a_disturbed_deep_pool_does_not_run_away_at_a_tighter_eta() {
+    let vmax = disturbed_deep_pool(1.0, "max_density_error = 0.0001")
+        .into_iter()
+        .fold(0.0f64, |m, (_, v)| m.max(v));
+    eprintln!("disturbed 20-layer pool at η = 1e-4: fastest particle {vmax:.3} m/s in 1 s");
+    assert!(vmax < 0.2, "the pool ran away at η = 1e-4: {vmax} m/s");
 }
