@@ -493,9 +493,9 @@ fn nothing_passes_an_obstacle() {
 }
 
 /// A pool 20 layers deep (1.5 m long, 2 particles across) moving at 3 cm/s into its end
-/// wall, run for `end` s with the solver settings `settings` (TOML lines): (time, fastest
-/// particle) after each step.
-fn disturbed_deep_pool(end: f64, settings: &str) -> Vec<(f64, f64)> {
+/// wall, run for `end` s with the solver settings `settings` (TOML lines): the fastest particle
+/// of any step (m/s).
+fn disturbed_deep_pool(end: f64, settings: &str) -> f64 {
     let sc = scene(&format!(
         r#"
 name = "disturbed-pool"
@@ -515,12 +515,10 @@ end = {end:?}
 "#
     ));
     let (mut s, _) = solver(&sc, false).unwrap();
-    let mut out = Vec::new();
-    while s.time() < sc.time.end - 1e-9 {
-        let st = s.step(sc.time.end - s.time()).unwrap();
-        out.push((s.time(), st.max_speed));
-    }
-    out
+    common::run_to(s.as_mut(), sc.time.end)
+        .iter()
+        .map(|st| st.max_speed)
+        .fold(0.0f64, f64::max)
 }
 
 /// The pool above: stopping it makes a surge a few millimetres high, with speeds of the order of
@@ -530,9 +528,7 @@ end = {end:?}
 #[test]
 #[ignore = "known problem (docs/known-problems.md): with 2 Jacobi iterations per step the surface of a disturbed pool 20 layers deep runs away (0.6 m/s by 0.2 s); η = 1e-4 keeps it below 0.14 m/s, and 4–6 iterations or a fixed 1 ms Δt hold it"]
 fn a_disturbed_deep_pool_stays_calm() {
-    let vmax = disturbed_deep_pool(0.2, "")
-        .into_iter()
-        .fold(0.0f64, |m, (_, v)| m.max(v));
+    let vmax = disturbed_deep_pool(0.2, "");
     eprintln!("disturbed 20-layer pool: fastest particle {vmax:.3} m/s in 0.2 s");
     assert!(vmax < 0.1, "the pool ran away: {vmax} m/s");
 }
@@ -543,9 +539,7 @@ fn a_disturbed_deep_pool_stays_calm() {
 /// in frames over 3 s), the surge of the stop and the pool's slosh.
 #[test]
 fn a_disturbed_deep_pool_does_not_run_away_at_a_tighter_eta() {
-    let vmax = disturbed_deep_pool(1.0, "max_density_error = 0.0001")
-        .into_iter()
-        .fold(0.0f64, |m, (_, v)| m.max(v));
+    let vmax = disturbed_deep_pool(1.0, "max_density_error = 0.0001");
     eprintln!("disturbed 20-layer pool at η = 1e-4: fastest particle {vmax:.3} m/s in 1 s");
     assert!(vmax < 0.2, "the pool ran away at η = 1e-4: {vmax} m/s");
 }
