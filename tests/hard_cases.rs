@@ -231,6 +231,27 @@ fn large_time_steps_keep_speeds_bounded_and_nothing_passes_walls() {
     assert_large_time_steps("wendland", 5e-3);
 }
 
+/// The bound of `large_time_steps_keep_speeds_bounded_and_nothing_passes_walls` from starts
+/// that differ: each site moved by up to j·10⁻³ d (j = 0–9, one pattern scaled), where the
+/// `ENSEMBLE` starts, 10⁻⁶ d apart, follow one trajectory. Measured at CFL 0.1 (2026-12-25):
+/// 0 / 0 / 0 / 0 / 1.9 / 4.1 / 6.3 / 8.4 / 10.5 / 12.5·10⁻³ of E0 − E_min above E0, all within
+/// the first 12 steps, where the solve's velocity kicks remove the jitter's density noise.
+#[test]
+#[ignore = "known problem (docs/known-problems.md): from starts jittered by 0.006 d and more the energy ends up to 1.25e-2 above E0"]
+fn the_energy_stays_under_its_bound_from_disordered_starts() {
+    let rises: Vec<f64> = (0..10)
+        .map(|j| large_time_step_run("wendland", 0.1, j as f32 * 1e-3).rise_total)
+        .collect();
+    let list: Vec<String> = rises.iter().map(|r| format!("{r:.1e}")).collect();
+    eprintln!(
+        "energy above E0 over E0 − E_min, j = 0–9: {}",
+        list.join(" / ")
+    );
+    for (j, r) in rises.iter().enumerate() {
+        assert!(*r < 5e-3, "j = {j}: energy rose {r} of E0 − E_min above E0");
+    }
+}
+
 /// The cubic spline (`physics.kernel = "cubic"`). Measured (medians) at CFL 0.1 / 0.4 / 1:
 /// deepest overshoot stopped 0.001 / 0.016 / 0.059 d; the largest one-step energy rise 7.0e-4 /
 /// 3.2e-3 / 9.1e-3 of E0 − E_min; jet 2.95 / 2.88 / 2.91 m/s. Its energy never rose above E0.
